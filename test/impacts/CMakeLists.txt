@@ -1,1 +1,1 @@
-boomsense_add_test(test_impacts SOURCES detector_test.cpp locator_test.cpp synthetic_strikes.cpp LIBS boomsense::impacts)
+boomsense_add_test(test_impacts SOURCES detector_test.cpp locator_test.cpp synthetic_strikes.cpp LIBS boomsense::impacts nlohmann_json::nlohmann_json)

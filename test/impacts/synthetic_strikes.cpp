@@ -1,35 +1,74 @@
 #include "synthetic_strikes.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace boomsense::impacts::testing {
 
-void run_strikes(const SyntheticBoom& boom, ImpactDetector& detector, const std::vector<double>& arcs_m,
-                 const std::vector<double>& times_s, double duration_s, uint32_t seed, double amplitude_mps2) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> noise(0.0, boom.noise_mps2);
-  const auto steps = static_cast<long>(duration_s / boom.sample_period_s);
-  for (long i = 0; i < steps; ++i) {
-    for (int u = 1; u <= kUnitCount; ++u) {
-      const auto k = static_cast<size_t>(u - 1);
-      const double t = static_cast<double>(i) * boom.sample_period_s + boom.phase_s[k];
-      double ax = noise(rng), ay = noise(rng), az = noise(rng);
-      for (size_t s = 0; s < arcs_m.size(); ++s) {
-        const double d = std::abs(arcs_m[s] - boom.arc.unit_arc_m[k]);
-        const double arrival = times_s[s] + d / boom.wave_speed_mps + boom.latency_s[k];
-        const double tau = t - arrival;
-        if (tau < 0 || tau > 0.2) continue;
-        // Rise over ~1.5 ms, ring at 90 Hz, decay in 30 ms.
-        const double env = amplitude_mps2 * std::exp(-boom.attenuation_per_m * d) *
-                           (1.0 - std::exp(-tau / 0.0015)) * std::exp(-tau / 0.03);
-        ax += env * std::cos(2 * M_PI * 90.0 * tau);
-        ay += env * 0.5 * std::sin(2 * M_PI * 90.0 * tau);
-        az += env * 0.3;
-      }
-      detector.push(u, t, std::sqrt(ax * ax + ay * ay + az * az));
-    }
+double SyntheticBoom::arrival_s(int span, double position, int unit, double t0) const {
+  const PerSpan c = path_shares(span, position, unit);
+  double t = t0 + delay_s[static_cast<size_t>(unit - 1)];
+  for (size_t j = 0; j < c.size(); ++j) t += c[j] * travel_s[j] * (j == 1 ? span2_scale : 1.0);
+  return t;
+}
+
+double SyntheticBoom::amplitude(int span, double position, int unit, double strength) const {
+  const PerSpan c = path_shares(span, position, unit);
+  double l = coupling[static_cast<size_t>(unit - 1)];
+  for (size_t j = 0; j < c.size(); ++j) l -= c[j] * attenuation[j];
+  return strength * std::exp(l);
+}
+
+ImpactEvent model_event(const SyntheticBoom& boom, const Strike& strike, std::mt19937& rng, double pick_sigma_s) {
+  std::normal_distribution<double> unit_normal(0.0, 1.0);
+  ImpactEvent e;
+  e.trigger_s = strike.t_s;
+  for (int u = 1; u <= kUnitCount; ++u) {
+    const auto k = static_cast<size_t>(u - 1);
+    if (!boom.hears[k]) continue;
+    const double peak = boom.amplitude(strike.span, strike.position, u, strike.strength_mps2) * std::exp(0.15 * unit_normal(rng));
+    const double snr = peak / boom.noise_mps2[k];
+    if (snr < 3.5) continue;
+    UnitOnset& o = e.units[k];
+    o.detected = true;
+    o.peak_mps2 = peak;
+    o.snr = snr;
+    o.noise_mps2 = boom.noise_mps2[k];
+    o.onset_s = boom.arrival_s(strike.span, strike.position, u, strike.t_s) +
+                std::hypot(pick_sigma_s, 0.004 / snr) * unit_normal(rng);
+    o.crossing_s = o.onset_s + 0.001;
   }
-  detector.flush();
+  int primary = -1;
+  for (int u = 0; u < kUnitCount; ++u)
+    if (e.units[static_cast<size_t>(u)].detected &&
+        (primary < 0 || e.units[static_cast<size_t>(u)].onset_s < e.units[static_cast<size_t>(primary)].onset_s))
+      primary = u;
+  e.primary_unit = primary + 1;
+  e.time_s = primary >= 0 ? e.units[static_cast<size_t>(primary)].onset_s : strike.t_s;
+  e.magnitude_mps2 = primary >= 0 ? e.units[static_cast<size_t>(primary)].peak_mps2 : 0.0;
+  return e;
+}
+
+std::vector<CalibrationStrike> calibration_row(const SyntheticBoom& boom, const std::vector<double>& positions, int series,
+                                               uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::uniform_real_distribution<double> strength(12.0, 50.0);
+  std::vector<CalibrationStrike> out;
+  double t = 10.0;
+  for (int s = 0; s < series; ++s) {
+    for (int span = 1; span <= kSpanCount; ++span)
+      for (double p : positions) {
+        CalibrationStrike c;
+        c.event = model_event(boom, {span, p, t, strength(rng)}, rng);
+        c.span = span;
+        c.position = p;
+        c.series = s;
+        if (c.event.detected_count() >= 2) out.push_back(c);
+        t += 2.5;
+      }
+    t += 20.0;
+  }
+  return out;
 }
 
 }  // namespace boomsense::impacts::testing

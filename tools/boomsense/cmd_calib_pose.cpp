@@ -28,7 +28,7 @@ struct Args {
 };
 
 void run(const Args& a) {
-  const bt::OfflineInputs in = bt::load_offline_inputs(a.config, a.calib);
+  const bt::OfflineInputs in = bt::load_offline_inputs(a.config, a.calib, {false, false});
   const boomsense::can::ReferenceLog ref = bt::load_reference_or_throw(a.can);
   bp::PipelineParams params;
   params.compensate_slew = !a.no_slew_compensation;

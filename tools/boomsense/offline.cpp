@@ -10,8 +10,9 @@
 
 namespace boomsense::tool {
 
-OfflineInputs load_offline_inputs(const std::filesystem::path& crane_toml, const std::filesystem::path& calib_dir) {
-  return pipeline::load_pipeline_inputs(crane_toml, calib_dir);
+OfflineInputs load_offline_inputs(const std::filesystem::path& crane_toml, const std::filesystem::path& calib_dir,
+                                  pipeline::LoadCalibrations which) {
+  return pipeline::load_pipeline_inputs(crane_toml, calib_dir, which);
 }
 
 can::ReferenceLog load_reference_or_throw(const std::filesystem::path& path) {

@@ -19,7 +19,8 @@ namespace boomsense::tool {
 using OfflineInputs = pipeline::PipelineInputs;
 
 // pipeline::load_pipeline_inputs (one copy, shared with the live client).
-OfflineInputs load_offline_inputs(const std::filesystem::path& crane_toml, const std::filesystem::path& calib_dir);
+OfflineInputs load_offline_inputs(const std::filesystem::path& crane_toml, const std::filesystem::path& calib_dir,
+                                  pipeline::LoadCalibrations which = {});
 
 // Loads a candump log; throws if it holds no reference message.
 can::ReferenceLog load_reference_or_throw(const std::filesystem::path& path);

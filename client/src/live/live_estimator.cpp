@@ -158,7 +158,8 @@ Snapshot LiveEstimator::snapshot() {
     v.position = o.location.position;
     v.magnitude_mps2 = o.event.magnitude_mps2;
     crane::JointState q = pipe_.current_pose();
-    const Eigen::Vector3d p = pipe_.kinematics().point_at_arc(o.location.arc_m, q);
+    const Eigen::Vector3d p =
+        pipe_.kinematics().point_at_arc(pipe_.kinematics().span_arc_m(o.location.span, o.location.position, q), q);
     const double c = std::cos(q.q1_rad), sn = std::sin(q.q1_rad);
     v.at = {c * p.x() + sn * p.y(), p.z()};
     s.impacts.push_back(v);

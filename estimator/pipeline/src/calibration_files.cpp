@@ -10,7 +10,7 @@ namespace {
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 constexpr int kPoseVersion = 1;
-constexpr int kImpactVersion = 1;
+constexpr int kImpactVersion = 2;
 
 void write_json_atomically(const nlohmann::json& j, const std::filesystem::path& path) {
   const std::filesystem::path tmp = path.string() + ".tmp";
@@ -78,44 +78,60 @@ pose::PoseCalibration read_pose_calibration(const std::filesystem::path& path) {
 }
 
 void write_impact_calibration(const ImpactCalibration& cal, const std::filesystem::path& path) {
-  nlohmann::json wave, dd;
-  cal.wave.to_json(wave);
-  const auto& d = cal.detector;
+  const auto& b = cal.band;
+  const auto& d = cal.design_document_detector;
+  nlohmann::json locator;
+  impacts::to_json(locator, cal.locator);
   nlohmann::json j = {{"version", kImpactVersion},
-                      {"kind", "boomsense impact locator calibration"},
-                      {"method", cal.method},
+                      {"kind", "boomsense impact calibration"},
                       {"detector",
-                       {{"trigger_threshold_mps2", d.trigger_threshold_mps2},
-                        {"tau_min_mps2", d.tau_min_mps2},
-                        {"tau_margin_mps2", d.tau_margin_mps2},
-                        {"window_s", d.window_s},
-                        {"peak_fraction", d.peak_fraction}}},
-                      {"wave", wave}};
-  if (cal.design_document) {
-    cal.design_document->to_json(dd);
-    j["design_document"] = dd;
-  }
+                       {{"kind", cal.detector == DetectorKind::kBand ? "band" : "design-document"},
+                        {"band",
+                         {{"highpass_hz", b.highpass_hz},
+                          {"trigger_snr", b.trigger_snr},
+                          {"participate_snr", b.participate_snr},
+                          {"rise_ratio", b.rise_ratio},
+                          {"floor_tau_s", b.floor_tau_s}}},
+                        {"design_document",
+                         {{"trigger_threshold_mps2", d.trigger_threshold_mps2},
+                          {"tau_min_mps2", d.tau_min_mps2},
+                          {"tau_margin_mps2", d.tau_margin_mps2},
+                          {"window_s", d.window_s}}}}},
+                      {"locator", locator}};
+  if (!cal.selection.is_null()) j["selection"] = cal.selection;
   write_json_atomically(j, path);
 }
 
 ImpactCalibration read_impact_calibration(const std::filesystem::path& path) {
   const nlohmann::json j = read_json(path);
   check_version(j, kImpactVersion, path);
+  if (j.value("version", 0) < kImpactVersion)
+    throw std::runtime_error(path.string() + ": version " + std::to_string(j.value("version", 0)) +
+                             " was written for an older detector; run `boomsense calib impacts` again");
   try {
     ImpactCalibration cal;
-    cal.method = j.value("method", std::string("wave"));
-    if (cal.method != "wave" && cal.method != "design-document")
-      throw std::runtime_error("method must be wave or design-document");
-    const auto& d = j.at("detector");
-    cal.detector.trigger_threshold_mps2 = d.at("trigger_threshold_mps2").get<impacts::PerUnit>();
-    cal.detector.tau_min_mps2 = d.at("tau_min_mps2").get<impacts::PerUnit>();
-    cal.detector.tau_margin_mps2 = d.at("tau_margin_mps2").get<double>();
-    cal.detector.window_s = d.at("window_s").get<double>();
-    cal.detector.peak_fraction = d.at("peak_fraction").get<double>();
-    cal.wave = impacts::WaveLocator::from_json(j.at("wave"));
-    if (j.contains("design_document")) cal.design_document = impacts::DesignDocumentLocator::from_json(j.at("design_document"));
-    if (cal.method == "design-document" && !cal.design_document)
-      throw std::runtime_error("method design-document but no design_document section");
+    const auto& det = j.at("detector");
+    const std::string kind = det.at("kind").get<std::string>();
+    if (kind != "band" && kind != "design-document")
+      throw std::runtime_error("detector.kind must be \"band\" or \"design-document\"");
+    cal.detector = kind == "band" ? DetectorKind::kBand : DetectorKind::kDesignDocument;
+    const auto& b = det.at("band");
+    cal.band.highpass_hz = b.at("highpass_hz").get<double>();
+    cal.band.trigger_snr = b.at("trigger_snr").get<double>();
+    cal.band.participate_snr = b.at("participate_snr").get<double>();
+    cal.band.rise_ratio = b.at("rise_ratio").get<double>();
+    cal.band.floor_tau_s = b.at("floor_tau_s").get<double>();
+    if (!(cal.band.highpass_hz > 0 && cal.band.highpass_hz < 0.5 * cal.band.sample_rate_hz))
+      throw std::runtime_error("detector.band.highpass_hz must lie between 0 and half the sample rate");
+    if (!(cal.band.trigger_snr > 0 && cal.band.participate_snr > 0 && cal.band.rise_ratio > 0 && cal.band.floor_tau_s > 0))
+      throw std::runtime_error("detector.band: trigger_snr, participate_snr, rise_ratio and floor_tau_s must be > 0");
+    const auto& d = det.at("design_document");
+    cal.design_document_detector.trigger_threshold_mps2 = d.at("trigger_threshold_mps2").get<impacts::PerUnit>();
+    cal.design_document_detector.tau_min_mps2 = d.at("tau_min_mps2").get<impacts::PerUnit>();
+    cal.design_document_detector.tau_margin_mps2 = d.at("tau_margin_mps2").get<double>();
+    cal.design_document_detector.window_s = d.at("window_s").get<double>();
+    cal.locator = impacts::impact_locator_from_json(j.at("locator"));
+    if (j.contains("selection")) cal.selection = j.at("selection");
     return cal;
   } catch (const std::exception& e) {
     throw std::runtime_error(path.string() + ": " + e.what());
@@ -134,7 +150,8 @@ std::optional<ImpactCalibration> load_impact_calibration(const std::filesystem::
   return read_impact_calibration(p);
 }
 
-PipelineInputs load_pipeline_inputs(const std::filesystem::path& crane_toml, const std::filesystem::path& calib_dir) {
+PipelineInputs load_pipeline_inputs(const std::filesystem::path& crane_toml, const std::filesystem::path& calib_dir,
+                                    LoadCalibrations which) {
   PipelineInputs in;
   in.crane = crane::load_crane_config(crane_toml);
   if (in.crane.serial_by_unit.empty())
@@ -142,8 +159,8 @@ PipelineInputs load_pipeline_inputs(const std::filesystem::path& crane_toml, con
   if (!std::filesystem::is_directory(calib_dir))
     throw std::runtime_error(calib_dir.string() + ": calibration directory does not exist");
   in.imu = calibration::CalibrationSet::load_directory(calib_dir);
-  in.pose = load_pose_calibration(calib_dir);
-  in.impacts = load_impact_calibration(calib_dir);
+  if (which.pose) in.pose = load_pose_calibration(calib_dir);
+  if (which.impacts) in.impacts = load_impact_calibration(calib_dir);
   return in;
 }
 

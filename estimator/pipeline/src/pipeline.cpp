@@ -15,6 +15,12 @@ Eigen::Vector3d to_eigen(const calibration::Vec3& v) { return {v[0], v[1], v[2]}
 
 }  // namespace
 
+std::unique_ptr<impacts::EventDetector> make_detector(DetectorKind kind, const impacts::BandDetectorParams& band,
+                                                      const impacts::DesignDocumentDetectorParams& design_document) {
+  if (kind == DetectorKind::kDesignDocument) return std::make_unique<impacts::DesignDocumentDetector>(design_document);
+  return std::make_unique<impacts::BandDetector>(band);
+}
+
 attitude::Params crane_attitude_params() {
   attitude::Params p = attitude::improved_params();
   p.accel_lowpass_tau_s = 1.0;
@@ -30,7 +36,9 @@ Pipeline::Pipeline(crane::CraneConfig crane, calibration::CalibrationSet imu_cal
       pose_cal_(std::move(pose_cal)),
       impact_cal_(std::move(impact_cal)),
       params_(params),
-      detector_(impact_cal_ ? impact_cal_->detector : impacts::DetectorParams{}) {
+      detector_(impact_cal_ ? make_detector(impact_cal_->detector, impact_cal_->band, impact_cal_->design_document_detector)
+                            : make_detector(params.detector, params.band_detector, params.design_document_detector)),
+      span2_(impact_cal_ ? impact_cal_->locator.span2_reference_s() : 0.0) {
   for (auto& u : units_) u.filter = attitude::DcmEkf(params_.attitude);
   for (int k = 2; k <= 5; ++k) axes_[static_cast<size_t>(k)] = pose::plane_axes(kinematics_, k);
   slew_axis_unit5_ = pose::slew_axis_in_unit5(kinematics_);
@@ -136,7 +144,12 @@ void Pipeline::process_unit_sample(int unit, Unit& u, double t_s, const Eigen::V
     while (u.gammas.size() > 2 && u.gammas.front().t_s < t_s - 1.0) u.gammas.pop_front();
   }
   if (params_.detect_impacts) {
-    detector_.push(unit, t_s, out.transient_accel_mps2.norm());
+    impacts::UnitSample sample;
+    sample.unit = unit;
+    sample.t_s = t_s;
+    sample.accel_mps2 = {accel.x(), accel.y(), accel.z()};
+    sample.transient_mps2 = out.transient_accel_mps2.norm();
+    detector_->push(sample);
     handle_events();
   }
   emit_grid();
@@ -208,19 +221,30 @@ void Pipeline::emit_grid() {
   }
 }
 
+std::optional<double> Pipeline::span2_length_m() const {
+  if (!reference_) return std::nullopt;
+  return kinematics_.unit_arc_m(3, q_current_) - kinematics_.unit_arc_m(2, q_current_);
+}
+
 void Pipeline::handle_events() {
-  auto& events = detector_.events();
+  auto& events = detector_->events();
   if (events.empty()) return;
   for (const auto& e : events) {
+    if (on_impact_event) on_impact_event(e, span2_length_m());
+    if (!impact_cal_) continue;
     ImpactOutput out;
     out.event = e;
-    for (int k = 1; k <= kUnits; ++k)
-      out.arc.unit_arc_m[static_cast<size_t>(k - 1)] = kinematics_.unit_arc_m(k, q_current_);
-    if (on_impact_event) on_impact_event(e, out.arc);
-    if (!impact_cal_) continue;
-    out.location = impact_cal_->wave.locate(e, out.arc);
-    if (impact_cal_->design_document) out.design_document = impact_cal_->design_document->locate(e);
-    if (impact_cal_->method == "design-document" && impact_cal_->design_document) out.location = out.design_document;
+    // Span 2's travel time follows the telescope: from the ECU's extension
+    // when the calibration knew it too, else from the events that cross
+    // span 2 (impacts::Span2Tracker).
+    const auto& wave = impact_cal_->locator.wave();
+    const auto length = span2_length_m();
+    if (wave && length && wave->fit_result().span2_length_m > 0)
+      out.span2_scale = *length / wave->fit_result().span2_length_m;
+    else
+      out.span2_scale = span2_.scale();
+    out.location = impact_cal_->locator.locate(e, impacts::LocatorContext{out.span2_scale});
+    if (auto t2 = impact_cal_->locator.span2_travel_observed(e, out.location)) span2_.observe(*t2);
     if (!out.location.located) {
       ++stats_.rejected_impacts;
       continue;
@@ -233,7 +257,7 @@ void Pipeline::handle_events() {
 
 void Pipeline::finish() {
   if (params_.detect_impacts) {
-    detector_.flush();
+    detector_->flush();
     handle_events();
   }
   emit_grid();

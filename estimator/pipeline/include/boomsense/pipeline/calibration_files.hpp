@@ -38,6 +38,13 @@ struct PipelineInputs {
 // Throws std::runtime_error naming the file on any problem. A calibration
 // directory that does not exist is an error; missing IMU calibrations are a
 // warning (SI scaling only).
-PipelineInputs load_pipeline_inputs(const std::filesystem::path& crane_toml, const std::filesystem::path& calib_dir);
+// `calib pose` and `calib impacts` pass false for the calibration they are
+// about to replace, so an outdated or broken one never blocks a new fit.
+struct LoadCalibrations {
+  bool pose = true;
+  bool impacts = true;
+};
+PipelineInputs load_pipeline_inputs(const std::filesystem::path& crane_toml, const std::filesystem::path& calib_dir,
+                                    LoadCalibrations which = {});
 
 }  // namespace boomsense::pipeline

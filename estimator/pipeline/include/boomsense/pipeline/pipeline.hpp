@@ -14,6 +14,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <nlohmann/json.hpp>
 
 #include <array>
 #include <cstdint>
@@ -29,8 +30,10 @@
 #include "boomsense/calibration/preprocess.hpp"
 #include "boomsense/crane/config.hpp"
 #include "boomsense/crane/kinematics.hpp"
+#include "boomsense/impacts/band_detector.hpp"
 #include "boomsense/impacts/detector.hpp"
 #include "boomsense/impacts/locator.hpp"
+#include "boomsense/impacts/locator_selection.hpp"
 #include "boomsense/pose/joint_angles.hpp"
 #include "boomsense/protocol/recording.hpp"
 #include "boomsense/timing/clock_aligner.hpp"
@@ -40,14 +43,22 @@ namespace boomsense::pipeline {
 
 inline constexpr int kUnits = 6;
 
-// The impact calibration: both locators and the detector settings.
+enum class DetectorKind { kBand, kDesignDocument };
+
+// The impact calibration: which detector with which settings, and the
+// locator chosen by cross-validation (with the design document's kept for
+// comparison).
 struct ImpactCalibration {
-  int version = 1;
-  impacts::DetectorParams detector;
-  impacts::WaveLocator wave;
-  std::optional<impacts::DesignDocumentLocator> design_document;
-  std::string method = "wave";  // which one replay reports: "wave" or "design-document"
+  int version = 2;
+  DetectorKind detector = DetectorKind::kBand;
+  impacts::BandDetectorParams band;
+  impacts::DesignDocumentDetectorParams design_document_detector;
+  impacts::ImpactLocator locator;
+  nlohmann::json selection;  // what the cross-validation measured (for the user; not used to locate)
 };
+
+std::unique_ptr<impacts::EventDetector> make_detector(DetectorKind kind, const impacts::BandDetectorParams& band,
+                                                      const impacts::DesignDocumentDetectorParams& design_document);
 
 // The attitude filter as the pipeline runs it on a crane: the improved
 // variant with a 1 s accelerometer low-pass instead of BROAD's 3 s. On a
@@ -71,6 +82,10 @@ struct PipelineParams {
   double still_transient_mps2 = 0.15;
   double still_tau_s = 0.5;
   bool detect_impacts = true;        // run the detector (located only with an impact calibration)
+  // The detector when no impact calibration says which (calibration sessions).
+  DetectorKind detector = DetectorKind::kBand;
+  impacts::BandDetectorParams band_detector;
+  impacts::DesignDocumentDetectorParams design_document_detector;
 };
 
 // A joint reference (from the ECU's CAN) the pipeline may use: q4 for the
@@ -106,9 +121,8 @@ struct AngleOutput {
 
 struct ImpactOutput {
   impacts::ImpactEvent event;
-  impacts::ImpactLocation location;            // the chosen method
-  impacts::ImpactLocation design_document;     // when calibrated
-  impacts::BoomArc arc;
+  impacts::ImpactLocation location;            // the calibrated locator's
+  double span2_scale = 1.0;                    // the telescope's travel-time scale used
 };
 
 struct PipelineStats {
@@ -137,9 +151,10 @@ class Pipeline {
 
   std::function<void(const AngleOutput&)> on_angles;
   std::function<void(const ImpactOutput&)> on_impact;
-  // Every detected event before location, with the arcs of the current pose
-  // (what the impact calibration pairs with its reference strikes).
-  std::function<void(const impacts::ImpactEvent&, const impacts::BoomArc&)> on_impact_event;
+  // Every detected event before location (what the impact calibration pairs
+  // with its reference strikes), with span 2's length over its length at
+  // the default extension when a reference gives q4 (else nullopt).
+  std::function<void(const impacts::ImpactEvent&, std::optional<double> span2_length_m)> on_impact_event;
   // Every sample of every unit after the attitude filter (for calibration fits).
   std::function<void(int unit, double t_s, const attitude::Output&)> on_attitude;
 
@@ -168,6 +183,7 @@ class Pipeline {
   };
 
   void process_unit_sample(int unit, Unit& u, double t_s, const Eigen::Vector3d& accel, const Eigen::Vector3d& gyro);
+  std::optional<double> span2_length_m() const;
   void emit_grid();
   bool gamma_at(int unit, double t_s, double& gamma, bool& at_rest) const;
   void handle_events();
@@ -182,7 +198,8 @@ class Pipeline {
   std::array<Unit, kUnits> units_;
   std::array<pose::PlaneAxes, 7> axes_{};
   Eigen::Vector3d slew_axis_unit5_ = Eigen::Vector3d::UnitZ();
-  impacts::ImpactDetector detector_;
+  std::unique_ptr<impacts::EventDetector> detector_;
+  impacts::Span2Tracker span2_;
   double q1_rate_radps_ = 0, q1_rate_lp_radps_ = 0, q1_accel_radps2_ = 0, q1_rad_ = 0, t5_last_s_ = 0;
   bool q1_started_ = false;
   crane::JointState q_current_;
