@@ -121,22 +121,71 @@ TEST(JointAngles, AReferenceThatNeverMovesIsAnError) {
   EXPECT_THROW(bp::fit_pose_calibration(none, bp::PoseFitMethod::kDesignDocument), std::runtime_error);
 }
 
-TEST(SlewAcceleration, AConstantSlewPullsEachUnitInwardByOmegaSquaredR) {
+TEST(RigidBodyAcceleration, AConstantSlewPullsEachUnitInwardByOmegaSquaredR) {
   const bc::Kinematics k;
   bc::JointState q;
   q.q2_rad = 20 * kDeg;
   q.q3_rad = -70 * kDeg;
-  const double w = 0.5;
+  bp::JointMotion m;
+  m.rate_radps[0] = 0.5;
   for (int unit = 2; unit <= 5; ++unit) {
     const Eigen::Isometry3d t = k.unit_frame(unit, q);
     const Eigen::Vector3d p = t.translation();
     const double r = std::hypot(p.x(), p.y());
-    const Eigen::Vector3d a_unit = bp::slew_acceleration_in_unit(k, unit, q, w, 0.0);
-    const Eigen::Vector3d a_base = t.linear() * a_unit;
-    EXPECT_NEAR(a_base.norm(), w * w * r, 1e-9);
-    EXPECT_NEAR(a_base.z(), 0.0, 1e-12);
-    if (r > 1e-6) {
-      EXPECT_LT(a_base.dot(Eigen::Vector3d(p.x(), p.y(), 0)), 0.0) << unit;  // inward
-    }
+    const Eigen::Vector3d a_base = t.linear() * bp::rigid_body_acceleration_in_unit(k, unit, q, m);
+    EXPECT_NEAR(a_base.norm(), 0.25 * r, 1e-5) << unit;
+    EXPECT_NEAR(a_base.z(), 0.0, 1e-6);
+    if (r > 1e-6) EXPECT_LT(a_base.dot(Eigen::Vector3d(p.x(), p.y(), 0)), 0.0) << unit;  // inward
   }
+}
+
+TEST(RigidBodyAcceleration, ALiftAccelerationSwingsUnit3TangentiallyAboutTheLiftJoint) {
+  // GIVEN only the lift joint accelerating from rest at 0.3 rad/s^2
+  const bc::Kinematics k;
+  bc::JointState q;
+  q.q2_rad = 30 * kDeg;
+  q.q3_rad = -100 * kDeg;
+  bp::JointMotion m;
+  m.accel_radps2[1] = 0.3;
+  // THEN unit 3 accelerates by alpha x r about the lift joint's axis through O2
+  Eigen::Isometry3d t2 = Eigen::Isometry3d::Identity();
+  for (size_t i = 0; i < 2; ++i) t2 = t2 * bc::dh_transform(k.geometry().tip_links[i], q);
+  const Eigen::Vector3d axis = t2.linear().col(2), o2 = t2.translation();
+  const Eigen::Isometry3d t3 = k.unit_frame(3, q);
+  const Eigen::Vector3d expected = (0.3 * axis).cross(t3.translation() - o2);
+  const Eigen::Vector3d a_base = t3.linear() * bp::rigid_body_acceleration_in_unit(k, 3, q, m);
+  EXPECT_NEAR((a_base - expected).norm(), 0.0, 1e-5);
+  EXPECT_GT(expected.norm(), 0.5);  // 0.3 rad/s^2 over ~3 m
+  // AND a unit on the column (5) does not move
+  EXPECT_NEAR(bp::rigid_body_acceleration_in_unit(k, 5, q, m).norm(), 0.0, 1e-9);
+}
+
+TEST(JointAngles, TheRobustFitGivesEachRestOneVoteWhateverItsLength) {
+  // GIVEN three short rests at the true offset and one long rest 0.3 deg off
+  // (the tool still swinging): a sample median would follow the long rest.
+  const bc::Kinematics k;
+  std::vector<bp::PoseSample> drive;
+  bc::JointState q;
+  q.q2_rad = 20 * kDeg;
+  q.q3_rad = -80 * kDeg;
+  double t = 0;
+  const auto rest = [&](int n, double offset_deg) {
+    for (int i = 0; i < n; ++i) {
+      bp::PoseSample s = sample_at(k, q, Eigen::Matrix3d::Identity());
+      s.gamma_rad[4] += offset_deg * kDeg;
+      s.t_s = t;
+      t += 0.01;
+      drive.push_back(s);
+    }
+    t += 5.0;
+    q.q2_rad += 8 * kDeg;  // the next rest elsewhere
+  };
+  rest(50, 0.0);
+  rest(400, 0.3);
+  rest(50, 0.0);
+  rest(50, 0.0);
+  const bp::PoseCalibration cal = bp::fit_pose_calibration(drive, bp::PoseFitMethod::kRobust);
+  EXPECT_EQ(cal.rests, 4u);
+  const bp::PoseCalibration truth = bp::fit_pose_calibration({drive[0], drive[460], drive[520]}, bp::PoseFitMethod::kRobust);
+  EXPECT_NEAR(cal.beta2_rad, truth.beta2_rad, 0.01 * kDeg);
 }

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdio>
 #include <memory>
+#include <limits>
 #include <stdexcept>
 
 #include "command_registry.hpp"
@@ -24,7 +25,8 @@ struct Args {
   bool no_slew_compensation = false;
   std::string attitude = "improved";
   std::string config, calib, can, recording, method = "robust";
-  double still_rate_degps = 0.2;
+  double still_travel_deg = 0.1;  // a joint moving less than this over the still window counts as still
+  double settle_s = 1.5;          // still this long before a sample counts
 };
 
 void run(const Args& a) {
@@ -35,9 +37,74 @@ void run(const Args& a) {
   if (a.attitude == "paper") params.attitude = boomsense::attitude::paper_params();
   if (a.attitude == "broad") params.attitude = boomsense::attitude::improved_params();
   params.detect_impacts = false;
-  // No pose calibration yet: the pipeline gives gammas; the reference pose
-  // drives the slew compensation meanwhile.
-  bp::Pipeline pipe(in.crane, in.imu, std::nullopt, std::nullopt, params);
+  // Pass 1: each unit's gyro against the ECU's joint rates (gyro_axes.hpp).
+  // The ECU's rates are central differences over +-20 ms; its latency is
+  // taken as whichever of a few candidates fits the gyros best.
+  const std::array<double, 4> lags_s{0.0, 0.005, 0.01, 0.02};
+  std::array<std::array<std::optional<pose::GyroAxisFit>, 7>, 4> fits;
+  for (auto& per_lag : fits)
+    for (int k = 2; k <= 5; ++k) per_lag[static_cast<size_t>(k)].emplace(k != 5);
+  std::array<double, 7> last_t{};
+  const auto ecu_rates = [&](double t_s, std::array<double, 3>& rate) {
+    const auto t_us = static_cast<int64_t>(std::llround(t_s * 1e6));
+    const auto a0 = ref.at(t_us - 20000), a1 = ref.at(t_us + 20000);
+    if (!a0 || !a1) return false;
+    const double dt = static_cast<double>(a1->t_us - a0->t_us) * 1e-6;
+    if (dt <= 0) return false;
+    rate = {(a1->q1_rad - a0->q1_rad) / 0.04, (a1->q2_rad - a0->q2_rad) / 0.04, (a1->q3_rad - a0->q3_rad) / 0.04};
+    return true;
+  };
+  {
+    bp::Pipeline pass1(in.crane, in.imu, std::nullopt, std::nullopt, params);
+    pass1.on_unit_sample = [&](int unit, double t_s, const Eigen::Vector3d&, const Eigen::Vector3d& gyro) {
+      if (unit < 2 || unit > 5) return;
+      const double dt = last_t[static_cast<size_t>(unit)] > 0 ? t_s - last_t[static_cast<size_t>(unit)] : 0.0;
+      last_t[static_cast<size_t>(unit)] = t_s;
+      for (size_t l = 0; l < lags_s.size(); ++l) {
+        std::array<double, 3> r{};
+        if (!ecu_rates(t_s - lags_s[l], r)) continue;
+        // unit 4 rides the lift; units 2 and 3 the lift and the transfer (parallel axes)
+        const double joint = unit == 4 ? r[1] : r[1] + r[2];
+        fits[l][static_cast<size_t>(unit)]->add(gyro, joint, r[0], dt);
+      }
+    };
+    bt::run_recording(pass1, a.recording, &ref);
+  }
+  pose::PoseCalibration gyro_cal;
+  gyro_cal.angles_fitted = false;
+  {
+    size_t best_lag = 0;
+    double best = std::numeric_limits<double>::infinity();
+    for (size_t l = 0; l < lags_s.size(); ++l) {
+      double sum = 0;
+      for (int k = 2; k <= 5; ++k) {
+        std::string why;
+        if (const auto g = fits[l][static_cast<size_t>(k)]->fit({}, why)) sum += g->residual_radps * g->residual_radps;
+      }
+      if (sum > 0 && sum < best) {
+        best = sum;
+        best_lag = l;
+      }
+    }
+    std::printf("calib pose: ECU latency %.0f ms (the gyros fit it best)\n", lags_s[best_lag] * 1e3);
+    for (int k = 2; k <= 5; ++k) {
+      std::string why;
+      const auto g = fits[best_lag][static_cast<size_t>(k)]->fit({}, why);
+      if (!g) {
+        std::fprintf(stderr, "calib pose: warning: unit %d: gyro not fitted (%s); its gyro is used as calibrated and its axis as Table 2 says\n", k, why.c_str());
+        continue;
+      }
+      const pose::PlaneAxes nominal = pose::plane_axes(bt::kinematics_of(in), k);
+      std::printf("calib pose: unit %d gyro: gain %.4f about its joint, %.4f about the slew; joint axis %.2f deg from Table 2's; fit %.3f deg/s rms\n",
+                  k, g->joint_axis ? g->joint_gain : 1.0, g->slew_travel_rad > 0 ? g->slew_gain : 1.0,
+                  g->joint_axis ? std::acos(std::min(1.0, std::abs(g->joint_axis->dot(nominal.axis)))) / kDeg : 0.0,
+                  g->residual_radps / kDeg);
+      gyro_cal.gyro[static_cast<size_t>(k)] = g;
+    }
+  }
+  // Pass 2: the gammas with the gyros corrected and the measured joint axes;
+  // the reference pose drives the motion compensation meanwhile.
+  bp::Pipeline pipe(in.crane, in.imu, gyro_cal, std::nullopt, params);
   std::vector<pose::PoseSample> samples;
   uint64_t outside_reference = 0;
   pipe.on_angles = [&](const bp::AngleOutput& o) {
@@ -53,12 +120,26 @@ void run(const Args& a) {
     for (int k = 2; k <= 5; ++k) s.valid[static_cast<size_t>(k)] = pipe.unit(k).frames > 0;
     s.q2_ref_rad = r->q2_rad;
     s.q3_ref_rad = r->q3_rad;
-    // Still: the attitude filters of units 3-5 at rest and the reference
-    // joints not moving over +-0.5 s.
-    const auto before = ref.at(t_us - 500000), after = ref.at(t_us + 500000);
-    const double limit = a.still_rate_degps * kDeg;  // rad per second over the 1 s span
-    s.still = o.still && before && after && std::abs(after->q1_rad - before->q1_rad) < limit &&
-              std::abs(after->q2_rad - before->q2_rad) < limit && std::abs(after->q3_rad - before->q3_rad) < limit;
+    // Still: the ECU says no joint moved over the last settle_s and the next
+    // 0.5 s (the boom's ringing and the filters' low-pass have settled by
+    // then). The IMUs' own rest test is not asked: on a real crane the
+    // ringing and the tool's sway keep it from ever passing.
+    s.still = true;
+    double lo[4] = {1e9, 1e9, 1e9, 1e9}, hi[4] = {-1e9, -1e9, -1e9, -1e9};
+    for (double dt = -a.settle_s; dt <= 0.5 + 1e-9 && s.still; dt += 0.1) {
+      const auto q = ref.at(t_us + static_cast<int64_t>(std::llround(dt * 1e6)));
+      if (!q) {
+        s.still = false;
+        break;
+      }
+      const double v[4] = {q->q1_rad, q->q2_rad, q->q3_rad, q->q4_m};
+      for (int k = 0; k < 4; ++k) {
+        lo[k] = std::min(lo[k], v[k]);
+        hi[k] = std::max(hi[k], v[k]);
+      }
+    }
+    const double limit = a.still_travel_deg * kDeg;
+    s.still = s.still && hi[0] - lo[0] < limit && hi[1] - lo[1] < limit && hi[2] - lo[2] < limit && hi[3] - lo[3] < 0.005;
     samples.push_back(s);
   };
   bt::run_recording(pipe, a.recording, &ref);
@@ -82,17 +163,44 @@ void run(const Args& a) {
   }
   try {
     cal = pose::fit_pose_calibration(samples, used);
+    cal.gyro = gyro_cal.gyro;
   } catch (const std::runtime_error& e) {
     throw std::runtime_error(a.recording + " + " + a.can + ": " + e.what());
   }
-  // In-sample check of what was fitted: the error over the drive.
+  // In-sample check of what was fitted: the error over the drive, with and
+  // without unit 2. Unit 2 rides the telescope: its acceleration along the
+  // boom and its arm in a slew depend on the extension, which nothing
+  // compensates when the extension is unknown; it joins q3 only where it
+  // makes the whole drive better.
+  const auto drive_errors = [&](const pose::PoseCalibration& c, std::vector<double>& e2, std::vector<double>& e3) {
+    e2.clear();
+    e3.clear();
+    for (const auto& s : samples) {
+      const pose::JointAngles q = pose::estimate_joint_angles(c, s.gamma_rad[3], s.gamma_rad[4], s.gamma_rad[5],
+                                                              s.valid[2] ? std::optional<double>(s.gamma_rad[2]) : std::nullopt);
+      e2.push_back(pose::wrap_angle(q.q2_rad - s.q2_ref_rad) / kDeg);
+      e3.push_back(pose::wrap_angle(q.q3_rad - s.q3_ref_rad) / kDeg);
+    }
+  };
   std::vector<double> e2, e3;
-  for (const auto& s : samples) {
-    const pose::JointAngles q = pose::estimate_joint_angles(cal, s.gamma_rad[3], s.gamma_rad[4], s.gamma_rad[5],
-                                                            s.valid[2] ? std::optional<double>(s.gamma_rad[2]) : std::nullopt);
-    e2.push_back(pose::wrap_angle(q.q2_rad - s.q2_ref_rad) / kDeg);
-    e3.push_back(pose::wrap_angle(q.q3_rad - s.q3_ref_rad) / kDeg);
+  if (cal.beta3_unit2_rad) {
+    pose::PoseCalibration without = cal;
+    without.beta3_unit2_rad.reset();
+    std::vector<double> e2w, e3w;
+    drive_errors(without, e2w, e3w);
+    drive_errors(cal, e2, e3);
+    const double with_rmse = boomsense::timing::compute_error_stats(e3).rmse;
+    const double without_rmse = boomsense::timing::compute_error_stats(e3w).rmse;
+    if (with_rmse > 0.95 * without_rmse) {
+      std::printf("calib pose: unit 2 left out of q3 (drive q3 rmse %.3f deg with it, %.3f without)\n", with_rmse,
+                  without_rmse);
+      cal.beta3_unit2_rad.reset();
+    } else {
+      std::printf("calib pose: unit 2 joins unit 3 for q3 (drive q3 rmse %.3f deg with it, %.3f without)\n", with_rmse,
+                  without_rmse);
+    }
   }
+  drive_errors(cal, e2, e3);
   const auto s2 = boomsense::timing::compute_error_stats(e2), s3 = boomsense::timing::compute_error_stats(e3);
   std::filesystem::create_directories(a.calib);
   const auto path = bp::pose_calibration_path(a.calib);

@@ -34,6 +34,8 @@ pipeline::ReferenceSample to_pipeline_reference(const can::ReferenceSample& s) {
   return r;
 }
 
+crane::Kinematics kinematics_of(const OfflineInputs& in) { return crane::Kinematics(in.crane.geometry); }
+
 RunSummary run_recording(pipeline::Pipeline& pipe, const std::filesystem::path& recording,
                          const can::ReferenceLog* reference) {
   RunSummary sum;

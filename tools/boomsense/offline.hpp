@@ -46,4 +46,7 @@ std::FILE* open_output(const std::filesystem::path& path, const std::vector<std:
 
 pipeline::ReferenceSample to_pipeline_reference(const can::ReferenceSample& s);
 
+// The crane's kinematics as the configuration gives them.
+crane::Kinematics kinematics_of(const OfflineInputs& in);
+
 }  // namespace boomsense::tool

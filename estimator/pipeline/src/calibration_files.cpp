@@ -9,7 +9,7 @@ namespace boomsense::pipeline {
 namespace {
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
-constexpr int kPoseVersion = 1;
+constexpr int kPoseVersion = 2;
 constexpr int kImpactVersion = 2;
 
 void write_json_atomically(const nlohmann::json& j, const std::filesystem::path& path) {
@@ -54,6 +54,24 @@ void write_pose_calibration(const pose::PoseCalibration& cal, const std::filesys
                       {"samples_used", cal.samples_used},
                       {"fit_spread_deg", cal.fit_spread_deg}};
   if (cal.beta3_unit2_rad) j["beta3_unit2_deg"] = *cal.beta3_unit2_rad / kDeg;
+  nlohmann::json units = nlohmann::json::object();
+  for (int k = 2; k <= 5; ++k) {
+    const auto& g = cal.gyro[static_cast<size_t>(k)];
+    if (!g) continue;
+    nlohmann::json c = nlohmann::json::array();
+    for (int r = 0; r < 3; ++r) c.push_back({g->correction(r, 0), g->correction(r, 1), g->correction(r, 2)});
+    nlohmann::json u = {{"gyro_correction", c},
+                        {"slew_axis", {g->slew_axis.x(), g->slew_axis.y(), g->slew_axis.z()}},
+                        {"joint_gain", g->joint_gain},
+                        {"slew_gain", g->slew_gain},
+                        {"residual_dps", g->residual_radps / kDeg},
+                        {"joint_travel_deg", g->joint_travel_rad / kDeg},
+                        {"slew_travel_deg", g->slew_travel_rad / kDeg},
+                        {"samples", g->samples}};
+    if (g->joint_axis) u["joint_axis"] = {g->joint_axis->x(), g->joint_axis->y(), g->joint_axis->z()};
+    units[std::to_string(k)] = u;
+  }
+  if (!units.empty()) j["units"] = units;
   write_json_atomically(j, path);
 }
 
@@ -71,6 +89,34 @@ pose::PoseCalibration read_pose_calibration(const std::filesystem::path& path) {
     if (j.contains("beta3_unit2_deg")) cal.beta3_unit2_rad = j.at("beta3_unit2_deg").get<double>() * kDeg;
     cal.samples_used = j.value("samples_used", size_t{0});
     cal.fit_spread_deg = j.value("fit_spread_deg", 0.0);
+    if (j.contains("units")) {
+      const auto vec3 = [](const nlohmann::json& v, const char* what) {
+        if (!v.is_array() || v.size() != 3) throw std::runtime_error(std::string(what) + " must hold 3 numbers");
+        const Eigen::Vector3d x(v[0].get<double>(), v[1].get<double>(), v[2].get<double>());
+        if (!x.allFinite()) throw std::runtime_error(std::string(what) + " must be finite");
+        return x;
+      };
+      for (const auto& [key, u] : j.at("units").items()) {
+        const int k = key.size() == 1 ? key[0] - '0' : 0;
+        if (k < 2 || k > 5) throw std::runtime_error("units: unit \"" + key + "\" is not 2..5");
+        pose::UnitGyroCalibration g;
+        const auto& c = u.at("gyro_correction");
+        if (!c.is_array() || c.size() != 3) throw std::runtime_error("units." + key + ".gyro_correction must be 3x3");
+        for (int r = 0; r < 3; ++r) g.correction.row(r) = vec3(c[static_cast<size_t>(r)], "a gyro_correction row").transpose();
+        if (std::abs(g.correction.determinant() - 1.0) > 0.2)
+          throw std::runtime_error("units." + key + ".gyro_correction is not near a rotation (determinant " +
+                                   std::to_string(g.correction.determinant()) + ")");
+        g.slew_axis = vec3(u.at("slew_axis"), "slew_axis").normalized();
+        if (u.contains("joint_axis")) g.joint_axis = vec3(u.at("joint_axis"), "joint_axis").normalized();
+        g.joint_gain = u.value("joint_gain", 1.0);
+        g.slew_gain = u.value("slew_gain", 1.0);
+        g.residual_radps = u.value("residual_dps", 0.0) * kDeg;
+        g.joint_travel_rad = u.value("joint_travel_deg", 0.0) * kDeg;
+        g.slew_travel_rad = u.value("slew_travel_deg", 0.0) * kDeg;
+        g.samples = u.value("samples", size_t{0});
+        cal.gyro[static_cast<size_t>(k)] = g;
+      }
+    }
     return cal;
   } catch (const std::exception& e) {
     throw std::runtime_error(path.string() + ": " + e.what());

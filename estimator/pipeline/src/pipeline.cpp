@@ -24,6 +24,11 @@ std::unique_ptr<impacts::EventDetector> make_detector(DetectorKind kind, const i
 attitude::Params crane_attitude_params() {
   attitude::Params p = attitude::improved_params();
   p.accel_lowpass_tau_s = 1.0;
+  // The pipeline's gyros are temperature-calibrated (calib imu): what bias is
+  // left is ~0.1 deg/s, not the 6 deg/s of BROAD's raw sensors. Starting the
+  // bias states that uncertain makes the filter read the first seconds'
+  // motion as bias (a 1.5 deg swing at start on crane-dev).
+  p.initial_bias_var_radps2 = std::pow(0.5 * 3.14159265358979323846 / 180.0, 2);
   return p;
 }
 
@@ -42,7 +47,35 @@ Pipeline::Pipeline(crane::CraneConfig crane, calibration::CalibrationSet imu_cal
   for (auto& u : units_) u.filter = attitude::DcmEkf(params_.attitude);
   for (int k = 2; k <= 5; ++k) axes_[static_cast<size_t>(k)] = pose::plane_axes(kinematics_, k);
   slew_axis_unit5_ = pose::slew_axis_in_unit5(kinematics_);
+  if (pose_cal_) {
+    // Each unit's gyro as the calibration drive measured it: its correction,
+    // and the joint's axis in its frame for the in-plane angle.
+    for (int k = 2; k <= 5; ++k) {
+      const auto& g = pose_cal_->gyro[static_cast<size_t>(k)];
+      if (!g) continue;
+      gyro_correction_[static_cast<size_t>(k - 1)] = g->correction;
+      if (g->joint_axis) axes_[static_cast<size_t>(k)] = pose::plane_axes_about(*g->joint_axis, axes_[static_cast<size_t>(k)]);
+      if (k == 5 && g->slew_travel_rad > 0) slew_axis_unit5_ = g->slew_axis;
+    }
+  }
+  angles_calibrated_ = pose_cal_ && pose_cal_->angles_fitted;
   q_current_.q4_m = params_.default_extension_m;
+}
+
+void Pipeline::JointRateTrack::update(double t_s, double rate_radps, double tau_s) {
+  const double dt = t_s - t_last_s;
+  if (started && dt > 0 && dt < 0.5) {
+    const double alpha = dt / (tau_s + dt);
+    const double prev = lp_radps;
+    lp_radps += alpha * (rate_radps - lp_radps);
+    accel_radps2 += alpha * ((lp_radps - prev) / dt - accel_radps2);
+  } else {
+    lp_radps = rate_radps;
+    accel_radps2 = 0;
+    started = true;
+  }
+  raw_radps = rate_radps;
+  t_last_s = t_s;
 }
 
 const crane::JointState& Pipeline::compensation_pose() const {
@@ -52,7 +85,7 @@ const crane::JointState& Pipeline::compensation_pose() const {
 void Pipeline::push_reference(const ReferenceSample& ref) {
   reference_ = ref;
   q_current_.q4_m = ref.q.q4_m;
-  if (!pose_cal_) {  // calibration drive: the reference is the best pose we have
+  if (!angles_calibrated_) {  // calibration drive: the reference is the best pose we have
     q_current_.q2_rad = ref.q.q2_rad;
     q_current_.q3_rad = ref.q.q3_rad;
   }
@@ -90,37 +123,57 @@ void Pipeline::push(const protocol::RecordingRow& row) {
   st.clock_offset_s = static_cast<double>(t_us - device_us) * 1e-6;
   st.clock_drift_ppm = u.clock.estimate().drift_ppm;
   st.seen = true;
-  process_unit_sample(*unit_no, u, t_s, to_eigen(cal.accel_mps2), to_eigen(cal.gyro_radps));
+  const Eigen::Vector3d gyro = gyro_correction_[static_cast<size_t>(*unit_no - 1)] * to_eigen(cal.gyro_radps);
+  const Eigen::Vector3d accel = to_eigen(cal.accel_mps2);
+  if (on_unit_sample) on_unit_sample(*unit_no, t_s, accel, gyro);
+  process_unit_sample(*unit_no, u, t_s, accel, gyro);
 }
 
 void Pipeline::process_unit_sample(int unit, Unit& u, double t_s, const Eigen::Vector3d& accel,
                                    const Eigen::Vector3d& gyro) {
   UnitState& st = u.state;
   Eigen::Vector3d accel_used = accel;
+  // Joint rates from the gyros about the joints' axes (bias-corrected):
+  // unit 5 turns with the slew, unit 4 with the lift, unit 3 with lift and
+  // transfer (their axes are parallel, Table 1 alpha3 = 0).
+  const Eigen::Vector3d w = gyro - u.filter.state().gyro_bias_radps;
   if (unit == 5) {
-    // Slew rate: unit 5 turns with the slew column; its bias-corrected gyro
-    // about the slew axis (plus the tractor's negligible yaw).
-    const double rate = (gyro - u.filter.state().gyro_bias_radps).dot(slew_axis_unit5_);
-    if (q1_started_) {
-      const double dt = t_s - t5_last_s_;
-      if (dt > 0 && dt < 0.5) {
-        const double alpha = dt / (params_.slew_rate_tau_s + dt);
-        const double lp_prev = q1_rate_lp_radps_;
-        q1_rate_lp_radps_ += alpha * (rate - q1_rate_lp_radps_);
-        q1_accel_radps2_ = (q1_rate_lp_radps_ - lp_prev) / dt;
-        q1_rad_ += 0.5 * (rate + q1_rate_radps_) * dt;
-      }
-    } else {
-      q1_rate_lp_radps_ = rate;
-      q1_started_ = true;
-    }
-    q1_rate_radps_ = rate;
-    t5_last_s_ = t_s;
+    const double rate = w.dot(slew_axis_unit5_);
+    JointRateTrack& j = joint_rate_[0];
+    if (j.started && t_s - j.t_last_s > 0 && t_s - j.t_last_s < 0.5) q1_rad_ += 0.5 * (rate + j.raw_radps) * (t_s - j.t_last_s);
+    j.update(t_s, rate, params_.slew_rate_tau_s);
+  } else if (unit == 4) {
+    joint_rate_[1].update(t_s, w.dot(axes_[4].axis), params_.slew_rate_tau_s);
+  } else if (unit == 3) {
+    joint_rate_[2].update(t_s, w.dot(axes_[3].axis) - joint_rate_[1].lp_radps, params_.slew_rate_tau_s);
   }
-  if (params_.compensate_slew && unit >= 2 && unit <= 4 && q1_started_) {
-    // f = a + g up: remove the slew's share of a (centripetal + tangential).
-    accel_used -= pose::slew_acceleration_in_unit(kinematics_, unit, compensation_pose(), q1_rate_lp_radps_,
-                                                  q1_accel_radps2_);
+  if ((params_.compensate_slew || params_.compensate_boom_motion) && unit >= 2 && unit <= 4 && joint_rate_[0].started) {
+    // f = a + g up: remove the rigid-body acceleration the joints' motion gives the unit.
+    pose::JointMotion m;
+    for (size_t k = 0; k < 3; ++k) {
+      const bool on = k == 0 ? params_.compensate_slew : params_.compensate_boom_motion;
+      if (!on || !joint_rate_[k].started) continue;
+      m.rate_radps[k] = joint_rate_[k].lp_radps;
+      m.accel_radps2[k] = joint_rate_[k].accel_radps2;
+    }
+    accel_used -= pose::rigid_body_acceleration_in_unit(kinematics_, unit, compensation_pose(), m);
+  }
+  if (!u.filter_started) {
+    // The filter's first update only initialises it (c3 from the
+    // accelerometer): give it the mean of a still start.
+    if (u.start_n == 0) u.start_t_s = t_s;
+    const bool still = gyro.norm() < params_.filter_start_rate_radps;
+    if (still && t_s - u.start_t_s < params_.filter_start_s) {
+      u.start_accel_sum += accel_used;
+      u.start_gyro_sum += gyro;
+      ++u.start_n;
+      return;
+    }
+    if (u.start_n > 0) {
+      u.filter.update(u.start_t_s, u.start_gyro_sum / u.start_n, u.start_accel_sum / u.start_n);
+      u.last_filter_t_s = u.start_t_s;
+    }
+    u.filter_started = true;
   }
   const attitude::Output out = u.filter.update(t_s, gyro, accel_used);
   if (out.status == attitude::Status::kRejectedNonFinite || out.status == attitude::Status::kRejectedTime) return;
@@ -201,9 +254,9 @@ void Pipeline::emit_grid() {
       if (k >= 3) still = still && rest && have[static_cast<size_t>(k)];
     }
     out.still = still;
-    out.q1_rate_radps = q1_rate_lp_radps_;
+    out.q1_rate_radps = joint_rate_[0].lp_radps;
     out.q1_rad = q1_rad_;
-    if (pose_cal_ && have[3] && have[4] && have[5]) {
+    if (angles_calibrated_ && have[3] && have[4] && have[5]) {
       const pose::JointAngles q = pose::estimate_joint_angles(
           *pose_cal_, out.gamma_rad[3], out.gamma_rad[4], out.gamma_rad[5],
           have[2] ? std::optional<double>(out.gamma_rad[2]) : std::nullopt);

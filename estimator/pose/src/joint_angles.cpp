@@ -64,13 +64,27 @@ PlaneAxes plane_axes(const crane::Kinematics& kinematics, int unit) {
   return axes;
 }
 
+PlaneAxes plane_axes_about(const Eigen::Vector3d& axis, const PlaneAxes& nominal) {
+  PlaneAxes axes;
+  axes.axis = axis.normalized();
+  if (axes.axis.dot(nominal.axis) < 0) axes.axis = -axes.axis;  // the joint's sense, as Table 1 has it
+  axes.e1 = (nominal.e1 - nominal.e1.dot(axes.axis) * axes.axis).normalized();
+  axes.e2 = axes.axis.cross(axes.e1);
+  return axes;
+}
+
 double gravity_angle(const PlaneAxes& axes, const Eigen::Vector3d& up_unit) {
   return std::atan2(up_unit.dot(axes.e2), up_unit.dot(axes.e1));
 }
 
 PoseCalibration fit_pose_calibration(const std::vector<PoseSample>& samples, PoseFitMethod method) {
+  // Differences per sample (eqs. 5, 6); for the robust fit grouped into rests
+  // (runs of still samples no more than rest_gap_s apart).
+  constexpr double kRestGap_s = 0.05;
+  std::vector<std::vector<double>> d2r, d3r, d3u2r;
   std::vector<double> d2, d3, d3u2;
   double q2_min = 1e9, q2_max = -1e9, q3_min = 1e9, q3_max = -1e9;
+  double last_t = -1e300;
   for (const auto& s : samples) {
     if (!(s.valid[3] && s.valid[4] && s.valid[5])) continue;
     q2_min = std::min(q2_min, s.q2_ref_rad);
@@ -78,9 +92,25 @@ PoseCalibration fit_pose_calibration(const std::vector<PoseSample>& samples, Pos
     q3_min = std::min(q3_min, s.q3_ref_rad);
     q3_max = std::max(q3_max, s.q3_ref_rad);
     if (method == PoseFitMethod::kRobust && !s.still) continue;
-    d2.push_back(s.gamma_rad[4] - s.gamma_rad[5] + s.q2_ref_rad);                  // eq. 5
-    d3.push_back(s.gamma_rad[3] - s.gamma_rad[5] + s.q2_ref_rad + s.q3_ref_rad);   // eq. 6
-    if (s.valid[2]) d3u2.push_back(s.gamma_rad[2] - s.gamma_rad[5] + s.q2_ref_rad + s.q3_ref_rad);
+    if (method == PoseFitMethod::kRobust && (d2r.empty() || s.t_s - last_t > kRestGap_s)) {
+      d2r.emplace_back();
+      d3r.emplace_back();
+      d3u2r.emplace_back();
+    }
+    last_t = s.t_s;
+    const double a = s.gamma_rad[4] - s.gamma_rad[5] + s.q2_ref_rad;                 // eq. 5
+    const double b = s.gamma_rad[3] - s.gamma_rad[5] + s.q2_ref_rad + s.q3_ref_rad;  // eq. 6
+    d2.push_back(a);
+    d3.push_back(b);
+    if (method == PoseFitMethod::kRobust) {
+      d2r.back().push_back(a);
+      d3r.back().push_back(b);
+    }
+    if (s.valid[2]) {
+      const double c = s.gamma_rad[2] - s.gamma_rad[5] + s.q2_ref_rad + s.q3_ref_rad;
+      d3u2.push_back(c);
+      if (method == PoseFitMethod::kRobust) d3u2r.back().push_back(c);
+    }
   }
   if (d2.empty())
     throw std::runtime_error(method == PoseFitMethod::kRobust
@@ -92,13 +122,23 @@ PoseCalibration fit_pose_calibration(const std::vector<PoseSample>& samples, Pos
   PoseCalibration cal;
   cal.method = method;
   cal.samples_used = d2.size();
+  cal.rests = d2r.size();
+  // Robust: the median of the rests' medians once there are 3 or more rests
+  // (a rest during which the tool still swings is one vote, however long it
+  // lasts), else the median over the still samples.
+  const auto over_rests = [&](const std::vector<std::vector<double>>& rests, const std::vector<double>& all) {
+    std::vector<double> medians;
+    for (const auto& r : rests)
+      if (!r.empty()) medians.push_back(robust_angle(r));
+    return medians.size() >= 3 ? robust_angle(medians) : robust_angle(all);
+  };
   if (method == PoseFitMethod::kDesignDocument) {
     cal.beta2_rad = mean_angle(d2);
     cal.beta3_rad = mean_angle(d3);
   } else {
-    cal.beta2_rad = robust_angle(d2);
-    cal.beta3_rad = robust_angle(d3);
-    if (d3u2.size() * 2 >= d3.size()) cal.beta3_unit2_rad = robust_angle(d3u2);
+    cal.beta2_rad = over_rests(d2r, d2);
+    cal.beta3_rad = over_rests(d3r, d3);
+    if (d3u2.size() * 2 >= d3.size()) cal.beta3_unit2_rad = over_rests(d3u2r, d3u2);
   }
   std::vector<double> dev;
   for (double v : d2) dev.push_back(std::abs(wrap_angle(v - cal.beta2_rad)));
@@ -120,13 +160,18 @@ JointAngles estimate_joint_angles(const PoseCalibration& cal, double gamma3, dou
   return q;
 }
 
-Eigen::Vector3d slew_acceleration_in_unit(const crane::Kinematics& kinematics, int unit, const crane::JointState& q,
-                                          double q1_dot_radps, double q1_ddot_radps2) {
-  const Eigen::Isometry3d t = kinematics.unit_frame(unit, q);
-  const Eigen::Vector3d p = t.translation();
-  const Eigen::Vector3d w(0, 0, q1_dot_radps), w_dot(0, 0, q1_ddot_radps2);
-  const Eigen::Vector3d a_base = w_dot.cross(p) + w.cross(w.cross(p));
-  return t.linear().transpose() * a_base;
+Eigen::Vector3d rigid_body_acceleration_in_unit(const crane::Kinematics& kinematics, int unit, const crane::JointState& q,
+                                                const JointMotion& m) {
+  constexpr double h = 0.01;
+  const auto at = [&](double t) {
+    crane::JointState s = q;
+    s.q1_rad += m.rate_radps[0] * t + 0.5 * m.accel_radps2[0] * t * t;
+    s.q2_rad += m.rate_radps[1] * t + 0.5 * m.accel_radps2[1] * t * t;
+    s.q3_rad += m.rate_radps[2] * t + 0.5 * m.accel_radps2[2] * t * t;
+    return kinematics.unit_frame(unit, s).translation();
+  };
+  const Eigen::Vector3d a_base = (at(h) - 2.0 * at(0.0) + at(-h)) / (h * h);
+  return kinematics.unit_frame(unit, q).linear().transpose() * a_base;
 }
 
 Eigen::Vector3d slew_axis_in_unit5(const crane::Kinematics& kinematics) {

@@ -72,10 +72,16 @@ attitude::Params crane_attitude_params();
 struct PipelineParams {
   attitude::Params attitude = crane_attitude_params();
   bool compensate_slew = true;       // subtract the slew's rigid-body acceleration (ours)
+  bool compensate_boom_motion = true;  // ... and the lift's and transfer's (ours)
   double output_period_s = 0.01;     // joint-angle grid on the cabin clock
   double max_unit_lag_s = 0.25;      // a unit this far behind the newest is not waited for
-  double slew_rate_tau_s = 0.02;     // low-pass of the slew rate before differentiating
+  double slew_rate_tau_s = 0.02;     // low-pass of the joint rates (and of their derivatives)
   double default_extension_m = 2.0;  // q4 when no reference gives it
+  // Each unit's attitude filter starts from the mean of its first samples
+  // over this long, if the gyro stays below filter_start_rate_radps
+  // meanwhile (else from the first sample, as the filter would).
+  double filter_start_s = 0.2;
+  double filter_start_rate_radps = 2.0 * 3.14159265358979323846 / 180.0;
   // "Still" (robust pose fit, status): angular rate and transient
   // acceleration, low-passed over still_tau_s, below these.
   double still_rate_radps = 0.5 * 3.14159265358979323846 / 180.0;
@@ -155,6 +161,10 @@ class Pipeline {
   // with its reference strikes), with span 2's length over its length at
   // the default extension when a reference gives q4 (else nullopt).
   std::function<void(const impacts::ImpactEvent&, std::optional<double> span2_length_m)> on_impact_event;
+  // Every sample of every unit as the filter gets it: calibrated and
+  // corrected, before the motion compensation (for calibration fits).
+  std::function<void(int unit, double t_s, const Eigen::Vector3d& accel_mps2, const Eigen::Vector3d& gyro_radps)>
+      on_unit_sample;
   // Every sample of every unit after the attitude filter (for calibration fits).
   std::function<void(int unit, double t_s, const attitude::Output&)> on_attitude;
 
@@ -180,6 +190,12 @@ class Pipeline {
     int64_t last_device_us = INT64_MIN;
     double motion_lp = 0;       // low-passed |gyro - bias| / rate_ref + |transient| / accel_ref
     double last_filter_t_s = 0;
+    // The filter's start: the mean of the first filter_start_s of samples
+    // (one sample of a boom that rings is 1-2 deg off its mean).
+    bool filter_started = false;
+    double start_t_s = 0;
+    Eigen::Vector3d start_accel_sum = Eigen::Vector3d::Zero(), start_gyro_sum = Eigen::Vector3d::Zero();
+    int start_n = 0;
   };
 
   void process_unit_sample(int unit, Unit& u, double t_s, const Eigen::Vector3d& accel, const Eigen::Vector3d& gyro);
@@ -197,11 +213,23 @@ class Pipeline {
   PipelineParams params_;
   std::array<Unit, kUnits> units_;
   std::array<pose::PlaneAxes, 7> axes_{};
+  std::array<Eigen::Matrix3d, kUnits> gyro_correction_ = [] {
+    std::array<Eigen::Matrix3d, kUnits> a;
+    a.fill(Eigen::Matrix3d::Identity());
+    return a;
+  }();
+  bool angles_calibrated_ = false;
   Eigen::Vector3d slew_axis_unit5_ = Eigen::Vector3d::UnitZ();
   std::unique_ptr<impacts::EventDetector> detector_;
   impacts::Span2Tracker span2_;
-  double q1_rate_radps_ = 0, q1_rate_lp_radps_ = 0, q1_accel_radps2_ = 0, q1_rad_ = 0, t5_last_s_ = 0;
-  bool q1_started_ = false;
+  // A joint's rate from the gyros, low-passed, and its derivative, low-passed again.
+  struct JointRateTrack {
+    double raw_radps = 0, lp_radps = 0, accel_radps2 = 0, t_last_s = 0;
+    bool started = false;
+    void update(double t_s, double rate_radps, double tau_s);
+  };
+  std::array<JointRateTrack, 3> joint_rate_{};  // q1 (unit 5), q2 (unit 4), q3 (unit 3 - unit 4)
+  double q1_rad_ = 0;
   crane::JointState q_current_;
   std::optional<ReferenceSample> reference_;
   double next_grid_s_ = 0;

@@ -13,6 +13,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include <array>
 #include <optional>
@@ -20,6 +21,7 @@
 #include <vector>
 
 #include "boomsense/crane/kinematics.hpp"
+#include "boomsense/pose/gyro_axes.hpp"
 
 namespace boomsense::pose {
 
@@ -35,6 +37,9 @@ struct PlaneAxes {
 // (units 2-4 ride on the lift/transfer links, unit 5 turns with the slew
 // only); throws std::out_of_range for other units.
 PlaneAxes plane_axes(const crane::Kinematics& kinematics, int unit);
+// The same for a joint axis measured in the unit frame (gyro_axes.hpp); e1
+// is taken as close as possible to `nominal`'s, so gamma keeps its meaning.
+PlaneAxes plane_axes_about(const Eigen::Vector3d& axis, const PlaneAxes& nominal);
 
 // gamma (rad) of an up vector in the unit frame.
 double gravity_angle(const PlaneAxes& axes, const Eigen::Vector3d& up_unit);
@@ -61,12 +66,19 @@ struct PoseCalibration {
   double beta3_rad = 0;          // from unit 3
   std::optional<double> beta3_unit2_rad;  // unit 2 sees the same angle as unit 3 (ours)
   size_t samples_used = 0;
+  size_t rests = 0;              // robust fit: rests the still samples formed
   double fit_spread_deg = 0;     // robust spread (1.4826 MAD) of the beta2 differences
+  // Each unit's gyro against its joints (index = unit, 2..5), when the drive
+  // showed them; the pipeline corrects the gyro and takes the joint axis.
+  std::array<std::optional<UnitGyroCalibration>, 7> gyro{};
+  // False while calib pose runs its second pass (gyros fitted, betas not yet).
+  bool angles_fitted = true;
 };
 
 // Design document: plain means over every sample (eqs. 5, 6). Robust (ours):
-// circular medians over the still samples only, so transients and slews do
-// not bias the offsets; unit 2 gets its own beta3. Throws std::runtime_error
+// over the still samples only, so transients and slews do not bias the
+// offsets: the median of each rest's circular median (3 or more rests; else
+// of all still samples); unit 2 gets its own beta3. Throws std::runtime_error
 // when no sample has units 3, 4 and 5 (or no still sample for kRobust), or
 // when the reference never moves (nothing ties gamma to q).
 PoseCalibration fit_pose_calibration(const std::vector<PoseSample>& samples, PoseFitMethod method);
@@ -81,14 +93,26 @@ struct JointAngles {
 JointAngles estimate_joint_angles(const PoseCalibration& cal, double gamma3, double gamma4, double gamma5,
                                   std::optional<double> gamma2 = std::nullopt);
 
-// Rigid-body acceleration of unit k's mounting point from the slew alone,
-// a = w_dot x p + w x (w x p) with w = q1_dot e_z about the slew axis (base z
-// through the origin), expressed in the unit's frame: what its accelerometer
-// reads on top of gravity. Subtracting it before the attitude filter removes
-// the slew error the design document saw (up to 3 degrees).
-Eigen::Vector3d slew_acceleration_in_unit(const crane::Kinematics& kinematics, int unit,
-                                          const crane::JointState& q, double q1_dot_radps,
-                                          double q1_ddot_radps2);
+// Joint rates and accelerations of the slew, lift and transfer joints
+// (rad/s, rad/s^2), as the units' gyros give them.
+struct JointMotion {
+  std::array<double, 3> rate_radps{};    // q1, q2, q3
+  std::array<double, 3> accel_radps2{};  // their derivatives
+};
+
+// Rigid-body acceleration of unit k's mounting point (base frame origin
+// fixed) from the joints' motion at joint state q, expressed in the unit's
+// frame: what its accelerometer reads on top of gravity. The second
+// derivative of the unit's position along q(t) = q + q' t + q'' t^2 / 2 by a
+// central difference (step 10 ms, exact for this quadratic path up to the
+// chain's own curvature terms, O(h^2)). With only the slew moving this is
+// w' x p + w x (w x p) about the slew axis, the centripetal and tangential
+// acceleration the design document saw as up to 3 deg of error in slews
+// (section 5.1); lift and transfer motions swing units 2-4 by the same law
+// about their joints. The extension's own acceleration is not known (no gyro
+// sees it) and is left out.
+Eigen::Vector3d rigid_body_acceleration_in_unit(const crane::Kinematics& kinematics, int unit,
+                                                const crane::JointState& q, const JointMotion& motion);
 
 // The slew axis in unit 5's frame (constant): unit 5's gyro projected on it
 // is the slew rate plus the tractor's own yaw rate.

@@ -1,0 +1,70 @@
+// Each unit's gyroscope against the joints it turns with, fitted from the
+// calibration drive and the ECU's reference.
+//
+// Why: a still-pose calibration (calib imu) cannot see a gyroscope's gain
+// (nothing turns), and the MPU-6050's sensitivity is only within +-3 % with
+// +-2 % cross-axis coupling (datasheet, PS-MPU-6000A 6.1). On a boom a 2 %
+// gain error turns a 30 deg lift into 0.6 deg of predicted tilt that the
+// accelerometer's 1 s low-pass then has to pull back, which is most of the
+// error the filter shows during and after motions. And the clamps are not
+// square: the joint's axis in the sensor frame is not Table 2's (several
+// degrees on a real crane), which shifts the in-plane angle once the chassis
+// leans across the boom.
+//
+// Model (unit frame, per unit): while the crane drives,
+//   w_measured = u_joint * r_joint(t) + u_slew * r_slew(t) + b + noise
+// where r_joint is the rate of the joint the unit rides on about its axis
+// (q2' for unit 4, q2' + q3' for units 2 and 3: the lift and transfer axes
+// are parallel, Table 1 alpha3 = 0; none for unit 5), r_slew = q1', both from
+// the ECU (differentiated, its latency fitted), and b the gyro's residual
+// bias. Linear least squares gives the 3-vectors u_joint and u_slew: their
+// directions are the joint's and the slew's axes as this gyro sees them,
+// their lengths the gyro's gain about them. The correction C maps u_joint
+// to its unit vector a, u_slew to the unit vector z orthogonalised against a
+// (the two axes are perpendicular on the crane), and leaves the third
+// direction a x z as it is (nothing turns the unit about it). The joint
+// axis a replaces Table 2's for the unit's in-plane angle (joint_angles.hpp).
+#pragma once
+
+#include <Eigen/Core>
+
+#include <array>
+#include <optional>
+#include <string>
+
+namespace boomsense::pose {
+
+struct UnitGyroCalibration {
+  Eigen::Matrix3d correction = Eigen::Matrix3d::Identity();  // w_true = C w_measured
+  std::optional<Eigen::Vector3d> joint_axis;  // unit vector, sensor frame (units 2-4)
+  Eigen::Vector3d slew_axis = Eigen::Vector3d::UnitZ();       // unit vector, sensor frame
+  double joint_gain = 1.0, slew_gain = 1.0;  // |u_joint|, |u_slew|
+  double residual_radps = 0;                 // RMS of the fit
+  double joint_travel_rad = 0, slew_travel_rad = 0;  // how much each rate moved in the drive (excitation)
+  size_t samples = 0;
+};
+
+// Accumulates one unit's samples over a drive (normal equations only; no
+// sample is kept) and fits UnitGyroCalibration.
+class GyroAxisFit {
+ public:
+  struct Params {
+    double min_travel_rad = 0.35;  // ~20 deg of a joint's motion to fit its axis
+    double min_rate_radps = 0.02;  // samples where neither rate exceeds this carry only the bias
+  };
+  explicit GyroAxisFit(bool rides_joint) : rides_joint_(rides_joint) {}
+  // gyro: calibrated (temperature) rates, sensor frame; rates from the ECU at the same instant.
+  void add(const Eigen::Vector3d& gyro_radps, double joint_rate_radps, double slew_rate_radps, double dt_s);
+  // nullopt when the drive moved neither joint enough.
+  std::optional<UnitGyroCalibration> fit(const Params& params, std::string& why_not) const;
+
+ private:
+  bool rides_joint_;
+  Eigen::Matrix3d ata_ = Eigen::Matrix3d::Zero();   // regressors [r_joint, r_slew, 1]
+  Eigen::Matrix3d atb_ = Eigen::Matrix3d::Zero();   // columns: x, y, z of w
+  Eigen::Vector3d btb_ = Eigen::Vector3d::Zero();
+  double joint_travel_ = 0, slew_travel_ = 0;
+  size_t n_ = 0;
+};
+
+}  // namespace boomsense::pose

@@ -1,0 +1,103 @@
+// The gyro-against-joints fit of calib pose (gyro_axes.hpp).
+#include "boomsense/pose/gyro_axes.hpp"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+#include <cmath>
+#include <random>
+
+#include "boomsense/pose/joint_angles.hpp"
+
+namespace bp = boomsense::pose;
+
+namespace {
+
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+// A drive: the joint and the slew move in turns (raised-cosine rate pulses),
+// the unit's gyro sees G (gain and cross-axis) times the true body rate
+// about axes a (joint) and z (slew), plus a bias and noise.
+struct Drive {
+  Eigen::Vector3d a = Eigen::Vector3d(1, 0.05, -0.04).normalized();
+  Eigen::Vector3d z = Eigen::Vector3d(0.03, -1, 0.02).normalized();
+  Eigen::Matrix3d g = (Eigen::Matrix3d() << 1.022, 0.01, -0.008, 0.004, 0.978, 0.012, -0.006, 0.009, 1.015).finished();
+  Eigen::Vector3d bias = Eigen::Vector3d(0.002, -0.001, 0.0015);
+  bool slews = true, joint_moves = true;
+
+  void feed(bp::GyroAxisFit& fit, uint32_t seed) const {
+    const Eigen::Vector3d zz = (z - z.dot(a) * a).normalized();  // the crane's axes are perpendicular
+    std::mt19937 rng(seed);
+    std::normal_distribution<double> noise(0.0, 0.003);
+    for (int i = 0; i < 120000; ++i) {
+      const double t = i * 0.001;
+      const double phase = std::fmod(t, 12.0);
+      const auto pulse = [](double x, double len) { return x > 0 && x < len ? 0.5 * (1 - std::cos(2 * M_PI * x / len)) : 0.0; };
+      const double rj = joint_moves ? 0.25 * (pulse(phase, 3.0) - pulse(phase - 6.0, 3.0)) : 0.0;
+      const double rs = slews ? 0.4 * (pulse(phase - 3.0, 3.0) - pulse(phase - 9.0, 3.0)) : 0.0;
+      const Eigen::Vector3d w = g * (rj * a + rs * zz) + bias + Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+      fit.add(w, rj, rs, 0.001);
+    }
+  }
+};
+
+}  // namespace
+
+TEST(GyroAxisFit, GivenADriveOfBothJointsThenTheCorrectionUndoesTheGyrosGainAlongThemAndFindsTheAxis) {
+  const Drive d;
+  bp::GyroAxisFit fit(true);
+  d.feed(fit, 1);
+  std::string why;
+  const auto cal = fit.fit({}, why);
+  ASSERT_TRUE(cal) << why;
+  ASSERT_TRUE(cal->joint_axis);
+  // The axis as this gyro sees it is G a (normalised); the correction maps the
+  // measured rates about both axes back to unit rates about them.
+  const Eigen::Vector3d seen = (d.g * d.a).normalized();
+  EXPECT_LT(std::acos(std::min(1.0, cal->joint_axis->dot(seen))), 0.05 * kDeg);
+  EXPECT_NEAR(cal->joint_gain, (d.g * d.a).norm(), 1e-3);
+  const Eigen::Vector3d zz = (d.z - d.z.dot(d.a) * d.a).normalized();
+  EXPECT_NEAR((cal->correction * d.g * d.a).norm(), 1.0, 1e-3);
+  EXPECT_NEAR((cal->correction * d.g * zz).norm(), 1.0, 2e-3);
+  EXPECT_GT(cal->joint_travel_rad, 1.0);
+  EXPECT_LT(cal->residual_radps, 0.004);
+}
+
+TEST(GyroAxisFit, WithoutEnoughMotionThereIsNoFitAndItSaysWhy) {
+  Drive d;
+  d.slews = false;
+  d.joint_moves = false;
+  bp::GyroAxisFit fit(true);
+  d.feed(fit, 2);
+  std::string why;
+  EXPECT_FALSE(fit.fit({}, why));
+  EXPECT_NE(why.find("deg"), std::string::npos);
+}
+
+TEST(GyroAxisFit, AUnitOnTheSlewColumnGetsItsSlewGainOnly) {
+  Drive d;
+  d.joint_moves = false;
+  bp::GyroAxisFit fit(false);
+  d.feed(fit, 3);
+  std::string why;
+  const auto cal = fit.fit({}, why);
+  ASSERT_TRUE(cal) << why;
+  EXPECT_FALSE(cal->joint_axis);
+  const Eigen::Vector3d zz = (d.z - d.z.dot(d.a) * d.a).normalized();
+  EXPECT_NEAR((cal->correction * d.g * zz).norm(), 1.0, 1e-3);
+}
+
+TEST(PlaneAxes, AboutAMeasuredAxisKeepTheNominalSenseAndZero) {
+  bp::PlaneAxes nominal;
+  nominal.axis = Eigen::Vector3d::UnitX();
+  nominal.e1 = Eigen::Vector3d::UnitY();
+  nominal.e2 = Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d measured = -Eigen::AngleAxisd(2 * kDeg, Eigen::Vector3d::UnitZ()).toRotationMatrix() * Eigen::Vector3d::UnitX();
+  const bp::PlaneAxes p = bp::plane_axes_about(measured, nominal);
+  EXPECT_GT(p.axis.dot(nominal.axis), 0.99);  // flipped back to the joint's sense
+  EXPECT_NEAR(p.e1.dot(p.axis), 0.0, 1e-12);
+  EXPECT_NEAR(p.e2.dot(p.axis), 0.0, 1e-12);
+  // gamma of a vector in the nominal plane barely changes
+  const Eigen::Vector3d up = Eigen::Vector3d(0, std::cos(0.3), std::sin(0.3));
+  EXPECT_NEAR(bp::gravity_angle(p, up), bp::gravity_angle(nominal, up), 0.1 * kDeg);
+}
