@@ -28,7 +28,7 @@ struct CalibImuArgs {
   std::string dir;
   std::vector<std::string> files;
   std::string method = "auto";
-  size_t window_samples = 20001;
+  size_t window_samples = cal::SmoothingParams{}.window_samples;
   double min_range_degC = 4.0;
   bool no_heldout = false;
   unsigned jobs = 0;  // 0: one per core, at most 4
@@ -167,7 +167,7 @@ void add_calib_imu_command(CLI::App& app) {
                   "auto (joint, with cross-axis terms if they help held out), design-document, "
                   "per-temperature-robust, joint, joint-cross-axis")
       ->capture_default_str();
-  cmd->add_option("--smooth-window", args->window_samples, "Temperature smoothing window in samples (sigma = window/8)")
+  cmd->add_option("--smooth-window", args->window_samples, "Temperature smoothing window in samples (sigma = window/8; the design document's is 20001)")
       ->capture_default_str()
       ->check(CLI::Range(size_t{3}, size_t{10000001}));
   cmd->add_option("--min-range", args->min_range_degC, "Smallest temperature range (degC) 6 poses must cover")

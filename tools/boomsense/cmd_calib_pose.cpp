@@ -37,35 +37,48 @@ void run(const Args& a) {
   if (a.attitude == "paper") params.attitude = boomsense::attitude::paper_params();
   if (a.attitude == "broad") params.attitude = boomsense::attitude::improved_params();
   params.detect_impacts = false;
-  // Pass 1: each unit's gyro against the ECU's joint rates (gyro_axes.hpp).
-  // The ECU's rates are central differences over +-20 ms; its latency is
-  // taken as whichever of a few candidates fits the gyros best.
+  // Pass 1: each unit's gyro against the ECU's joints (gyro_axes.hpp): the
+  // gyro integrated over 0.25 s windows against how far the ECU says the
+  // joints turned meanwhile; the ECU's latency is whichever of a few
+  // candidates fits the gyros best.
+  constexpr double kWindow_s = 0.25;
   const std::array<double, 4> lags_s{0.0, 0.005, 0.01, 0.02};
   std::array<std::array<std::optional<pose::GyroAxisFit>, 7>, 4> fits;
   for (auto& per_lag : fits)
     for (int k = 2; k <= 5; ++k) per_lag[static_cast<size_t>(k)].emplace(k != 5);
-  std::array<double, 7> last_t{};
-  const auto ecu_rates = [&](double t_s, std::array<double, 3>& rate) {
-    const auto t_us = static_cast<int64_t>(std::llround(t_s * 1e6));
-    const auto a0 = ref.at(t_us - 20000), a1 = ref.at(t_us + 20000);
-    if (!a0 || !a1) return false;
-    const double dt = static_cast<double>(a1->t_us - a0->t_us) * 1e-6;
-    if (dt <= 0) return false;
-    rate = {(a1->q1_rad - a0->q1_rad) / 0.04, (a1->q2_rad - a0->q2_rad) / 0.04, (a1->q3_rad - a0->q3_rad) / 0.04};
-    return true;
+  struct Window {
+    bool open = false;
+    double start_s = 0, last_s = 0;
+    Eigen::Vector3d integral = Eigen::Vector3d::Zero();
+  };
+  std::array<Window, 7> windows{};
+  const auto close_window = [&](int unit, const Window& w) {
+    const double length = w.last_s - w.start_s;
+    if (length < 0.5 * kWindow_s) return;
+    for (size_t l = 0; l < lags_s.size(); ++l) {
+      const auto at = [&](double t) { return ref.at(static_cast<int64_t>(std::llround((t - lags_s[l]) * 1e6))); };
+      const auto q0 = at(w.start_s), q1 = at(w.last_s);
+      if (!q0 || !q1) continue;
+      // unit 4 rides the lift; units 2 and 3 the lift and the transfer (parallel axes)
+      const double joint = unit == 4 ? q1->q2_rad - q0->q2_rad : (q1->q2_rad + q1->q3_rad) - (q0->q2_rad + q0->q3_rad);
+      fits[l][static_cast<size_t>(unit)]->add(w.integral, joint, pose::wrap_angle(q1->q1_rad - q0->q1_rad), length);
+    }
   };
   {
     bp::Pipeline pass1(in.crane, in.imu, std::nullopt, std::nullopt, params);
     pass1.on_unit_sample = [&](int unit, double t_s, const Eigen::Vector3d&, const Eigen::Vector3d& gyro) {
       if (unit < 2 || unit > 5) return;
-      const double dt = last_t[static_cast<size_t>(unit)] > 0 ? t_s - last_t[static_cast<size_t>(unit)] : 0.0;
-      last_t[static_cast<size_t>(unit)] = t_s;
-      for (size_t l = 0; l < lags_s.size(); ++l) {
-        std::array<double, 3> r{};
-        if (!ecu_rates(t_s - lags_s[l], r)) continue;
-        // unit 4 rides the lift; units 2 and 3 the lift and the transfer (parallel axes)
-        const double joint = unit == 4 ? r[1] : r[1] + r[2];
-        fits[l][static_cast<size_t>(unit)]->add(gyro, joint, r[0], dt);
+      Window& w = windows[static_cast<size_t>(unit)];
+      const double dt = t_s - w.last_s;
+      if (!w.open || dt <= 0 || dt > 0.05) {  // start, or a gap: begin a new window
+        w = {true, t_s, t_s, Eigen::Vector3d::Zero()};
+        return;
+      }
+      w.integral += gyro * dt;
+      w.last_s = t_s;
+      if (w.last_s - w.start_s >= kWindow_s) {
+        close_window(unit, w);
+        w = {true, t_s, t_s, Eigen::Vector3d::Zero()};
       }
     };
     bt::run_recording(pass1, a.recording, &ref);

@@ -232,6 +232,16 @@ void BandDetector::close_event(double trigger_s) {
     ++stats_.duplicates_merged;
     return;
   }
+  if (event.time_s - last_event_onset_s_ < params_.aftershock_s) {
+    bool strong = false;
+    for (size_t k = 0; k < kUnitCount; ++k)
+      strong = strong || (event.units[k].detected &&
+                          event.units[k].peak_mps2 >= params_.aftershock_ratio * last_event_peak_mps2_[k]);
+    if (!strong) {
+      ++stats_.duplicates_merged;
+      return;
+    }
+  }
   // Section 4.4.3: the magnitude is the primary unit's largest transient
   // acceleration after its onset.
   const Unit& u = units_[static_cast<size_t>(primary)];
@@ -242,6 +252,7 @@ void BandDetector::close_event(double trigger_s) {
     event.magnitude_mps2 = std::max(event.magnitude_mps2, s.transient_mps2);
   }
   last_event_onset_s_ = event.time_s;
+  for (size_t k = 0; k < kUnitCount; ++k) last_event_peak_mps2_[k] = event.units[k].detected ? event.units[k].peak_mps2 : 0.0;
   ++stats_.events;
   events_.push_back(event);
 }

@@ -2,21 +2,24 @@
 
 #include <Eigen/Dense>
 
+#include <algorithm>
 #include <cmath>
 
 namespace boomsense::pose {
 
-void GyroAxisFit::add(const Eigen::Vector3d& gyro_radps, double joint_rate_radps, double slew_rate_radps, double dt_s) {
-  if (!gyro_radps.allFinite() || !std::isfinite(joint_rate_radps) || !std::isfinite(slew_rate_radps)) return;
-  const double rj = rides_joint_ ? joint_rate_radps : 0.0;
-  const Eigen::Vector3d x(rj, slew_rate_radps, 1.0);
+void GyroAxisFit::add(const Eigen::Vector3d& gyro_integral_rad, double joint_turn_rad, double slew_turn_rad,
+                      double window_s) {
+  if (!gyro_integral_rad.allFinite() || !std::isfinite(joint_turn_rad) || !std::isfinite(slew_turn_rad) ||
+      !(window_s > 0))
+    return;
+  const double dj = rides_joint_ ? joint_turn_rad : 0.0;
+  const Eigen::Vector3d x(dj, slew_turn_rad, window_s);
   ata_ += x * x.transpose();
-  atb_ += x * gyro_radps.transpose();
-  btb_ += gyro_radps.cwiseProduct(gyro_radps);
-  if (dt_s > 0 && dt_s < 0.5) {
-    joint_travel_ += std::abs(rj) * dt_s;
-    slew_travel_ += std::abs(slew_rate_radps) * dt_s;
-  }
+  atb_ += x * gyro_integral_rad.transpose();
+  btb_ += gyro_integral_rad.cwiseProduct(gyro_integral_rad);
+  joint_travel_ += std::abs(dj);
+  slew_travel_ += std::abs(slew_turn_rad);
+  window_s_ += window_s;
   ++n_;
 }
 
@@ -53,7 +56,29 @@ std::optional<UnitGyroCalibration> GyroAxisFit::fit(const Params& params, std::s
   const Eigen::Vector3d u_joint = u.row(0).transpose(), u_slew = u.row(1).transpose();
   // Residual: E|w - U^T x|^2 = sum(b^2) - 2 tr(U^T A^T B) + tr(U^T A U), per sample and axis.
   const double sse = btb_.sum() - 2.0 * (u.transpose() * atb_).trace() + (u.transpose() * ata_ * u).trace();
-  cal.residual_radps = std::sqrt(std::max(0.0, sse) / (3.0 * static_cast<double>(std::max<size_t>(n_, 1))));
+  // As a rate: the windows' RMS residual turn over their mean length.
+  const double mean_window_s = window_s_ / static_cast<double>(std::max<size_t>(n_, 1));
+  cal.residual_radps =
+      std::sqrt(std::max(0.0, sse) / (3.0 * static_cast<double>(std::max<size_t>(n_, 1)))) / std::max(mean_window_s, 1e-9);
+  const auto gain_ok = [&](double g) { return g >= params.min_gain && g <= params.max_gain; };
+  if (joint_ok && !gain_ok(u_joint.norm())) {
+    why_not = "its gain about the joint came out " + std::to_string(u_joint.norm()) + ", outside " +
+              std::to_string(params.min_gain) + ".." + std::to_string(params.max_gain) +
+              " (the gyro or the ECU's joint reading is not what the model assumes)";
+    return std::nullopt;
+  }
+  if (slew_ok && !gain_ok(u_slew.norm())) {
+    why_not = "its gain about the slew came out " + std::to_string(u_slew.norm()) + ", outside " +
+              std::to_string(params.min_gain) + ".." + std::to_string(params.max_gain);
+    return std::nullopt;
+  }
+  if (joint_ok && slew_ok) {
+    const double skew_deg = std::abs(90.0 - std::acos(std::clamp(u_joint.normalized().dot(u_slew.normalized()), -1.0, 1.0)) * 57.29577951308232);
+    if (skew_deg > params.max_axis_skew_deg) {
+      why_not = "its joint and slew axes came out " + std::to_string(90.0 - skew_deg) + " deg apart, not ~90";
+      return std::nullopt;
+    }
+  }
   if (joint_ok && slew_ok) {
     const Eigen::Vector3d ja = u_joint.normalized();
     const Eigen::Vector3d z = (u_slew - u_slew.dot(ja) * ja).normalized();

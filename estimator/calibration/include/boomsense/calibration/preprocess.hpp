@@ -71,7 +71,13 @@ size_t remove_spikes(std::vector<double>& x, double threshold, size_t half_width
 // convolution is under 2e-4 degC (windows 4001 and 20001; the test asserts
 // 1e-3), far under the 1/340 degC resolution of the sensor.
 struct SmoothingParams {
-  size_t window_samples = 20001;  // ~20 s at 1 kHz, as the design document
+  // 2 s at 1 kHz. The design document's 20001 samples (20 s) suit a slow
+  // soak; in a 60 s pose that warms by 0.6 degC/s it drops the first and last
+  // 10 s, a third of the data and the very temperatures (the coldest and
+  // hottest) that bound the calibrated range, so the crane's working
+  // temperatures fell outside it and the biases were extrapolated. The
+  // sensor's temperature noise needs no more than 2 s.
+  size_t window_samples = 2001;
   bool hold_edges = false;        // true: the edges take the nearest defined value instead of NaN
 };
 std::vector<double> gaussian_smooth_zero_delay(std::span<const double> x, const SmoothingParams& params);

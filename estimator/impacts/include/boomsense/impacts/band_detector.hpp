@@ -26,7 +26,11 @@
 //     segments with the least Akaike criterion) over the aic_window_s before
 //     the crossing; its peak is the largest m over peak_window_s after it.
 //  5. Events with fewer than min_units taking part are discarded (section
-//     4.4.1's rule); an event whose onsets repeat the previous one's is merged.
+//     4.4.1's rule); an event whose onsets repeat the previous one's is merged,
+//     and so is an aftershock: within aftershock_s of an event, one that no
+//     unit hears at aftershock_ratio of that event's peak there or more (the
+//     tool bouncing, a cylinder knocking after a hard strike, the ring-down
+//     beating): a second strike that soon and that much weaker is lost.
 //
 // The thresholds are statistical, not fitted: with Gaussian noise the
 // magnitude of three axes over its RMS exceeds 3.5 with probability ~1e-5
@@ -61,6 +65,8 @@ struct BandDetectorParams {
   double magnitude_window_s = 0.1;   // the primary unit's largest transient over this after its onset
   double merge_s = 0.1;              // triggers this close to an open event's trigger belong to it
   double duplicate_s = 0.005;        // an event whose onset repeats the previous one's within this is merged
+  double aftershock_s = 1.0;         // within this of an event ...
+  double aftershock_ratio = 0.25;    // ... one below this share of its peak at every unit is merged
   double warmup_s = 2.0;             // a unit's floor settles this long before it may trigger
   double gap_s = 0.1;                // a step longer than this restarts the unit's filter ...
   double settle_s = 0.2;             // ... and the unit does not trigger for this long after
@@ -115,6 +121,7 @@ class BandDetector final : public EventDetector {
   std::vector<double> pending_triggers_s_;
   double last_trigger_s_ = -1e300;
   double last_event_onset_s_ = -1e300;
+  PerUnit last_event_peak_mps2_{};
   double newest_s_ = -1e300;
 };
 

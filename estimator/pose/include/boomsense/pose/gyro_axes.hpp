@@ -11,13 +11,18 @@
 // degrees on a real crane), which shifts the in-plane angle once the chassis
 // leans across the boom.
 //
-// Model (unit frame, per unit): while the crane drives,
-//   w_measured = u_joint * r_joint(t) + u_slew * r_slew(t) + b + noise
-// where r_joint is the rate of the joint the unit rides on about its axis
-// (q2' for unit 4, q2' + q3' for units 2 and 3: the lift and transfer axes
-// are parallel, Table 1 alpha3 = 0; none for unit 5), r_slew = q1', both from
-// the ECU (differentiated, its latency fitted), and b the gyro's residual
-// bias. Linear least squares gives the 3-vectors u_joint and u_slew: their
+// Model (unit frame, per unit): over each window of the drive (a fraction
+// of a second),
+//   integral of w_measured = u_joint * dq_joint + u_slew * dq_slew + b * T + noise
+// where dq_joint is how far the joint the unit rides on turned (q2 for unit
+// 4, q2 + q3 for units 2 and 3: the lift and transfer axes are parallel,
+// Table 1 alpha3 = 0; none for unit 5), dq_slew how far the slew turned,
+// both from the ECU (its latency fitted), T the window and b the gyro's
+// residual bias. Increments, not rates: the ECU's noise and quantisation
+// would, differentiated, bias a regression on rates towards zero gain
+// (errors in the regressor), while over a window its noise stays that of two
+// readings and the motion grows. Linear least squares gives the 3-vectors
+// u_joint and u_slew: their
 // directions are the joint's and the slew's axes as this gyro sees them,
 // their lengths the gyro's gain about them. The correction C maps u_joint
 // to its unit vector a, u_slew to the unit vector z orthogonalised against a
@@ -50,11 +55,13 @@ class GyroAxisFit {
  public:
   struct Params {
     double min_travel_rad = 0.35;  // ~20 deg of a joint's motion to fit its axis
-    double min_rate_radps = 0.02;  // samples where neither rate exceeds this carry only the bias
+    double min_gain = 0.9, max_gain = 1.1;  // the MPU-6050's +-3 % sensitivity with room: beyond, the fit is wrong
+    double max_axis_skew_deg = 10.0;        // the joint and slew axes are perpendicular on the crane
   };
   explicit GyroAxisFit(bool rides_joint) : rides_joint_(rides_joint) {}
-  // gyro: calibrated (temperature) rates, sensor frame; rates from the ECU at the same instant.
-  void add(const Eigen::Vector3d& gyro_radps, double joint_rate_radps, double slew_rate_radps, double dt_s);
+  // One window: the gyro's integral (calibrated rates, sensor frame), the
+  // joint's and the slew's turn from the ECU over the same window, its length.
+  void add(const Eigen::Vector3d& gyro_integral_rad, double joint_turn_rad, double slew_turn_rad, double window_s);
   // nullopt when the drive moved neither joint enough.
   std::optional<UnitGyroCalibration> fit(const Params& params, std::string& why_not) const;
 
@@ -63,7 +70,7 @@ class GyroAxisFit {
   Eigen::Matrix3d ata_ = Eigen::Matrix3d::Zero();   // regressors [r_joint, r_slew, 1]
   Eigen::Matrix3d atb_ = Eigen::Matrix3d::Zero();   // columns: x, y, z of w
   Eigen::Vector3d btb_ = Eigen::Vector3d::Zero();
-  double joint_travel_ = 0, slew_travel_ = 0;
+  double joint_travel_ = 0, slew_travel_ = 0, window_s_ = 0;
   size_t n_ = 0;
 };
 
