@@ -29,6 +29,9 @@ struct Drive {
     const Eigen::Vector3d zz = (z - z.dot(a) * a).normalized();  // the crane's axes are perpendicular
     std::mt19937 rng(seed);
     std::normal_distribution<double> noise(0.0, 0.003);
+    // 0.25 s windows: the gyro integrated, the joints' turns summed.
+    Eigen::Vector3d integral = Eigen::Vector3d::Zero();
+    double joint = 0, slew = 0;
     for (int i = 0; i < 120000; ++i) {
       const double t = i * 0.001;
       const double phase = std::fmod(t, 12.0);
@@ -36,7 +39,14 @@ struct Drive {
       const double rj = joint_moves ? 0.25 * (pulse(phase, 3.0) - pulse(phase - 6.0, 3.0)) : 0.0;
       const double rs = slews ? 0.4 * (pulse(phase - 3.0, 3.0) - pulse(phase - 9.0, 3.0)) : 0.0;
       const Eigen::Vector3d w = g * (rj * a + rs * zz) + bias + Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
-      fit.add(w, rj, rs, 0.001);
+      integral += w * 0.001;
+      joint += rj * 0.001;
+      slew += rs * 0.001;
+      if (i % 250 == 249) {
+        fit.add(integral, joint, slew, 0.25);
+        integral.setZero();
+        joint = slew = 0;
+      }
     }
   }
 };
