@@ -147,8 +147,11 @@ TEST(Kinematics, GivenZeroPoseWhenUnitArcsThenMeasuredAlongCentreLineThroughJoin
   EXPECT_NEAR(k.unit_arc_m(3, q), 0.8 + (3.59 - 2.06), 1e-12);
   EXPECT_NEAR(k.unit_arc_m(4, q), 0.8 + 2.0 + 0.24 + (2.90 - 2.21), 1e-12);
   EXPECT_NEAR(k.unit_arc_m(5, q), 0.8 + 2.0 + 0.24 + 2.99 + 0.09 + (1.59 - 1.48), 1e-12);
-  const double s6 = 0.8 + 2.0 + 0.24 + 2.99 + 0.09 + 1.59 + Vector3d(-1.0, 0.3, 0.2).norm();
+  // Unit 6 at the foot of the slew column (INTERFACES section 4): span 5 is
+  // the column below unit 5.
+  const double s6 = 0.8 + 2.0 + 0.24 + 2.99 + 0.09 + 1.59;
   EXPECT_NEAR(k.unit_arc_m(6, q), s6, 1e-12);
+  EXPECT_NEAR(k.unit_arc_m(6, q) - k.unit_arc_m(5, q), 1.48, 1e-12);
   EXPECT_NEAR(k.span_arc_m(3, 0.5, q), 0.5 * (k.unit_arc_m(3, q) + k.unit_arc_m(4, q)), 1e-12);
   expect_near(k.point_at_arc(0.8 + 1.0, q), Vector3d(2.66, 0, 2.59));
 }

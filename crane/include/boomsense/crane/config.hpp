@@ -6,7 +6,7 @@
 //   1 = 1193046
 //   [geometry]
 //   unit1_below_pivot_m = 0.8
-//   unit6_position_m = [-1.0, 0.3, 0.2]
+//   unit6_position_m = [0.0, 0.0, 0.0]
 //   [geometry.tip.link3]            # Table 1, i = 3 (any of the four keys)
 //   a_m = 3.00
 //   [geometry.unit3.link4]          # Table 2, unit 3, i = 4

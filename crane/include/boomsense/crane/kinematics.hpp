@@ -51,9 +51,10 @@ struct Geometry {
   std::array<DhLink, 4> tip_links;       // Table 1, i = 1..4
   std::array<UnitChain, 4> unit_chains;  // units 2, 3, 4, 5
   double unit1_below_pivot_m = 0.8;      // INTERFACES section 4: "about 0.8 m"
-  // Unit 6 sits on the chassis; its frame is the base frame rotated not at
-  // all, but the design document does not give its position (assumed).
-  Eigen::Vector3d unit6_position_m{-1.0, 0.3, 0.2};
+  // Unit 6 sits on the chassis at the base frame's origin, the foot of the
+  // slew column (INTERFACES section 4): span 5 runs from unit 5 down the
+  // column's centre line to it. Its frame is the base frame.
+  Eigen::Vector3d unit6_position_m{0.0, 0.0, 0.0};
 };
 
 // Tables 1 and 2 of the design document as INTERFACES section 4 gives them.
