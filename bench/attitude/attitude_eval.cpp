@@ -1,8 +1,15 @@
-// attitude_eval BROAD_DIR [key=value,...]...: inclination RMSE (deg) of the
-// improved (or paper) DcmEkf on every BROAD trial, for each parameter set
-// given, in one process (trials are parsed once). For exploring parameters;
-// the figures in docs/performance.md come from run_broad.sh.
-// Keys: variant=paper|improved and the Params members named in kKeys.
+// attitude_eval [--clip-accel-g G] [--clip-gyro-dps D] BROAD_DIR [key=value,...]...:
+// inclination RMSE (deg) of the improved (or paper) DcmEkf on every BROAD
+// trial, for each parameter set given, in one process (trials are parsed
+// once). For exploring parameters; the figures in docs/performance.md come
+// from run_broad.sh.
+// --clip-accel-g / --clip-gyro-dps clip every input axis at +-G * 9.81 m/s^2
+// and +-D deg/s, as an MPU-6050 set to that range would (its registers
+// saturate per axis).
+// Keys: variant=paper|improved, accel_range_g and gyro_range_dps (the ranges
+// the filter is told, as `boomsense attitude --accel-range-g/--gyro-range-dps`;
+// default 16 g and 2000 deg/s, BROAD's sensor) and the Params members named
+// in kKeys.
 #include <algorithm>
 #include <cmath>
 #include <cstdlib>
@@ -74,8 +81,18 @@ att::Params parse_params(const std::string& spec) {
   for (const auto& [k, v] : items) {
     if (k == "variant" && v == "paper") p = att::paper_params();
   }
+  double accel_range_g = 16.0;
+  double gyro_range_dps = 2000.0;
   for (const auto& [k, v] : items) {
     if (k == "variant") continue;
+    if (k == "accel_range_g") {
+      accel_range_g = std::stod(v);
+      continue;
+    }
+    if (k == "gyro_range_dps") {
+      gyro_range_dps = std::stod(v);
+      continue;
+    }
     bool found = false;
     for (const auto& [name, member] : kKeys) {
       if (name == k) {
@@ -85,16 +102,32 @@ att::Params parse_params(const std::string& spec) {
     }
     if (!found) throw std::runtime_error("unknown key " + k);
   }
-  p.gyro_saturation_radps = 0.98 * 2000.0 * 0.017453292519943295;
-  p.accel_saturation_mps2 = 0.98 * 16.0 * p.gravity_mps2;
+  // As cmd_attitude.cpp: the clip thresholds sit 2 % inside the range.
+  p.gyro_saturation_radps = 0.98 * gyro_range_dps * 0.017453292519943295;
+  p.accel_saturation_mps2 = 0.98 * accel_range_g * 9.81;
   return p;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 2) {
-    std::fprintf(stderr, "usage: attitude_eval BROAD_DIR [key=value,...]...\n");
+  double clip_accel_mps2 = 0.0;
+  double clip_gyro_radps = 0.0;
+  int arg = 1;
+  while (arg + 1 < argc && std::string(argv[arg]).rfind("--clip-", 0) == 0) {
+    const std::string opt = argv[arg];
+    if (opt == "--clip-accel-g") {
+      clip_accel_mps2 = std::stod(argv[arg + 1]) * 9.81;
+    } else if (opt == "--clip-gyro-dps") {
+      clip_gyro_radps = std::stod(argv[arg + 1]) * 0.017453292519943295;
+    } else {
+      std::fprintf(stderr, "attitude_eval: error: unknown option %s\n", opt.c_str());
+      return 2;
+    }
+    arg += 2;
+  }
+  if (arg >= argc) {
+    std::fprintf(stderr, "usage: attitude_eval [--clip-accel-g G] [--clip-gyro-dps D] BROAD_DIR [key=value,...]...\n");
     return 2;
   }
   try {
@@ -102,19 +135,27 @@ int main(int argc, char** argv) {
     std::vector<att::ImuCsv> inputs;
     std::vector<Truth> truths;
     std::vector<std::string> paths;
-    for (const auto& e : std::filesystem::directory_iterator(argv[1])) {
+    for (const auto& e : std::filesystem::directory_iterator(argv[arg])) {
       const std::string p = e.path().string();
       if (p.size() > 10 && p.substr(p.size() - 10) == "_input.csv") paths.push_back(p);
     }
     std::sort(paths.begin(), paths.end());
     for (const auto& p : paths) {
       inputs.push_back(att::read_imu_csv_file(p));
+      for (att::ImuSample& s : inputs.back().samples) {
+        if (clip_accel_mps2 > 0.0) s.accel_mps2 = s.accel_mps2.cwiseMax(-clip_accel_mps2).cwiseMin(clip_accel_mps2);
+        if (clip_gyro_radps > 0.0) s.gyro_radps = s.gyro_radps.cwiseMax(-clip_gyro_radps).cwiseMin(clip_gyro_radps);
+      }
       truths.push_back(read_truth(p.substr(0, p.size() - 10) + "_truth.csv"));
       names.push_back(std::filesystem::path(p).filename().string().substr(0, 2));
     }
     std::vector<std::string> specs;
-    for (int i = 2; i < argc; ++i) specs.emplace_back(argv[i]);
+    for (int i = arg + 1; i < argc; ++i) specs.emplace_back(argv[i]);
     if (specs.empty()) specs.emplace_back("");
+    // EVAL_DEBUG=K prints trial K's errors every EVAL_EVERY (50) samples.
+    const long debug_trial = std::getenv("EVAL_DEBUG") != nullptr ? std::atol(std::getenv("EVAL_DEBUG")) : -1;
+    const std::size_t debug_every =
+        std::getenv("EVAL_EVERY") != nullptr ? std::max<std::size_t>(1, std::strtoul(std::getenv("EVAL_EVERY"), nullptr, 10)) : 50;
     for (const auto& spec : specs) {
       const att::Params params = parse_params(spec);
       double sum = 0.0;
@@ -132,7 +173,7 @@ int main(int argc, char** argv) {
           const double a = std::acos(c) * 57.29577951308232;
           se += a * a;
           ++n;
-          if (std::getenv("EVAL_DEBUG") != nullptr && k == static_cast<std::size_t>(std::atoi(std::getenv("EVAL_DEBUG"))) && i % 50 == 0) {
+          if (debug_trial == static_cast<long>(k) && i % debug_every == 0) {
             const double az = std::acos(std::clamp(o.accel_used_mps2.normalized().dot(u.normalized()), -1.0, 1.0)) * 57.29577951308232;
             const double araw = std::acos(std::clamp(s.accel_mps2.normalized().dot(u.normalized()), -1.0, 1.0)) * 57.29577951308232;
             std::printf("%.2f est=%.3f z=%.3f raw=%.3f w=%.3f\n", s.t_s, a, az, araw, s.gyro_radps.norm());
@@ -141,7 +182,7 @@ int main(int argc, char** argv) {
         const double rmse = std::sqrt(se / static_cast<double>(n));
         sum += rmse;
         char buf[32];
-        std::snprintf(buf, sizeof buf, " %s=%.2f", names[k].c_str(), rmse);
+        std::snprintf(buf, sizeof buf, " %s=%.3f", names[k].c_str(), rmse);
         line += buf;
       }
       std::printf("mean=%.3f%s  [%s]\n", sum / static_cast<double>(inputs.size()), line.c_str(), spec.c_str());
