@@ -66,6 +66,7 @@ const std::vector<std::pair<std::string, double att::Params::*>> kKeys = {
     {"rest_filter_tau_s", &att::Params::rest_filter_tau_s},
     {"rest_bias_var_radps2_s", &att::Params::rest_bias_var_radps2_s},
     {"gravity_mps2", &att::Params::gravity_mps2},
+    {"clip_rel_sd", &att::Params::clip_rel_sd},
 };
 
 att::Params parse_params(const std::string& spec) {
@@ -185,7 +186,7 @@ int main(int argc, char** argv) {
         std::snprintf(buf, sizeof buf, " %s=%.3f", names[k].c_str(), rmse);
         line += buf;
       }
-      std::printf("mean=%.3f%s  [%s]\n", sum / static_cast<double>(inputs.size()), line.c_str(), spec.c_str());
+      std::printf("mean=%.4f%s  [%s]\n", sum / static_cast<double>(inputs.size()), line.c_str(), spec.c_str());
       std::fflush(stdout);
     }
   } catch (const std::exception& e) {

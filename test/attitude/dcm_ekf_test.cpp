@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <cmath>
 #include <cstdlib>
@@ -148,9 +149,9 @@ TEST_P(EachVariant, ShrugsOffFiveGTransientAndReportsIt) {
   EXPECT_NEAR(peak_transient_mps2, 5.0 * ImuSim::kG, 0.05 * 5.0 * ImuSim::kG);
 }
 
-TEST_P(EachVariant, SaturatedAccelerometerGivesNoCorrection) {
+TEST(AttitudePaper, SaturatedAccelerometerGivesNoCorrection) {
   ImuSim sim;
-  DcmEkf filter(params_for(GetParam()));
+  DcmEkf filter(paper_params());
   for (int i = 0; i < 1000; ++i) {
     const SimSample s = sim.step(i * kDt);
     filter.update(s.t_s, s.gyro_radps, s.accel_mps2);
@@ -163,14 +164,152 @@ TEST_P(EachVariant, SaturatedAccelerometerGivesNoCorrection) {
   EXPECT_LT(angle_deg(out.up, Vector3::UnitZ()), 0.01);
 }
 
-TEST_P(EachVariant, ClippedGyroscopeInflatesUpCovariance) {
-  DcmEkf filter(params_for(GetParam()));
+TEST(AttitudePaper, ClippedGyroscopeInflatesUpCovariance) {
+  DcmEkf filter(paper_params());
   for (int i = 0; i < 1000; ++i) filter.update(i * kDt, Vector3::Zero(), Vector3(0, 0, 9.81));
   const double var_before = filter.state().covariance(0, 0);
   const Output out = filter.update(1000 * kDt, Vector3(0.0, 0.0, 600 * kDegToRad), Vector3(0, 0, 9.81));
   EXPECT_EQ(out.status, Status::kGyroSaturated);
   EXPECT_EQ(filter.state().gyro_saturated, 1u);
   EXPECT_GT(filter.state().covariance(0, 0) + filter.state().covariance(1, 1), 10.0 * var_before);
+}
+
+// The MPU-6050 at its default ranges (+-8 g, +-500 deg/s) saturates each axis
+// at full scale; the improved filter's defaults know those ranges.
+constexpr double kAccelRange_mps2 = 8.0 * 9.81;
+constexpr double kGyroRange_radps = 500.0 * kDegToRad;
+SimSample clipped(SimSample s) {
+  s.accel_mps2 = s.accel_mps2.cwiseMax(-kAccelRange_mps2).cwiseMin(kAccelRange_mps2);
+  s.gyro_radps = s.gyro_radps.cwiseMax(-kGyroRange_radps).cwiseMin(kGyroRange_radps);
+  return s;
+}
+
+// A strike along world x at t0: a half-sine of peak_g lasting lobe_s,
+// rebounding as a half-sine of -peak_g / 5 lasting 5 lobe_s, so that the
+// unit ends as it began (equal areas: no velocity change). Clipped at 8 g,
+// the clip hides the top of the first lobe.
+struct Strike {
+  double peak_g = 0.0;
+  double lobe_s = 0.0;
+  Vector3 accel_mps2(double u) const {
+    if (u >= 0.0 && u < lobe_s) return Vector3(peak_g * ImuSim::kG * std::sin(M_PI * u / lobe_s), 0.0, 0.0);
+    if (u >= lobe_s && u < 6.0 * lobe_s) {
+      return Vector3(-0.2 * peak_g * ImuSim::kG * std::sin(M_PI * (u - lobe_s) / (5.0 * lobe_s)), 0.0, 0.0);
+    }
+    return Vector3::Zero();
+  }
+};
+
+// Largest error of up over [t0 - 1 s, t0 + 10 s] for a unit rocking +-10 deg
+// about x at 0.2 Hz (so that the gyro-integrated frame turns while clipped),
+// sampled at 1 kHz and struck at t0 = 20 s, the samples clipped or not.
+double max_error_after_strike_deg(const Params& params, const Strike& strike, bool clip) {
+  ImuSim sim;
+  sim.rate_radps = [](double t) { return Vector3(10 * kDegToRad * 0.4 * M_PI * std::cos(0.4 * M_PI * t), 0.0, 0.0); };
+  const double t0 = 20.0;
+  sim.accel_world_mps2 = [t0, strike](double t) { return strike.accel_mps2(t - t0); };
+  DcmEkf filter(params);
+  double max_error_deg = 0.0;
+  for (int i = 0; i <= 30000; ++i) {
+    SimSample s = sim.step(i * 0.001);
+    if (clip) s = clipped(s);
+    const Output out = filter.update(s.t_s, s.gyro_radps, s.accel_mps2);
+    if (s.t_s > t0 - 1.0) max_error_deg = std::max(max_error_deg, angle_deg(out.up, s.up_true));
+  }
+  return max_error_deg;
+}
+
+TEST(AttitudeImproved, StrikeThatClipsTheAccelerometerMovesUpLittle) {
+  // GIVEN a rocking unit knocked at 15 g for 12 ms: clipped for 8 ms, the
+  // clip hides 0.34 m/s of its velocity change
+  const Strike knock{15.0, 0.012};
+  // (a filter told a wider range takes the clipped samples at face value;
+  // with that range and no clipping it sees everything)
+  Params unaware = improved_params();
+  unaware.accel_saturation_mps2 = 100.0 * 9.81;
+  const double unclipped_deg = max_error_after_strike_deg(unaware, knock, false);
+  const double unaware_deg = max_error_after_strike_deg(unaware, knock, true);
+  // WHEN the filter sees the clipped samples and knows the 8 g range
+  const double clipped_deg = max_error_after_strike_deg(improved_params(), knock, true);
+  // THEN up moves by less than 0.1 deg over the 10 s after it: the clip
+  // costs under 0.02 deg, where it costs a filter that does not know it
+  // four times the whole error
+  EXPECT_LT(clipped_deg, 0.1);
+  EXPECT_LT(clipped_deg, unclipped_deg + 0.02);
+  EXPECT_LT(clipped_deg, 0.25 * unaware_deg);
+}
+
+TEST(AttitudeImproved, StrikeTooShortToResolveCostsNoMoreThanItsLowerBound) {
+  // GIVEN a 30 g strike of 6 ms at 1 kHz: clipped for 5 samples, it shows
+  // neither its shape nor its peak (what it hid is unknown: the clip level
+  // is a lower bound)
+  const Strike hit{30.0, 0.006};
+  Params unaware = improved_params();
+  unaware.accel_saturation_mps2 = 100.0 * 9.81;
+  const double unaware_deg = max_error_after_strike_deg(unaware, hit, true);
+  const double clipped_deg = max_error_after_strike_deg(improved_params(), hit, true);
+  // THEN the filter does no worse than taking the lower bound, and up stays
+  // within 1 deg
+  EXPECT_LT(clipped_deg, unaware_deg);
+  EXPECT_LT(clipped_deg, 1.0);
+}
+
+// A slew about x (horizontal) whose rate is a raised cosine peaking at
+// peak_dps over 0.4 s from t0 (it turns the unit by 0.2 s * peak), gyro biased.
+struct SlewRun {
+  double hidden_deg = 0.0;           // rotation the 500 deg/s clip hides
+  double error_after_deg = 0.0;      // error 50 ms after the slew
+  double max_error_deg = 0.0;        // largest error from the slew on
+  double error_late_deg = 0.0;       // error 10 s later
+  double max_up_sd_deg = 0.0;        // largest sqrt(trace P_cc) from the slew on
+};
+SlewRun run_clipped_slew(const Params& params, double peak_dps) {
+  ImuSim sim;
+  const double t0 = 10.0;
+  const double peak_radps = peak_dps * kDegToRad;
+  sim.rate_radps = [=](double t) {
+    const double u = t - t0;
+    if (u < 0.0 || u > 0.4) return Vector3(Vector3::Zero());
+    return Vector3(peak_radps * 0.5 * (1.0 - std::cos(2.0 * M_PI * u / 0.4)), 0.0, 0.0);
+  };
+  DcmEkf filter(params);
+  SlewRun run;
+  const double dt = 0.001;
+  for (int i = 0; i <= 21000; ++i) {
+    SimSample s = sim.step(i * dt);
+    const double excess = s.gyro_radps.x() - kGyroRange_radps;
+    if (excess > 0.0) run.hidden_deg += excess * dt / kDegToRad;
+    s = clipped(s);
+    const Output out = filter.update(s.t_s, s.gyro_radps, s.accel_mps2);
+    const double e = angle_deg(out.up, s.up_true);
+    if (s.t_s >= t0) run.max_error_deg = std::max(run.max_error_deg, e);
+    if (std::abs(s.t_s - (t0 + 0.45)) < 0.5 * dt) run.error_after_deg = e;
+    if (s.t_s >= t0) {
+      const double sd = std::sqrt(filter.state().covariance.topLeftCorner<3, 3>().trace()) / kDegToRad;
+      run.max_up_sd_deg = std::max(run.max_up_sd_deg, sd);
+    }
+    run.error_late_deg = e;
+  }
+  return run;
+}
+
+TEST(AttitudeImproved, ClippedSlewErrorIsBoundedByTheRotationTheClipHid) {
+  // GIVEN a slew peaking at 700 deg/s, clipped at 500
+  const SlewRun run = run_clipped_slew(improved_params(), 700.0);
+  Params unaware = improved_params();
+  unaware.gyro_saturation_radps = 0.98 * 2000.0 * kDegToRad;
+  const SlewRun blind = run_clipped_slew(unaware, 700.0);
+  ASSERT_GT(run.hidden_deg, 10.0);
+  // THEN right after it the error is a fraction of what the clip hid (a
+  // filter unaware of the clip is off by all of it)
+  EXPECT_LT(run.error_after_deg, 0.2 * run.hidden_deg);
+  EXPECT_GT(blind.error_after_deg, 0.8 * run.hidden_deg);
+  // AND at no time is it off by more than the clip hid
+  EXPECT_LT(run.max_error_deg, run.hidden_deg + 0.5);
+  // AND the up uncertainty it admits stays below what was hidden
+  EXPECT_LT(run.max_up_sd_deg, run.hidden_deg);
+  // AND 10 s later, the accelerometer has taken up the rest
+  EXPECT_LT(run.error_late_deg, 0.5);
 }
 
 TEST_P(EachVariant, RejectsAndCountsNonFiniteInputWithoutPropagatingIt) {
@@ -277,17 +416,82 @@ TEST_P(EachVariant, RunInTwoHalvesWithStateRestoredEqualsOneRun) {
   }
 }
 
+// 3 s at 1 kHz, clipped as an MPU-6050 would: a slew about x peaking at
+// 700 deg/s from 0.5 s, and a 15 g knock at 1.5 s.
+std::vector<SimSample> clipped_episodes() {
+  ImuSim sim;
+  sim.gyro_bias_radps = Vector3(0.01, -0.02, 0.005);
+  sim.rate_radps = [](double t) {
+    const double u = t - 0.5;
+    const double slew = (u < 0.0 || u > 0.4) ? 0.0 : 700.0 * kDegToRad * 0.5 * (1.0 - std::cos(2.0 * M_PI * u / 0.4));
+    return Vector3(slew, 0.2 * std::sin(t), 0.1);
+  };
+  const Strike knock{15.0, 0.012};
+  sim.accel_world_mps2 = [knock](double t) { return knock.accel_mps2(t - 1.5); };
+  std::vector<SimSample> samples;
+  for (int i = 0; i <= 3000; ++i) samples.push_back(clipped(sim.step(i * 0.001)));
+  return samples;
+}
+
+TEST_P(EachVariant, StateRestoredInsideAClippedEpisodeContinuesExactly) {
+  // GIVEN a recording with a clipped slew and a clipped knock
+  const std::vector<SimSample> samples = clipped_episodes();
+  DcmEkf whole(params_for(GetParam()));
+  std::vector<Output> expected;
+  std::vector<std::size_t> gyro_clipped;
+  std::vector<std::size_t> accel_clipped;
+  for (std::size_t i = 0; i < samples.size(); ++i) {
+    const SimSample& s = samples[i];
+    expected.push_back(whole.update(s.t_s, s.gyro_radps, s.accel_mps2));
+    // (the filter takes an axis within 2 % of full scale as clipped)
+    if (s.gyro_radps.cwiseAbs().maxCoeff() >= params_for(GetParam()).gyro_saturation_radps) gyro_clipped.push_back(i);
+    if (s.accel_mps2.cwiseAbs().maxCoeff() >= params_for(GetParam()).accel_saturation_mps2) accel_clipped.push_back(i);
+  }
+  ASSERT_GT(gyro_clipped.size(), 100u);
+  ASSERT_GT(accel_clipped.size(), 5u);
+  EXPECT_EQ(whole.state().gyro_saturated, gyro_clipped.size());
+  EXPECT_EQ(whole.state().accel_saturated, accel_clipped.size());
+  // WHEN the run is cut inside each episode, at its last clipped sample, and
+  // one and two samples later (the exit waits for its slope), and the rest
+  // runs in a new filter given the first one's state
+  std::vector<std::size_t> cuts;
+  for (const auto* episode : {&gyro_clipped, &accel_clipped}) {
+    cuts.push_back((*episode)[episode->size() / 2]);
+    for (std::size_t k = 0; k < 3; ++k) cuts.push_back(episode->back() + k);
+  }
+  for (const std::size_t cut : cuts) {
+    DcmEkf first(params_for(GetParam()));
+    for (std::size_t i = 0; i <= cut; ++i) first.update(samples[i].t_s, samples[i].gyro_radps, samples[i].accel_mps2);
+    DcmEkf second(params_for(GetParam()));
+    second.setState(first.state());
+    // THEN every later output is bit-for-bit the one-run output
+    for (std::size_t i = cut + 1; i < samples.size(); ++i) {
+      const Output o = second.update(samples[i].t_s, samples[i].gyro_radps, samples[i].accel_mps2);
+      ASSERT_EQ(o.up, expected[i].up) << "cut " << cut << " sample " << i;
+      ASSERT_EQ(o.gyro_bias_radps, expected[i].gyro_bias_radps) << "cut " << cut << " sample " << i;
+      ASSERT_EQ(o.status, expected[i].status) << "cut " << cut << " sample " << i;
+    }
+  }
+}
+
 TEST_P(EachVariant, UpdateAllocatesNothing) {
   ImuSim sim;
   sim.rate_radps = [](double t) { return Vector3(std::sin(t), 0.3, 0.0); };
   std::vector<SimSample> samples;
   for (int i = 0; i < 3000; ++i) samples.push_back(sim.step(i * kDt));
+  // then, after a gap, clipped episodes on both sensors
+  for (SimSample s : clipped_episodes()) {
+    s.t_s += 20.0;
+    samples.push_back(s);
+  }
   DcmEkf filter(params_for(GetParam()));
   const long before = g_allocations.load();
   double sink = 0.0;
   for (const auto& s : samples) sink += filter.update(s.t_s, s.gyro_radps, s.accel_mps2).up.z();
   EXPECT_EQ(g_allocations.load(), before);
   EXPECT_TRUE(std::isfinite(sink));
+  EXPECT_GT(filter.state().gyro_saturated, 0u);
+  EXPECT_GT(filter.state().accel_saturated, 0u);
 }
 
 TEST(AttitudeVariant, ParsesAndNamesBothVariants) {

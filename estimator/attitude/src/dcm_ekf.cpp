@@ -52,6 +52,71 @@ constexpr double kMinVariance = 1e-12;
 // (backward Euler: stable and rate-consistent for any step, no exp()).
 double lowpass_gain(double dt_s, double tau_s) { return dt_s / (tau_s + dt_s); }
 
+// What a finished clipped episode hid: the signed area between the true
+// signal and the clip level (units * s) and the variance of that estimate.
+struct ClipLoss {
+  double area = 0.0;
+  double var = 0.0;
+};
+
+// Follows one axis through clipped episodes (improved variant's saturation
+// model, docs/attitude.md). Inside an episode the true signal is beyond the
+// level, with the clip's sign. The crossings into and out of the clip are
+// placed by extrapolating the last sample before and the first sample after
+// it with their slopes s_in, s_out (towards the clip, >= 0), and the hidden
+// part is taken as the cubic through both crossings with those slopes,
+// x(u) = u (T - u) (a + b u), whose area is (s_in + s_out) T^2 / 12.
+// Returns it one sample after the episode ends (the exit slope needs it),
+// with the variance (rel_sd * area)^2. The slopes come from the two samples
+// beside each crossing; for a steep signal (an accelerometer struck: it may
+// jump into the clip within one sample) each is at least the jump over the
+// crossing step divided by that step. A body's rotation rate is smooth at
+// the sample rate, and for the gyroscope that bound made BROAD worse.
+// x_prev, x_prev2: the two samples before x, dt_prev_s the step between them.
+ClipLoss track_clip(ClipTrack& c, double t_s, double dt_s, double x, double x_prev, double x_prev2, double dt_prev_s,
+                    double threshold, double rel_sd, bool steep) {
+  const double bound = steep ? 1.0 : 0.0;
+  ClipLoss loss;
+  if (c.exit_sign != 0) {
+    const double sgn = c.exit_sign;
+    // steep: the signal left the level within the exit step, so its slope
+    // there was at least d_out / dt_exit.
+    const double s_out = std::max({0.0, sgn * (x_prev - x) / dt_s, bound * c.d_out / c.dt_exit_s});
+    const double back = s_out > 0.0 ? std::min(c.d_out / s_out, c.dt_exit_s) : 0.5 * c.dt_exit_s;
+    const double T = std::max(0.0, c.t_exit_s - back - c.t_in_s);
+    // A long episode with steep crossings would extrapolate without bound;
+    // the hidden peak is taken as at most the level again (the true signal
+    // within twice the range), i.e. at most the area of that parabola.
+    loss.area = sgn * std::min((c.slope_in + s_out) * T * T / 12.0, 2.0 / 3.0 * c.level * T);
+    const double sd = rel_sd * loss.area;
+    loss.var = sd * sd;
+    c.exit_sign = 0;
+  }
+  const std::int8_t sign_now = x >= threshold ? 1 : (x <= -threshold ? -1 : 0);
+  if (c.sign != 0 && sign_now != c.sign) {
+    c.exit_sign = c.sign;
+    c.t_exit_s = t_s;
+    c.dt_exit_s = dt_s;
+    c.d_out = std::max(0.0, c.level - c.sign * x);
+    c.sign = 0;
+  }
+  if (c.sign == 0 && sign_now != 0) {
+    const double sgn = sign_now;
+    c.sign = sign_now;
+    c.level = sgn * x;
+    // steep: it crossed the level within this step, so its slope there was
+    // at least d_in / dt.
+    const double d_in = std::max(0.0, c.level - sgn * x_prev);
+    const double slope_prev = dt_prev_s > 0.0 ? (x_prev - x_prev2) / dt_prev_s : 0.0;
+    c.slope_in = std::max({0.0, sgn * slope_prev, bound * d_in / dt_s});
+    const double fwd = c.slope_in > 0.0 ? std::min(d_in / c.slope_in, dt_s) : 0.5 * dt_s;
+    c.t_in_s = t_s - dt_s + fwd;
+  } else if (c.sign != 0) {
+    c.level = std::max(c.level, c.sign * x);
+  }
+  return loss;
+}
+
 }  // namespace
 
 std::string_view to_string(Variant variant) {
@@ -142,6 +207,18 @@ void DcmEkf::initialise(double t_s, const Vector3& gyro_radps, const Vector3& ac
   state_.rest_gyro_lp_radps = gyro_radps;
   state_.rest_accel_lp_mps2 = accel_mps2;
   state_.rest_time_s = 0.0;
+  state_.gyro_clip.fill(GyroClipTrack{});
+  state_.accel_clip.fill(ClipTrack{});
+  state_.gyro_prev_radps = gyro_radps;
+  state_.gyro_prev2_radps = gyro_radps;
+  state_.accel_prev_mps2 = accel_mps2;
+  state_.accel_prev2_mps2 = accel_mps2;
+  state_.dt_prev_s = 0.0;
+  state_.lp_error_var.setZero();
+  state_.lp_error_cov.setZero();
+  state_.lp_error_rate_var.setZero();
+  state_.lp_error = false;
+  state_.clip_tracking = false;
 }
 
 // Prediction (Hyyti & Visala 2015, section 3, state model): the bottom row of
@@ -183,14 +260,15 @@ void DcmEkf::predict(double dt_s, const Vector3& omega_radps, const Matrix3& ste
 }
 
 // Accelerometer measurement (paper, measurement model): z = a / g = c3 + v,
-// H = [I 0], R = r / g^2. r_var_mps2sq is the per-sample variance.
-void DcmEkf::correct(double /*dt_s*/, const Vector3& z_mps2, double r_var_mps2sq) {
+// H = [I 0], R = r / g^2. The per-sample covariance is r_var_mps2sq * I,
+// plus extra_var_mps2sq if given.
+void DcmEkf::correct(const Vector3& z_mps2, double r_var_mps2sq, const Matrix3* extra_var_mps2sq) {
   const double g = params_.gravity_mps2;
-  const double r = r_var_mps2sq / (g * g);
   Matrix6& P = state_.covariance;
   const Vector3 innovation = z_mps2 / g - state_.up;
   Matrix3 S = P.topLeftCorner<3, 3>();
-  S.diagonal().array() += r;
+  S.diagonal().array() += r_var_mps2sq / (g * g);
+  if (extra_var_mps2sq != nullptr) S += *extra_var_mps2sq * (1.0 / (g * g));
   const Matrix3 S_inv = S.inverse();
   const Eigen::Matrix<double, 6, 3> K = P.leftCols<3>() * S_inv;
   const Eigen::Matrix<double, 6, 1> dx = K * innovation;
@@ -229,12 +307,12 @@ void DcmEkf::normalise() {
 // the gyroscope and accelerometer stay close to their own low-passed values,
 // and the low-passed rate is small, for rest_min_s. At rest the low-passed
 // gyroscope is a direct measurement of the bias: z = b + v, H = [0 I].
-void DcmEkf::update_rest(double dt_s, const Vector3& gyro_radps, const Vector3& accel_mps2) {
+void DcmEkf::update_rest(double dt_s, const Vector3& gyro_radps, const Vector3& accel_mps2, bool clipped) {
   const double k = lowpass_gain(dt_s, params_.rest_filter_tau_s);
   state_.rest_gyro_lp_radps += k * (gyro_radps - state_.rest_gyro_lp_radps);
   state_.rest_accel_lp_mps2 += k * (accel_mps2 - state_.rest_accel_lp_mps2);
   const double gyro_th2 = params_.rest_gyro_radps * params_.rest_gyro_radps;
-  const bool still = (gyro_radps - state_.rest_gyro_lp_radps).squaredNorm() < gyro_th2 &&
+  const bool still = !clipped && (gyro_radps - state_.rest_gyro_lp_radps).squaredNorm() < gyro_th2 &&
                      state_.rest_gyro_lp_radps.squaredNorm() < gyro_th2 &&
                      (accel_mps2 - state_.rest_accel_lp_mps2).squaredNorm() <
                          params_.rest_accel_mps2 * params_.rest_accel_mps2;
@@ -286,92 +364,215 @@ Output DcmEkf::update(double t_s, const Vector3& gyro_radps, const Vector3& acce
   }
   state_.t_last_s = t_s;
 
-  Status status = Status::kOk;
   const Vector3 omega_radps = gyro_radps - state_.gyro_bias_radps;
   // Rotation of the sensor over the step, exp([w dt x]) (Rodrigues); shared
   // by the prediction and the gyro-integrated frame of the improved variant.
   const Matrix3 step_rotation =
       params_.variant == Variant::kImproved ? rotation_from_vector(omega_radps * dt_s) : Matrix3::Identity();
   predict(dt_s, omega_radps, step_rotation);
-  if (gyro_radps.cwiseAbs().maxCoeff() >= params_.gyro_saturation_radps) {
-    // The true rate is unknown beyond the clip: allow an error as large as
-    // the step's whole rotation.
-    ++state_.gyro_saturated;
-    const double angle_rad = omega_radps.norm() * dt_s;
-    state_.covariance.topLeftCorner<3, 3>().diagonal().array() += angle_rad * angle_rad;
-    status = Status::kGyroSaturated;
-  }
-
+  const bool gyro_saturated = gyro_radps.cwiseAbs().maxCoeff() >= params_.gyro_saturation_radps;
+  if (gyro_saturated) ++state_.gyro_saturated;
   if (accel_saturated) {
     ++state_.accel_saturated;
     state_.rest_time_s = 0.0;
+  }
+  const Status status =
+      accel_saturated ? Status::kAccelSaturated : (gyro_saturated ? Status::kGyroSaturated : Status::kOk);
+  const double g = params_.gravity_mps2;
+
+  if (params_.variant == Variant::kPaper) {
+    if (gyro_saturated) {
+      // The true rate is unknown beyond the clip: allow an error as large as
+      // the step's whole rotation.
+      const double angle_rad = omega_radps.norm() * dt_s;
+      state_.covariance.topLeftCorner<3, 3>().diagonal().array() += angle_rad * angle_rad;
+    }
+    if (!accel_saturated) {
+      // Variable measurement covariance (paper): R = r_acc + r_a * |a - g c3|,
+      // per sample; our densities are divided by dt.
+      const double a_len = (accel_mps2 - g * state_.up).norm();
+      const double r = (params_.accel_var_mps2sq_s + params_.accel_var_gain_mps2_s * a_len) / dt_s;
+      correct(accel_mps2, r);
+      out.accel_used_mps2 = accel_mps2;
+    }
     normalise();
-    out.transient_accel_mps2 = accel_mps2 - params_.gravity_mps2 * state_.up;
-    return finish(Status::kAccelSaturated);
+    out.transient_accel_mps2 = accel_mps2 - g * state_.up;
+    return finish(status);
   }
 
-  const double g = params_.gravity_mps2;
-  if (params_.variant == Variant::kPaper) {
-    // Variable measurement covariance (paper): R = r_acc + r_a * |a - g c3|,
-    // per sample; our densities are divided by dt.
-    const double a_len = (accel_mps2 - g * state_.up).norm();
-    const double r = (params_.accel_var_mps2sq_s + params_.accel_var_gain_mps2_s * a_len) / dt_s;
-    correct(dt_s, accel_mps2, r);
-    out.accel_used_mps2 = accel_mps2;
-  } else {
-    // The accelerometer is low-passed in a frame that follows the gyroscope
-    // (sensor -> that frame: R_lp_sensor, dR/dt = R [w x]): gravity is
-    // constant there, so the low-pass removes transient accelerations without
-    // delaying the gravity direction (the idea of VQF, Laidig & Seel 2023).
-    Matrix3& R = state_.R_lp_sensor;
-    R = R * step_rotation;
-    // Re-orthonormalise against rounding drift (about 1e-16 a step) every
-    // 256 samples: one Gram-Schmidt.
-    if ((state_.samples & 0xFFu) == 0) {
-      const Vector3 x = R.col(0).normalized();
-      const Vector3 y = (R.col(1) - x.dot(R.col(1)) * x).normalized();
-      R.col(0) = x;
-      R.col(1) = y;
-      R.col(2) = x.cross(y);
-    }
-    const double tau_s = params_.accel_lowpass_tau_s;
-    // No gating of large samples here: the low-pass removes a transient
-    // because its integral (a velocity change) returns to zero; leaving out
-    // its large part would leave the rest as a bias (it did on BROAD).
-    const Vector3 a_lp = R * accel_mps2;
-    if (tau_s > 0.0) {
-      // x'' + 2 zeta w x' + w^2 x = w^2 u, semi-implicit Euler step (w dt << 1
-      // at any rate worth running; steps up to max_gap_s stay stable).
-      const double w = 1.4142135623730951 / tau_s;
-      state_.accel_lp_rate_mps3 +=
-          dt_s * (w * w * (a_lp - state_.accel_lp_mps2) - 2.0 * params_.accel_lowpass_damping * w * state_.accel_lp_rate_mps3);
-      state_.accel_lp_mps2 += dt_s * state_.accel_lp_rate_mps3;
-    } else {
-      state_.accel_lp_mps2 = a_lp;
-    }
-    const Vector3 z = R.transpose() * state_.accel_lp_mps2;
+  // The accelerometer is low-passed in a frame that follows the gyroscope
+  // (sensor -> that frame: R_lp_sensor, dR/dt = R [w x]): gravity is
+  // constant there, so the low-pass removes transient accelerations without
+  // delaying the gravity direction (the idea of VQF, Laidig & Seel 2023).
+  // The frame and the low-pass advance on every sample, clipped or not.
+  Matrix3& R = state_.R_lp_sensor;
+  R = R * step_rotation;
+  // Re-orthonormalise against rounding drift (about 1e-16 a step) every
+  // 256 samples: one Gram-Schmidt.
+  if ((state_.samples & 0xFFu) == 0) {
+    const Vector3 x = R.col(0).normalized();
+    const Vector3 y = (R.col(1) - x.dot(R.col(1)) * x).normalized();
+    R.col(0) = x;
+    R.col(1) = y;
+    R.col(2) = x.cross(y);
+  }
 
-    const double tr2 = (z - g * state_.up).squaredNorm() / (params_.transient_ref_mps2 * params_.transient_ref_mps2);
-    const double r = params_.accel_var_mps2sq_s / dt_s * (1.0 + tr2);
-    if (params_.raw_accel_var_mps2sq_s > 0.0) {
-      // The raw sample as a second, weak measurement: unlike the low-passed
-      // one it has no lag, so it tells the bias states how fast c3 drifts.
+  // Improved variant. Saturation model: what finished clipped episodes hid
+  // is estimated per axis and put back, with its uncertainty.
+  Vector3 accel_lost_mps = Vector3::Zero();
+  Vector3 accel_lost_var = Vector3::Zero();
+  if (gyro_saturated || accel_saturated || state_.clip_tracking) {
+    state_.clip_tracking = false;
+    Vector3 gyro_lost_rad = Vector3::Zero();
+    Matrix3 gyro_lost_cov = Matrix3::Zero();
+    for (std::size_t i = 0; i < 3; ++i) {
+      const auto e = static_cast<Eigen::Index>(i);
+      GyroClipTrack& gc = state_.gyro_clip[i];
+      if (gc.clip.sign != 0 || gc.clip.exit_sign != 0 || std::abs(gyro_radps[e]) >= params_.gyro_saturation_radps) {
+        const bool was_clipped = gc.clip.sign != 0;
+        const ClipLoss lg =
+            track_clip(gc.clip, t_s, dt_s, gyro_radps[e], state_.gyro_prev_radps[e], state_.gyro_prev2_radps[e],
+                       state_.dt_prev_s, params_.gyro_saturation_radps, params_.clip_rel_sd, false);
+        if (!was_clipped && gc.clip.sign != 0) gc.R_lp_sensor_in = R;
+        state_.clip_tracking |= gc.clip.sign != 0 || gc.clip.exit_sign != 0;
+        if (lg.var > 0.0) {
+          // The hidden rotation is spread over the episode: take it about the
+          // axis as it was half-way, expressed in today's sensor frame.
+          const Eigen::AngleAxisd since_in(Matrix3(R.transpose() * gc.R_lp_sensor_in));
+          const Vector3 axis = Eigen::AngleAxisd(0.5 * since_in.angle(), since_in.axis()) * Vector3::Unit(e);
+          gyro_lost_rad += lg.area * axis;
+          gyro_lost_cov += lg.var * (axis * axis.transpose());
+        }
+      }
+      ClipTrack& ac = state_.accel_clip[i];
+      if (ac.sign != 0 || ac.exit_sign != 0 || std::abs(accel_mps2[e]) >= params_.accel_saturation_mps2) {
+        const ClipLoss la =
+            track_clip(ac, t_s, dt_s, accel_mps2[e], state_.accel_prev_mps2[e], state_.accel_prev2_mps2[e],
+                       state_.dt_prev_s, params_.accel_saturation_mps2, params_.clip_rel_sd, true);
+        state_.clip_tracking |= ac.sign != 0 || ac.exit_sign != 0;
+        accel_lost_mps[e] = la.area;
+        accel_lost_var[e] = la.var;
+      }
+    }
+    if (gyro_lost_cov.trace() > 0.0) apply_missed_rotation(gyro_lost_rad, gyro_lost_cov);
+  }
+  state_.gyro_prev2_radps = state_.gyro_prev_radps;
+  state_.gyro_prev_radps = gyro_radps;
+  state_.accel_prev2_mps2 = state_.accel_prev_mps2;
+  state_.accel_prev_mps2 = accel_mps2;
+  state_.dt_prev_s = dt_s;
+
+  const double tau_s = params_.accel_lowpass_tau_s;
+  // No gating of large samples here: the low-pass removes a transient
+  // because its integral (a velocity change) returns to zero; leaving out
+  // its large part would leave the rest as a bias (it did on BROAD). A
+  // clipped sample enters at the clip level (the true value is at least
+  // that); the area the clip hid follows as an impulse once the episode is
+  // over.
+  const Vector3 a_lp = R * accel_mps2;
+  if (tau_s > 0.0) {
+    // x'' + 2 zeta w x' + w^2 x = w^2 u, semi-implicit Euler step (w dt << 1
+    // at any rate worth running; steps up to max_gap_s stay stable).
+    const double w = 1.4142135623730951 / tau_s;
+    const double w2 = w * w;
+    const double zeta = params_.accel_lowpass_damping;
+    if (accel_lost_var.sum() > 0.0) {
+      // An input impulse of area A moves the derivative by w^2 A.
+      state_.accel_lp_rate_mps3 += w2 * (R * accel_lost_mps);
+      state_.lp_error_rate_var += (w2 * w2) * (R * accel_lost_var.asDiagonal() * R.transpose());
+      state_.lp_error = true;
+    }
+    state_.accel_lp_rate_mps3 += dt_s * (w2 * (a_lp - state_.accel_lp_mps2) - 2.0 * zeta * w * state_.accel_lp_rate_mps3);
+    state_.accel_lp_mps2 += dt_s * state_.accel_lp_rate_mps3;
+    if (state_.lp_error) {
+      // The error the clips left evolves as the filter's homogeneous part,
+      // per axis: e_rate' = a e_rate - w^2 dt e, e' = e + dt e_rate',
+      // a = 1 - 2 zeta w dt.
+      const double a = 1.0 - 2.0 * zeta * w * dt_s;
+      const double f00 = 1.0 - w2 * dt_s * dt_s;
+      const double f01 = dt_s * a;
+      const double f10 = -w2 * dt_s;
+      const double f11 = a;
+      const Matrix3 s00 = state_.lp_error_var;
+      const Matrix3 s01 = state_.lp_error_cov;
+      const Matrix3 s11 = state_.lp_error_rate_var;
+      state_.lp_error_var = f00 * f00 * s00 + (2.0 * f00 * f01) * s01 + f01 * f01 * s11;
+      state_.lp_error_cov = f00 * f10 * s00 + (f00 * f11 + f01 * f10) * s01 + f01 * f11 * s11;
+      state_.lp_error_rate_var = f10 * f10 * s00 + (2.0 * f10 * f11) * s01 + f11 * f11 * s11;
+      // Below a millionth of the sensor noise it no longer matters.
+      if (state_.lp_error_var.trace() < 1e-12 && state_.lp_error_rate_var.trace() < 1e-12) {
+        state_.lp_error_var.setZero();
+        state_.lp_error_cov.setZero();
+        state_.lp_error_rate_var.setZero();
+        state_.lp_error = false;
+      }
+    }
+  } else {
+    state_.accel_lp_mps2 = a_lp;
+  }
+  const Vector3 z = R.transpose() * state_.accel_lp_mps2;
+
+  // R grows with the transient left in the reading:
+  // R = accel_var / dt * (1 + (|z - g c3| / transient_ref)^2), plus the
+  // covariance of the low-pass error the clips left (sensor frame).
+  const double ref2 = params_.transient_ref_mps2 * params_.transient_ref_mps2;
+  const bool lp_error = state_.lp_error;
+  Matrix3 lp_error_sensor;
+  if (lp_error) lp_error_sensor = R.transpose() * state_.lp_error_var * R;
+  const double tr2 = (z - g * state_.up).squaredNorm() / ref2;
+  const double r = params_.accel_var_mps2sq_s / dt_s * (1.0 + tr2);
+  if (params_.raw_accel_var_mps2sq_s > 0.0 && !accel_saturated) {
+    // The raw sample as a second, weak measurement: unlike the low-passed
+    // one it has no lag, so it tells the bias states how fast c3 drifts.
+    // A clipped sample is left out: its transient is beyond (clip - g).
+    const double tr_raw2 = (accel_mps2 - g * state_.up).squaredNorm() / ref2;
+    const double r_raw = params_.raw_accel_var_mps2sq_s / dt_s * (1.0 + tr_raw2);
+    if (!lp_error) {
       // Both have H = [I 0] and isotropic R, so the two sequential updates
       // equal one with the inverse-variance-weighted mean (saves an update).
-      const double tr_raw2 =
-          (accel_mps2 - g * state_.up).squaredNorm() / (params_.transient_ref_mps2 * params_.transient_ref_mps2);
-      const double r_raw = params_.raw_accel_var_mps2sq_s / dt_s * (1.0 + tr_raw2);
       const Vector3 z_fused = (r_raw * z + r * accel_mps2) / (r + r_raw);
-      correct(dt_s, z_fused, r * r_raw / (r + r_raw));
+      correct(z_fused, r * r_raw / (r + r_raw));
     } else {
-      correct(dt_s, z, r);
+      correct(z, r, &lp_error_sensor);
+      correct(accel_mps2, r_raw);
     }
-    out.accel_used_mps2 = z;
-    update_rest(dt_s, gyro_radps, accel_mps2);
+  } else {
+    correct(z, r, lp_error ? &lp_error_sensor : nullptr);
   }
+  out.accel_used_mps2 = z;
+  // A clipped sample enters the rest filters at its clip level, and is never still.
+  update_rest(dt_s, gyro_radps, accel_mps2, accel_saturated || gyro_saturated);
   normalise();
   out.transient_accel_mps2 = accel_mps2 - g * state_.up;
   return finish(status);
+}
+
+// The rotation finished gyroscope clips hid, angle_rad (rotation vector,
+// today's sensor frame), is applied to c3 and to the low-pass frame as the
+// prediction would have. Its uncertainty angle_cov_rad2 moves c3 by
+// c3 x dtheta, so it enters the c3 covariance as [c3 x] cov [c3 x]^T; the
+// low-pass memory turned with the same wrong rotation, so its gravity is off
+// by g times that (a covariance in the low-pass frame).
+void DcmEkf::apply_missed_rotation(const Vector3& angle_rad, const Matrix3& angle_cov_rad2) {
+  const Matrix3 M = rotation_from_vector(angle_rad);
+  const Matrix3 A = M.transpose();
+  state_.up = A * state_.up;
+  state_.R_lp_sensor = state_.R_lp_sensor * M;
+  // An error dtheta in the rotation moves c3 by c3 x dtheta.
+  const Matrix3 C = skew(state_.up);
+  const Matrix3 up_cov = C * angle_cov_rad2 * C.transpose();
+  Matrix6& P = state_.covariance;
+  const Matrix3 Pcb = A * P.topRightCorner<3, 3>();
+  Matrix3 Pcc = A * P.topLeftCorner<3, 3>() * A.transpose();
+  Pcc += up_cov;
+  P.topLeftCorner<3, 3>() = Pcc;
+  P.topRightCorner<3, 3>() = Pcb;
+  P.bottomLeftCorner<3, 3>() = Pcb.transpose();
+  if (params_.accel_lowpass_tau_s > 0.0) {
+    const Matrix3& R = state_.R_lp_sensor;
+    state_.lp_error_var += (params_.gravity_mps2 * params_.gravity_mps2) * (R * up_cov * R.transpose());
+    state_.lp_error = true;
+  }
 }
 
 }  // namespace boomsense::attitude

@@ -15,8 +15,9 @@
 //  - Variant::kImproved: exact rotation of c3 over the step, the
 //    accelerometer low-passed (second-order Butterworth) in a gyro-integrated
 //    frame before it is used, the raw sample as a second weak measurement,
-//    rest detection with a direct bias measurement at rest, and a measurement
-//    covariance that grows with the transient acceleration.
+//    rest detection with a direct bias measurement at rest, a measurement
+//    covariance that grows with the transient acceleration, and a model of
+//    what clipped samples hide (saturation model, Params).
 //    docs/attitude.md explains each change and its effect on BROAD.
 //
 // Purely reactive: samples and their times go in, time is an argument, no
@@ -25,6 +26,7 @@
 
 #include <Eigen/Core>
 
+#include <array>
 #include <cstdint>
 #include <string_view>
 
@@ -91,13 +93,27 @@ struct Params {
   // A step longer than this (s) is a gap: c3 is re-initialised from the
   // accelerometer and its covariance reset; the bias is kept.
   double max_gap_s = 0.5;
-  // An accelerometer axis at or beyond this magnitude (m/s^2) is clipped and
-  // the sample gives no measurement update (MPU-6050 at +-8 g, less 2 %).
+  // An axis at or beyond these magnitudes is clipped (MPU-6050 at +-8 g and
+  // +-500 deg/s, less 2 %). Paper variant: a clipped accelerometer sample
+  // gives no correction, a clipped gyroscope adds the step's whole rotation
+  // angle^2 to the c3 variance. Improved variant: the saturation model below
+  // (docs/attitude.md, "Saturation").
   double accel_saturation_mps2 = 0.98 * 8.0 * 9.81;
-  // A gyroscope axis at or beyond this magnitude (rad/s) is clipped: the
-  // prediction is wrong by an unknown amount, so the step's whole rotation
-  // angle^2 is added to the c3 variance (MPU-6050 at +-500 deg/s, less 2 %).
   double gyro_saturation_radps = 0.98 * 500.0 * 0.017453292519943295;
+
+  // Improved variant's saturation model ------------------------------------
+  // A clipped episode of one axis hides the area between the true signal and
+  // the clip level, with the clip's sign (a rotation angle for the
+  // gyroscope, a velocity change for the accelerometer); the other axes are
+  // exact. Clipped samples are used at their clip level. The hidden area is
+  // estimated by a cubic through the crossings into and out of the clip with
+  // the slopes measured there, and put back one sample after the episode:
+  // the gyroscope's as a rotation of c3 and of the low-pass frame, the
+  // accelerometer's as an impulse into the low-pass. Its uncertainty, with
+  // standard deviation clip_rel_sd * |estimate| (dimensionless), is carried
+  // in the c3 covariance and in a covariance of the low-pass error that adds
+  // to the low-passed measurement's R while the low-pass forgets it.
+  double clip_rel_sd = 0.5;
 };
 
 // The paper's published defaults (Hyyti's reference implementation: q_dcm2 =
@@ -111,6 +127,27 @@ Params improved_params();
 
 using Vector3 = Eigen::Vector3d;
 using Matrix6 = Eigen::Matrix<double, 6, 6>;
+
+// One axis of one sensor followed through a clipped episode (improved
+// variant): the estimated crossing into the clip, and the exit, which waits
+// one sample for its slope.
+struct ClipTrack {
+  std::int8_t sign = 0;          // +1 / -1 while clipped, else 0
+  std::int8_t exit_sign = 0;     // the finished episode's sign while its exit slope is pending, else 0
+  double level = 0.0;            // |reading| while clipped (the clip level)
+  double t_in_s = 0.0;           // estimated time the true signal crossed the level
+  double slope_in = 0.0;         // its slope there, towards the clip (>= 0, units/s)
+  double t_exit_s = 0.0;         // time of the first sample back inside the range
+  double dt_exit_s = 0.0;        // the step that led to it
+  double d_out = 0.0;            // level - |that sample|
+};
+
+// A gyroscope axis' clip tracker, with the low-pass frame at the crossing
+// into the clip (the hidden rotation happened about the axis as it was then).
+struct GyroClipTrack {
+  ClipTrack clip;
+  Eigen::Matrix3d R_lp_sensor_in = Eigen::Matrix3d::Identity();
+};
 
 // Everything that evolves. A caller may save and restore it (state() and
 // setState()) but should not edit it.
@@ -131,6 +168,25 @@ struct State {
   Vector3 rest_accel_lp_mps2 = Vector3::Zero();
   double rest_time_s = 0.0;
 
+  // Improved variant, saturation model: the clip trackers, and the
+  // covariance of the low-pass error that clipped samples left (error of the
+  // low-pass output in m/s^2 and of its derivative in m/s^3, in the
+  // low-pass frame).
+  bool clip_tracking = false;  // some tracker is inside an episode or its exit
+  std::array<GyroClipTrack, 3> gyro_clip{};
+  std::array<ClipTrack, 3> accel_clip{};
+  // The two samples before this one and the step between them (their slope
+  // is the one into a clip).
+  Vector3 gyro_prev_radps = Vector3::Zero();
+  Vector3 gyro_prev2_radps = Vector3::Zero();
+  Vector3 accel_prev_mps2 = Vector3::Zero();
+  Vector3 accel_prev2_mps2 = Vector3::Zero();
+  double dt_prev_s = 0.0;
+  bool lp_error = false;  // the three below are not zero
+  Eigen::Matrix3d lp_error_var = Eigen::Matrix3d::Zero();       // (m/s^2)^2, low-pass frame
+  Eigen::Matrix3d lp_error_cov = Eigen::Matrix3d::Zero();       // (m/s^2)(m/s^3)
+  Eigen::Matrix3d lp_error_rate_var = Eigen::Matrix3d::Zero();  // (m/s^3)^2
+
   // Counters since construction.
   std::uint64_t samples = 0;
   std::uint64_t rejected_non_finite = 0;
@@ -144,8 +200,8 @@ enum class Status : std::uint8_t {
   kOk,                 // predicted and corrected
   kInitialised,        // first sample: c3 set from the accelerometer
   kRestarted,          // gap longer than max_gap_s: c3 re-initialised
-  kAccelSaturated,     // predicted only: accelerometer clipped
-  kGyroSaturated,      // gyroscope clipped: c3 variance inflated, corrected
+  kAccelSaturated,     // accelerometer clipped (paper: predicted only; improved: see Params)
+  kGyroSaturated,      // gyroscope clipped (paper: c3 variance inflated; improved: see Params)
   kRejectedNonFinite,  // NaN or infinite input: sample ignored
   kRejectedTime,       // time not after the previous sample: sample ignored
 };
@@ -180,9 +236,11 @@ class DcmEkf {
  private:
   void initialise(double t_s, const Vector3& gyro_radps, const Vector3& accel_mps2, bool keep_bias);
   void predict(double dt_s, const Vector3& omega_radps, const Eigen::Matrix3d& step_rotation);
-  void correct(double dt_s, const Vector3& z_mps2, double r_var_mps2sq);
-  void update_rest(double dt_s, const Vector3& gyro_radps, const Vector3& accel_mps2);
+  void correct(const Vector3& z_mps2, double r_var_mps2sq, const Eigen::Matrix3d* extra_var_mps2sq = nullptr);
+  void update_rest(double dt_s, const Vector3& gyro_radps, const Vector3& accel_mps2, bool clipped);
   void normalise();
+  void track_clips(double t_s, double dt_s, const Vector3& gyro_radps, const Vector3& accel_mps2);
+  void apply_missed_rotation(const Vector3& angle_rad, const Eigen::Matrix3d& angle_cov_rad2);
 
   Params params_;
   State state_;
