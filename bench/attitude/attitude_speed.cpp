@@ -1,6 +1,9 @@
-// attitude_speed VARIANT REPEATS FILE.csv...: samples per second of
-// DcmEkf::update() on one core, input parsed beforehand (so only the filter
-// is timed). Prints one line per file: `file samples best_s samples_per_s`.
+// attitude_speed [--accel-range-g G --gyro-range-dps D] VARIANT REPEATS FILE.csv...:
+// samples per second of DcmEkf::update() on one core, input parsed beforehand
+// (so only the filter is timed). Prints one line per file:
+// `file samples best_s samples_per_s checksum`. The ranges are the sensor's
+// (clip detection, as `boomsense attitude`); the default is BROAD's sensor,
+// +-16 g and +-2000 deg/s, as bench/attitude/broad_bench.py runs it.
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
@@ -13,23 +16,41 @@
 namespace att = boomsense::attitude;
 
 int main(int argc, char** argv) {
-  if (argc < 4) {
-    std::fprintf(stderr, "usage: attitude_speed paper|improved REPEATS FILE.csv...\n");
+  double accel_range_g = 16.0;
+  double gyro_range_dps = 2000.0;
+  int arg = 1;
+  while (arg + 1 < argc && std::string(argv[arg]).rfind("--", 0) == 0) {
+    const std::string opt = argv[arg];
+    if (opt == "--accel-range-g") {
+      accel_range_g = std::atof(argv[arg + 1]);
+    } else if (opt == "--gyro-range-dps") {
+      gyro_range_dps = std::atof(argv[arg + 1]);
+    } else {
+      std::fprintf(stderr, "attitude_speed: error: unknown option %s\n", opt.c_str());
+      return 2;
+    }
+    arg += 2;
+  }
+  if (argc - arg < 3) {
+    std::fprintf(stderr, "usage: attitude_speed [--accel-range-g G --gyro-range-dps D] paper|improved REPEATS FILE.csv...\n");
     return 2;
   }
   att::Variant variant{};
-  if (!att::parse_variant(argv[1], variant)) {
-    std::fprintf(stderr, "attitude_speed: error: unknown variant '%s'\n", argv[1]);
+  if (!att::parse_variant(argv[arg], variant)) {
+    std::fprintf(stderr, "attitude_speed: error: unknown variant '%s'\n", argv[arg]);
     return 2;
   }
-  const int repeats = std::atoi(argv[2]);
+  const int repeats = std::atoi(argv[arg + 1]);
+  att::Params params = variant == att::Variant::kPaper ? att::paper_params() : att::improved_params();
+  params.gyro_saturation_radps = 0.98 * gyro_range_dps * 0.017453292519943295;
+  params.accel_saturation_mps2 = 0.98 * accel_range_g * params.gravity_mps2;
   try {
-    for (int f = 3; f < argc; ++f) {
+    for (int f = arg + 2; f < argc; ++f) {
       const att::ImuCsv input = att::read_imu_csv_file(argv[f]);
       double best_s = 1e300;
       double checksum = 0.0;  // keeps the optimiser from dropping the loop
       for (int r = 0; r < repeats; ++r) {
-        att::DcmEkf filter(variant == att::Variant::kPaper ? att::paper_params() : att::improved_params());
+        att::DcmEkf filter(params);
         const auto start = std::chrono::steady_clock::now();
         for (const att::ImuSample& s : input.samples) checksum += filter.update(s.t_s, s.gyro_radps, s.accel_mps2).up.z();
         const double elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -5,8 +5,10 @@
 # already holds them, creates the benchmark-only virtual environment
 # build/venv-bench with vqf + numpy (never needed by the tests), and runs
 # broad_bench.py: every trial through `boomsense attitude` (improved and
-# paper variants), VQF 6D and a complementary filter, then the speed runs.
-# The result table is written to build/attitude_broad.md as well.
+# paper variants), VQF 6D and a complementary filter, then the speed runs;
+# then the same trials clipped per axis as an MPU-6050 at +-8 g / +-500 deg/s
+# clips them (docs/attitude.md, "Saturation"). The result tables are written
+# to build/attitude_broad.md and build/attitude_broad_clipped.md as well.
 set -eu
 ROOT=$(cd "$(dirname "$0")/../.." && pwd)
 BROAD=${1:-$ROOT/../shared/broad}
@@ -21,5 +23,7 @@ if [ ! -x "$VENV/bin/python" ] || ! "$VENV/bin/python" -c "import vqf, numpy" 2>
   python3 -m venv "$VENV"
   "$VENV/bin/pip" install --quiet vqf numpy
 fi
-exec "$VENV/bin/python" "$ROOT/bench/attitude/broad_bench.py" --bin "$BUILD/bin" --broad "$BROAD" \
+"$VENV/bin/python" "$ROOT/bench/attitude/broad_bench.py" --bin "$BUILD/bin" --broad "$BROAD" \
   --markdown "$ROOT/build/attitude_broad.md"
+exec "$VENV/bin/python" "$ROOT/bench/attitude/broad_bench.py" --bin "$BUILD/bin" --broad "$BROAD" \
+  --clip-accel-g 8 --clip-gyro-dps 500 --markdown "$ROOT/build/attitude_broad_clipped.md"

@@ -26,7 +26,8 @@ void run_attitude(const AttitudeOptions& opt) {
     throw std::runtime_error("--variant: '" + opt.variant + "' is neither 'paper' nor 'improved'");
   }
   att::Params params = variant == att::Variant::kPaper ? att::paper_params() : att::improved_params();
-  // The clip thresholds sit 2 % inside the sensor's full-scale range.
+  // The clip thresholds sit 2 % inside the sensor's full-scale range; the
+  // improved variant models what clipped samples hide (docs/attitude.md).
   params.gyro_saturation_radps = 0.98 * opt.gyro_range_dps * 0.017453292519943295;
   params.accel_saturation_mps2 = 0.98 * opt.accel_range_g * params.gravity_mps2;
 
@@ -56,10 +57,10 @@ void add_attitude_command(CLI::App& app) {
   cmd->add_option("IN.csv", opt->input, "input CSV")->required();
   cmd->add_option("--variant", opt->variant, "paper (Hyyti & Visala 2015 as published) or improved")
       ->capture_default_str();
-  cmd->add_option("--gyro-range-dps", opt->gyro_range_dps, "gyroscope full-scale range (deg/s), for clip detection")
+  cmd->add_option("--gyro-range-dps", opt->gyro_range_dps, "gyroscope full-scale range (deg/s): readings at it are clipped")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--accel-range-g", opt->accel_range_g, "accelerometer full-scale range (g), for clip detection")
+  cmd->add_option("--accel-range-g", opt->accel_range_g, "accelerometer full-scale range (g): readings at it are clipped")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   cmd->callback([opt] { run_attitude(*opt); });

@@ -499,8 +499,10 @@ Output DcmEkf::update(double t_s, const Vector3& gyro_radps, const Vector3& acce
       state_.lp_error_var = f00 * f00 * s00 + (2.0 * f00 * f01) * s01 + f01 * f01 * s11;
       state_.lp_error_cov = f00 * f10 * s00 + (f00 * f11 + f01 * f10) * s01 + f01 * f11 * s11;
       state_.lp_error_rate_var = f10 * f10 * s00 + (2.0 * f10 * f11) * s01 + f11 * f11 * s11;
-      // Below a millionth of the sensor noise it no longer matters.
-      if (state_.lp_error_var.trace() < 1e-12 && state_.lp_error_rate_var.trace() < 1e-12) {
+      // Once it (and what its rate would still add over a time constant) is
+      // below a thousandth of the sample's own R, it no longer matters.
+      if (state_.lp_error_var.trace() + tau_s * tau_s * state_.lp_error_rate_var.trace() <
+          1e-3 * params_.accel_var_mps2sq_s / dt_s) {
         state_.lp_error_var.setZero();
         state_.lp_error_cov.setZero();
         state_.lp_error_rate_var.setZero();
