@@ -227,17 +227,19 @@ void DcmEkf::initialise(double t_s, const Vector3& gyro_radps, const Vector3& ac
 // of c3 by -(w - b) dt (Rodrigues), which matters at 1000+ deg/s.
 void DcmEkf::predict(double dt_s, const Vector3& omega_radps, const Matrix3& step_rotation) {
   const Vector3 c = state_.up;
-  Vector3 c_next;
-  Matrix3 A;  // d c_next / d c
-  if (params_.variant == Variant::kPaper) {
-    c_next = c + dt_s * c.cross(omega_radps);
+  const bool paper = params_.variant == Variant::kPaper;
+  // d c_next / d c. Improved: step_rotation = exp([w dt x]) turns the sensor
+  // frame over the step; a vector fixed in the world turns the other way in
+  // the sensor frame.
+  // (transposeInPlace: GCC 12 takes Eigen's aliasing check of an assigned
+  // transpose for a read of the uninitialised target under -O1.)
+  Matrix3 A = step_rotation;
+  if (paper) {
     A = Matrix3::Identity() - dt_s * skew(omega_radps);
   } else {
-    // step_rotation = exp([w dt x]) turns the sensor frame over the step; a
-    // vector fixed in the world turns the other way in the sensor frame.
-    A = step_rotation.transpose();
-    c_next = A * c;
+    A.transposeInPlace();
   }
+  const Vector3 c_next = paper ? Vector3(c + dt_s * c.cross(omega_radps)) : Vector3(A * c);
   // d c_next / d b = -dt [c x] (c x (w - b) is linear in b); the improved
   // variant takes c at the middle of the step.
   const Vector3 c_mid = params_.variant == Variant::kPaper ? c : Vector3(0.5 * (c + c_next));
