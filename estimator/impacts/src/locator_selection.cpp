@@ -79,7 +79,8 @@ Fitted fit_candidate(const LocatorCandidate& c, const std::vector<CalibrationStr
 }
 
 // Locates held-out strikes in time order, the span-2 tracker running as live.
-// Held-out position errors per span for each position mode (right-span strikes only).
+// Held-out position errors (in spans along the boom) of the strikes located
+// on each span, for each position mode.
 struct ModeErrors {
   std::array<std::array<double, 3>, kSpanCount> sum{};
   std::array<int, kSpanCount> count{};
@@ -108,11 +109,16 @@ void score_fold(const LocatorCandidate& c, const Fitted& f, std::vector<const Ca
       continue;
     }
     score.right_span += loc.span == s->span ? 1 : 0;
-    if (f.wave && loc.span == s->span) {
+    if (f.wave) {
+      // Every strike located on a span counts for that span's position mode,
+      // a wrong span too (its error along the boom): a mode that moves the
+      // strikes of a neighbouring span's edge into the middle is penalised.
       const auto k = static_cast<size_t>(loc.span - 1);
       const PositionMode all[3] = {PositionMode::kModel, PositionMode::kRegression, PositionMode::kMean};
-      for (size_t m = 0; m < 3; ++m)
-        modes.sum[k][m] += std::abs(f.wave->position_by(all[m], s->event, loc.span, loc.model_position) - s->position);
+      for (size_t m = 0; m < 3; ++m) {
+        const double p = f.wave->position_by(all[m], s->event, loc.span, loc.model_position);
+        modes.sum[k][m] += std::abs((loc.span - 1 + p) - (s->span - 1 + s->position));
+      }
       ++modes.count[k];
     }
     score.mae_span += std::abs((loc.span - 1 + loc.position) - (s->span - 1 + s->position));
