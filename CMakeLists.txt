@@ -39,9 +39,12 @@ endif()
 set(BOOMSENSE_MODULES
   protocol
   crane
+  can
   firmware
   estimator
   sim
+  report
+  daemon
   server
   client
   tools

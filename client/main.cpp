@@ -16,7 +16,8 @@
 #include <optional>
 #include <stdexcept>
 
-#include "boomsense/can/can_source.hpp"
+#include "boomsense/can/filter.hpp"
+#include "boomsense/can/socketcan.hpp"
 #include "boomsense/can/reference.hpp"
 #include "boomsense/client/client.hpp"
 #include "boomsense/client/units.hpp"

@@ -2,12 +2,6 @@
 # channel. The library holds everything testable; main.cpp is the daemon edge
 # (command line, signals, the real clock).
 
-# Small helpers both daemons share: clock interface, journald-friendly log.
-add_library(boomsense_daemon STATIC src/log.cpp src/clock.cpp src/net.cpp)
-target_include_directories(boomsense_daemon PUBLIC include)
-target_link_libraries(boomsense_daemon PUBLIC fmt::fmt PRIVATE boomsense_warnings)
-add_library(boomsense::daemon ALIAS boomsense_daemon)
-
 add_library(boomsense_server STATIC
   src/serial_line.cpp src/forwarder.cpp src/command_channel.cpp src/server.cpp)
 target_include_directories(boomsense_server PUBLIC include)

@@ -1,6 +1,6 @@
 boomsense_add_test(test_can
   SOURCES candump_test.cpp j1939_test.cpp transport_test.cpp reference_test.cpp socketcan_test.cpp
-  LIBS boomsense::can)
+  LIBS boomsense::can boomsense::socketcan)
 
 # Fuzz target (fuzz_can.cpp): a libFuzzer binary with clang and
 # -DBOOMSENSE_FUZZ=ON, else a replay driver run on the committed corpus.

@@ -7,7 +7,6 @@
 #include <fstream>
 #include <random>
 
-#include "boomsense/can/can_source.hpp"
 #include "boomsense/can/j1939.hpp"
 
 namespace bc = boomsense::can;
@@ -163,7 +162,7 @@ TEST(ReferenceLog, LogWithoutReferenceMessagesIsAOneLineErrorNamingFileAndIdenti
   fs::remove(path);
 }
 
-TEST(ReferenceSource, CandumpSourceDeliversBamTransportedReferencesThenEnds) {
+TEST(ReferenceLog, GivenBamTransportedReferencesAmongOtherTrafficWhenLoadedThenBothDecodedAndTheForeignFrameIgnored) {
   // GIVEN a log with other traffic and two 12-byte references sent by BAM
   bc::ReferenceLayout layout;
   layout.length_bytes = 12;
@@ -176,20 +175,18 @@ TEST(ReferenceSource, CandumpSourceDeliversBamTransportedReferencesThenEnds) {
       text += bc::format_candump_line(f, "can0") + "\n";
   }
   const auto path = write_temp("bam.log", text);
-  bc::CandumpFileSource source(path);
-  bc::ReferenceDecoder decoder(layout);
-  bc::ReferenceSample got;
-  // WHEN read through the same loop the live client uses
-  ASSERT_EQ(bc::read_reference(source, decoder, got, 0), bc::CanReadStatus::kFrame);
-  EXPECT_NEAR(got.q1_rad, 0.0, 1e-12);
-  EXPECT_EQ(got.t_us, 2000000 + 2 * 50000);
-  ASSERT_EQ(bc::read_reference(source, decoder, got, 0), bc::CanReadStatus::kFrame);
-  EXPECT_NEAR(got.q1_rad, 0.1, 1e-12);
-  EXPECT_NEAR(got.q4_m, 4.0, 1e-12);
-  // THEN the end of the log is reported, and the foreign frame was ignored
-  EXPECT_EQ(bc::read_reference(source, decoder, got, 0), bc::CanReadStatus::kEnd);
-  EXPECT_EQ(decoder.stats().matched, 2u);
-  EXPECT_EQ(decoder.stats().ignored, 1u);
+  // WHEN the log is loaded with that layout
+  const bc::ReferenceLog log = bc::load_reference_log(path, layout);
+  // THEN both messages are there at the time of their last data packet
+  ASSERT_EQ(log.samples.size(), 2u);
+  EXPECT_NEAR(log.samples[0].q1_rad, 0.0, 1e-12);
+  EXPECT_EQ(log.samples[0].t_us, 2000000 + 2 * 50000);
+  EXPECT_NEAR(log.samples[1].q1_rad, 0.1, 1e-12);
+  EXPECT_NEAR(log.samples[1].q4_m, 4.0, 1e-12);
+  // and the foreign frame was ignored, not an error
+  EXPECT_EQ(log.stats.matched, 2u);
+  EXPECT_EQ(log.stats.ignored, 1u);
+  EXPECT_EQ(log.lines_bad, 0u);
   fs::remove(path);
 }
 

@@ -13,7 +13,8 @@
 #include <cstdlib>
 #include <cstring>
 
-#include "boomsense/can/can_source.hpp"
+#include "boomsense/can/filter.hpp"
+#include "boomsense/can/socketcan.hpp"
 #include "boomsense/can/j1939.hpp"
 
 namespace bc = boomsense::can;

@@ -1,4 +1,4 @@
-// SocketCAN CAN_RAW source. Always compiled; it needs a kernel with CAN and
+// SocketCAN CAN_RAW adapter. Always compiled; it needs a kernel with CAN and
 // an interface (can0, or vcan0 for tests) to run.
 #include <linux/can.h>
 #include <linux/can/raw.h>
@@ -12,7 +12,7 @@
 #include <cstring>
 #include <stdexcept>
 
-#include "boomsense/can/can_source.hpp"
+#include "boomsense/can/socketcan.hpp"
 
 namespace boomsense::can {
 namespace {

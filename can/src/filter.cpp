@@ -1,37 +1,9 @@
-#include "boomsense/can/can_source.hpp"
+#include "boomsense/can/filter.hpp"
 
 #include "boomsense/can/j1939.hpp"
 #include "boomsense/can/transport.hpp"
 
 namespace boomsense::can {
-
-CandumpFileSource::CandumpFileSource(const std::filesystem::path& path, CandumpBadLine policy)
-    : reader_(path, policy) {}
-
-CanReadStatus CandumpFileSource::read(CanFrame& out, int /*timeout_ms*/) {
-  auto record = reader_.next();
-  if (!record) return CanReadStatus::kEnd;
-  out = record->frame;
-  return CanReadStatus::kFrame;
-}
-
-std::string CandumpFileSource::describe() const { return "candump " + reader_.path().string(); }
-
-CanReadStatus read_reference(CanSource& source, ReferenceDecoder& decoder, ReferenceSample& out, int timeout_ms) {
-  CanFrame frame;
-  std::vector<CanFrame> to_send;
-  for (;;) {
-    const CanReadStatus status = source.read(frame, timeout_ms);
-    if (status != CanReadStatus::kFrame) return status;
-    to_send.clear();
-    const auto sample = decoder.push(frame, &to_send);
-    for (const CanFrame& f : to_send) source.write(f);
-    if (sample) {
-      out = *sample;
-      return CanReadStatus::kFrame;
-    }
-  }
-}
 
 std::vector<CanFilter> reference_filters(const ReferenceLayout& layout) {
   std::vector<CanFilter> filters;
