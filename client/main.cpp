@@ -150,14 +150,7 @@ class LiveSide {
         to_send_.clear();
         const auto r = decoder_.push(frame, &to_send_);
         for (const auto& f : to_send_) socketcan_->write(f);  // transport protocol CTS / acks
-        if (!r) continue;
-        boomsense::pipeline::ReferenceSample ref;
-        ref.t_s = static_cast<double>(r->t_us) * 1e-6;
-        ref.q.q1_rad = r->q1_rad;
-        ref.q.q2_rad = r->q2_rad;
-        ref.q.q3_rad = r->q3_rad;
-        ref.q.q4_m = r->q4_m;
-        estimator_.push_reference(ref);
+        if (r) estimator_.push_reference(*r);
       }
     }
     if (can_fd_ < 0) return;
@@ -181,7 +174,7 @@ class LiveSide {
   boomsense::can::ReferenceDecoder decoder_;
   std::vector<boomsense::can::CanFrame> to_send_;
   boomsense::live::CandumpFollower follower_;
-  std::vector<boomsense::pipeline::ReferenceSample> refs_;
+  std::vector<boomsense::crane::JointReference> refs_;
   int64_t publish_period_us_ = 50'000;
   int64_t next_publish_us_ = 0;
   int64_t next_view_us_ = 0;

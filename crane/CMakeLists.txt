@@ -1,6 +1,7 @@
 # Crane geometry (DH Tables 1-2 of the design document, ../shared/INTERFACES.md
-# section 4), forward kinematics, centre-line positions, crane TOML.
-add_library(boomsense_crane STATIC src/kinematics.cpp src/config.cpp)
+# section 4), forward kinematics, centre-line positions, crane TOML, the joint
+# reference type and its interpolation (joint_reference.hpp).
+add_library(boomsense_crane STATIC src/kinematics.cpp src/config.cpp src/joint_reference.cpp)
 target_include_directories(boomsense_crane PUBLIC include)
 target_link_libraries(boomsense_crane PUBLIC Eigen3::Eigen PRIVATE tomlplusplus::tomlplusplus boomsense_warnings)
 add_library(boomsense::crane ALIAS boomsense_crane)

@@ -135,12 +135,12 @@ ReferenceLayout parse_reference_layout_toml(std::string_view toml_text, std::str
   return layout;
 }
 
-std::optional<ReferenceSample> decode_reference_payload(const ReferenceLayout& layout, const uint8_t* data,
-                                                        size_t len, int64_t t_us) {
+std::optional<crane::JointReference> decode_reference_payload(const ReferenceLayout& layout, const uint8_t* data,
+                                                              size_t len, int64_t t_us) {
   if (len < layout.length_bytes) return std::nullopt;
-  ReferenceSample s;
-  s.t_us = t_us;
-  double* out[4] = {&s.q1_rad, &s.q2_rad, &s.q3_rad, &s.q4_m};
+  crane::JointReference r;
+  r.t_s = static_cast<double>(t_us) * 1e-6;
+  double* out[4] = {&r.q.q1_rad, &r.q.q2_rad, &r.q.q3_rad, &r.q.q4_m};
   for (size_t i = 0; i < 4; ++i) {
     const SignalLayout& sig = *signals(layout, i);
     // A signal outside the received bytes cannot happen after validate(); the
@@ -151,12 +151,12 @@ std::optional<ReferenceSample> decode_reference_payload(const ReferenceLayout& l
     }
     *out[i] = decode_signal(sig, data);
   }
-  return s;
+  return r;
 }
 
-std::vector<uint8_t> encode_reference_payload(const ReferenceLayout& layout, const ReferenceSample& sample) {
+std::vector<uint8_t> encode_reference_payload(const ReferenceLayout& layout, const crane::JointState& q) {
   std::vector<uint8_t> out(layout.length_bytes, 0xFF);
-  const double values[4] = {sample.q1_rad, sample.q2_rad, sample.q3_rad, sample.q4_m};
+  const double values[4] = {q.q1_rad, q.q2_rad, q.q3_rad, q.q4_m};
   for (size_t i = 0; i < 4; ++i) {
     const SignalLayout& sig = *signals(layout, i);
     if (sig.present && static_cast<size_t>(sig.start_byte) + sig.width_bytes <= out.size())
@@ -170,7 +170,7 @@ ReferenceDecoder::ReferenceDecoder(ReferenceLayout layout, TransportParams trans
   validate(layout_);
 }
 
-std::optional<ReferenceSample> ReferenceDecoder::push(const CanFrame& frame, std::vector<CanFrame>* to_send) {
+std::optional<crane::JointReference> ReferenceDecoder::push(const CanFrame& frame, std::vector<CanFrame>* to_send) {
   ++stats_.frames;
   if (frame.extended && !frame.remote && !frame.error && frame.id == identifier_) {
     if (frame.len < layout_.length_bytes) {
@@ -185,7 +185,7 @@ std::optional<ReferenceSample> ReferenceDecoder::push(const CanFrame& frame, std
     if (transport_.push(frame, tp_out_)) {
       stats_.transport_issues += tp_out_.issues.size();
       if (to_send != nullptr) to_send->insert(to_send->end(), tp_out_.to_send.begin(), tp_out_.to_send.end());
-      std::optional<ReferenceSample> result;
+      std::optional<crane::JointReference> result;
       for (const TransportMessage& m : tp_out_.messages) {
         if (m.pgn != layout_.pgn || m.source != layout_.source) continue;
         if (m.data.size() < layout_.length_bytes) {
@@ -202,65 +202,35 @@ std::optional<ReferenceSample> ReferenceDecoder::push(const CanFrame& frame, std
   return std::nullopt;
 }
 
-std::optional<ReferenceSample> ReferenceLog::at(int64_t t_us, int64_t max_gap_us) const {
-  if (samples.empty() || t_us < samples.front().t_us || t_us > samples.back().t_us) return std::nullopt;
-  const auto it = std::lower_bound(samples.begin(), samples.end(), t_us,
-                                   [](const ReferenceSample& s, int64_t t) { return s.t_us < t; });
-  if (it->t_us == t_us) return *it;
-  const ReferenceSample& b = *it;
-  const ReferenceSample& a = *(it - 1);
-  if (b.t_us - a.t_us > max_gap_us) return std::nullopt;
-  const double w = static_cast<double>(t_us - a.t_us) / static_cast<double>(b.t_us - a.t_us);
-  ReferenceSample s;
-  s.t_us = t_us;
-  s.q1_rad = a.q1_rad + w * (b.q1_rad - a.q1_rad);
-  s.q2_rad = a.q2_rad + w * (b.q2_rad - a.q2_rad);
-  s.q3_rad = a.q3_rad + w * (b.q3_rad - a.q3_rad);
-  s.q4_m = a.q4_m + w * (b.q4_m - a.q4_m);
-  return s;
-}
-
 ReferenceLog load_reference_log(const std::filesystem::path& path, const ReferenceLayout& layout,
                                 CandumpBadLine policy) {
   CandumpReader reader(path, policy);
   ReferenceDecoder decoder(layout);
   ReferenceLog log;
-  int64_t last_t_us = std::numeric_limits<int64_t>::min();
+  std::vector<crane::JointReference> samples;
+  double last_t_s = -std::numeric_limits<double>::infinity();
   while (auto record = reader.next()) {
     if (auto sample = decoder.push(record->frame)) {
-      if (sample->t_us < last_t_us) ++log.out_of_order;
-      last_t_us = std::max(last_t_us, sample->t_us);
-      log.samples.push_back(*sample);
+      if (sample->t_s < last_t_s) ++log.out_of_order;
+      last_t_s = std::max(last_t_s, sample->t_s);
+      samples.push_back(*sample);
     }
   }
   log.stats = decoder.stats();
   log.lines_bad = reader.bad_lines();
   log.first_bad_line = reader.first_bad_line();
-  if (log.samples.empty()) {
+  if (samples.empty()) {
     char id[16];
     std::snprintf(id, sizeof id, "0x%08X", layout.identifier());
     throw std::runtime_error(path.string() + ": no reference messages (identifier " + id + ") among " +
                              std::to_string(reader.frames()) + " CAN frames" +
                              (reader.bad_lines() > 0 ? " and " + std::to_string(reader.bad_lines()) + " bad lines" : ""));
   }
-  // Time order for interpolation; a sample identical in time and values to
-  // its neighbour (a line logged twice) is dropped and counted.
-  std::stable_sort(log.samples.begin(), log.samples.end(),
-                   [](const ReferenceSample& a, const ReferenceSample& b) { return a.t_us < b.t_us; });
-  const auto eq = [](double x, double y) { return x == y || (std::isnan(x) && std::isnan(y)); };
-  const auto same = [&eq](const ReferenceSample& a, const ReferenceSample& b) {
-    return a.t_us == b.t_us && eq(a.q1_rad, b.q1_rad) && eq(a.q2_rad, b.q2_rad) && eq(a.q3_rad, b.q3_rad) &&
-           eq(a.q4_m, b.q4_m);
-  };
-  const auto end = std::unique(log.samples.begin(), log.samples.end(), same);
-  log.duplicates = static_cast<uint64_t>(log.samples.end() - end);
-  log.samples.erase(end, log.samples.end());
-  // Two different values at the same instant cannot be interpolated between:
-  // keep the first, count the rest as duplicates too.
-  const auto end2 = std::unique(log.samples.begin(), log.samples.end(),
-                                [](const ReferenceSample& a, const ReferenceSample& b) { return a.t_us == b.t_us; });
-  log.duplicates += static_cast<uint64_t>(log.samples.end() - end2);
-  log.samples.erase(end2, log.samples.end());
+  // Time order for interpolation; a sample at the instant of another (a line
+  // logged twice, or two values at one time) is dropped and counted.
+  const size_t decoded = samples.size();
+  log.series = crane::JointReferenceSeries(std::move(samples));
+  log.duplicates = static_cast<uint64_t>(decoded - log.series.size());
   return log;
 }
 

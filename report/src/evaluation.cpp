@@ -13,44 +13,16 @@ constexpr double kDegPerRad = 180.0 / 3.14159265358979323846;
 
 }  // namespace
 
-JointTrack::JointTrack(std::vector<JointSample> samples, double max_gap_s)
-    : samples_(std::move(samples)), max_gap_s_(max_gap_s) {
-  std::stable_sort(samples_.begin(), samples_.end(),
-                   [](const JointSample& a, const JointSample& b) { return a.t_s < b.t_s; });
-}
-
-bool JointTrack::at(double t_s, crane::JointState& q) const {
-  if (samples_.empty() || t_s < samples_.front().t_s || t_s > samples_.back().t_s) return false;
-  auto hi = std::upper_bound(samples_.begin(), samples_.end(), t_s,
-                             [](double t, const JointSample& s) { return t < s.t_s; });
-  if (hi == samples_.end()) {
-    q = samples_.back().q;
-    return true;
-  }
-  if (hi == samples_.begin()) return false;
-  const JointSample& b = *hi;
-  const JointSample& a = *(hi - 1);
-  const double dt = b.t_s - a.t_s;
-  if (dt > max_gap_s_) return false;
-  const double w = dt > 0 ? (t_s - a.t_s) / dt : 0.0;
-  auto lerp = [w](double x, double y) { return x + w * (y - x); };
-  q = a.q;
-  q.q1_rad = lerp(a.q.q1_rad, b.q.q1_rad);
-  q.q2_rad = lerp(a.q.q2_rad, b.q.q2_rad);
-  q.q3_rad = lerp(a.q.q3_rad, b.q.q3_rad);
-  q.q4_m = lerp(a.q.q4_m, b.q.q4_m);
-  return true;
-}
-
-AngleEvaluation evaluate_angles(const std::vector<AngleSample>& estimates, const JointTrack& reference) {
+AngleEvaluation evaluate_angles(const std::vector<AngleSample>& estimates,
+                                const crane::JointReferenceSeries& reference) {
   AngleEvaluation e;
   for (const AngleSample& s : estimates) {
-    crane::JointState q;
-    if (!reference.at(s.t_s, q)) {
+    const std::optional<crane::JointState> q = reference.at(s.t_s);
+    if (!q) {
       ++e.without_reference;
       continue;
     }
-    const double r2 = q.q2_rad * kDegPerRad, r3 = q.q3_rad * kDegPerRad;
+    const double r2 = q->q2_rad * kDegPerRad, r3 = q->q3_rad * kDegPerRad;
     e.t_s.push_back(s.t_s);
     e.q2_est_deg.push_back(s.q2_deg);
     e.q3_est_deg.push_back(s.q3_deg);

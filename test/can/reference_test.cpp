@@ -36,11 +36,11 @@ TEST(Reference, DecodesSignedAnglesAndUnsignedExtensionLittleEndian) {
   bc::ReferenceDecoder d;
   const auto s = d.push(frame_of("(1700000000.123456) can0 0CFF1080#112238FF0080FFFF"));
   ASSERT_TRUE(s.has_value());
-  EXPECT_EQ(s->t_us, 1700000000123456LL);
-  EXPECT_NEAR(s->q1_rad, 0.8721, 1e-12);
-  EXPECT_NEAR(s->q2_rad, -0.02, 1e-12);
-  EXPECT_NEAR(s->q3_rad, -3.2768, 1e-12);
-  EXPECT_NEAR(s->q4_m, 65.535, 1e-12);
+  EXPECT_DOUBLE_EQ(s->t_s, 1700000000.123456);
+  EXPECT_NEAR(s->q.q1_rad, 0.8721, 1e-12);
+  EXPECT_NEAR(s->q.q2_rad, -0.02, 1e-12);
+  EXPECT_NEAR(s->q.q3_rad, -3.2768, 1e-12);
+  EXPECT_NEAR(s->q.q4_m, 65.535, 1e-12);
 }
 
 TEST(Reference, IgnoresSamePgnFromAnotherSourceOtherPriorityStandardIdsAndShortFrames) {
@@ -58,13 +58,14 @@ TEST(Reference, IgnoresSamePgnFromAnotherSourceOtherPriorityStandardIdsAndShortF
 
 TEST(Reference, EncodeThenDecodeRoundsToOneBit) {
   const bc::ReferenceLayout layout;
-  bc::ReferenceSample s{5, 1.23456, -0.5, 2.0, 4.2}, back;
+  const boomsense::crane::JointState s{1.23456, -0.5, 2.0, 4.2};
   const auto bytes = bc::encode_reference_payload(layout, s);
-  back = *bc::decode_reference_payload(layout, bytes.data(), bytes.size(), 5);
-  EXPECT_NEAR(back.q1_rad, s.q1_rad, 0.5e-4);
-  EXPECT_NEAR(back.q2_rad, s.q2_rad, 0.5e-4);
-  EXPECT_NEAR(back.q3_rad, s.q3_rad, 0.5e-4);
-  EXPECT_NEAR(back.q4_m, s.q4_m, 0.5e-3);
+  const auto back = *bc::decode_reference_payload(layout, bytes.data(), bytes.size(), 5);
+  EXPECT_DOUBLE_EQ(back.t_s, 5e-6);
+  EXPECT_NEAR(back.q.q1_rad, s.q1_rad, 0.5e-4);
+  EXPECT_NEAR(back.q.q2_rad, s.q2_rad, 0.5e-4);
+  EXPECT_NEAR(back.q.q3_rad, s.q3_rad, 0.5e-4);
+  EXPECT_NEAR(back.q.q4_m, s.q4_m, 0.5e-3);
 }
 
 TEST(Reference, ConfiguredLongLayoutArrivesByBamAndIsDecoded) {
@@ -95,18 +96,18 @@ scale = 1e-4
 )";
   const bc::ReferenceLayout layout = bc::parse_reference_layout_toml(toml, "crane.toml");
   EXPECT_EQ(layout.identifier(), bc::encode_j1939_id({6, 0xFF40, 0x90, 0xFF}));
-  const bc::ReferenceSample truth{0, 0.123456, -1.5, 0.75, 5.4321};
+  const boomsense::crane::JointState truth{0.123456, -1.5, 0.75, 5.4321};
   const auto bytes = bc::encode_reference_payload(layout, truth);
   bc::ReferenceDecoder d(layout);
-  std::optional<bc::ReferenceSample> got;
+  std::optional<boomsense::crane::JointReference> got;
   for (const auto& f : bc::make_bam_frames(0xFF40, 0x90, bytes, 1000, 50000))
     if (auto s = d.push(f)) got = s;
   // WHEN the BAM's last packet arrives THEN the sample is decoded at its time
   ASSERT_TRUE(got.has_value());
-  EXPECT_EQ(got->t_us, 1000 + 3 * 50000);
-  EXPECT_NEAR(got->q1_rad, 0.123456, 1e-9);
-  EXPECT_NEAR(got->q2_rad, -1.5, 1e-9);
-  EXPECT_NEAR(got->q4_m, 5.4321, 1e-9);
+  EXPECT_DOUBLE_EQ(got->t_s, (1000 + 3 * 50000) * 1e-6);
+  EXPECT_NEAR(got->q.q1_rad, 0.123456, 1e-9);
+  EXPECT_NEAR(got->q.q2_rad, -1.5, 1e-9);
+  EXPECT_NEAR(got->q.q4_m, 5.4321, 1e-9);
   // and the same PGN by BAM from another source is ignored
   bc::ReferenceDecoder d2(layout);
   for (const auto& f : bc::make_bam_frames(0xFF40, 0x91, bytes, 1000, 50000)) EXPECT_FALSE(d2.push(f));
@@ -138,16 +139,15 @@ TEST(ReferenceLog, SortsOutOfOrderLinesDropsDuplicatesAndCountsBoth) {
                                "(1700000000.015000) can0 18FEF100#FFFFFFFFFFFFFFFF\n"
                                "garbage line\n");
   const bc::ReferenceLog log = bc::load_reference_log(path);
-  ASSERT_EQ(log.samples.size(), 3u);
-  EXPECT_EQ(log.samples[1].t_us, 1700000000010000LL);
+  ASSERT_EQ(log.series.size(), 3u);
+  EXPECT_DOUBLE_EQ(log.series.samples()[1].t_s, 1700000000.010000);
   EXPECT_EQ(log.out_of_order, 1u);
   EXPECT_EQ(log.duplicates, 1u);
   EXPECT_EQ(log.lines_bad, 1u);
   EXPECT_EQ(log.stats.ignored, 1u);
   // interpolation halfway between 2e-4 and 3e-4 rad
-  EXPECT_NEAR(log.at(1700000000015000LL)->q1_rad, 2.5e-4, 1e-12);
-  EXPECT_FALSE(log.at(1699999999999999LL).has_value());
-  EXPECT_FALSE(log.at(1700000000015000LL, 5000).has_value());  // gap 10 ms > 5 ms
+  EXPECT_NEAR(log.series.at(1700000000.015)->q1_rad, 2.5e-4, 1e-9);
+  EXPECT_FALSE(log.series.at(1699999999.999999).has_value());
   fs::remove(path);
 }
 
@@ -169,7 +169,7 @@ TEST(ReferenceLog, GivenBamTransportedReferencesAmongOtherTrafficWhenLoadedThenB
   layout.q4_m.start_byte = 10;
   std::string text = "(1.000000) can0 18FEF100#FFFFFFFFFFFFFFFF\n";
   for (int k = 0; k < 2; ++k) {
-    const bc::ReferenceSample s{0, 0.1 * k, 0.2, 0.3, 4.0};
+    const boomsense::crane::JointState s{0.1 * k, 0.2, 0.3, 4.0};
     for (const auto& f : bc::make_bam_frames(layout.pgn, layout.source, bc::encode_reference_payload(layout, s),
                                              2000000 + k * 1000000, 50000))
       text += bc::format_candump_line(f, "can0") + "\n";
@@ -178,11 +178,12 @@ TEST(ReferenceLog, GivenBamTransportedReferencesAmongOtherTrafficWhenLoadedThenB
   // WHEN the log is loaded with that layout
   const bc::ReferenceLog log = bc::load_reference_log(path, layout);
   // THEN both messages are there at the time of their last data packet
-  ASSERT_EQ(log.samples.size(), 2u);
-  EXPECT_NEAR(log.samples[0].q1_rad, 0.0, 1e-12);
-  EXPECT_EQ(log.samples[0].t_us, 2000000 + 2 * 50000);
-  EXPECT_NEAR(log.samples[1].q1_rad, 0.1, 1e-12);
-  EXPECT_NEAR(log.samples[1].q4_m, 4.0, 1e-12);
+  const auto& samples = log.series.samples();
+  ASSERT_EQ(samples.size(), 2u);
+  EXPECT_NEAR(samples[0].q.q1_rad, 0.0, 1e-12);
+  EXPECT_DOUBLE_EQ(samples[0].t_s, (2000000 + 2 * 50000) * 1e-6);
+  EXPECT_NEAR(samples[1].q.q1_rad, 0.1, 1e-12);
+  EXPECT_NEAR(samples[1].q.q4_m, 4.0, 1e-12);
   // and the foreign frame was ignored, not an error
   EXPECT_EQ(log.stats.matched, 2u);
   EXPECT_EQ(log.stats.ignored, 1u);

@@ -76,10 +76,10 @@ TEST(LatencyHistogram, GivenKnownLatenciesWhenAskedForQuantilesThenBinEdgesBrack
 }
 
 TEST(CandumpFollower, GivenLinesSplitAnywhereWhenFedThenEveryReferenceMessageDecodedOnce) {
-  boomsense::can::ReferenceSample truth{1'700'000'000'123'456, 0.1, 0.5, -0.7, 2.345};
+  const boomsense::crane::JointState truth{0.1, 0.5, -0.7, 2.345};
   const auto payload = boomsense::can::encode_reference_payload({}, truth);
   boomsense::can::CanFrame frame;
-  frame.t_us = truth.t_us;
+  frame.t_us = 1'700'000'000'123'456;
   frame.id = 0x0CFF1080;
   frame.extended = true;
   frame.len = 8;
@@ -87,7 +87,7 @@ TEST(CandumpFollower, GivenLinesSplitAnywhereWhenFedThenEveryReferenceMessageDec
   const std::string ecu = boomsense::can::format_candump_line(frame, "can0") + "\n";
   const std::string text = ecu + "(1700000000.200000) can0 0CF00400#0102030405060708\nnot candump\n" + ecu;
   bl::CandumpFollower f;
-  std::vector<boomsense::pipeline::ReferenceSample> out;
+  std::vector<boomsense::crane::JointReference> out;
   for (size_t i = 0; i < text.size(); i += 7) f.feed(std::string_view(text).substr(i, 7), out);
   ASSERT_EQ(out.size(), 2u);
   EXPECT_NEAR(out[0].t_s, 1'700'000'000.123456, 1e-6);

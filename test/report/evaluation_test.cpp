@@ -110,25 +110,11 @@ TEST(EvaluateImpacts, GivenWrongSpanThenMetresUseTheCraneStateAtTheStrikeTime) {
   EXPECT_NEAR(r.err_units[0], 2.0, 1e-12);
 }
 
-TEST(JointTrack, GivenTwoSamplesThenInterpolatesInsideAndRefusesGapsAndOutside) {
-  JointState a, b;
-  a.q2_rad = 0.0;
-  b.q2_rad = 1.0;
-  br::JointTrack track({{1.01, b}, {1.0, a}, {2.0, a}}, 0.1);  // unsorted on purpose
-  JointState q;
-  ASSERT_TRUE(track.at(1.005, q));
-  EXPECT_NEAR(q.q2_rad, 0.5, 1e-9);
-  EXPECT_FALSE(track.at(1.5, q)) << "gap of 0.99 s > 0.1 s";
-  EXPECT_FALSE(track.at(0.9, q));
-  EXPECT_FALSE(track.at(2.1, q));
-  EXPECT_TRUE(track.at(2.0, q));
-}
-
 TEST(EvaluateAngles, GivenEstimatesAboveReferenceThenErrorIsPositiveInDegrees) {
   JointState r;
   r.q2_rad = 10.0 * 3.14159265358979323846 / 180.0;
   r.q3_rad = -5.0 * 3.14159265358979323846 / 180.0;
-  br::JointTrack track({{0.0, r}, {0.05, r}, {0.1, r}});
+  const boomsense::crane::JointReferenceSeries track({{0.0, r}, {0.05, r}, {0.1, r}});
   const auto e = br::evaluate_angles({{0.02, 10.5, -5.25}, {0.08, 10.5, -4.75}, {5.0, 0, 0}}, track);
   EXPECT_EQ(e.without_reference, 1u);
   ASSERT_EQ(e.q2_err_deg.size(), 2u);

@@ -38,7 +38,7 @@ void run(const Args& a) {
     events.push_back(e);
     arcs.push_back(arc);
   };
-  const bt::RunSummary sum = bt::run_recording(pipe, a.recording, ref ? &*ref : nullptr);
+  const bt::RunSummary sum = bt::run_recording(pipe, a.recording, ref ? &ref->series : nullptr);
   for (const auto& s : strikes)
     if (s.time_s < sum.first_recv_s - 1.0 || s.time_s > sum.last_recv_s + 1.0)
       throw std::runtime_error(a.reference + ":" + std::to_string(s.line) + ": strike time " + std::to_string(s.time_s) +

@@ -41,8 +41,7 @@ void run(const Args& a) {
   std::vector<pose::PoseSample> samples;
   uint64_t outside_reference = 0;
   pipe.on_angles = [&](const bp::AngleOutput& o) {
-    const auto t_us = static_cast<int64_t>(std::llround(o.t_s * 1e6));
-    const auto r = ref.at(t_us);
+    const auto r = ref.series.at(o.t_s);
     if (!r) {
       ++outside_reference;
       return;
@@ -55,13 +54,13 @@ void run(const Args& a) {
     s.q3_ref_rad = r->q3_rad;
     // Still: the attitude filters of units 3-5 at rest and the reference
     // joints not moving over +-0.5 s.
-    const auto before = ref.at(t_us - 500000), after = ref.at(t_us + 500000);
+    const auto before = ref.series.at(o.t_s - 0.5), after = ref.series.at(o.t_s + 0.5);
     const double limit = a.still_rate_degps * kDeg;  // rad per second over the 1 s span
     s.still = o.still && before && after && std::abs(after->q1_rad - before->q1_rad) < limit &&
               std::abs(after->q2_rad - before->q2_rad) < limit && std::abs(after->q3_rad - before->q3_rad) < limit;
     samples.push_back(s);
   };
-  bt::run_recording(pipe, a.recording, &ref);
+  bt::run_recording(pipe, a.recording, &ref.series);
   bt::require_angle_units(pipe, in, a.recording);
   if (samples.empty())
     throw std::runtime_error(a.recording + ": no sample overlaps the CAN reference in time (" + a.can + ")");

@@ -65,7 +65,7 @@ void run(const ReplayArgs& a) {
     ++angle_rows;
     if (angles_out) std::fprintf(angles_out.get(), "%.6f,%.4f,%.4f\n", o.t_s, o.q2_rad / kDeg, o.q3_rad / kDeg);
     if (ref) {
-      if (auto r = ref->at(static_cast<int64_t>(std::llround(o.t_s * 1e6)))) {
+      if (auto r = ref->series.at(o.t_s)) {
         err_q2.push_back((o.q2_rad - r->q2_rad) / kDeg);
         err_q3.push_back((o.q3_rad - r->q3_rad) / kDeg);
       }
@@ -77,7 +77,7 @@ void run(const ReplayArgs& a) {
       std::fprintf(impacts_out.get(), "%.6f,%d,%d,%.4f,%.3f\n", o.event.time_s, o.event.primary_unit, o.location.span,
                    o.location.position, o.event.magnitude_mps2);
   };
-  const bt::RunSummary sum = bt::run_recording(pipe, a.recording, ref ? &*ref : nullptr);
+  const bt::RunSummary sum = bt::run_recording(pipe, a.recording, ref ? &ref->series : nullptr);
   if (!a.angles.empty()) bt::require_angle_units(pipe, in, a.recording);
 
   const auto& st = pipe.stats();

@@ -14,6 +14,7 @@
 #include <fstream>
 #include <limits>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -163,7 +164,7 @@ std::string stats_row(const char* name, const br::ErrorStats& s) {
              s.p50, s.p75);
 }
 
-void angle_section(Report& rep, const ReportArgs& a, const br::JointTrack& track) {
+void angle_section(Report& rep, const ReportArgs& a, const boomsense::crane::JointReferenceSeries& track) {
   progress("reading " + a.angles);
   const auto est = read_angles(a.angles);
   const auto eval = br::evaluate_angles(est, track);
@@ -231,7 +232,7 @@ void angle_section(Report& rep, const ReportArgs& a, const br::JointTrack& track
   }
 }
 
-void impact_section(Report& rep, const ReportArgs& a, const br::JointTrack* track,
+void impact_section(Report& rep, const ReportArgs& a, const boomsense::crane::JointReferenceSeries* track,
                     const boomsense::crane::Kinematics& kin) {
   progress("reading " + a.impacts + " and " + a.reference);
   const auto events = read_events(a.impacts);
@@ -254,12 +255,10 @@ void impact_section(Report& rep, const ReportArgs& a, const br::JointTrack* trac
   if (!(lo < hi)) lo = hi = 0;
   size_t default_q = 0;
   auto joints_at = [&](double t_s) {
-    boomsense::crane::JointState q;
-    if (!track || !track->at(t_s, q)) {
-      ++default_q;
-      q = {};
-    }
-    return q;
+    if (track)
+      if (const auto q = track->at(t_s)) return *q;
+    ++default_q;
+    return boomsense::crane::JointState{};
   };
   const auto ev = br::evaluate_impacts(strikes, events, truth, kin, joints_at, hi - lo, tol_s);
 
@@ -357,29 +356,17 @@ void run(const ReportArgs& a) {
   if (!a.config.empty()) geometry = boomsense::crane::load_crane_config(a.config).geometry;
   const boomsense::crane::Kinematics kin(geometry);
 
-  std::unique_ptr<br::JointTrack> track;
+  std::optional<boomsense::crane::JointReferenceSeries> track;
   if (!a.can.empty()) {
     progress("reading " + a.can);
-    const auto log = boomsense::tool::load_reference_or_throw(a.can);
-    std::vector<br::JointSample> samples;
-    samples.reserve(log.samples.size());
-    for (const auto& s : log.samples) {
-      br::JointSample j;
-      j.t_s = static_cast<double>(s.t_us) * 1e-6;
-      j.q.q1_rad = s.q1_rad;
-      j.q.q2_rad = s.q2_rad;
-      j.q.q3_rad = s.q3_rad;
-      j.q.q4_m = s.q4_m;
-      samples.push_back(j);
-    }
-    track = std::make_unique<br::JointTrack>(std::move(samples));
+    track = boomsense::tool::load_reference_or_throw(a.can).series;
   }
   Report rep(a.out, inputs);
   std::string list = "<p>Inputs:</p><ul>\n";
   for (const auto& in : inputs) list += "<li><code>" + svg::escape(in.string()) + "</code></li>\n";
   rep.raw_html(list + "</ul>\n");
   if (!a.angles.empty()) angle_section(rep, a, *track);
-  if (!a.impacts.empty()) impact_section(rep, a, track.get(), kin);
+  if (!a.impacts.empty()) impact_section(rep, a, track ? &*track : nullptr, kin);
   rep.finish();
   progress("wrote " + (fs::path(a.out) / "index.html").string());
 }

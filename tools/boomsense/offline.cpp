@@ -16,25 +16,15 @@ OfflineInputs load_offline_inputs(const std::filesystem::path& crane_toml, const
 
 can::ReferenceLog load_reference_or_throw(const std::filesystem::path& path) {
   can::ReferenceLog log = can::load_reference_log(path);
-  if (log.samples.empty())
+  if (log.series.empty())
     throw std::runtime_error(path.string() + ": no reference message (identifier 0x0CFF1080) in " +
                              std::to_string(log.stats.frames) + " CAN frames" +
                              (log.lines_bad ? "; first bad line: " + log.first_bad_line : std::string()));
   return log;
 }
 
-pipeline::ReferenceSample to_pipeline_reference(const can::ReferenceSample& s) {
-  pipeline::ReferenceSample r;
-  r.t_s = static_cast<double>(s.t_us) * 1e-6;
-  r.q.q1_rad = s.q1_rad;
-  r.q.q2_rad = s.q2_rad;
-  r.q.q3_rad = s.q3_rad;
-  r.q.q4_m = s.q4_m;
-  return r;
-}
-
 RunSummary run_recording(pipeline::Pipeline& pipe, const std::filesystem::path& recording,
-                         const can::ReferenceLog* reference) {
+                         const crane::JointReferenceSeries* reference) {
   RunSummary sum;
   protocol::RecordingReader reader(recording);
   const bool progress = ::isatty(STDERR_FILENO) == 1;
@@ -46,9 +36,8 @@ RunSummary run_recording(pipeline::Pipeline& pipe, const std::filesystem::path& 
     if (sum.rows == 0) sum.first_recv_s = recv_s;
     sum.last_recv_s = std::max(sum.last_recv_s, recv_s);
     if (reference) {
-      while (ref_i < reference->samples.size() &&
-             static_cast<double>(reference->samples[ref_i].t_us) * 1e-6 <= recv_s)
-        pipe.push_reference(to_pipeline_reference(reference->samples[ref_i++]));
+      const auto& samples = reference->samples();
+      while (ref_i < samples.size() && samples[ref_i].t_s <= recv_s) pipe.push_reference(samples[ref_i++]);
     }
     pipe.push(*row);
     ++sum.rows;

@@ -34,7 +34,7 @@ struct RunSummary {
 // as the rows' receive time passes them. Progress on stderr when it is a
 // terminal. Bad lines are errors naming file and line.
 RunSummary run_recording(pipeline::Pipeline& pipe, const std::filesystem::path& recording,
-                         const can::ReferenceLog* reference);
+                         const crane::JointReferenceSeries* reference);
 
 // Units 2..5 (the joint angles) must all be in the recording.
 void require_angle_units(const pipeline::Pipeline& pipe, const OfflineInputs& in,
@@ -42,7 +42,5 @@ void require_angle_units(const pipeline::Pipeline& pipe, const OfflineInputs& in
 
 // Opens an output file for writing; refuses one that is one of `inputs`.
 std::FILE* open_output(const std::filesystem::path& path, const std::vector<std::filesystem::path>& inputs);
-
-pipeline::ReferenceSample to_pipeline_reference(const can::ReferenceSample& s);
 
 }  // namespace boomsense::tool

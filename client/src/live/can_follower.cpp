@@ -4,7 +4,7 @@
 
 namespace boomsense::live {
 
-void CandumpFollower::feed(std::string_view bytes, std::vector<pipeline::ReferenceSample>& out) {
+void CandumpFollower::feed(std::string_view bytes, std::vector<crane::JointReference>& out) {
   partial_.append(bytes);
   size_t start = 0;
   for (size_t nl; (nl = partial_.find('\n', start)) != std::string::npos; start = nl + 1) {
@@ -15,15 +15,7 @@ void CandumpFollower::feed(std::string_view bytes, std::vector<pipeline::Referen
       ++bad_lines_;
       continue;
     }
-    if (auto s = decoder_.push(record.frame)) {
-      pipeline::ReferenceSample r;
-      r.t_s = static_cast<double>(s->t_us) * 1e-6;
-      r.q.q1_rad = s->q1_rad;
-      r.q.q2_rad = s->q2_rad;
-      r.q.q3_rad = s->q3_rad;
-      r.q.q4_m = s->q4_m;
-      out.push_back(r);
-    }
+    if (auto r = decoder_.push(record.frame)) out.push_back(*r);
   }
   partial_.erase(0, start);
   if (partial_.size() > kMaxLineBytes) {  // no line end in sight: not candump text

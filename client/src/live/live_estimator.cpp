@@ -103,7 +103,7 @@ void LiveEstimator::push(size_t server_index, const protocol::RecordingRow& row)
   pipe_.push(row);
 }
 
-void LiveEstimator::push_reference(const pipeline::ReferenceSample& ref) {
+void LiveEstimator::push_reference(const crane::JointReference& ref) {
   ++reference_samples_;
   q4_m_ = ref.q.q4_m;
   pipe_.push_reference(ref);

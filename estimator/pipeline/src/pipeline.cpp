@@ -41,8 +41,7 @@ const crane::JointState& Pipeline::compensation_pose() const {
   return q_current_;
 }
 
-void Pipeline::push_reference(const ReferenceSample& ref) {
-  reference_ = ref;
+void Pipeline::push_reference(const crane::JointReference& ref) {
   q_current_.q4_m = ref.q.q4_m;
   if (!pose_cal_) {  // calibration drive: the reference is the best pose we have
     q_current_.q2_rad = ref.q.q2_rad;

@@ -11,6 +11,9 @@
 // priority, PGN and source address); a transported message must carry the
 // same PGN from the same source address. The same PGN from another source is
 // another device. Every other frame is ignored and counted, never an error.
+//
+// Decoded values are a crane::JointReference (time in seconds on the cabin
+// clock, joints in rad and m): the one reference type of the project.
 #pragma once
 
 #include <cstdint>
@@ -23,6 +26,7 @@
 #include "boomsense/can/candump.hpp"
 #include "boomsense/can/frame.hpp"
 #include "boomsense/can/transport.hpp"
+#include "boomsense/crane/joint_reference.hpp"
 
 namespace boomsense::can {
 
@@ -70,20 +74,14 @@ void validate(const ReferenceLayout& layout);
 // Throws std::runtime_error "WHERE: reason" on a bad document or value.
 ReferenceLayout parse_reference_layout_toml(std::string_view toml_text, std::string_view where);
 
-struct ReferenceSample {
-  int64_t t_us = 0;  // CAN receive time, microseconds since the epoch
-  double q1_rad = 0.0;
-  double q2_rad = 0.0;
-  double q3_rad = 0.0;
-  double q4_m = 0.0;
-  friend bool operator==(const ReferenceSample&, const ReferenceSample&) = default;
-};
-
-// Decodes the signals of one message payload (no matching); nullopt if shorter than the layout.
-std::optional<ReferenceSample> decode_reference_payload(const ReferenceLayout& layout, const uint8_t* data,
-                                                        size_t len, int64_t t_us);
-// The payload of `sample` under `layout` (for tests and the simulator); values are rounded and saturated.
-std::vector<uint8_t> encode_reference_payload(const ReferenceLayout& layout, const ReferenceSample& sample);
+// Decodes the signals of one message payload (no matching); nullopt if
+// shorter than the layout. t_us is the frame's receive time; the sample's
+// time is t_us * 1e-6 s. A signal the layout marks absent is NaN.
+std::optional<crane::JointReference> decode_reference_payload(const ReferenceLayout& layout, const uint8_t* data,
+                                                              size_t len, int64_t t_us);
+// The payload of joints `q` under `layout` (for tests and the simulator);
+// values are rounded and saturated.
+std::vector<uint8_t> encode_reference_payload(const ReferenceLayout& layout, const crane::JointState& q);
 
 struct ReferenceStats {
   uint64_t frames = 0;         // frames pushed
@@ -99,7 +97,7 @@ class ReferenceDecoder {
 
   // Feeds one frame; returns the sample when it completed a reference message.
   // Frames the transport responder wants to send are appended to `to_send` if given.
-  std::optional<ReferenceSample> push(const CanFrame& frame, std::vector<CanFrame>* to_send = nullptr);
+  std::optional<crane::JointReference> push(const CanFrame& frame, std::vector<CanFrame>* to_send = nullptr);
 
   const ReferenceStats& stats() const { return stats_; }
   const ReferenceLayout& layout() const { return layout_; }
@@ -112,18 +110,14 @@ class ReferenceDecoder {
   ReferenceStats stats_;
 };
 
-// A whole CAN log's reference, sorted by time.
+// A whole CAN log's reference.
 struct ReferenceLog {
-  std::vector<ReferenceSample> samples;  // sorted by t_us, exact duplicates removed
+  crane::JointReferenceSeries series;  // sorted by time, one sample per instant
   ReferenceStats stats;
   uint64_t lines_bad = 0;      // unparsable lines (skipped)
   std::string first_bad_line;  // "PATH:LINE: reason" of the first one
   uint64_t out_of_order = 0;   // samples earlier than the one before them in the file
-  uint64_t duplicates = 0;     // samples identical (time and values) to another, dropped
-
-  // Linear interpolation at t_us; nullopt outside [first, last] or across a
-  // gap longer than max_gap_us between the two neighbours.
-  std::optional<ReferenceSample> at(int64_t t_us, int64_t max_gap_us = 100000) const;
+  uint64_t duplicates = 0;     // samples at the time of another (a line logged twice), dropped
 };
 
 // Reads a `candump -l` log. Throws std::runtime_error with a one-line reason

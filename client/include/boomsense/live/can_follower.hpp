@@ -10,14 +10,14 @@
 #include <vector>
 
 #include "boomsense/can/reference.hpp"
-#include "boomsense/pipeline/pipeline.hpp"
+#include "boomsense/crane/joint_reference.hpp"
 
 namespace boomsense::live {
 
 class CandumpFollower {
  public:
   // Appends the samples completed by `bytes` (any split, partial lines kept).
-  void feed(std::string_view bytes, std::vector<pipeline::ReferenceSample>& out);
+  void feed(std::string_view bytes, std::vector<crane::JointReference>& out);
   uint64_t bad_lines() const { return bad_lines_; }
   const can::ReferenceStats& stats() const { return decoder_.stats(); }
 

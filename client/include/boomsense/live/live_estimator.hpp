@@ -106,7 +106,7 @@ class LiveEstimator {
   // One recorded row (arrival order) from server `server_index`.
   void push(size_t server_index, const protocol::RecordingRow& row);
   // A CAN reference sample (cabin clock, time order).
-  void push_reference(const pipeline::ReferenceSample& ref);
+  void push_reference(const crane::JointReference& ref);
   // Loss counts by server index (the client's sequence trackers).
   void set_losses(std::vector<uint64_t> lost_by_server) { lost_by_server_ = std::move(lost_by_server); }
 

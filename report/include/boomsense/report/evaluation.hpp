@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "boomsense/crane/joint_reference.hpp"
 #include "boomsense/crane/kinematics.hpp"
 #include "boomsense/timing/error_stats.hpp"
 
@@ -28,29 +29,6 @@ struct AngleSample {
   double q3_deg = 0;  // transfer
 };
 
-struct JointSample {
-  double t_s = 0;
-  crane::JointState q;
-};
-
-// A reference joint trajectory (e.g. the ECU's CAN messages), linearly
-// interpolated. Samples are sorted by time on construction.
-class JointTrack {
- public:
-  explicit JointTrack(std::vector<JointSample> samples, double max_gap_s = 0.1);
-  // The state at t_s; false outside [first, last] or between two samples
-  // further apart than max_gap_s.
-  bool at(double t_s, crane::JointState& q) const;
-  bool empty() const { return samples_.empty(); }
-  double first_s() const { return samples_.empty() ? 0 : samples_.front().t_s; }
-  double last_s() const { return samples_.empty() ? 0 : samples_.back().t_s; }
-  const std::vector<JointSample>& samples() const { return samples_; }
-
- private:
-  std::vector<JointSample> samples_;
-  double max_gap_s_;
-};
-
 struct AngleEvaluation {
   // Estimates that have a reference, in input order.
   std::vector<double> t_s, q2_est_deg, q3_est_deg, q2_ref_deg, q3_ref_deg, q2_err_deg, q3_err_deg;
@@ -58,7 +36,10 @@ struct AngleEvaluation {
   ErrorStats q2, q3;
 };
 
-AngleEvaluation evaluate_angles(const std::vector<AngleSample>& estimates, const JointTrack& reference);
+// The reference at each estimate's time by crane::JointReferenceSeries's
+// rule (the same one `boomsense replay --can` uses for its statistics).
+AngleEvaluation evaluate_angles(const std::vector<AngleSample>& estimates,
+                                const crane::JointReferenceSeries& reference);
 
 struct Label {
   double t_s = 0;  // start of the segment

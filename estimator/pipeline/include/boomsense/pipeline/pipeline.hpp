@@ -28,6 +28,7 @@
 #include "boomsense/calibration/imu_calibration.hpp"
 #include "boomsense/calibration/preprocess.hpp"
 #include "boomsense/crane/config.hpp"
+#include "boomsense/crane/joint_reference.hpp"
 #include "boomsense/crane/kinematics.hpp"
 #include "boomsense/impacts/detector.hpp"
 #include "boomsense/impacts/locator.hpp"
@@ -71,14 +72,6 @@ struct PipelineParams {
   double still_transient_mps2 = 0.15;
   double still_tau_s = 0.5;
   bool detect_impacts = true;        // run the detector (located only with an impact calibration)
-};
-
-// A joint reference (from the ECU's CAN) the pipeline may use: q4 for the
-// arcs of impact location, and, while fitting the pose calibration, q for
-// the slew compensation. Times on the cabin clock.
-struct ReferenceSample {
-  double t_s = 0;
-  crane::JointState q;
 };
 
 struct UnitState {
@@ -130,8 +123,11 @@ class Pipeline {
            PipelineParams params = {});
 
   void push(const protocol::RecordingRow& row);
-  // A reference sample (CAN). Optional; in time order.
-  void push_reference(const ReferenceSample& ref);
+  // A joint reference sample (the ECU's CAN), optional, in time order. The
+  // pipeline uses the latest one: q4 for the arcs of impact location, and,
+  // while no pose calibration exists (fitting it), q2 and q3 for the slew
+  // compensation.
+  void push_reference(const crane::JointReference& ref);
   // End of input: emits the remaining grid points and open impact events.
   void finish();
 
@@ -186,7 +182,6 @@ class Pipeline {
   double q1_rate_radps_ = 0, q1_rate_lp_radps_ = 0, q1_accel_radps2_ = 0, q1_rad_ = 0, t5_last_s_ = 0;
   bool q1_started_ = false;
   crane::JointState q_current_;
-  std::optional<ReferenceSample> reference_;
   double next_grid_s_ = 0;
   bool grid_started_ = false;
   double newest_s_ = -1e300;
