@@ -44,6 +44,7 @@ set(BOOMSENSE_MODULES
   estimator
   sim
   report
+  offline
   daemon
   server
   client

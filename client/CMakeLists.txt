@@ -19,7 +19,7 @@ add_library(boomsense_live STATIC
   ${CMAKE_CURRENT_BINARY_DIR}/live_page.cpp)
 target_include_directories(boomsense_live PUBLIC include)
 target_link_libraries(boomsense_live
-  PUBLIC boomsense::pipeline boomsense::can boomsense::daemon boomsense::recording Threads::Threads
+  PUBLIC boomsense::pipeline boomsense::pipeline_files boomsense::can boomsense::daemon boomsense::recording Threads::Threads
   PRIVATE nlohmann_json::nlohmann_json fmt::fmt boomsense_warnings)
 add_library(boomsense::live ALIAS boomsense_live)
 

@@ -5,8 +5,8 @@ target_link_libraries(boomsense_protocol PRIVATE boomsense_warnings)
 add_library(boomsense::protocol ALIAS boomsense_protocol)
 
 if(NOT BOOMSENSE_FIRMWARE_ONLY)
-  # The TSV recording: host only.
-  add_library(boomsense_recording STATIC src/recording.cpp)
+  # The TSV recording and the shared file helpers (files.hpp): host only.
+  add_library(boomsense_recording STATIC src/recording.cpp src/files.cpp)
   target_link_libraries(boomsense_recording PUBLIC boomsense_protocol PRIVATE boomsense_warnings)
   add_library(boomsense::recording ALIAS boomsense_recording)
 endif()

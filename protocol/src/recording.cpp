@@ -134,6 +134,11 @@ std::optional<RecordingRow> RecordingReader::next() {
   return std::nullopt;
 }
 
+uint64_t RecordingReader::bytes_read() {
+  const auto pos = in_.tellg();
+  return pos < 0 ? 0 : static_cast<uint64_t>(pos);
+}
+
 std::filesystem::path create_new_file(const std::string& base, const std::string& extension, int& fd_out) {
   for (int suffix = 0; suffix < 100000; ++suffix) {
     std::string candidate = base + (suffix == 0 ? "" : "-" + std::to_string(suffix)) + extension;

@@ -1,5 +1,5 @@
 boomsense_add_test(test_report
-  SOURCES evaluation_test.cpp csv_table_test.cpp svg_test.cpp
+  SOURCES evaluation_test.cpp svg_test.cpp
   LIBS boomsense::report)
 
 # Process-level: `boomsense report` on hand-made files (a real CAN log and

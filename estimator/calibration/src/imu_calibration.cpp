@@ -8,6 +8,8 @@
 #include <nlohmann/json.hpp>
 #include <stdexcept>
 
+#include "boomsense/protocol/files.hpp"
+
 namespace boomsense::calibration {
 namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
@@ -100,14 +102,7 @@ void write_calibration(const ImuCalibration& cal, const std::filesystem::path& p
   j["heldout_scores"] = scores;
 
   // Written to a temporary name and renamed: a reader never sees half a file.
-  const auto tmp = std::filesystem::path(path.string() + ".tmp");
-  {
-    std::ofstream out(tmp);
-    if (!out) throw std::runtime_error(path.string() + ": cannot create calibration file");
-    out << j.dump(2) << '\n';
-    if (!out) throw std::runtime_error(path.string() + ": write failed");
-  }
-  std::filesystem::rename(tmp, path);
+  protocol::write_file_atomically(path, j.dump(2) + "\n");
 }
 
 ImuCalibration read_calibration(const std::filesystem::path& path) {

@@ -2,6 +2,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "boomsense/protocol/files.hpp"
+
 #include <fstream>
 #include <stdexcept>
 
@@ -13,14 +15,7 @@ constexpr int kPoseVersion = 1;
 constexpr int kImpactVersion = 1;
 
 void write_json_atomically(const nlohmann::json& j, const std::filesystem::path& path) {
-  const std::filesystem::path tmp = path.string() + ".tmp";
-  {
-    std::ofstream out(tmp);
-    if (!out) throw std::runtime_error(tmp.string() + ": cannot create");
-    out << j.dump(2) << "\n";
-    if (!out) throw std::runtime_error(tmp.string() + ": write failed");
-  }
-  std::filesystem::rename(tmp, path);
+  protocol::write_file_atomically(path, j.dump(2) + "\n");
 }
 
 nlohmann::json read_json(const std::filesystem::path& path) {

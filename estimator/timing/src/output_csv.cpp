@@ -34,6 +34,10 @@ std::string format_time_s(int64_t t_us) {
   return buf;
 }
 
+int64_t nearest_us(double t_s) {
+  return static_cast<int64_t>(std::llroundl(static_cast<long double>(t_s) * 1e6L));
+}
+
 std::string format_angles_row(int64_t t_us, double q2_rad, double q3_rad) {
   std::string row = format_time_s(t_us);
   row += ',';

@@ -55,6 +55,8 @@ class RecordingReader {
   std::optional<RecordingRow> next();
 
   uint64_t line_number() const { return line_number_; }
+  // Bytes of the file consumed so far (for progress).
+  uint64_t bytes_read();
   uint64_t bad_lines() const { return bad_lines_; }
   const std::string& first_bad_line() const { return first_bad_line_; }
   const std::filesystem::path& path() const { return path_; }

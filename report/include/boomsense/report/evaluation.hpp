@@ -71,6 +71,7 @@ struct ReferenceStrike {  // one row of REF.csv
   double t_s = 0;
   int span = 0;
   double position = 0;
+  int line = 0;  // in its file, for messages (0: not from a file)
 };
 
 struct TrueImpact {  // one row of the simulator's impacts_truth.csv

@@ -20,6 +20,11 @@ inline constexpr std::string_view kImpactsCsvHeader = "time_s,primary_unit,span,
 // "1700000000.123456"; negative times as "-0.000001".
 std::string format_time_s(int64_t t_us);
 
+// The microsecond nearest to t_s, rounded correctly (the product t_s * 1e6
+// is formed in extended precision: in a double, epoch seconds times 1e6
+// carry only a quarter microsecond and can round the wrong way).
+int64_t nearest_us(double t_s);
+
 // One A.csv row without line end; angles in degrees with 4 decimals, "nan" if not finite.
 std::string format_angles_row(int64_t t_us, double q2_rad, double q3_rad);
 

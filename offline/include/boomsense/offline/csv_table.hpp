@@ -8,7 +8,7 @@
 #include <string_view>
 #include <vector>
 
-namespace boomsense::report {
+namespace boomsense::offline {
 
 class CsvTable {
  public:
@@ -38,4 +38,4 @@ class CsvTable {
   std::vector<int> lines_;
 };
 
-}  // namespace boomsense::report
+}  // namespace boomsense::offline

@@ -1,11 +1,11 @@
-#include "boomsense/report/csv_table.hpp"
+#include "boomsense/offline/csv_table.hpp"
 
 #include <gtest/gtest.h>
 
 #include <stdexcept>
 #include <string>
 
-using boomsense::report::CsvTable;
+using boomsense::offline::CsvTable;
 
 namespace {
 

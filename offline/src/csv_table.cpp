@@ -1,4 +1,4 @@
-#include "boomsense/report/csv_table.hpp"
+#include "boomsense/offline/csv_table.hpp"
 
 #include <charconv>
 #include <cmath>
@@ -6,7 +6,7 @@
 #include <sstream>
 #include <stdexcept>
 
-namespace boomsense::report {
+namespace boomsense::offline {
 namespace {
 
 std::string trim(std::string_view s) {
@@ -101,4 +101,4 @@ int CsvTable::integer(size_t r, size_t c, int lo, int hi) const {
   return static_cast<int>(v);
 }
 
-}  // namespace boomsense::report
+}  // namespace boomsense::offline

@@ -1,0 +1,102 @@
+// Replay: a recording (INTERFACES section 2) and, optionally, the ECU's joint
+// reference, through the one estimator pipeline, as `boomsense replay`,
+// `calib pose` and `calib impacts` run it.
+//
+// Order: rows in file order (arrival order per unit, as the live client
+// pushed them); a reference sample is pushed as soon as the rows' receive
+// time has reached its time, before the row that passed it. That is the
+// order in which the live client would have seen both.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "boomsense/crane/joint_reference.hpp"
+#include "boomsense/pipeline/calibration_files.hpp"
+#include "boomsense/pipeline/pipeline.hpp"
+#include "boomsense/protocol/recording.hpp"
+#include "boomsense/timing/error_stats.hpp"
+
+namespace boomsense::offline {
+
+// Which attitude filter variant a command line asked for.
+enum class AttitudeVariant { kCrane, kBroad, kPaper };
+
+// The pipeline parameters of the offline commands: the crane's attitude
+// filter (pipeline::crane_attitude_params) unless another variant is asked
+// for, slew compensation on unless switched off.
+pipeline::PipelineParams offline_pipeline_params(AttitudeVariant attitude, bool compensate_slew);
+
+struct ReplaySummary {
+  uint64_t rows = 0;
+  uint64_t references = 0;          // reference samples pushed
+  double first_recv_s = 0, last_recv_s = 0;
+};
+
+// Merges rows and reference samples by time into a pipeline.
+class ReplayFeed {
+ public:
+  // `reference` may be null; it must outlive the feed.
+  ReplayFeed(pipeline::Pipeline& pipeline, const crane::JointReferenceSeries* reference);
+
+  void push(const protocol::RecordingRow& row);
+  // End of input: the pipeline's finish().
+  void finish();
+  const ReplaySummary& summary() const { return summary_; }
+
+ private:
+  pipeline::Pipeline& pipeline_;
+  const crane::JointReferenceSeries* reference_;
+  size_t next_reference_ = 0;
+  ReplaySummary summary_;
+};
+
+// Called every 65536 rows with the rows so far and the fraction of the file
+// read (0..1), and once more with 1.0 at the end, for a progress line.
+using ReplayProgress = std::function<void(uint64_t rows, double fraction)>;
+
+// A whole recording file through a ReplayFeed. Throws protocol::RecordingError
+// "PATH:LINE: what" on a bad line and std::runtime_error "PATH: no frames"
+// for a recording without one.
+ReplaySummary replay_recording(pipeline::Pipeline& pipeline, const std::filesystem::path& recording,
+                               const crane::JointReferenceSeries* reference, const ReplayProgress& progress = {});
+
+// Throws std::runtime_error naming the recording when unit 3, 4 or 5 (which
+// the joint angles need) sent no frame.
+void require_angle_units(const pipeline::Pipeline& pipeline, const crane::CraneConfig& crane,
+                         const std::filesystem::path& recording);
+
+// `boomsense replay`: A.csv and E.csv (INTERFACES section 5) through
+// timing::CsvOutputFile (exact microseconds; written to a temporary file and
+// renamed when the whole run succeeded, so a failed run leaves no output),
+// and, with a reference, the error statistics of the angles against it.
+struct ReplayJob {
+  std::filesystem::path recording;
+  std::filesystem::path angles_csv;   // empty: not written
+  std::filesystem::path impacts_csv;  // empty: not written
+  const crane::JointReferenceSeries* reference = nullptr;
+  std::vector<std::filesystem::path> inputs;  // never written to (config, recording, CAN log)
+  pipeline::PipelineParams params;
+};
+
+struct ReplayResult {
+  ReplaySummary run;
+  pipeline::PipelineStats stats;
+  uint64_t angle_rows = 0;   // joint-angle outputs with angles (pose calibrated)
+  uint64_t impact_rows = 0;  // located impacts
+  // Estimate - reference in degrees (eq. 7) at every angle output the
+  // reference covers; empty without a reference.
+  std::vector<double> q2_error_deg, q3_error_deg;
+};
+
+// Throws std::runtime_error naming the file: a missing pose.json when A.csv
+// is asked for, a missing impacts.json when E.csv is, an output that is an
+// input or cannot be created, a bad recording, a missing angle unit.
+ReplayResult run_replay(const pipeline::PipelineInputs& inputs, const std::filesystem::path& calib_dir,
+                        const ReplayJob& job, const ReplayProgress& progress = {});
+
+}  // namespace boomsense::offline

@@ -1,0 +1,64 @@
+#include "boomsense/offline/csv_files.hpp"
+
+#include <algorithm>
+#include <stdexcept>
+#include <string>
+
+#include "boomsense/offline/csv_table.hpp"
+
+namespace boomsense::offline {
+
+std::vector<report::AngleSample> read_angles_csv(const std::filesystem::path& path) {
+  const auto t = CsvTable::read(path, {"time_s", "q2_deg", "q3_deg"});
+  const size_t ct = t.column("time_s"), c2 = t.column("q2_deg"), c3 = t.column("q3_deg");
+  std::vector<report::AngleSample> v;
+  v.reserve(t.rows());
+  for (size_t r = 0; r < t.rows(); ++r) {
+    v.push_back({t.number(r, ct), t.number(r, c2), t.number(r, c3)});
+    if (r > 0 && v[r].t_s < v[r - 1].t_s)
+      throw std::runtime_error(path.string() + ":" + std::to_string(t.line(r)) + ": time_s goes backwards");
+  }
+  if (v.empty()) throw std::runtime_error(path.string() + ": no rows");
+  return v;
+}
+
+std::vector<report::ImpactEvent> read_impacts_csv(const std::filesystem::path& path) {
+  const auto t = CsvTable::read(path, {"time_s", "primary_unit", "span", "position", "magnitude_ms2"});
+  const size_t ct = t.column("time_s"), cu = t.column("primary_unit"), cs = t.column("span"),
+               cp = t.column("position"), cm = t.column("magnitude_ms2");
+  std::vector<report::ImpactEvent> v;
+  for (size_t r = 0; r < t.rows(); ++r)
+    v.push_back({t.number(r, ct), t.integer(r, cu, 1, 6), t.integer(r, cs, 1, 5), t.number(r, cp), t.number(r, cm)});
+  std::stable_sort(v.begin(), v.end(), [](const auto& a, const auto& b) { return a.t_s < b.t_s; });
+  return v;
+}
+
+std::vector<report::ReferenceStrike> read_strikes_csv(const std::filesystem::path& path) {
+  const auto t = CsvTable::read(path, {"time_s", "span", "position"});
+  const size_t ct = t.column("time_s"), cs = t.column("span"), cp = t.column("position");
+  std::vector<report::ReferenceStrike> v;
+  for (size_t r = 0; r < t.rows(); ++r) {
+    v.push_back({t.number(r, ct), t.integer(r, cs, 1, 5), t.number(r, cp), t.line(r)});
+    if (v.back().position < 0 || v.back().position > 1)
+      throw std::runtime_error(path.string() + ":" + std::to_string(t.line(r)) + ": position must be within 0..1");
+  }
+  return v;
+}
+
+std::vector<report::TrueImpact> read_impact_truth_csv(const std::filesystem::path& path) {
+  const auto t = CsvTable::read(path, {"time_s", "kind"});
+  const size_t ct = t.column("time_s"), ck = t.column("kind");
+  std::vector<report::TrueImpact> v;
+  for (size_t r = 0; r < t.rows(); ++r) v.push_back({t.number(r, ct), t.text(r, ck)});
+  return v;
+}
+
+std::vector<report::Label> read_labels_csv(const std::filesystem::path& path) {
+  const auto t = CsvTable::read(path, {"time_s", "motion"});
+  const size_t ct = t.column("time_s"), cm = t.column("motion");
+  std::vector<report::Label> v;
+  for (size_t r = 0; r < t.rows(); ++r) v.push_back({t.number(r, ct), t.text(r, cm)});
+  return v;
+}
+
+}  // namespace boomsense::offline

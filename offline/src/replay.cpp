@@ -1,0 +1,111 @@
+#include "boomsense/offline/replay.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+#include "boomsense/timing/output_csv.hpp"
+
+namespace boomsense::offline {
+
+pipeline::PipelineParams offline_pipeline_params(AttitudeVariant attitude, bool compensate_slew) {
+  pipeline::PipelineParams params;
+  params.compensate_slew = compensate_slew;
+  if (attitude == AttitudeVariant::kPaper) params.attitude = attitude::paper_params();
+  if (attitude == AttitudeVariant::kBroad) params.attitude = attitude::improved_params();
+  return params;
+}
+
+ReplayFeed::ReplayFeed(pipeline::Pipeline& pipeline, const crane::JointReferenceSeries* reference)
+    : pipeline_(pipeline), reference_(reference) {}
+
+void ReplayFeed::push(const protocol::RecordingRow& row) {
+  const double recv_s = static_cast<double>(row.recv_time_us) * 1e-6;
+  if (summary_.rows == 0) summary_.first_recv_s = recv_s;
+  summary_.last_recv_s = std::max(summary_.last_recv_s, recv_s);
+  if (reference_ != nullptr) {
+    const auto& samples = reference_->samples();
+    while (next_reference_ < samples.size() && samples[next_reference_].t_s <= recv_s) {
+      pipeline_.push_reference(samples[next_reference_++]);
+      ++summary_.references;
+    }
+  }
+  pipeline_.push(row);
+  ++summary_.rows;
+}
+
+void ReplayFeed::finish() { pipeline_.finish(); }
+
+ReplaySummary replay_recording(pipeline::Pipeline& pipeline, const std::filesystem::path& recording,
+                               const crane::JointReferenceSeries* reference, const ReplayProgress& progress) {
+  protocol::RecordingReader reader(recording);
+  ReplayFeed feed(pipeline, reference);
+  const double total_bytes = progress ? static_cast<double>(std::filesystem::file_size(recording)) : 0.0;
+  while (auto row = reader.next()) {
+    feed.push(*row);
+    if (progress && (feed.summary().rows & 0xFFFF) == 0)
+      progress(feed.summary().rows, total_bytes > 0 ? static_cast<double>(reader.bytes_read()) / total_bytes : 1.0);
+  }
+  feed.finish();
+  if (progress) progress(feed.summary().rows, 1.0);
+  if (feed.summary().rows == 0) throw std::runtime_error(recording.string() + ": no frames");
+  return feed.summary();
+}
+
+void require_angle_units(const pipeline::Pipeline& pipeline, const crane::CraneConfig& crane,
+                         const std::filesystem::path& recording) {
+  for (int unit = 3; unit <= 5; ++unit) {
+    if (pipeline.unit(unit).frames > 0) continue;
+    const auto it = crane.serial_by_unit.find(unit);
+    throw std::runtime_error(recording.string() + ": no frames from unit " + std::to_string(unit) +
+                             (it == crane.serial_by_unit.end() ? " (not in [units])"
+                                                               : " (serial " + std::to_string(it->second) + ")") +
+                             ", which the joint angles need");
+  }
+}
+
+namespace {
+constexpr double kDegPerRad = 180.0 / 3.14159265358979323846;
+}  // namespace
+
+ReplayResult run_replay(const pipeline::PipelineInputs& in, const std::filesystem::path& calib_dir,
+                        const ReplayJob& job, const ReplayProgress& progress) {
+  if (!job.angles_csv.empty() && !in.pose)
+    throw std::runtime_error(pipeline::pose_calibration_path(calib_dir).string() +
+                             ": missing (run `boomsense calib pose` first); --angles needs it");
+  if (!job.impacts_csv.empty() && !in.impacts)
+    throw std::runtime_error(pipeline::impact_calibration_path(calib_dir).string() +
+                             ": missing (run `boomsense calib impacts` first); --impacts needs it");
+  std::optional<timing::CsvOutputFile> angles, impacts;
+  if (!job.angles_csv.empty()) angles.emplace(job.angles_csv, timing::kAnglesCsvHeader, job.inputs);
+  if (!job.impacts_csv.empty()) impacts.emplace(job.impacts_csv, timing::kImpactsCsvHeader, job.inputs);
+
+  pipeline::PipelineParams params = job.params;
+  params.detect_impacts = in.impacts.has_value();
+  pipeline::Pipeline pipe(in.crane, in.imu, in.pose, in.impacts, params);
+  ReplayResult result;
+  pipe.on_angles = [&](const pipeline::AngleOutput& o) {
+    if (std::isnan(o.q2_rad)) return;
+    ++result.angle_rows;
+    if (angles) angles->write_row(timing::format_angles_row(timing::nearest_us(o.t_s), o.q2_rad, o.q3_rad));
+    if (job.reference != nullptr) {
+      if (const auto r = job.reference->at(o.t_s)) {
+        result.q2_error_deg.push_back((o.q2_rad - r->q2_rad) * kDegPerRad);
+        result.q3_error_deg.push_back((o.q3_rad - r->q3_rad) * kDegPerRad);
+      }
+    }
+  };
+  pipe.on_impact = [&](const pipeline::ImpactOutput& o) {
+    ++result.impact_rows;
+    if (impacts)
+      impacts->write_row(timing::format_impact_row(timing::nearest_us(o.event.time_s), o.event.primary_unit, o.location.span,
+                                                   o.location.position, o.event.magnitude_mps2));
+  };
+  result.run = replay_recording(pipe, job.recording, job.reference, progress);
+  if (angles) require_angle_units(pipe, in.crane, job.recording);
+  result.stats = pipe.stats();
+  if (angles) angles->commit();
+  if (impacts) impacts->commit();
+  return result;
+}
+
+}  // namespace boomsense::offline

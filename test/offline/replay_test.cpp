@@ -1,0 +1,216 @@
+// offline/: the replay component, the pose-fit and impact-pairing library
+// functions behind `calib pose` / `calib impacts`, and the CSV readers.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "boomsense/offline/csv_files.hpp"
+#include "boomsense/offline/impact_session.hpp"
+#include "boomsense/offline/pose_drive.hpp"
+#include "boomsense/offline/replay.hpp"
+#include "synthetic_crane.hpp"
+
+namespace bo = boomsense::offline;
+namespace bp = boomsense::pipeline;
+namespace fs = std::filesystem;
+using boomsense::crane::JointReference;
+using boomsense::crane::JointReferenceSeries;
+using boomsense::crane::JointState;
+
+namespace {
+
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+fs::path temp_dir() {
+  const fs::path d = fs::temp_directory_path() /
+                     ("boomsense-offline-test-" + std::to_string(::getpid()) + "-" +
+                      ::testing::UnitTest::GetInstance()->current_test_info()->name());
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+std::string slurp(const fs::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+JointState pose_at(double q2_deg, double q3_deg, double q4_m = 2.5) {
+  JointState q;
+  q.q2_rad = q2_deg * kDeg;
+  q.q3_rad = q3_deg * kDeg;
+  q.q4_m = q4_m;
+  return q;
+}
+
+bp::PipelineInputs synthetic_inputs(bool with_pose) {
+  bp::PipelineInputs in;
+  in.crane = boomsense::testing::synthetic_crane_config();
+  if (with_pose) in.pose = boomsense::pose::PoseCalibration{};
+  return in;
+}
+
+}  // namespace
+
+TEST(ReplayFeed, GivenReferenceSamplesWhenRowsPassTheirTimesThenEachIsPushedOnceBeforeThatRow) {
+  const boomsense::testing::SyntheticCrane crane;
+  bp::Pipeline pipe(crane.config, {}, std::nullopt, std::nullopt);
+  const double t0 = static_cast<double>(crane.epoch_us) * 1e-6;
+  JointReference a, b, c;
+  a.t_s = t0 + 0.0001, a.q.q4_m = 3.0;
+  b.t_s = t0 + 0.0015, b.q.q4_m = 3.5;
+  c.t_s = t0 + 9.0, c.q.q4_m = 4.0;
+  const JointReferenceSeries reference({a, b, c});
+  bo::ReplayFeed feed(pipe, &reference);
+  // GIVEN rows received at +0.5 ms and +1.5 ms (delay 0.5 ms after samples at 0 and 1 ms)
+  feed.push(crane.row(3, 0.0, pose_at(10, -20)));
+  // THEN the reference before the first row's receive time is in, the later not yet
+  EXPECT_DOUBLE_EQ(pipe.current_pose().q4_m, 3.0);
+  feed.push(crane.row(3, 0.001, pose_at(10, -20)));
+  EXPECT_DOUBLE_EQ(pipe.current_pose().q4_m, 3.5) << "a sample at exactly the receive time is due";
+  feed.finish();
+  EXPECT_EQ(feed.summary().rows, 2u);
+  EXPECT_EQ(feed.summary().references, 2u) << "the sample after the last row is never pushed";
+  EXPECT_DOUBLE_EQ(feed.summary().first_recv_s, t0 + 0.0005);
+}
+
+TEST(RunReplay, GivenAStillCraneWhenReplayedThenACsvHasTheContractHeaderAndOneRowPerGridStep) {
+  const fs::path dir = temp_dir();
+  const boomsense::testing::SyntheticCrane crane;
+  boomsense::testing::write_recording(dir / "rec.tsv", crane.rows(2.0, [](double) { return pose_at(15, -40); }));
+  bo::ReplayJob job;
+  job.recording = dir / "rec.tsv";
+  job.angles_csv = dir / "a.csv";
+  job.inputs = {job.recording};
+  const bo::ReplayResult r = bo::run_replay(synthetic_inputs(true), dir, job);
+  EXPECT_EQ(r.run.rows, 12000u);
+  const std::string text = slurp(dir / "a.csv");
+  ASSERT_EQ(text.rfind("time_s,q2_deg,q3_deg\n", 0), 0u) << text.substr(0, 80);
+  // THEN every row is on the 10 ms grid (within 0.1 ms: the grid accumulates its step)
+  std::istringstream lines(text);
+  std::string line;
+  std::getline(lines, line);
+  uint64_t rows = 0;
+  while (std::getline(lines, line)) {
+    const std::string us = line.substr(line.find('.') + 1, 6);
+    const int off = std::stoi(us) % 10000;
+    EXPECT_TRUE(off < 100 || off > 9900) << line;
+    ++rows;
+  }
+  EXPECT_EQ(rows, r.angle_rows);
+  EXPECT_GT(rows, 190u);
+  EXPECT_FALSE(fs::exists(dir / ("a.csv.tmp-" + std::to_string(::getpid()))));
+  fs::remove_all(dir);
+}
+
+TEST(RunReplay, GivenABadLineWhenReplayedThenTheErrorNamesFileAndLineAndNoOutputIsLeft) {
+  const fs::path dir = temp_dir();
+  const boomsense::testing::SyntheticCrane crane;
+  auto rows = crane.rows(0.5, [](double) { return pose_at(15, -40); });
+  boomsense::testing::write_recording(dir / "rec.tsv", rows);
+  { std::ofstream(dir / "rec.tsv", std::ios::app) << "1\t2\t3\n"; }
+  { std::ofstream(dir / "a.csv") << "old output\n"; }
+  bo::ReplayJob job;
+  job.recording = dir / "rec.tsv";
+  job.angles_csv = dir / "a.csv";
+  try {
+    bo::run_replay(synthetic_inputs(true), dir, job);
+    FAIL() << "no error";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("rec.tsv:" + std::to_string(rows.size() + 2) + ": "), std::string::npos)
+        << e.what();
+  }
+  EXPECT_EQ(slurp(dir / "a.csv"), "old output\n") << "a failed run leaves the old file as it was";
+  fs::remove_all(dir);
+}
+
+TEST(RunReplay, GivenAnOutputThatIsAnInputThenRefusedBeforeAnythingIsWritten) {
+  const fs::path dir = temp_dir();
+  const boomsense::testing::SyntheticCrane crane;
+  boomsense::testing::write_recording(dir / "rec.tsv", crane.rows(0.2, [](double) { return pose_at(15, -40); }));
+  const std::string before = slurp(dir / "rec.tsv");
+  bo::ReplayJob job;
+  job.recording = dir / "rec.tsv";
+  job.angles_csv = dir / "rec.tsv";
+  job.inputs = {job.recording};
+  EXPECT_THROW(bo::run_replay(synthetic_inputs(true), dir, job), std::runtime_error);
+  EXPECT_EQ(slurp(dir / "rec.tsv"), before);
+  // and angles without a pose calibration are refused, naming pose.json
+  job.angles_csv = dir / "a.csv";
+  try {
+    bo::run_replay(synthetic_inputs(false), dir, job);
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("pose.json: missing"), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
+}
+
+TEST(FitPoseSamples, GivenSamplesOfKnownOffsetsWhenFittedThenTheBetasComeBackAndTheInSampleErrorIsZero) {
+  // eq. 8 and 9: q2 = beta2 - gamma4 + gamma5, q3 = beta3 - gamma3 + gamma5 - q2
+  const double beta2 = 0.3, beta3 = -0.2;
+  std::vector<boomsense::pose::PoseSample> samples;
+  for (int i = 0; i < 200; ++i) {
+    boomsense::pose::PoseSample s;
+    s.t_s = i * 0.01;
+    s.q2_ref_rad = 0.2 + 0.002 * i;
+    s.q3_ref_rad = -0.5 + 0.001 * i;
+    s.gamma_rad[5] = 0.01;
+    s.gamma_rad[4] = beta2 + s.gamma_rad[5] - s.q2_ref_rad;
+    s.gamma_rad[3] = beta3 + s.gamma_rad[5] - s.q2_ref_rad - s.q3_ref_rad;
+    s.valid = {false, false, false, true, true, true, false};
+    s.still = i % 2 == 0;
+    samples.push_back(s);
+  }
+  bo::PoseDriveParams params;
+  const bo::PoseFitReport rep = bo::fit_pose_samples(samples, params);
+  EXPECT_FALSE(rep.fell_back);
+  EXPECT_EQ(rep.still_samples, 100u);
+  EXPECT_NEAR(rep.calibration.beta2_rad, beta2, 1e-9);
+  EXPECT_NEAR(rep.calibration.beta3_rad, beta3, 1e-9);
+  EXPECT_LT(rep.q2_error_deg.max_abs, 1e-6);
+  EXPECT_LT(rep.q3_error_deg.max_abs, 1e-6);
+  // WHEN there is too little rest for the robust fit THEN the design document's means, flagged
+  params.min_still_samples = 101;
+  const bo::PoseFitReport fallback = bo::fit_pose_samples(samples, params);
+  EXPECT_TRUE(fallback.fell_back);
+  EXPECT_EQ(fallback.used, boomsense::pose::PoseFitMethod::kDesignDocument);
+  EXPECT_NEAR(fallback.calibration.beta2_rad, beta2, 1e-9);
+}
+
+TEST(PairEvents, GivenStrikesInFileOrderThenEachTakesTheNearestFreeEventWithinTolerance) {
+  const std::vector<boomsense::report::ReferenceStrike> strikes{{10.0, 1, 0.5}, {10.03, 2, 0.5}, {20.0, 3, 0.1}};
+  const std::vector<int> pairs = bo::pair_events(strikes, {10.02, 10.01, 19.9, 30.0}, 0.05);
+  ASSERT_EQ(pairs.size(), 3u);
+  EXPECT_EQ(pairs[0], 1);   // 10.01 is nearer than 10.02
+  EXPECT_EQ(pairs[1], 0);   // 10.01 taken: 10.02
+  EXPECT_EQ(pairs[2], -1);  // 19.9 is 0.1 s away
+}
+
+TEST(ReadStrikesCsv, GivenABadSpanOrPositionThenTheErrorNamesFileLineAndColumn) {
+  const fs::path dir = temp_dir();
+  { std::ofstream(dir / "ref.csv") << "time_s,span,position\n1.0,2,0.5\n# note\n2.0,7,0.5\n"; }
+  try {
+    bo::read_strikes_csv(dir / "ref.csv");
+    FAIL();
+  } catch (const std::runtime_error& e) {
+    EXPECT_EQ(std::string(e.what()), (dir / "ref.csv").string() + ":4: span '7' must be an integer 1..5");
+  }
+  { std::ofstream(dir / "ref.csv") << "time_s,span,position\n1.0,2,1.5\n"; }
+  EXPECT_THROW(bo::read_strikes_csv(dir / "ref.csv"), std::runtime_error);
+  { std::ofstream(dir / "ref.csv") << "time_s,span,position\r\n3.0,2,0.5\r\n1.0,4,0.25\r\n"; }
+  const auto s = bo::read_strikes_csv(dir / "ref.csv");
+  ASSERT_EQ(s.size(), 2u);
+  EXPECT_DOUBLE_EQ(s[0].t_s, 3.0) << "file order is kept";
+  EXPECT_EQ(s[1].line, 3);
+  EXPECT_EQ(s[1].span, 4);
+  fs::remove_all(dir);
+}
