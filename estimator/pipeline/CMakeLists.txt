@@ -2,7 +2,7 @@
 # tool. boomsense::pipeline is I/O-free (rows in, outputs out, time from the
 # rows); boomsense::pipeline_files reads and writes its calibration files
 # (pose.json, impacts.json) and loads everything a Pipeline is built from.
-add_library(boomsense_pipeline STATIC src/pipeline.cpp)
+add_library(boomsense_pipeline STATIC src/pipeline.cpp src/slew_rate.cpp src/stillness.cpp src/output_grid.cpp)
 target_include_directories(boomsense_pipeline PUBLIC include)
 target_link_libraries(boomsense_pipeline
   PUBLIC boomsense::attitude boomsense::calibration boomsense::crane boomsense::impacts boomsense::pose

@@ -1,4 +1,5 @@
 boomsense_add_test(test_live SOURCES live_test.cpp LIBS boomsense::live boomsense::can)
+target_include_directories(test_live PRIVATE ${PROJECT_SOURCE_DIR}/test/support)
 
 # The page in headless Chromium, fed by the live simulator through six
 # servers (skipped, exit 77, when chromium is missing). The calibration is

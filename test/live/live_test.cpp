@@ -20,6 +20,7 @@
 #include "boomsense/live/live_estimator.hpp"
 #include "boomsense/live/page.hpp"
 #include "boomsense/live/terminal_view.hpp"
+#include "synthetic_calibration.hpp"
 
 namespace bl = boomsense::live;
 
@@ -237,4 +238,97 @@ TEST(TerminalView, GivenATerminalThatNeverReadsWhenFramesAreShownThenShowNeverWa
   EXPECT_NE(all.find("frame 199\x1b[K\n"), std::string::npos) << "the newest frame is written";
   EXPECT_NE(all.find("\x1b[?25h"), std::string::npos) << "the cursor is shown again at exit";
   EXPECT_LT(all.size(), 100u * 2100u) << "frames not yet written were replaced, not queued";
+}
+
+// ---- LiveEstimator, constructed directly on synthetic rows -----------------
+
+namespace {
+using boomsense::testing::SyntheticCrane;
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+boomsense::pipeline::PipelineInputs live_inputs(const SyntheticCrane& crane, bool with_pose) {
+  boomsense::pipeline::PipelineInputs in;
+  in.crane = crane.config;
+  if (with_pose) in.pose = boomsense::testing::calibrate(crane);
+  return in;
+}
+}  // namespace
+
+TEST(LiveEstimator, GivenRowsOfAStillCraneWhenSnapshottedThenEstimateUnitsRatesAndLatencyAreThere) {
+  const SyntheticCrane crane;
+  boomsense::daemon::ManualClock clock;
+  bl::LiveEstimator live(live_inputs(crane, true), clock);
+  const auto truth = boomsense::testing::pose_deg(22, -45);
+  // GIVEN each unit behind its own server, rows read 100 us after their kernel stamp
+  for (const auto& r : crane.rows(3.0, [&](double) { return truth; })) {
+    clock.set(r.recv_time_us + 100, r.recv_time_us);
+    live.push(static_cast<size_t>(r.frame.serial - crane.config.serial_by_unit.at(1)), r);
+  }
+  live.set_losses({0, 0, 7, 0, 0, 0});
+  const bl::Snapshot s = live.snapshot();
+  // THEN the estimate is the pose, with the boom drawn unit 1 -> unit 6
+  ASSERT_TRUE(s.estimate.valid);
+  EXPECT_NEAR(s.estimate.q2_deg, 22.0, 0.05);
+  EXPECT_NEAR(s.estimate.q3_deg, -45.0, 0.05);
+  EXPECT_DOUBLE_EQ(s.estimate.q4_m, 2.0) << "no reference: the default extension";
+  EXPECT_GE(s.estimate.boom.size(), 7u);
+  EXPECT_FALSE(s.reference.valid);
+  EXPECT_TRUE(s.pose_calibrated);
+  EXPECT_FALSE(s.impacts_calibrated);
+  // every unit seen at 1 kHz, the loss of its server attached
+  ASSERT_EQ(s.units.size(), 6u);
+  for (const auto& u : s.units) {
+    EXPECT_TRUE(u.seen) << u.unit;
+    EXPECT_FALSE(u.stale) << u.unit;
+    EXPECT_NEAR(u.rate_hz, 1000.0, 2.0) << u.unit;
+  }
+  EXPECT_EQ(s.units[2].lost, 7u);
+  EXPECT_EQ(s.rows, 18000u);
+  // every published angle counted once, 100 us after the stamp of the row that completed it
+  EXPECT_EQ(s.latency_count, s.angle_outputs);
+  EXPECT_GT(s.angle_outputs, 250u);
+  EXPECT_NEAR(s.latency_p50_ms, 0.11, 0.011) << "100 us falls in the 100..110 us bin";
+  // WHEN a second passes without frames THEN the units are stale
+  clock.advance_us(1'500'000);
+  EXPECT_TRUE(live.snapshot().units[0].stale);
+}
+
+TEST(LiveEstimator, GivenACanReferenceThenTheSnapshotCarriesItAndTheEstimateUsesItsExtension) {
+  const SyntheticCrane crane;
+  boomsense::daemon::ManualClock clock;
+  bl::LiveEstimator live(live_inputs(crane, true), clock);
+  boomsense::crane::JointReference ref;
+  ref.t_s = static_cast<double>(crane.epoch_us) * 1e-6;
+  ref.q = boomsense::testing::pose_deg(21, -44);
+  ref.q.q4_m = 3.4;
+  live.push_reference(ref);
+  for (const auto& r : crane.rows(1.5, [](double) { return boomsense::testing::pose_deg(22, -45); })) {
+    clock.set(r.recv_time_us, r.recv_time_us);
+    live.push(0, r);
+  }
+  const bl::Snapshot s = live.snapshot();
+  ASSERT_TRUE(s.reference.valid);
+  EXPECT_NEAR(s.reference.q2_deg, 21.0, 1e-9);
+  EXPECT_DOUBLE_EQ(s.reference.q4_m, 3.4);
+  EXPECT_EQ(s.reference_samples, 1u);
+  ASSERT_TRUE(s.estimate.valid);
+  EXPECT_DOUBLE_EQ(s.estimate.q4_m, 3.4);
+}
+
+TEST(LiveEstimator, GivenNoPoseCalibrationThenNoEstimateIsPublishedButUnitsAre) {
+  const SyntheticCrane crane;
+  boomsense::daemon::ManualClock clock;
+  bl::LiveEstimator live(live_inputs(crane, false), clock);
+  for (const auto& r : crane.rows(0.5, [](double) { return boomsense::testing::pose_deg(22, -45); })) {
+    clock.set(r.recv_time_us, r.recv_time_us);
+    live.push(0, r);
+  }
+  const bl::Snapshot s = live.snapshot();
+  EXPECT_FALSE(s.estimate.valid);
+  EXPECT_FALSE(s.pose_calibrated);
+  EXPECT_EQ(s.latency_count, 0u);
+  EXPECT_TRUE(s.units[4].seen);
+  std::string text;
+  for (const auto& line : bl::render_terminal(s)) text += line + "\n";
+  EXPECT_NE(text.find("no pose.json"), std::string::npos) << text;
 }

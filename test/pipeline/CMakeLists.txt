@@ -1,3 +1,13 @@
+# The pipeline's parts and the Pipeline itself, constructed directly.
+boomsense_add_test(test_pipeline
+  SOURCES parts_test.cpp pipeline_test.cpp
+  LIBS boomsense::pipeline)
+target_include_directories(test_pipeline PRIVATE ${PROJECT_SOURCE_DIR}/test/support)
+# Eigen at -O0 is slow; -O1 keeps the sanitizer run short.
+if(CMAKE_BUILD_TYPE STREQUAL "Debug")
+  target_compile_options(test_pipeline PRIVATE -O1)
+endif()
+
 # The offline commands end to end on short simulator sessions: the pipeline
 # the live client runs, fed by `boomsense replay`, `calib pose`, `calib impacts`.
 # Not in the sanitizer build: there the simulated sessions alone take longer

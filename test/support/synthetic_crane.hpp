@@ -1,11 +1,13 @@
-// Recording rows of a crane that does exactly what the kinematics says: each
-// unit's accelerometer reads gravity (1 g, "up") in its own frame for the
-// joint state at the sample time, plus the slew's rigid-body acceleration
-// when slewing; the gyros read the slew rate about the slew axis; no noise,
-// no bias, device clocks equal to the cabin clock (counter = time since
-// power-on, received `delay_us` later). For tests that need rows whose
-// right answer is known.
+// Recording rows of a crane that moves exactly as the kinematics says: each
+// unit's accelerometer reads its frame's specific force (gravity "up" plus
+// the frame's acceleration) and its gyro the frame's angular rate, for the
+// joint trajectory given; no noise, no bias, quantised as the MPU-6050 does;
+// device clocks run at the cabin clock's rate (counter = time since power-on
+// plus a per-unit offset), each frame received `delay_us` after it was
+// sampled. For tests that need rows whose right answer is known.
 #pragma once
+
+#include <Eigen/Geometry>
 
 #include <cmath>
 #include <cstdint>
@@ -36,17 +38,22 @@ struct SyntheticCrane {
   int64_t delay_us = 500;                    // frame -> receive stamp
   double rate_hz = 1000.0;
 
-  // The row of `unit` for the sample at t_s (seconds since epoch_us) in
-  // state q, slewing at q1_rate_radps.
-  protocol::RecordingRow row(int unit, double t_s, const crane::JointState& q, double q1_rate_radps = 0.0) const {
-    const Eigen::Isometry3d T = kinematics.unit_frame(unit, q);
-    // Specific force f = a - g with g = -9.81 z: at rest +9.81 z (up), in the unit frame.
-    Eigen::Vector3d f_base = Eigen::Vector3d::UnitZ() * protocol::kGravity_mps2;
-    const Eigen::Vector3d w(0, 0, q1_rate_radps);
-    const Eigen::Vector3d p = T.translation();
-    if (unit != 6) f_base += w.cross(w.cross(Eigen::Vector3d(p.x(), p.y(), 0.0)));
-    const Eigen::Vector3d f = T.rotation().transpose() * f_base;
-    const Eigen::Vector3d gyro = unit == 6 ? Eigen::Vector3d::Zero() : Eigen::Vector3d(T.rotation().transpose() * w);
+  using Trajectory = std::function<crane::JointState(double t_s)>;
+
+  // The row of `unit` for the sample at t_s (seconds since epoch_us) on the
+  // trajectory q_at: specific force f = a + 9.81 z_up and angular rate of the
+  // unit's frame, both in that frame, from central differences of the
+  // kinematics (step h = 1 ms).
+  protocol::RecordingRow row(int unit, double t_s, const Trajectory& q_at) const {
+    constexpr double h = 1e-3;
+    const Eigen::Isometry3d T0 = kinematics.unit_frame(unit, q_at(t_s - h));
+    const Eigen::Isometry3d T1 = kinematics.unit_frame(unit, q_at(t_s));
+    const Eigen::Isometry3d T2 = kinematics.unit_frame(unit, q_at(t_s + h));
+    const Eigen::Vector3d a_base = (T2.translation() - 2.0 * T1.translation() + T0.translation()) / (h * h);
+    const Eigen::AngleAxisd turn(T2.rotation() * T0.rotation().transpose());
+    const Eigen::Vector3d w_base = turn.axis() * turn.angle() / (2.0 * h);
+    const Eigen::Vector3d f = T1.rotation().transpose() * (a_base + Eigen::Vector3d::UnitZ() * protocol::kGravity_mps2);
+    const Eigen::Vector3d gyro = T1.rotation().transpose() * w_base;
     protocol::RecordingRow r;
     r.frame.serial = config.serial_by_unit.at(unit);
     for (int a = 0; a < 3; ++a) {
@@ -61,17 +68,19 @@ struct SyntheticCrane {
     return r;
   }
 
-  // All units' rows for [0, duration_s), interleaved in sample order, the
-  // state from q_at(t) (and its slew rate from a central difference).
-  std::vector<protocol::RecordingRow> rows(double duration_s,
-                                           const std::function<crane::JointState(double)>& q_at) const {
+  // A unit holding pose q.
+  protocol::RecordingRow row(int unit, double t_s, const crane::JointState& q) const {
+    return row(unit, t_s, [q](double) { return q; });
+  }
+
+  // All units' rows for [0, duration_s), interleaved in sample order.
+  std::vector<protocol::RecordingRow> rows(double duration_s, const Trajectory& q_at) const {
     std::vector<protocol::RecordingRow> out;
     const auto n = static_cast<int64_t>(duration_s * rate_hz);
+    out.reserve(static_cast<size_t>(n) * 6);
     for (int64_t k = 0; k < n; ++k) {
       const double t = static_cast<double>(k) / rate_hz;
-      const crane::JointState q = q_at(t);
-      const double rate = (q_at(t + 1e-4).q1_rad - q_at(t - 1e-4).q1_rad) / 2e-4;
-      for (int unit = 1; unit <= 6; ++unit) out.push_back(row(unit, t, q, rate));
+      for (int unit = 1; unit <= 6; ++unit) out.push_back(row(unit, t, q_at));
     }
     return out;
   }

@@ -29,7 +29,7 @@ void run(const Args& a) {
   std::optional<boomsense::can::ReferenceLog> ref;
   if (!a.can.empty()) ref = boomsense::can::load_reference_log(a.can);
   bo::ImpactSessionParams params;
-  params.method = a.method;
+  params.method = *boomsense::pipeline::parse_locator_method(a.method);  // CLI checked the name
   params.tolerance_s = a.tolerance_s;
   const bo::ImpactSessionReport rep = bo::fit_impact_session(
       in, a.recording, strikes, a.reference, ref ? &ref->series : nullptr, params,

@@ -78,7 +78,7 @@ void write_impact_calibration(const ImpactCalibration& cal, const std::filesyste
   const auto& d = cal.detector;
   nlohmann::json j = {{"version", kImpactVersion},
                       {"kind", "boomsense impact locator calibration"},
-                      {"method", cal.method},
+                      {"method", to_string(cal.method)},
                       {"detector",
                        {{"trigger_threshold_mps2", d.trigger_threshold_mps2},
                         {"tau_min_mps2", d.tau_min_mps2},
@@ -98,9 +98,9 @@ ImpactCalibration read_impact_calibration(const std::filesystem::path& path) {
   check_version(j, kImpactVersion, path);
   try {
     ImpactCalibration cal;
-    cal.method = j.value("method", std::string("wave"));
-    if (cal.method != "wave" && cal.method != "design-document")
-      throw std::runtime_error("method must be wave or design-document");
+    const auto method = parse_locator_method(j.value("method", std::string("wave")));
+    if (!method) throw std::runtime_error("method must be wave or design-document");
+    cal.method = *method;
     const auto& d = j.at("detector");
     cal.detector.trigger_threshold_mps2 = d.at("trigger_threshold_mps2").get<impacts::PerUnit>();
     cal.detector.tau_min_mps2 = d.at("tau_min_mps2").get<impacts::PerUnit>();
@@ -109,7 +109,7 @@ ImpactCalibration read_impact_calibration(const std::filesystem::path& path) {
     cal.detector.peak_fraction = d.at("peak_fraction").get<double>();
     cal.wave = impacts::WaveLocator::from_json(j.at("wave"));
     if (j.contains("design_document")) cal.design_document = impacts::DesignDocumentLocator::from_json(j.at("design_document"));
-    if (cal.method == "design-document" && !cal.design_document)
+    if (cal.method == LocatorMethod::kDesignDocument && !cal.design_document)
       throw std::runtime_error("method design-document but no design_document section");
     return cal;
   } catch (const std::exception& e) {

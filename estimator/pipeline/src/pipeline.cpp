@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 #include "boomsense/protocol/frame.hpp"
 
@@ -13,7 +14,40 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 Eigen::Vector3d to_eigen(const calibration::Vec3& v) { return {v[0], v[1], v[2]}; }
 
+bool in_range(int unit) { return unit >= 1 && unit <= kUnits; }
+
+// The equations the pipeline implements fix what a topology may say: the
+// slew axis is constant only in unit 5's frame, the slew acceleration and
+// the plane axes are derived for units 2..5, and the joint angles (eqs. 8,
+// 9) take the gammas of units 3, 4, 5 (2 optional).
+void check_topology(const crane::CraneTopology& t) {
+  const auto fail = [](const std::string& what) { throw std::invalid_argument("crane topology: " + what); };
+  // Only unit 5's frame holds the slew axis fixed (pose::slew_axis_in_unit5).
+  if (t.slew_unit != 5) fail("slew_unit must be unit 5 (the slew axis is derived in its frame)");
+  for (int u : t.boom_units)
+    if (u < 2 || u > 5 || u == t.slew_unit) fail("boom units must be units 2..5 other than the slew unit");
+  for (int u : t.angle_units)
+    if (u < 2 || u > 5) fail("angle units must be units 2..5");
+  if (t.required_angle_units != std::vector<int>{3, 4, 5}) fail("the joint angles (eqs. 8, 9) need units 3, 4, 5");
+  for (int u : t.required_angle_units)
+    if (std::find(t.angle_units.begin(), t.angle_units.end(), u) == t.angle_units.end())
+      fail("every required angle unit must be an angle unit");
+  for (int u : t.still_units)
+    if (std::find(t.angle_units.begin(), t.angle_units.end(), u) == t.angle_units.end())
+      fail("still units must be angle units");
+}
+
 }  // namespace
+
+const char* to_string(LocatorMethod method) {
+  return method == LocatorMethod::kDesignDocument ? "design-document" : "wave";
+}
+
+std::optional<LocatorMethod> parse_locator_method(std::string_view name) {
+  if (name == "wave") return LocatorMethod::kWave;
+  if (name == "design-document") return LocatorMethod::kDesignDocument;
+  return std::nullopt;
+}
 
 attitude::Params crane_attitude_params() {
   attitude::Params p = attitude::improved_params();
@@ -30,15 +64,28 @@ Pipeline::Pipeline(crane::CraneConfig crane, calibration::CalibrationSet imu_cal
       pose_cal_(std::move(pose_cal)),
       impact_cal_(std::move(impact_cal)),
       params_(params),
+      slew_({params_.slew_rate_tau_s, params_.attitude.max_gap_s}),
+      grid_(params_.grid),
       detector_(impact_cal_ ? impact_cal_->detector : impacts::DetectorParams{}) {
-  for (auto& u : units_) u.filter = attitude::DcmEkf(params_.attitude);
-  for (int k = 2; k <= 5; ++k) axes_[static_cast<size_t>(k)] = pose::plane_axes(kinematics_, k);
-  slew_axis_unit5_ = pose::slew_axis_in_unit5(kinematics_);
+  const crane::CraneTopology& topo = crane_.topology;
+  check_topology(topo);
+  if (impact_cal_ && impact_cal_->method == LocatorMethod::kDesignDocument && !impact_cal_->design_document)
+    throw std::invalid_argument("impact calibration: method design-document without its locator");
+  for (auto& u : units_) {
+    u.filter = attitude::DcmEkf(params_.attitude);
+    u.stillness = StillnessDetector(params_.still);
+  }
+  const auto unit = [this](int k) -> Unit& { return units_[static_cast<size_t>(k - 1)]; };
+  unit(topo.slew_unit).slew = true;
+  for (int k : topo.boom_units) unit(k).boom = true;
+  for (int k : topo.angle_units) {
+    unit(k).angle = true;
+    unit(k).axes = pose::plane_axes(kinematics_, k);
+  }
+  for (int k : topo.required_angle_units) unit(k).required = true;
+  for (int k : topo.still_units) unit(k).still = true;
+  slew_axis_ = pose::slew_axis_in_unit5(kinematics_);
   q_current_.q4_m = params_.default_extension_m;
-}
-
-const crane::JointState& Pipeline::compensation_pose() const {
-  return q_current_;
 }
 
 void Pipeline::push_reference(const crane::JointReference& ref) {
@@ -52,7 +99,7 @@ void Pipeline::push_reference(const crane::JointReference& ref) {
 void Pipeline::push(const protocol::RecordingRow& row) {
   ++stats_.rows;
   const auto unit_no = crane_.unit_of_serial(row.frame.serial);
-  if (!unit_no) {
+  if (!unit_no || !in_range(*unit_no)) {
     ++stats_.unknown_serial;
     return;
   }
@@ -88,51 +135,28 @@ void Pipeline::process_unit_sample(int unit, Unit& u, double t_s, const Eigen::V
                                    const Eigen::Vector3d& gyro) {
   UnitState& st = u.state;
   Eigen::Vector3d accel_used = accel;
-  if (unit == 5) {
-    // Slew rate: unit 5 turns with the slew column; its bias-corrected gyro
-    // about the slew axis (plus the tractor's negligible yaw).
-    const double rate = (gyro - u.filter.state().gyro_bias_radps).dot(slew_axis_unit5_);
-    if (q1_started_) {
-      const double dt = t_s - t5_last_s_;
-      if (dt > 0 && dt < 0.5) {
-        const double alpha = dt / (params_.slew_rate_tau_s + dt);
-        const double lp_prev = q1_rate_lp_radps_;
-        q1_rate_lp_radps_ += alpha * (rate - q1_rate_lp_radps_);
-        q1_accel_radps2_ = (q1_rate_lp_radps_ - lp_prev) / dt;
-        q1_rad_ += 0.5 * (rate + q1_rate_radps_) * dt;
-      }
-    } else {
-      q1_rate_lp_radps_ = rate;
-      q1_started_ = true;
-    }
-    q1_rate_radps_ = rate;
-    t5_last_s_ = t_s;
+  if (u.slew) {
+    // The slew unit turns with the slew column: its bias-corrected gyro
+    // about the slew axis is the slew rate (plus the tractor's negligible yaw).
+    slew_.update(t_s, (gyro - u.filter.state().gyro_bias_radps).dot(slew_axis_));
   }
-  if (params_.compensate_slew && unit >= 2 && unit <= 4 && q1_started_) {
+  if (params_.compensate_slew && u.boom && slew_.started()) {
     // f = a + g up: remove the slew's share of a (centripetal + tangential).
-    accel_used -= pose::slew_acceleration_in_unit(kinematics_, unit, compensation_pose(), q1_rate_lp_radps_,
-                                                  q1_accel_radps2_);
+    accel_used -= pose::slew_acceleration_in_unit(kinematics_, unit, q_current_, slew_.rate_lp_radps(),
+                                                  slew_.accel_radps2());
   }
   const attitude::Output out = u.filter.update(t_s, gyro, accel_used);
   if (out.status == attitude::Status::kRejectedNonFinite || out.status == attitude::Status::kRejectedTime) return;
-  // Stillness, independent of the filter variant: the larger of rate and
-  // transient (each relative to its limit), low-passed; still below 1.
-  const double motion = std::max((gyro - out.gyro_bias_radps).norm() / params_.still_rate_radps,
-                                 out.transient_accel_mps2.norm() / params_.still_transient_mps2);
-  const double dt_f = u.last_filter_t_s > 0 ? t_s - u.last_filter_t_s : 0.0;
-  u.last_filter_t_s = t_s;
-  const double a_lp = std::clamp(dt_f / params_.still_tau_s, 0.0, 1.0);
-  u.motion_lp = dt_f > 0 ? u.motion_lp + a_lp * (motion - u.motion_lp) : motion;
+  st.at_rest = u.stillness.update(t_s, (gyro - out.gyro_bias_radps).norm(), out.transient_accel_mps2.norm());
   st.last_t_s = t_s;
   st.up = out.up;
   st.transient_mps2 = out.transient_accel_mps2;
-  st.at_rest = u.motion_lp < 1.0;
   newest_s_ = std::max(newest_s_, t_s);
   if (on_attitude) on_attitude(unit, t_s, out);
 
-  if (unit >= 2 && unit <= 5) {
-    u.gammas.push_back({t_s, pose::gravity_angle(axes_[static_cast<size_t>(unit)], out.up), st.at_rest});
-    while (u.gammas.size() > 2 && u.gammas.front().t_s < t_s - 1.0) u.gammas.pop_front();
+  if (u.angle) {
+    u.gammas.push_back({t_s, pose::gravity_angle(u.axes, out.up), st.at_rest});
+    while (u.gammas.size() > 2 && u.gammas.front().t_s < t_s - params_.gamma_history_s) u.gammas.pop_front();
   }
   if (params_.detect_impacts) {
     detector_.push(unit, t_s, out.transient_accel_mps2.norm());
@@ -141,8 +165,8 @@ void Pipeline::process_unit_sample(int unit, Unit& u, double t_s, const Eigen::V
   emit_grid();
 }
 
-bool Pipeline::gamma_at(int unit, double t_s, double& gamma, bool& at_rest) const {
-  const auto& g = units_[static_cast<size_t>(unit - 1)].gammas;
+bool Pipeline::gamma_at(const Unit& u, double t_s, double& gamma, bool& at_rest) const {
+  const auto& g = u.gammas;
   if (g.empty() || t_s < g.front().t_s || t_s > g.back().t_s) return false;
   // The newest samples are the likely ones: search from the back.
   size_t i = g.size() - 1;
@@ -161,50 +185,49 @@ bool Pipeline::gamma_at(int unit, double t_s, double& gamma, bool& at_rest) cons
 }
 
 void Pipeline::emit_grid() {
-  // Watermark: the oldest "latest time" among the units the angles need,
-  // ignoring units that lag by more than max_unit_lag_s (dropped out).
-  double watermark = std::numeric_limits<double>::infinity();
-  int contributing = 0;
-  for (int k = 2; k <= 5; ++k) {
+  std::array<std::optional<double>, kUnits> latest{};
+  size_t n = 0;
+  for (const Unit& u : units_) {
+    if (!u.angle) continue;
+    if (!u.gammas.empty()) latest[n] = u.gammas.back().t_s;
+    ++n;
+  }
+  const auto watermark = grid_.watermark(std::span(latest.data(), n), newest_s_);
+  if (!watermark) return;
+  grid_.advance(*watermark, [this](double t_s) { emit_angles(t_s); });
+}
+
+void Pipeline::emit_angles(double t_s) {
+  AngleOutput out;
+  out.t_s = t_s;
+  std::array<bool, kUnits + 1> have{};
+  bool still = true, complete = true;
+  for (int k = 1; k <= kUnits; ++k) {
     const Unit& u = units_[static_cast<size_t>(k - 1)];
-    if (u.gammas.empty() || u.gammas.back().t_s < newest_s_ - params_.max_unit_lag_s) continue;
-    watermark = std::min(watermark, u.gammas.back().t_s);
-    ++contributing;
+    if (!u.angle) continue;
+    bool rest = false;
+    have[static_cast<size_t>(k)] = gamma_at(u, t_s, out.gamma_rad[static_cast<size_t>(k)], rest);
+    if (u.still) still = still && rest && have[static_cast<size_t>(k)];
+    if (u.required) complete = complete && have[static_cast<size_t>(k)];
   }
-  if (contributing == 0) return;
-  if (!grid_started_) {
-    next_grid_s_ = std::ceil(watermark / params_.output_period_s) * params_.output_period_s;
-    grid_started_ = true;
+  out.still = still;
+  out.q1_rate_radps = slew_.rate_lp_radps();
+  out.q1_rad = slew_.q1_rad();
+  if (pose_cal_ && complete) {
+    // eqs. 8 and 9; unit 2, where it streams, averaged with unit 3 for q3.
+    const pose::JointAngles q = pose::estimate_joint_angles(
+        *pose_cal_, out.gamma_rad[3], out.gamma_rad[4], out.gamma_rad[5],
+        have[2] ? std::optional<double>(out.gamma_rad[2]) : std::nullopt);
+    out.q2_rad = q.q2_rad;
+    out.q3_rad = q.q3_rad;
+    q_current_.q2_rad = q.q2_rad;
+    q_current_.q3_rad = q.q3_rad;
+  } else {
+    out.q2_rad = out.q3_rad = kNaN;
   }
-  while (next_grid_s_ <= watermark) {
-    AngleOutput out;
-    out.t_s = next_grid_s_;
-    std::array<bool, 7> have{};
-    bool still = true;
-    for (int k = 2; k <= 5; ++k) {
-      bool rest = false;
-      have[static_cast<size_t>(k)] = gamma_at(k, next_grid_s_, out.gamma_rad[static_cast<size_t>(k)], rest);
-      if (k >= 3) still = still && rest && have[static_cast<size_t>(k)];
-    }
-    out.still = still;
-    out.q1_rate_radps = q1_rate_lp_radps_;
-    out.q1_rad = q1_rad_;
-    if (pose_cal_ && have[3] && have[4] && have[5]) {
-      const pose::JointAngles q = pose::estimate_joint_angles(
-          *pose_cal_, out.gamma_rad[3], out.gamma_rad[4], out.gamma_rad[5],
-          have[2] ? std::optional<double>(out.gamma_rad[2]) : std::nullopt);
-      out.q2_rad = q.q2_rad;
-      out.q3_rad = q.q3_rad;
-      q_current_.q2_rad = q.q2_rad;
-      q_current_.q3_rad = q.q3_rad;
-    } else {
-      out.q2_rad = out.q3_rad = kNaN;
-    }
-    q_current_.q1_rad = q1_rad_;
-    ++stats_.angles;
-    if (on_angles) on_angles(out);
-    next_grid_s_ += params_.output_period_s;
-  }
+  q_current_.q1_rad = slew_.q1_rad();
+  ++stats_.angles;
+  if (on_angles) on_angles(out);
 }
 
 void Pipeline::handle_events() {
@@ -219,7 +242,7 @@ void Pipeline::handle_events() {
     if (!impact_cal_) continue;
     out.location = impact_cal_->wave.locate(e, out.arc);
     if (impact_cal_->design_document) out.design_document = impact_cal_->design_document->locate(e);
-    if (impact_cal_->method == "design-document" && impact_cal_->design_document) out.location = out.design_document;
+    if (impact_cal_->method == LocatorMethod::kDesignDocument) out.location = out.design_document;
     if (!out.location.located) {
       ++stats_.rejected_impacts;
       continue;

@@ -20,14 +20,33 @@
 #include <map>
 #include <optional>
 #include <string_view>
+#include <vector>
 
 #include "boomsense/crane/kinematics.hpp"
 
 namespace boomsense::crane {
 
+// Which unit plays which part in the estimator, by number (INTERFACES
+// section 4: units 1..6 from the tool to the chassis). The design
+// document's crane: unit 5 turns with the slew column, so its gyro about the
+// slew axis is the slew rate; units 2-4 ride the booms and feel the slew's
+// rigid-body acceleration; the joint angles (eqs. 8, 9) are computed from
+// the gravity angles of units 3, 4 and 5, with unit 2 averaged in when it
+// streams; the boom is still when units 3-5 rest. The tables of the geometry
+// fix these roles (units 2-5 are the ends of its chains), so the crane TOML
+// has no keys for them; the pipeline takes them from here, not from literals.
+struct CraneTopology {
+  int slew_unit = 5;
+  std::vector<int> boom_units{2, 3, 4};        // compensated for the slew's acceleration
+  std::vector<int> angle_units{2, 3, 4, 5};    // gravity angles on the output grid (the grid waits for these)
+  std::vector<int> required_angle_units{3, 4, 5};  // no joint angles without these
+  std::vector<int> still_units{3, 4, 5};       // the boom is still when these rest
+};
+
 struct CraneConfig {
   std::map<int, uint32_t> serial_by_unit;  // unit 1..6 -> 24-bit serial
   Geometry geometry = default_geometry();
+  CraneTopology topology;
 
   // The unit that owns `serial`, if any.
   std::optional<int> unit_of_serial(uint32_t serial) const;

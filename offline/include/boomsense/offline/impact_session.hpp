@@ -29,7 +29,7 @@ std::vector<int> pair_events(const std::vector<report::ReferenceStrike>& strikes
 
 struct ImpactSessionParams {
   double tolerance_s = 0.05;  // pairing window of a strike and an event [s]
-  std::string method = "wave";  // the locator replay reports: "wave" or "design-document"
+  pipeline::LocatorMethod method = pipeline::LocatorMethod::kWave;  // the locator replay reports
 };
 
 // Every detected event with the arcs of the pose at that moment.

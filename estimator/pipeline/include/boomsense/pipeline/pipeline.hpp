@@ -4,13 +4,15 @@
 //
 // Per frame: unit from the crane TOML's [units] -> device clock aligned to
 // the cabin clock -> causal temperature smoothing and the IMU calibration ->
-// slew centripetal/tangential compensation -> DCM attitude filter. Then, on a
-// fixed output grid of the cabin clock, once every unit the angles need has
-// passed a grid time (a watermark: late Ethernet units are waited for, never
-// extrapolated): gamma of units 2..5 interpolated to that time -> joint
+// slew centripetal/tangential compensation (SlewRateEstimator, from the slew
+// unit's gyro) -> DCM attitude filter -> StillnessDetector. Then, on the
+// OutputGrid of the cabin clock, once every unit the angles need has passed a
+// grid time (a watermark: late Ethernet units are waited for, never
+// extrapolated): the angle units' gammas interpolated to that time -> joint
 // angles (eqs. 8, 9). The transient accelerations feed the impact detector;
-// its events are located on the boom from the current pose.
-// No I/O, no clock reads: time comes from the rows.
+// its events are located on the boom from the current pose by the locator
+// the impact calibration chose. Which unit does what comes from
+// crane::CraneTopology. No I/O, no clock reads: time comes from the rows.
 #pragma once
 
 #include <Eigen/Core>
@@ -22,6 +24,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "boomsense/attitude/dcm_ekf.hpp"
@@ -32,6 +35,9 @@
 #include "boomsense/crane/kinematics.hpp"
 #include "boomsense/impacts/detector.hpp"
 #include "boomsense/impacts/locator.hpp"
+#include "boomsense/pipeline/output_grid.hpp"
+#include "boomsense/pipeline/slew_rate.hpp"
+#include "boomsense/pipeline/stillness.hpp"
 #include "boomsense/pose/joint_angles.hpp"
 #include "boomsense/protocol/recording.hpp"
 #include "boomsense/timing/clock_aligner.hpp"
@@ -41,13 +47,19 @@ namespace boomsense::pipeline {
 
 inline constexpr int kUnits = 6;
 
+// Which locator's answer the pipeline reports.
+enum class LocatorMethod { kWave, kDesignDocument };
+// "wave", "design-document" (the names in impacts.json and on command lines).
+const char* to_string(LocatorMethod method);
+std::optional<LocatorMethod> parse_locator_method(std::string_view name);
+
 // The impact calibration: both locators and the detector settings.
 struct ImpactCalibration {
   int version = 1;
   impacts::DetectorParams detector;
   impacts::WaveLocator wave;
   std::optional<impacts::DesignDocumentLocator> design_document;
-  std::string method = "wave";  // which one replay reports: "wave" or "design-document"
+  LocatorMethod method = LocatorMethod::kWave;  // kDesignDocument needs design_document
 };
 
 // The attitude filter as the pipeline runs it on a crane: the improved
@@ -61,17 +73,13 @@ attitude::Params crane_attitude_params();
 
 struct PipelineParams {
   attitude::Params attitude = crane_attitude_params();
-  bool compensate_slew = true;       // subtract the slew's rigid-body acceleration (ours)
-  double output_period_s = 0.01;     // joint-angle grid on the cabin clock
-  double max_unit_lag_s = 0.25;      // a unit this far behind the newest is not waited for
-  double slew_rate_tau_s = 0.02;     // low-pass of the slew rate before differentiating
-  double default_extension_m = 2.0;  // q4 when no reference gives it
-  // "Still" (robust pose fit, status): angular rate and transient
-  // acceleration, low-passed over still_tau_s, below these.
-  double still_rate_radps = 0.5 * 3.14159265358979323846 / 180.0;
-  double still_transient_mps2 = 0.15;
-  double still_tau_s = 0.5;
-  bool detect_impacts = true;        // run the detector (located only with an impact calibration)
+  bool compensate_slew = true;        // subtract the slew's rigid-body acceleration (ours)
+  OutputGridParams grid;              // joint-angle grid: 10 ms, units lagging 0.25 s not waited for
+  double slew_rate_tau_s = 0.02;      // SlewRateParams::tau_s; its gap is attitude.max_gap_s [s]
+  StillnessParams still;              // "still": 0.5 deg/s, 0.15 m/s^2, low-passed over 0.5 s
+  double gamma_history_s = 1.0;       // gammas kept for the grid's interpolation (> grid.max_unit_lag_s) [s]
+  double default_extension_m = 2.0;   // q4 when no reference gives it [m]
+  bool detect_impacts = true;         // run the detector (located only with an impact calibration)
 };
 
 struct UnitState {
@@ -91,10 +99,10 @@ struct UnitState {
 struct AngleOutput {
   double t_s = 0;
   double q2_rad = 0, q3_rad = 0;
-  double q1_rate_radps = 0;   // slew rate from unit 5's gyro
+  double q1_rate_radps = 0;   // slew rate from the slew unit's gyro
   double q1_rad = 0;          // integrated slew (relative to the start; drifts slowly)
-  std::array<double, 7> gamma_rad{};  // [2..5]
-  bool still = false;         // units 3, 4, 5 at rest
+  std::array<double, 7> gamma_rad{};  // by unit number, the angle units' (pose::PoseSample's layout)
+  bool still = false;         // the topology's still units at rest
 };
 
 struct ImpactOutput {
@@ -157,17 +165,19 @@ class Pipeline {
     timing::ClockAligner clock;
     calibration::CausalTemperatureSmoother temp;
     attitude::DcmEkf filter;
-    std::deque<GammaPoint> gammas;  // recent, for the output grid
+    StillnessDetector stillness;
+    std::deque<GammaPoint> gammas;  // recent, for the output grid (angle units)
     int64_t last_device_us = INT64_MIN;
-    double motion_lp = 0;       // low-passed |gyro - bias| / rate_ref + |transient| / accel_ref
-    double last_filter_t_s = 0;
+    // Its roles (crane::CraneTopology).
+    bool slew = false, boom = false, angle = false, still = false, required = false;
+    pose::PlaneAxes axes;  // angle units
   };
 
   void process_unit_sample(int unit, Unit& u, double t_s, const Eigen::Vector3d& accel, const Eigen::Vector3d& gyro);
   void emit_grid();
-  bool gamma_at(int unit, double t_s, double& gamma, bool& at_rest) const;
+  void emit_angles(double t_s);
+  bool gamma_at(const Unit& u, double t_s, double& gamma, bool& at_rest) const;
   void handle_events();
-  const crane::JointState& compensation_pose() const;
 
   crane::CraneConfig crane_;
   crane::Kinematics kinematics_;
@@ -176,14 +186,11 @@ class Pipeline {
   std::optional<ImpactCalibration> impact_cal_;
   PipelineParams params_;
   std::array<Unit, kUnits> units_;
-  std::array<pose::PlaneAxes, 7> axes_{};
-  Eigen::Vector3d slew_axis_unit5_ = Eigen::Vector3d::UnitZ();
+  Eigen::Vector3d slew_axis_ = Eigen::Vector3d::UnitZ();  // in the slew unit's frame
+  SlewRateEstimator slew_;
+  OutputGrid grid_;
   impacts::ImpactDetector detector_;
-  double q1_rate_radps_ = 0, q1_rate_lp_radps_ = 0, q1_accel_radps2_ = 0, q1_rad_ = 0, t5_last_s_ = 0;
-  bool q1_started_ = false;
   crane::JointState q_current_;
-  double next_grid_s_ = 0;
-  bool grid_started_ = false;
   double newest_s_ = -1e300;
   PipelineStats stats_;
 };

@@ -1,0 +1,54 @@
+// The joint angles' output grid on the cabin clock: a grid point is due once
+// every unit the angles need has passed it (a watermark), so a unit late on
+// its Ethernet path is waited for and never extrapolated; a unit lagging the
+// newest sample of any unit by more than max_unit_lag_s has dropped out and
+// is not waited for. The first point is the first grid multiple at or after
+// the first watermark.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <optional>
+#include <span>
+
+namespace boomsense::pipeline {
+
+struct OutputGridParams {
+  double period_s = 0.01;        // grid step [s]
+  double max_unit_lag_s = 0.25;  // a unit this far behind the newest is not waited for [s]
+};
+
+struct OutputGridState {
+  bool started = false;
+  double next_s = 0;  // next grid time, UTC epoch seconds
+};
+
+class OutputGrid {
+ public:
+  explicit OutputGrid(OutputGridParams params = {});
+
+  // The watermark: the oldest latest-sample time among `latest_s` (one per
+  // unit the angles need; nullopt for a unit without samples) that lag
+  // `newest_s` by at most max_unit_lag_s; nullopt when none does.
+  std::optional<double> watermark(std::span<const std::optional<double>> latest_s, double newest_s) const;
+
+  // Calls emit(t_s) for every grid time up to the watermark, in order.
+  template <typename Emit>
+  void advance(double watermark_s, Emit&& emit) {
+    if (!state_.started) {
+      state_.next_s = std::ceil(watermark_s / params_.period_s) * params_.period_s;
+      state_.started = true;
+    }
+    for (; state_.next_s <= watermark_s; state_.next_s += params_.period_s) emit(state_.next_s);
+  }
+
+  const OutputGridParams& params() const { return params_; }
+  const OutputGridState& state() const { return state_; }
+  void set_state(const OutputGridState& state) { state_ = state; }
+
+ private:
+  OutputGridParams params_;
+  OutputGridState state_;
+};
+
+}  // namespace boomsense::pipeline

@@ -1,0 +1,24 @@
+#include "boomsense/pipeline/slew_rate.hpp"
+
+namespace boomsense::pipeline {
+
+void SlewRateEstimator::update(double t_s, double rate_radps) {
+  SlewRateState& s = state_;
+  if (s.started) {
+    const double dt = t_s - s.last_t_s;
+    if (dt > 0 && dt < params_.max_gap_s) {
+      const double alpha = dt / (params_.tau_s + dt);
+      const double lp_prev = s.rate_lp_radps;
+      s.rate_lp_radps += alpha * (rate_radps - s.rate_lp_radps);
+      s.accel_radps2 = (s.rate_lp_radps - lp_prev) / dt;
+      s.q1_rad += 0.5 * (rate_radps + s.rate_radps) * dt;
+    }
+  } else {
+    s.rate_lp_radps = rate_radps;
+    s.started = true;
+  }
+  s.rate_radps = rate_radps;
+  s.last_t_s = t_s;
+}
+
+}  // namespace boomsense::pipeline

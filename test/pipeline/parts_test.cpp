@@ -1,0 +1,162 @@
+// The pipeline's named parts (estimator/pipeline): each runs N samples in
+// one go and N/2 + state() / set_state() into a fresh object + N/2 with
+// identical output, and does what its header says.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <optional>
+#include <random>
+#include <vector>
+
+#include "boomsense/pipeline/output_grid.hpp"
+#include "boomsense/pipeline/pipeline.hpp"
+#include "boomsense/pipeline/slew_rate.hpp"
+#include "boomsense/pipeline/stillness.hpp"
+
+namespace bp = boomsense::pipeline;
+
+namespace {
+constexpr double kT0 = 1.7e9;  // epoch-sized times, as the pipeline sees them
+
+struct SlewOut {
+  double lp, accel, q1;
+  bool operator==(const SlewOut&) const = default;
+};
+std::vector<SlewOut> run_slew(bp::SlewRateEstimator& e, const std::vector<std::pair<double, double>>& in, size_t from,
+                              size_t to) {
+  std::vector<SlewOut> out;
+  for (size_t i = from; i < to; ++i) {
+    e.update(in[i].first, in[i].second);
+    out.push_back({e.rate_lp_radps(), e.accel_radps2(), e.q1_rad()});
+  }
+  return out;
+}
+}  // namespace
+
+TEST(SlewRateEstimator, GivenNSamplesWhenRunInOneGoOrSplitAndRestoredThenOutputsAreIdentical) {
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0, 0.01);
+  std::vector<std::pair<double, double>> in;
+  for (int i = 0; i < 2000; ++i) in.emplace_back(kT0 + i * 0.001 + (i == 900 ? 0.7 : 0.0), 0.2 + noise(rng));
+  bp::SlewRateEstimator whole;
+  const auto all = run_slew(whole, in, 0, in.size());
+  bp::SlewRateEstimator first;
+  auto split = run_slew(first, in, 0, in.size() / 2);
+  bp::SlewRateEstimator second;
+  second.set_state(first.state());
+  const auto rest = run_slew(second, in, in.size() / 2, in.size());
+  split.insert(split.end(), rest.begin(), rest.end());
+  EXPECT_EQ(all, split);
+}
+
+TEST(SlewRateEstimator, GivenAConstantRateThenTheLowPassSettlesAndQ1GrowsLinearly) {
+  bp::SlewRateEstimator e({0.02, 0.5});
+  for (int i = 0; i <= 1000; ++i) e.update(kT0 + i * 0.001, 0.25);
+  EXPECT_NEAR(e.rate_lp_radps(), 0.25, 1e-9);
+  EXPECT_NEAR(e.accel_radps2(), 0.0, 1e-6);
+  EXPECT_NEAR(e.q1_rad(), 0.25 * 1.0, 1e-6);
+}
+
+TEST(SlewRateEstimator, GivenAStepLongerThanTheGapThenNothingIsIntegratedAcrossIt) {
+  bp::SlewRateEstimator e({0.02, 0.5});
+  e.update(kT0, 1.0);
+  e.update(kT0 + 0.001, 1.0);
+  const double q1 = e.q1_rad();
+  e.update(kT0 + 0.6, 1.0);  // 0.6 s > max_gap_s
+  EXPECT_DOUBLE_EQ(e.q1_rad(), q1);
+  e.update(kT0 + 0.601, 1.0);
+  // (1e-6: a 1 ms step taken from epoch-sized seconds is known to ~0.2 us)
+  EXPECT_NEAR(e.q1_rad(), q1 + 0.001, 1e-6) << "integration resumes after the gap";
+}
+
+TEST(SlewRateEstimator, GivenARateStepThenTheLowPassReachesTwoThirdsAfterTau) {
+  bp::SlewRateEstimator e({0.02, 0.5});
+  e.update(kT0, 0.0);
+  for (int i = 1; i <= 20; ++i) e.update(kT0 + i * 0.001, 1.0);  // 20 ms = tau
+  // (1 - alpha)^20 with alpha = 1/21: 1 - 0.377 = 0.623, the discrete 1 - 1/e
+  EXPECT_NEAR(e.rate_lp_radps(), 1.0 - std::pow(20.0 / 21.0, 20), 1e-5);
+  EXPECT_GT(e.accel_radps2(), 0.0);
+}
+
+TEST(StillnessDetector, GivenNSamplesWhenRunInOneGoOrSplitAndRestoredThenOutputsAreIdentical) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(0, 0.02);
+  std::vector<std::array<double, 3>> in;
+  for (int i = 0; i < 3000; ++i) in.push_back({kT0 + i * 0.001, u(rng) * (i > 1500 ? 3 : 1), u(rng) * 10});
+  const auto run = [&](bp::StillnessDetector& d, size_t a, size_t b) {
+    std::vector<std::pair<bool, double>> out;
+    for (size_t i = a; i < b; ++i) out.emplace_back(d.update(in[i][0], in[i][1], in[i][2]), d.state().motion_lp);
+    return out;
+  };
+  bp::StillnessDetector whole, first, second;
+  const auto all = run(whole, 0, in.size());
+  auto split = run(first, 0, in.size() / 2);
+  second.set_state(first.state());
+  const auto rest = run(second, in.size() / 2, in.size());
+  split.insert(split.end(), rest.begin(), rest.end());
+  EXPECT_EQ(all, split);
+}
+
+TEST(StillnessDetector, GivenRestThenMotionThenRestItFollowsWithItsTimeConstant) {
+  const bp::StillnessParams p;  // 0.5 deg/s, 0.15 m/s^2, 0.5 s
+  bp::StillnessDetector d(p);
+  double t = kT0;
+  for (int i = 0; i < 1000; ++i) EXPECT_TRUE(d.update(t += 0.001, 0.2 * p.rate_radps, 0.2 * p.transient_mps2));
+  // WHEN it turns at twice the limit THEN it stops being at rest within about tau
+  int moving_after = -1;
+  for (int i = 0; i < 1000 && moving_after < 0; ++i)
+    if (!d.update(t += 0.001, 2.0 * p.rate_radps, 0.0)) moving_after = i;
+  EXPECT_GT(moving_after, 100);
+  EXPECT_LT(moving_after, 500);
+  // a transient above its limit alone keeps it moving
+  for (int i = 0; i < 2000; ++i) d.update(t += 0.001, 0.0, 3.0 * p.transient_mps2);
+  EXPECT_FALSE(d.at_rest());
+  for (int i = 0; i < 3000; ++i) d.update(t += 0.001, 0.0, 0.0);
+  EXPECT_TRUE(d.at_rest());
+}
+
+TEST(OutputGrid, GivenUnitsWhenOneLagsBeyondTheLimitThenTheWatermarkIgnoresIt) {
+  const bp::OutputGrid g({0.01, 0.25});
+  const std::vector<std::optional<double>> latest{kT0 + 1.0, kT0 + 0.9, std::nullopt, kT0 + 0.7};
+  EXPECT_DOUBLE_EQ(*g.watermark(latest, kT0 + 1.0), kT0 + 0.9) << "0.3 s behind: dropped out";
+  EXPECT_DOUBLE_EQ(*g.watermark(latest, kT0 + 0.95), kT0 + 0.7) << "0.25 s behind: still waited for";
+  const std::vector<std::optional<double>> none{std::nullopt, std::nullopt};
+  EXPECT_FALSE(g.watermark(none, kT0).has_value());
+}
+
+TEST(OutputGrid, GivenAWatermarkThenEveryGridPointUpToItIsEmittedOnceInOrder) {
+  bp::OutputGrid g({0.01, 0.25});
+  std::vector<double> out;
+  g.advance(1000.004, [&](double t) { out.push_back(t); });
+  EXPECT_TRUE(out.empty()) << "the first point is the first multiple at or after the first watermark";
+  g.advance(1000.0301, [&](double t) { out.push_back(t); });
+  ASSERT_EQ(out.size(), 3u);
+  EXPECT_NEAR(out[0], 1000.01, 1e-9);
+  EXPECT_NEAR(out[2], 1000.03, 1e-9);
+  g.advance(1000.0302, [&](double t) { out.push_back(t); });
+  EXPECT_EQ(out.size(), 3u);
+}
+
+TEST(OutputGrid, GivenNWatermarksWhenRunInOneGoOrSplitAndRestoredThenTheSameTimesAreEmitted) {
+  std::vector<double> w;
+  for (int i = 0; i < 5000; ++i) w.push_back(kT0 + 0.0004 + i * 0.0011);
+  const auto run = [&](bp::OutputGrid& g, size_t a, size_t b) {
+    std::vector<double> out;
+    for (size_t i = a; i < b; ++i) g.advance(w[i], [&](double t) { out.push_back(t); });
+    return out;
+  };
+  bp::OutputGrid whole, first, second;
+  const auto all = run(whole, 0, w.size());
+  auto split = run(first, 0, w.size() / 2);
+  second.set_state(first.state());
+  const auto rest = run(second, w.size() / 2, w.size());
+  split.insert(split.end(), rest.begin(), rest.end());
+  EXPECT_EQ(all, split);
+  EXPECT_GT(all.size(), 500u);
+}
+
+TEST(LocatorMethod, GivenTheNamesOfTheFileThenTheyParseBackToTheSameMethod) {
+  for (const auto m : {bp::LocatorMethod::kWave, bp::LocatorMethod::kDesignDocument})
+    EXPECT_EQ(bp::parse_locator_method(bp::to_string(m)), m);
+  EXPECT_FALSE(bp::parse_locator_method("Wave").has_value());
+}
