@@ -94,15 +94,14 @@ TEST(RunReplay, GivenAStillCraneWhenReplayedThenACsvHasTheContractHeaderAndOneRo
   EXPECT_EQ(r.run.rows, 12000u);
   const std::string text = slurp(dir / "a.csv");
   ASSERT_EQ(text.rfind("time_s,q2_deg,q3_deg\n", 0), 0u) << text.substr(0, 80);
-  // THEN every row is on the 10 ms grid (within 0.1 ms: the grid accumulates its step)
+  // THEN every row is on the 10 ms grid, exactly, in microseconds
   std::istringstream lines(text);
   std::string line;
   std::getline(lines, line);
   uint64_t rows = 0;
   while (std::getline(lines, line)) {
     const std::string us = line.substr(line.find('.') + 1, 6);
-    const int off = std::stoi(us) % 10000;
-    EXPECT_TRUE(off < 100 || off > 9900) << line;
+    EXPECT_EQ(std::stoi(us) % 10000, 0) << line;
     ++rows;
   }
   EXPECT_EQ(rows, r.angle_rows);

@@ -155,6 +155,25 @@ TEST(OutputGrid, GivenNWatermarksWhenRunInOneGoOrSplitAndRestoredThenTheSameTime
   EXPECT_GT(all.size(), 500u);
 }
 
+TEST(OutputGrid, GivenAnHourAtEpochTimesThenEveryPointIsAWholeMultipleOfThePeriod) {
+  // The grid must not drift: 360000 steps of 10 ms from 1.7e9 s.
+  bp::OutputGrid g({0.01, 0.25});
+  int64_t n = 0, off_grid = 0;
+  g.advance(kT0 + 3600.0, [&](double t) {
+    ++n;
+    const auto us = static_cast<int64_t>(std::llround(t * 1e6));
+    if (us % 10000 != 0) ++off_grid;
+  });
+  EXPECT_EQ(off_grid, 0);
+  EXPECT_EQ(n, 1);  // the first watermark only starts the grid
+  g.advance(kT0 + 7200.0, [&](double t) {
+    ++n;
+    if (static_cast<int64_t>(std::llround(t * 1e6)) % 10000 != 0) ++off_grid;
+  });
+  EXPECT_EQ(n, 360001);
+  EXPECT_EQ(off_grid, 0);
+}
+
 TEST(LocatorMethod, GivenTheNamesOfTheFileThenTheyParseBackToTheSameMethod) {
   for (const auto m : {bp::LocatorMethod::kWave, bp::LocatorMethod::kDesignDocument})
     EXPECT_EQ(bp::parse_locator_method(bp::to_string(m)), m);

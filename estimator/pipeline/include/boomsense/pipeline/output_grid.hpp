@@ -3,10 +3,11 @@
 // its Ethernet path is waited for and never extrapolated; a unit lagging the
 // newest sample of any unit by more than max_unit_lag_s has dropped out and
 // is not waited for. The first point is the first grid multiple at or after
-// the first watermark.
+// the first watermark. Grid times are whole microseconds, k * period: a
+// floating-point step accumulated at epoch magnitudes (1.7e9 s) drifts, by
+// about 1 us per second of recording with 10 ms in a double.
 #pragma once
 
-#include <cmath>
 #include <cstdint>
 #include <optional>
 #include <span>
@@ -20,7 +21,7 @@ struct OutputGridParams {
 
 struct OutputGridState {
   bool started = false;
-  double next_s = 0;  // next grid time, UTC epoch seconds
+  int64_t next_us = 0;  // next grid time, microseconds since the epoch
 };
 
 class OutputGrid {
@@ -35,11 +36,12 @@ class OutputGrid {
   // Calls emit(t_s) for every grid time up to the watermark, in order.
   template <typename Emit>
   void advance(double watermark_s, Emit&& emit) {
+    const int64_t w_us = to_us(watermark_s);
     if (!state_.started) {
-      state_.next_s = std::ceil(watermark_s / params_.period_s) * params_.period_s;
+      state_.next_us = first_at_or_after(w_us);
       state_.started = true;
     }
-    for (; state_.next_s <= watermark_s; state_.next_s += params_.period_s) emit(state_.next_s);
+    for (; state_.next_us <= w_us; state_.next_us += period_us_) emit(static_cast<double>(state_.next_us) * 1e-6);
   }
 
   const OutputGridParams& params() const { return params_; }
@@ -47,7 +49,11 @@ class OutputGrid {
   void set_state(const OutputGridState& state) { state_ = state; }
 
  private:
+  static int64_t to_us(double t_s);
+  int64_t first_at_or_after(int64_t t_us) const;
+
   OutputGridParams params_;
+  int64_t period_us_;
   OutputGridState state_;
 };
 
