@@ -2,12 +2,12 @@
 # recording (INTERFACES 2) + status line; prints the servers' command
 # channels. The library holds the testable parts; main.cpp is the daemon edge.
 add_library(boomsense_client STATIC
-  src/server_list.cpp src/sequence_tracker.cpp src/units.cpp src/status_board.cpp
-  src/recording_output.cpp src/client.cpp)
+  src/server_list.cpp src/sequence_tracker.cpp src/status_board.cpp
+  src/recording_output.cpp src/row_ingest.cpp src/command_client.cpp src/client.cpp)
 target_include_directories(boomsense_client PUBLIC include)
 target_link_libraries(boomsense_client
-  PUBLIC boomsense::protocol boomsense::recording boomsense::daemon
-  PRIVATE tomlplusplus::tomlplusplus boomsense_warnings)
+  PUBLIC boomsense::protocol boomsense::recording boomsense::daemon boomsense::crane
+  PRIVATE boomsense_warnings)
 add_library(boomsense::client ALIAS boomsense_client)
 
 # The online estimator, terminal view and page server (--calib, --live,
@@ -16,13 +16,15 @@ file(READ ${CMAKE_CURRENT_SOURCE_DIR}/web/index.html BOOMSENSE_PAGE_HTML)
 configure_file(src/live/page.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/live_page.cpp @ONLY)
 add_library(boomsense_live STATIC
   src/live/live_estimator.cpp src/live/http_server.cpp src/live/can_follower.cpp src/live/terminal_view.cpp
+  src/live/live_side.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/live_page.cpp)
 target_include_directories(boomsense_live PUBLIC include)
 target_link_libraries(boomsense_live
-  PUBLIC boomsense::pipeline boomsense::pipeline_files boomsense::can boomsense::daemon boomsense::recording Threads::Threads
+  PUBLIC boomsense::pipeline boomsense::pipeline_files boomsense::can boomsense::socketcan boomsense::daemon
+         boomsense::recording Threads::Threads
   PRIVATE nlohmann_json::nlohmann_json fmt::fmt boomsense_warnings)
 add_library(boomsense::live ALIAS boomsense_live)
 
 add_executable(boomsense-client main.cpp)
-target_link_libraries(boomsense-client PRIVATE boomsense::client boomsense::live boomsense::socketcan CLI11::CLI11 boomsense_warnings)
+target_link_libraries(boomsense-client PRIVATE boomsense::client boomsense::live CLI11::CLI11 boomsense_warnings)
 set_target_properties(boomsense-client PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

@@ -16,18 +16,11 @@
 #include <optional>
 #include <stdexcept>
 
-#include "boomsense/can/filter.hpp"
-#include "boomsense/can/socketcan.hpp"
-#include "boomsense/can/reference.hpp"
 #include "boomsense/client/client.hpp"
-#include "boomsense/client/units.hpp"
+#include "boomsense/crane/config.hpp"
 #include "boomsense/daemon/log.hpp"
 #include "boomsense/daemon/net.hpp"
-#include "boomsense/live/can_follower.hpp"
-#include "boomsense/live/http_server.hpp"
-#include "boomsense/live/live_estimator.hpp"
-#include "boomsense/live/page.hpp"
-#include "boomsense/live/terminal_view.hpp"
+#include "boomsense/live/live_side.hpp"
 
 namespace {
 
@@ -69,117 +62,6 @@ struct Options {
   double publish_hz = 20.0;
 };
 
-// The online estimator and its views (--calib, --live, --http, --can-log):
-// driven from the client's loop; the page server runs on its own thread.
-class LiveSide {
- public:
-  LiveSide(const Options& o, const boomsense::daemon::Clock& clock, int view_fd)
-      : clock_(clock),
-        estimator_(boomsense::pipeline::load_pipeline_inputs(o.config, o.calib), clock) {
-    using namespace boomsense;
-    if (!o.can_log.empty()) {
-      can_fd_ = ::open(o.can_log.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
-      if (can_fd_ < 0) throw std::runtime_error(fmt::format("--can-log {}: {}", o.can_log, std::strerror(errno)));
-    }
-    if (!o.can_interface.empty()) {
-      // Kernel filters for the reference and its transport frames. Fails at
-      // start where the kernel has no CAN.
-      socketcan_.emplace(o.can_interface, can::reference_filters(decoder_.layout()));
-      daemon::log(daemon::LogLevel::kNotice, "CAN reference from {}", socketcan_->describe());
-    }
-    if (o.http_port >= 0) {
-      const auto bind = daemon::parse_ipv4(o.http_bind);
-      if (!bind) throw std::runtime_error(fmt::format("--http-bind '{}' is not an IPv4 address", o.http_bind));
-      http_.emplace(*bind, static_cast<uint16_t>(o.http_port), live::page_html());
-      http_bind_ = o.http_bind;
-      daemon::log(daemon::LogLevel::kNotice, "live page on http://{}:{}/", o.http_bind, http_->port());
-    }
-    publish_period_us_ = static_cast<int64_t>(1e6 / o.publish_hz);
-    if (o.live) view_.emplace(view_fd);
-  }
-  ~LiveSide() {
-    if (can_fd_ >= 0) ::close(can_fd_);
-  }
-
-  boomsense::live::LiveEstimator& estimator() { return estimator_; }
-
-  // Called after every loop turn: CAN reference, snapshots for the page
-  // (publish_hz) and the terminal (5 Hz).
-  void tick(const boomsense::client::Client& c) {
-    read_can();
-    const int64_t now_us = clock_.monotonic_us();
-    if (now_us < next_publish_us_) return;
-    next_publish_us_ = now_us + publish_period_us_;
-    std::vector<uint64_t> lost;
-    for (const auto& k : c.counts()) lost.push_back(k.lost);
-    estimator_.set_losses(std::move(lost));
-    const boomsense::live::Snapshot snap = estimator_.snapshot();
-    if (http_) http_->publish(boomsense::live::to_json(snap));
-    if (view_ && now_us >= next_view_us_) {
-      next_view_us_ = now_us + 200'000;
-      std::vector<std::string> lines = boomsense::live::render_terminal(snap);
-      if (http_)
-        lines.push_back(fmt::format("page: http://{}:{}/  ({} browser connection(s) so far)", http_bind_, http_->port(),
-                                    http_->stats().connections));
-      lines.emplace_back("type 'quit' or press Ctrl-C to stop");
-      view_->show(lines);
-    }
-  }
-
-  void report() const {
-    const auto& h = estimator_.latency();
-    const auto& p = estimator_.processing_latency();
-    boomsense::daemon::log(boomsense::daemon::LogLevel::kNotice,
-                           "estimator: {} joint-angle outputs, latency frame->angle p50 {:.3f} ms p99 {:.3f} ms max {:.3f} ms; "
-                           "from the estimator's input p50 {:.3f} ms p99 {:.3f} ms max {:.3f} ms",
-                           h.count(), h.quantile_us(0.5) * 1e-3, h.quantile_us(0.99) * 1e-3, h.max_us() * 1e-3,
-                           p.quantile_us(0.5) * 1e-3, p.quantile_us(0.99) * 1e-3, p.max_us() * 1e-3);
-    if (http_) {
-      const auto st = http_->stats();
-      boomsense::daemon::log(boomsense::daemon::LogLevel::kNotice,
-                             "page: {} connection(s), {} updates sent, {} dropped for slow browsers", st.connections,
-                             st.events_sent, st.events_dropped);
-    }
-  }
-
- private:
-  void read_can() {
-    if (socketcan_) {
-      boomsense::can::CanFrame frame;
-      for (int i = 0; i < 64 && socketcan_->read(frame, 0) == boomsense::can::CanReadStatus::kFrame; ++i) {
-        to_send_.clear();
-        const auto r = decoder_.push(frame, &to_send_);
-        for (const auto& f : to_send_) socketcan_->write(f);  // transport protocol CTS / acks
-        if (r) estimator_.push_reference(*r);
-      }
-    }
-    if (can_fd_ < 0) return;
-    char buffer[8192];
-    for (int i = 0; i < 16; ++i) {
-      const ssize_t n = ::read(can_fd_, buffer, sizeof buffer);
-      if (n <= 0) break;  // end of the file for now: it may grow
-      refs_.clear();
-      follower_.feed(std::string_view(buffer, static_cast<size_t>(n)), refs_);
-      for (const auto& r : refs_) estimator_.push_reference(r);
-    }
-  }
-
-  const boomsense::daemon::Clock& clock_;
-  boomsense::live::LiveEstimator estimator_;
-  std::optional<boomsense::live::TerminalView> view_;
-  std::string http_bind_;
-  std::optional<boomsense::live::HttpServer> http_;
-  int can_fd_ = -1;
-  std::optional<boomsense::can::SocketCanSource> socketcan_;
-  boomsense::can::ReferenceDecoder decoder_;
-  std::vector<boomsense::can::CanFrame> to_send_;
-  boomsense::live::CandumpFollower follower_;
-  std::vector<boomsense::crane::JointReference> refs_;
-  int64_t publish_period_us_ = 50'000;
-  int64_t next_publish_us_ = 0;
-  int64_t next_view_us_ = 0;
-};
-
 int run(const Options& o) {
   using namespace boomsense;
   client::ClientSettings settings;
@@ -190,7 +72,10 @@ int run(const Options& o) {
   } else {
     settings.servers = client::load_servers_file(o.servers_file);
   }
-  if (!o.config.empty()) settings.units = client::load_unit_table(o.config);
+  if (!o.config.empty()) {
+    settings.units = client::unit_entries(crane::load_crane_config(o.config));
+    if (settings.units.empty()) throw std::runtime_error(o.config + ": [units] maps no unit to a serial");
+  }
   const auto bind = daemon::parse_ipv4(o.bind_address);
   if (!bind) throw std::runtime_error(fmt::format("--bind '{}' is not an IPv4 address", o.bind_address));
   settings.bind_address = *bind;
@@ -219,9 +104,18 @@ int run(const Options& o) {
   client::Client c(settings, *output, [message_fd](std::string_view line) { write_line(message_fd, line); }, clock);
   c.set_input_fd(STDIN_FILENO);
   c.set_wake_fd(wake[0]);
-  std::optional<LiveSide> live_side;
+  std::optional<live::LiveSide> live_side;
   if (!o.calib.empty()) {
-    live_side.emplace(o, clock, message_fd);
+    live::LiveOptions lo;
+    lo.config = o.config;
+    lo.calib = o.calib;
+    lo.can_log = o.can_log;
+    lo.can_interface = o.can_interface;
+    lo.http_port = o.http_port;
+    lo.http_bind = o.http_bind;
+    lo.publish_hz = o.publish_hz;
+    lo.terminal_fd = o.live ? message_fd : -1;
+    live_side.emplace(lo, clock);
     c.set_row_sink([&live_side](size_t server, const protocol::RecordingRow& row) {
       live_side->estimator().push(server, row);
     });
@@ -233,7 +127,11 @@ int run(const Options& o) {
   const int64_t end_us = o.duration_s > 0 ? clock.monotonic_us() + static_cast<int64_t>(o.duration_s * 1e6) : 0;
   while (!g_stop && !c.quit_requested() && (end_us == 0 || clock.monotonic_us() < end_us)) {
     c.run_once(turn_ms);
-    if (live_side) live_side->tick(c);
+    if (live_side) {
+      std::vector<uint64_t> lost;
+      for (const auto& k : c.counts()) lost.push_back(k.lost);
+      live_side->tick(lost);
+    }
   }
   c.drain_and_flush();
   if (live_side) {

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <fstream>
 #include <limits>
 #include <sstream>
 #include <stdexcept>
@@ -133,6 +134,14 @@ ReferenceLayout parse_reference_layout_toml(std::string_view toml_text, std::str
     throw std::runtime_error(w + ": can.reference: " + e.what());
   }
   return layout;
+}
+
+ReferenceLayout load_reference_layout(const std::filesystem::path& crane_toml) {
+  std::ifstream in(crane_toml, std::ios::binary);
+  if (!in) throw std::runtime_error(crane_toml.string() + ": cannot open");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return parse_reference_layout_toml(text.str(), crane_toml.string());
 }
 
 std::optional<crane::JointReference> decode_reference_payload(const ReferenceLayout& layout, const uint8_t* data,

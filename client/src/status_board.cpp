@@ -6,6 +6,12 @@
 
 namespace boomsense::client {
 
+std::vector<UnitEntry> unit_entries(const crane::CraneConfig& config) {
+  std::vector<UnitEntry> out;
+  for (const auto& [unit, serial] : config.serial_by_unit) out.push_back({unit, serial});
+  return out;  // std::map: already by unit number
+}
+
 StatusBoard::StatusBoard(size_t server_count, std::vector<UnitEntry> units)
     : units_(std::move(units)), latest_(units_.empty() ? server_count : units_.size()) {}
 

@@ -134,6 +134,10 @@ CraneConfig parse_crane_config(std::string_view text, std::string_view source) {
       }
     } else if (key == "geometry") {
       parse_geometry(source, as_table(source, v, "geometry"), config.geometry);
+    } else if (key == "can") {
+      // [can.reference]: the ECU's message layout, read by can/
+      // (can::load_reference_layout) from the same file.
+      (void)as_table(source, v, "can");
     } else {
       fail(source, v.source(), "unknown key '" + key + "'");
     }

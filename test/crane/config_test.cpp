@@ -66,3 +66,9 @@ TEST(CraneConfig, GivenBadInputWhenParsedThenOneLineErrorNamesWhatAndWhere) {
   EXPECT_NE(error_of("[units\n").find("crane.toml:1"), std::string::npos);
   EXPECT_THROW(bc::load_crane_config("/nonexistent/crane.toml"), std::runtime_error);
 }
+
+TEST(CraneConfig, GivenACanReferenceTableThenTheCraneParserLeavesItToTheCanLibrary) {
+  const auto config = bc::parse_crane_config("[units]\n1 = 5\n[can.reference]\nsource_address = 0x81\n", "crane.toml");
+  EXPECT_EQ(config.serial_by_unit.at(1), 5u);
+  EXPECT_NE(error_of("can = 3\n").find("can must be a table"), std::string::npos);
+}

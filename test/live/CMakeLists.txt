@@ -1,5 +1,7 @@
 boomsense_add_test(test_live SOURCES live_test.cpp LIBS boomsense::live boomsense::can)
 target_include_directories(test_live PRIVATE ${PROJECT_SOURCE_DIR}/test/support)
+target_compile_definitions(test_live PRIVATE BOOMSENSE_CRANE_TOML="${PROJECT_SOURCE_DIR}/config/crane.toml"
+                                             BOOMSENSE_LIVE_CALIB_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data/calib")
 
 # The page in headless Chromium, fed by the live simulator through six
 # servers (skipped, exit 77, when chromium is missing). The calibration is

@@ -9,6 +9,8 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <filesystem>
+#include <fstream>
 #include <optional>
 #include <string>
 #include <thread>
@@ -18,6 +20,7 @@
 #include "boomsense/live/can_follower.hpp"
 #include "boomsense/live/http_server.hpp"
 #include "boomsense/live/live_estimator.hpp"
+#include "boomsense/live/live_side.hpp"
 #include "boomsense/live/page.hpp"
 #include "boomsense/live/terminal_view.hpp"
 #include "synthetic_calibration.hpp"
@@ -331,4 +334,41 @@ TEST(LiveEstimator, GivenNoPoseCalibrationThenNoEstimateIsPublishedButUnitsAre) 
   std::string text;
   for (const auto& line : bl::render_terminal(s)) text += line + "\n";
   EXPECT_NE(text.find("no pose.json"), std::string::npos) << text;
+}
+
+// ---- LiveSide: the estimator with its CAN source and page, as the client runs it
+
+TEST(LiveSide, GivenAGrowingCandumpFileAndAPageWhenTickedThenTheReferenceReachesThePublishedSnapshot) {
+  const auto dir = std::filesystem::temp_directory_path() / ("bs_live_side_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto can_log = dir / "can.log";
+  { std::ofstream(can_log) << "# empty so far\n"; }
+  boomsense::daemon::ManualClock clock;
+  bl::LiveOptions o;
+  o.config = BOOMSENSE_CRANE_TOML;
+  o.calib = BOOMSENSE_LIVE_CALIB_DIR;
+  o.can_log = can_log;
+  o.http_port = 0;
+  bl::LiveSide side(o, clock);
+  ASSERT_TRUE(side.http_port().has_value());
+  const int fd = connect_to(*side.http_port());
+  send_text(fd, "GET /events HTTP/1.1\r\n\r\n");
+  read_until(fd, "retry:", 2000);
+  // WHEN the ECU's message is appended to the file and the loop ticks
+  const boomsense::crane::JointState q{0.0, 0.5, -0.7, 3.1};
+  const auto payload = boomsense::can::encode_reference_payload({}, q);
+  boomsense::can::CanFrame frame;
+  frame.t_us = clock.realtime_us();
+  frame.id = 0x0CFF1080;
+  frame.extended = true;
+  frame.len = 8;
+  std::copy(payload.begin(), payload.end(), frame.data.begin());
+  { std::ofstream(can_log, std::ios::app) << boomsense::can::format_candump_line(frame, "can0") << "\n"; }
+  side.tick({0, 0, 0, 0, 0, 0});
+  // THEN the page's next event carries the reference
+  const std::string events = read_until(fd, "\"reference_samples\":1", 2000);
+  EXPECT_NE(events.find("\"reference_samples\":1"), std::string::npos) << events.substr(0, 300);
+  EXPECT_NE(events.find("\"q4_m\":3.1"), std::string::npos);
+  ::close(fd);
+  std::filesystem::remove_all(dir);
 }

@@ -27,7 +27,7 @@ void run(const Args& a) {
   const auto in = boomsense::pipeline::load_pipeline_inputs(a.config, a.calib);
   const auto strikes = bo::read_strikes_csv(a.reference);
   std::optional<boomsense::can::ReferenceLog> ref;
-  if (!a.can.empty()) ref = boomsense::can::load_reference_log(a.can);
+  if (!a.can.empty()) ref = boomsense::can::load_reference_log(a.can, boomsense::can::load_reference_layout(a.config));
   bo::ImpactSessionParams params;
   params.method = *boomsense::pipeline::parse_locator_method(a.method);  // CLI checked the name
   params.tolerance_s = a.tolerance_s;

@@ -27,7 +27,7 @@ struct Args {
 
 void run(const Args& a) {
   const auto in = boomsense::pipeline::load_pipeline_inputs(a.config, a.calib);
-  const boomsense::can::ReferenceLog ref = boomsense::can::load_reference_log(a.can);
+  const boomsense::can::ReferenceLog ref = boomsense::can::load_reference_log(a.can, boomsense::can::load_reference_layout(a.config));
   bo::PoseDriveParams params;
   params.method = a.method == "design-document" ? pose::PoseFitMethod::kDesignDocument : pose::PoseFitMethod::kRobust;
   params.still_rate_degps = a.still_rate_degps;

@@ -25,7 +25,7 @@ struct ReplayArgs {
 void run(const ReplayArgs& a) {
   const auto in = boomsense::pipeline::load_pipeline_inputs(a.config, a.calib);
   std::optional<boomsense::can::ReferenceLog> ref;
-  if (!a.can.empty()) ref = boomsense::can::load_reference_log(a.can);
+  if (!a.can.empty()) ref = boomsense::can::load_reference_log(a.can, boomsense::can::load_reference_layout(a.config));
   bo::ReplayJob job;
   job.recording = a.recording;
   job.angles_csv = a.angles;

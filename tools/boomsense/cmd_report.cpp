@@ -57,7 +57,8 @@ void run(const ReportArgs& a) {
   std::optional<boomsense::can::ReferenceLog> track;
   if (!a.can.empty()) {
     progress("reading " + a.can);
-    track = boomsense::can::load_reference_log(a.can);
+    track = boomsense::can::load_reference_log(
+        a.can, a.config.empty() ? boomsense::can::ReferenceLayout{} : boomsense::can::load_reference_layout(a.config));
   }
   br::ReportDocument doc;
   std::string list = "<p>Inputs:</p><ul>\n";

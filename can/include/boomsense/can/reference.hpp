@@ -73,6 +73,9 @@ void validate(const ReferenceLayout& layout);
 //   present = true
 // Throws std::runtime_error "WHERE: reason" on a bad document or value.
 ReferenceLayout parse_reference_layout_toml(std::string_view toml_text, std::string_view where);
+// The same from a file (the crane TOML). Throws std::runtime_error "PATH: ..."
+// when it cannot be read or the table is bad.
+ReferenceLayout load_reference_layout(const std::filesystem::path& crane_toml);
 
 // Decodes the signals of one message payload (no matching); nullopt if
 // shorter than the layout. t_us is the frame's receive time; the sample's

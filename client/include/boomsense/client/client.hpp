@@ -1,20 +1,24 @@
 // The client's single-threaded loop (design document 3.3.3): poll every
-// server's UDP socket, every command-channel connection, the user's input
-// and a wake-up descriptor; record each new frame once; print the status
-// line every second. Time comes from the Clock; the kernel's receive stamp
-// (SO_TIMESTAMP, CLOCK_REALTIME) is the recv_* of a row.
+// server's UDP socket, every command-channel connection (CommandClient), the
+// user's input and a wake-up descriptor; record each new frame once; print
+// the status line every second. The datagram -> row logic is RowIngest
+// (testable without sockets); this class is the socket and timer edge. Time
+// comes from the Clock; the kernel's receive stamp (SO_TIMESTAMP,
+// CLOCK_REALTIME) is the recv_* of a row.
 #pragma once
 
 #include <poll.h>
 
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <string_view>
 #include <vector>
 
+#include "boomsense/client/command_client.hpp"
 #include "boomsense/client/recording_output.hpp"
-#include "boomsense/client/sequence_tracker.hpp"
+#include "boomsense/client/row_ingest.hpp"
 #include "boomsense/client/server_list.hpp"
 #include "boomsense/client/status_board.hpp"
 #include "boomsense/daemon/clock.hpp"
@@ -28,12 +32,6 @@ struct ClientSettings {
   int64_t status_interval_us = 1'000'000;     // 0: no status line
   int64_t reconnect_interval_us = 2'000'000;  // command channel retries
   bool command_channels = true;
-};
-
-struct ServerStats {
-  uint64_t datagrams = 0;
-  uint64_t frames_recorded = 0;
-  StatusBoard::ServerCounts counts;
 };
 
 class Client {
@@ -69,24 +67,12 @@ class Client {
   // Sends one line to every connected command channel.
   void send_command(std::string_view line);
 
-  const std::vector<ServerStats>& stats() const { return stats_; }
-  std::vector<StatusBoard::ServerCounts> counts() const;
+  const std::vector<ServerStats>& stats() const { return ingest_.stats(); }
+  std::vector<StatusBoard::ServerCounts> counts() const { return ingest_.counts(); }
 
  private:
-  struct CommandLink {
-    int fd = -1;
-    bool connected = false;
-    bool warned = false;
-    int64_t retry_at_us = 0;
-    std::string in;
-    std::string out;
-  };
-
   void receive(size_t server_index, int budget);
   void handle_datagram(size_t server_index, const uint8_t* data, size_t size, int64_t recv_us);
-  void service_link(size_t server_index, short revents);
-  void start_connect(size_t server_index);
-  void drop_link(size_t server_index, const std::string& why);
   void read_input();
 
   ClientSettings settings_;
@@ -94,9 +80,9 @@ class Client {
   std::function<void(std::string_view)> messages_;
   const daemon::Clock& clock_;
   std::vector<int> udp_fds_;
-  std::vector<SequenceTracker> trackers_;
-  std::vector<ServerStats> stats_;
-  std::vector<CommandLink> links_;
+  RowIngest ingest_;
+  std::vector<bool> warned_malformed_;
+  CommandClient commands_;
   StatusBoard board_;
   RowSink row_sink_;
   int input_fd_ = -1;

@@ -11,9 +11,19 @@
 #include <string>
 #include <vector>
 
-#include "boomsense/client/units.hpp"
+#include "boomsense/crane/config.hpp"
 
 namespace boomsense::client {
+
+// One unit of the crane TOML's [units] table (crane::load_crane_config: the
+// one parser of it, keys 1..6).
+struct UnitEntry {
+  int unit = 0;
+  uint32_t serial = 0;
+};
+
+// The table's units sorted by number.
+std::vector<UnitEntry> unit_entries(const crane::CraneConfig& config);
 
 class StatusBoard {
  public:

@@ -16,6 +16,8 @@ namespace boomsense::live {
 
 class CandumpFollower {
  public:
+  explicit CandumpFollower(const can::ReferenceLayout& layout = {}) : decoder_(layout) {}
+
   // Appends the samples completed by `bytes` (any split, partial lines kept).
   void feed(std::string_view bytes, std::vector<crane::JointReference>& out);
   uint64_t bad_lines() const { return bad_lines_; }

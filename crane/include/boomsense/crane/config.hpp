@@ -13,6 +13,10 @@
 //   d_m = 0.50                      # alpha_deg, a_m, d_m, theta_deg
 //
 // A link's joint variable is fixed by the tables and cannot be overridden.
+// A `[can.reference]` table (the ECU's message layout) may be in the same
+// file: can::load_reference_layout reads it; this parser leaves it alone.
+// The `[units]` rule is this one for every program (the client included):
+// keys 1..6, values 24-bit serials, each serial once.
 #pragma once
 
 #include <cstdint>

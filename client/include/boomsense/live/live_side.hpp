@@ -1,0 +1,78 @@
+// The client's online side (--calib, --live, --http, --can-log,
+// --can-interface): the LiveEstimator fed by the recorded rows, the CAN
+// reference from a growing candump file or a SocketCAN interface, snapshots
+// published to the page server (publish_hz) and the terminal view (5 Hz).
+// The client's loop calls tick() between turns; nothing here blocks.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "boomsense/can/frame.hpp"
+#include "boomsense/can/reference.hpp"
+#include "boomsense/daemon/clock.hpp"
+#include "boomsense/live/can_follower.hpp"
+#include "boomsense/live/http_server.hpp"
+#include "boomsense/live/live_estimator.hpp"
+#include "boomsense/live/terminal_view.hpp"
+
+namespace boomsense::can {
+class SocketCanSource;
+}
+
+namespace boomsense::live {
+
+struct LiveOptions {
+  std::filesystem::path config;  // crane TOML: [units], geometry, [can.reference]
+  std::filesystem::path calib;   // calibration directory
+  std::filesystem::path can_log;  // follow this growing candump -l file (empty: none)
+  std::string can_interface;      // or read this SocketCAN interface (empty: none)
+  int http_port = -1;             // < 0: no page; 0: any free port
+  std::string http_bind = "127.0.0.1";
+  double publish_hz = 20.0;       // page updates per second [Hz]
+  int terminal_fd = -1;           // >= 0: the --live terminal view on this descriptor
+};
+
+class LiveSide {
+ public:
+  // Throws std::runtime_error naming what cannot be opened (calibration
+  // files, the CAN log, the SocketCAN interface, the HTTP port).
+  LiveSide(const LiveOptions& options, const daemon::Clock& clock);
+  ~LiveSide();
+  LiveSide(const LiveSide&) = delete;
+  LiveSide& operator=(const LiveSide&) = delete;
+
+  LiveEstimator& estimator() { return estimator_; }
+  // The page server's port (bound), if there is one.
+  std::optional<uint16_t> http_port() const;
+
+  // Between loop turns: reads what the CAN sources have, and, when due,
+  // publishes a snapshot (losses by server index from the client's trackers).
+  void tick(const std::vector<uint64_t>& lost_by_server);
+  // Latency and page statistics as log lines, at the end.
+  void report() const;
+
+ private:
+  void read_can();
+
+  const daemon::Clock& clock_;
+  LiveEstimator estimator_;
+  std::optional<TerminalView> view_;
+  std::string http_bind_;
+  std::optional<HttpServer> http_;
+  int can_fd_ = -1;
+  std::unique_ptr<can::SocketCanSource> socketcan_;
+  can::ReferenceDecoder decoder_;
+  std::vector<can::CanFrame> to_send_;
+  CandumpFollower follower_;
+  std::vector<crane::JointReference> refs_;
+  int64_t publish_period_us_ = 50'000;
+  int64_t next_publish_us_ = 0;
+  int64_t next_view_us_ = 0;
+};
+
+}  // namespace boomsense::live

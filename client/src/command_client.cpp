@@ -1,0 +1,138 @@
+#include "boomsense/client/command_client.hpp"
+
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+
+#include "boomsense/daemon/log.hpp"
+#include "boomsense/daemon/net.hpp"
+
+namespace boomsense::client {
+
+using daemon::LogLevel;
+
+namespace {
+constexpr size_t kMaxCommandLineBytes = 4096;
+constexpr size_t kMaxQueuedBytes = 64 * 1024;
+}  // namespace
+
+CommandClient::CommandClient(const std::vector<ServerEndpoint>& servers, int64_t reconnect_interval_us,
+                             const daemon::Clock& clock, LineSink on_line)
+    : servers_(servers),
+      reconnect_interval_us_(reconnect_interval_us),
+      clock_(clock),
+      on_line_(std::move(on_line)),
+      links_(servers.size()) {}
+
+CommandClient::~CommandClient() {
+  for (auto& l : links_)
+    if (l.fd >= 0) ::close(l.fd);
+}
+
+void CommandClient::connect_due() {
+  const int64_t now_us = clock_.monotonic_us();
+  for (size_t i = 0; i < links_.size(); ++i)
+    if (links_[i].fd < 0 && now_us >= links_[i].retry_at_us) start_connect(i);
+}
+
+void CommandClient::add_poll_fds(std::vector<pollfd>& fds) const {
+  for (const auto& l : links_) {
+    short events = 0;
+    if (l.fd >= 0) events = l.connected ? static_cast<short>(POLLIN | (l.out.empty() ? 0 : POLLOUT)) : short{POLLOUT};
+    fds.push_back({l.fd, events, 0});  // fd -1 is ignored by poll
+  }
+}
+
+void CommandClient::service(const std::vector<pollfd>& fds, size_t first) {
+  for (size_t i = 0; i < links_.size() && first + i < fds.size(); ++i)
+    if (fds[first + i].revents) service_link(i, fds[first + i].revents);
+}
+
+void CommandClient::start_connect(size_t i) {
+  Link& l = links_[i];
+  const ServerEndpoint& s = servers_[i];
+  l.fd = ::socket(AF_INET, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+  if (l.fd < 0) {
+    l.retry_at_us = clock_.monotonic_us() + reconnect_interval_us_;
+    return;
+  }
+  l.connected = false;
+  l.in.clear();
+  const sockaddr_in to = daemon::make_endpoint(s.address, static_cast<uint16_t>(s.port + 1));
+  if (::connect(l.fd, reinterpret_cast<const sockaddr*>(&to), sizeof to) == 0) {
+    l.connected = true;
+  } else if (errno != EINPROGRESS) {
+    drop(i, std::strerror(errno));
+  }
+}
+
+void CommandClient::drop(size_t i, const std::string& why) {
+  Link& l = links_[i];
+  const ServerEndpoint& s = servers_[i];
+  if (l.fd >= 0) ::close(l.fd);
+  if (l.connected || !l.warned) {
+    daemon::log(LogLevel::kWarning, "command channel {}:{}: {}; retrying every {} s", s.ip, s.port + 1, why,
+                static_cast<double>(reconnect_interval_us_) * 1e-6);
+    l.warned = true;
+  }
+  l.fd = -1;
+  l.connected = false;
+  l.out.clear();
+  l.retry_at_us = clock_.monotonic_us() + reconnect_interval_us_;
+}
+
+void CommandClient::service_link(size_t i, short revents) {
+  Link& l = links_[i];
+  const ServerEndpoint& s = servers_[i];
+  if (l.fd < 0) return;
+  if (!l.connected) {
+    int error = 0;
+    socklen_t len = sizeof error;
+    getsockopt(l.fd, SOL_SOCKET, SO_ERROR, &error, &len);
+    if (error != 0 || (revents & (POLLERR | POLLHUP))) {
+      drop(i, std::strerror(error != 0 ? error : ECONNREFUSED));
+      return;
+    }
+    l.connected = true;
+    l.warned = false;
+    daemon::log(LogLevel::kInfo, "command channel {}:{} connected", s.ip, s.port + 1);
+    return;
+  }
+  if (revents & (POLLIN | POLLHUP | POLLERR)) {
+    char buffer[4096];
+    const ssize_t n = ::recv(l.fd, buffer, sizeof buffer, MSG_DONTWAIT);
+    if (n == 0 || (n < 0 && errno != EAGAIN && errno != EINTR)) {
+      drop(i, n == 0 ? "closed by the server" : std::strerror(errno));
+      return;
+    }
+    if (n > 0) {
+      l.in.append(buffer, static_cast<size_t>(n));
+      size_t start = 0;
+      for (size_t nl; (nl = l.in.find('\n', start)) != std::string::npos; start = nl + 1)
+        on_line_(i, std::string_view(l.in).substr(start, nl - start));
+      l.in.erase(0, start);
+      if (l.in.size() > kMaxCommandLineBytes) {
+        on_line_(i, l.in);
+        l.in.clear();
+      }
+    }
+  }
+  if ((revents & POLLOUT) && !l.out.empty()) {
+    const ssize_t n = ::send(l.fd, l.out.data(), l.out.size(), MSG_DONTWAIT | MSG_NOSIGNAL);
+    if (n > 0) l.out.erase(0, static_cast<size_t>(n));
+  }
+}
+
+void CommandClient::send_to_all(std::string_view line) {
+  for (auto& l : links_) {
+    if (l.fd >= 0 && l.connected && l.out.size() < kMaxQueuedBytes) {
+      l.out.append(line);
+      l.out += '\n';
+    }
+  }
+}
+
+}  // namespace boomsense::client

@@ -1,0 +1,111 @@
+#include "boomsense/live/live_side.hpp"
+
+#include <fcntl.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstring>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+#include "boomsense/can/filter.hpp"
+#include "boomsense/can/socketcan.hpp"
+#include "boomsense/daemon/log.hpp"
+#include "boomsense/daemon/net.hpp"
+#include "boomsense/live/page.hpp"
+#include "boomsense/pipeline/calibration_files.hpp"
+
+namespace boomsense::live {
+
+LiveSide::LiveSide(const LiveOptions& o, const daemon::Clock& clock)
+    : clock_(clock),
+      estimator_(pipeline::load_pipeline_inputs(o.config, o.calib), clock),
+      decoder_(can::load_reference_layout(o.config)),
+      follower_(decoder_.layout()) {
+  if (!o.can_log.empty()) {
+    can_fd_ = ::open(o.can_log.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
+    if (can_fd_ < 0) throw std::runtime_error(fmt::format("--can-log {}: {}", o.can_log.string(), std::strerror(errno)));
+  }
+  if (!o.can_interface.empty()) {
+    // Kernel filters for the reference and its transport frames. Fails at
+    // start where the kernel has no CAN.
+    socketcan_ = std::make_unique<can::SocketCanSource>(o.can_interface, can::reference_filters(decoder_.layout()));
+    daemon::log(daemon::LogLevel::kNotice, "CAN reference from {}", socketcan_->describe());
+  }
+  if (o.http_port >= 0) {
+    const auto bind = daemon::parse_ipv4(o.http_bind);
+    if (!bind) throw std::runtime_error(fmt::format("--http-bind '{}' is not an IPv4 address", o.http_bind));
+    http_.emplace(*bind, static_cast<uint16_t>(o.http_port), page_html());
+    http_bind_ = o.http_bind;
+    daemon::log(daemon::LogLevel::kNotice, "live page on http://{}:{}/", o.http_bind, http_->port());
+  }
+  publish_period_us_ = static_cast<int64_t>(1e6 / o.publish_hz);
+  if (o.terminal_fd >= 0) view_.emplace(o.terminal_fd);
+}
+
+LiveSide::~LiveSide() {
+  if (can_fd_ >= 0) ::close(can_fd_);
+}
+
+std::optional<uint16_t> LiveSide::http_port() const {
+  if (!http_) return std::nullopt;
+  return http_->port();
+}
+
+void LiveSide::tick(const std::vector<uint64_t>& lost_by_server) {
+  read_can();
+  const int64_t now_us = clock_.monotonic_us();
+  if (now_us < next_publish_us_) return;
+  next_publish_us_ = now_us + publish_period_us_;
+  estimator_.set_losses(lost_by_server);
+  const Snapshot snap = estimator_.snapshot();
+  if (http_) http_->publish(to_json(snap));
+  if (view_ && now_us >= next_view_us_) {
+    next_view_us_ = now_us + 200'000;
+    std::vector<std::string> lines = render_terminal(snap);
+    if (http_)
+      lines.push_back(fmt::format("page: http://{}:{}/  ({} browser connection(s) so far)", http_bind_, http_->port(),
+                                  http_->stats().connections));
+    lines.emplace_back("type 'quit' or press Ctrl-C to stop");
+    view_->show(lines);
+  }
+}
+
+void LiveSide::report() const {
+  const auto& h = estimator_.latency();
+  const auto& p = estimator_.processing_latency();
+  daemon::log(daemon::LogLevel::kNotice,
+              "estimator: {} joint-angle outputs, latency frame->angle p50 {:.3f} ms p99 {:.3f} ms max {:.3f} ms; "
+              "from the estimator's input p50 {:.3f} ms p99 {:.3f} ms max {:.3f} ms",
+              h.count(), h.quantile_us(0.5) * 1e-3, h.quantile_us(0.99) * 1e-3, h.max_us() * 1e-3,
+              p.quantile_us(0.5) * 1e-3, p.quantile_us(0.99) * 1e-3, p.max_us() * 1e-3);
+  if (http_) {
+    const auto st = http_->stats();
+    daemon::log(daemon::LogLevel::kNotice, "page: {} connection(s), {} updates sent, {} dropped for slow browsers",
+                st.connections, st.events_sent, st.events_dropped);
+  }
+}
+
+void LiveSide::read_can() {
+  if (socketcan_) {
+    can::CanFrame frame;
+    for (int i = 0; i < 64 && socketcan_->read(frame, 0) == can::CanReadStatus::kFrame; ++i) {
+      to_send_.clear();
+      const auto r = decoder_.push(frame, &to_send_);
+      for (const auto& f : to_send_) socketcan_->write(f);  // transport protocol CTS / acks
+      if (r) estimator_.push_reference(*r);
+    }
+  }
+  if (can_fd_ < 0) return;
+  char buffer[8192];
+  for (int i = 0; i < 16; ++i) {
+    const ssize_t n = ::read(can_fd_, buffer, sizeof buffer);
+    if (n <= 0) break;  // end of the file for now: it may grow
+    refs_.clear();
+    follower_.feed(std::string_view(buffer, static_cast<size_t>(n)), refs_);
+    for (const auto& r : refs_) estimator_.push_reference(r);
+  }
+}
+
+}  // namespace boomsense::live
