@@ -1,0 +1,7 @@
+# The golden replay: a committed recording of the simulator's crane and its
+# reviewed A.csv / E.csv (golden_replay_test.cpp says how to regenerate them).
+boomsense_add_test(test_golden_replay
+  SOURCES golden_replay_test.cpp
+  LIBS boomsense::offline)
+target_compile_definitions(test_golden_replay PRIVATE BOOMSENSE_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+                                                      BOOMSENSE_CRANE_TOML="${PROJECT_SOURCE_DIR}/config/crane.toml")

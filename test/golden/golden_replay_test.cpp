@@ -1,0 +1,116 @@
+// Golden replay (STYLE habit 6): a small committed recording of the
+// simulator's crane (3.9 s, six units at 1 kHz: an abrupt slew, a hard
+// strike on the tool, the slew back; made by make_recording.sh with the
+// calibration files in calib/) through `boomsense replay`'s library path
+// (offline::run_replay), compared with the reviewed A.csv and E.csv with a
+// tolerance. A change of the estimator shows up here as a failing diff;
+// regenerate with
+//   BOOMSENSE_REGENERATE_GOLDEN=1 build/<preset>/test/golden/test_golden_replay
+// and review the diff of test/golden/expected_angles.csv and expected_impacts.csv.
+#include <gtest/gtest.h>
+
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include "boomsense/can/reference.hpp"
+#include "boomsense/offline/replay.hpp"
+#include "boomsense/pipeline/calibration_files.hpp"
+
+#ifndef BOOMSENSE_GOLDEN_DIR
+#error "BOOMSENSE_GOLDEN_DIR must name test/golden"
+#endif
+#ifndef BOOMSENSE_CRANE_TOML
+#error "BOOMSENSE_CRANE_TOML must name config/crane.toml"
+#endif
+
+namespace fs = std::filesystem;
+namespace bo = boomsense::offline;
+
+namespace {
+
+const fs::path kDir = BOOMSENSE_GOLDEN_DIR;
+
+std::vector<std::vector<std::string>> read_csv(const fs::path& p, std::string& header) {
+  std::ifstream in(p);
+  EXPECT_TRUE(in) << p;
+  std::vector<std::vector<std::string>> rows;
+  std::string line;
+  std::getline(in, header);
+  while (std::getline(in, line)) {
+    std::vector<std::string> cells;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
+    rows.push_back(cells);
+  }
+  return rows;
+}
+
+// Column tolerances: times to the microsecond (1 us for an interpolated
+// event time), integers exactly, angles 0.002 deg, position 0.002, magnitude
+// 0.01 m/s^2 (rounding may differ across compilers and libms).
+void compare(const fs::path& got, const fs::path& expected, const std::vector<double>& tolerance) {
+  std::string hg, he;
+  const auto g = read_csv(got, hg);
+  const auto e = read_csv(expected, he);
+  EXPECT_EQ(hg, he);
+  ASSERT_EQ(g.size(), e.size()) << got << " vs " << expected;
+  size_t bad = 0;
+  for (size_t r = 0; r < g.size(); ++r) {
+    ASSERT_EQ(g[r].size(), e[r].size()) << "row " << r + 2;
+    for (size_t c = 0; c < g[r].size(); ++c) {
+      const double d = std::abs(std::stod(g[r][c]) - std::stod(e[r][c]));
+      if (d > tolerance[c] && bad++ < 5)
+        ADD_FAILURE() << expected.filename() << " row " << r + 2 << " column " << c + 1 << ": " << g[r][c]
+                      << " expected " << e[r][c];
+    }
+  }
+  EXPECT_EQ(bad, 0u);
+}
+
+}  // namespace
+
+TEST(GoldenReplay, GivenTheCommittedRecordingWhenReplayedThenAnglesAndImpactsMatchTheReviewedFiles) {
+  const fs::path out = fs::temp_directory_path() / ("bs_golden_" + std::to_string(::getpid()));
+  fs::create_directories(out);
+  const auto inputs = boomsense::pipeline::load_pipeline_inputs(BOOMSENSE_CRANE_TOML, kDir / "calib");
+  const auto reference = boomsense::can::load_reference_log(kDir / "can.log");
+  bo::ReplayJob job;
+  job.recording = kDir / "recording.tsv";
+  job.angles_csv = out / "A.csv";
+  job.impacts_csv = out / "E.csv";
+  job.reference = &reference.series;
+  job.inputs = {job.recording};
+  job.params = bo::offline_pipeline_params(bo::AttitudeVariant::kCrane, true);
+  const bo::ReplayResult r = bo::run_replay(inputs, kDir / "calib", job);
+
+  // The reviewed outputs are themselves right: the strike found on the tool
+  // (span 1, position 0, 1700000199.766667 s in the simulator's truth; checked
+  // in expected_impacts.csv) and the angles within 0.5 deg of the ECU's after
+  // the first 0.5 s (the filters start cold in the middle of a drive, and
+  // their 1 s accelerometer low-pass has not settled in 3.9 s: 0.41 deg at
+  // worst here).
+  EXPECT_EQ(r.run.rows, 23395u);
+  EXPECT_EQ(r.impact_rows, 1u);
+  ASSERT_GT(r.q2_error_deg.size(), 300u);
+  for (size_t i = 50; i < r.q2_error_deg.size(); ++i) {
+    ASSERT_LT(std::abs(r.q2_error_deg[i]), 0.5) << i;
+    ASSERT_LT(std::abs(r.q3_error_deg[i]), 0.5) << i;
+  }
+
+  if (std::getenv("BOOMSENSE_REGENERATE_GOLDEN") != nullptr) {
+    fs::copy_file(out / "A.csv", kDir / "expected_angles.csv", fs::copy_options::overwrite_existing);
+    fs::copy_file(out / "E.csv", kDir / "expected_impacts.csv", fs::copy_options::overwrite_existing);
+    fs::remove_all(out);
+    GTEST_SKIP() << "regenerated " << kDir / "expected_angles.csv" << " and expected_impacts.csv: review the diff";
+  }
+  compare(out / "A.csv", kDir / "expected_angles.csv", {0.5e-6, 0.002, 0.002});
+  compare(out / "E.csv", kDir / "expected_impacts.csv", {1.5e-6, 0, 0, 0.002, 0.01});
+  fs::remove_all(out);
+}
