@@ -6,7 +6,7 @@ add_library(boomsense_client STATIC
   src/recording_output.cpp src/row_ingest.cpp src/command_client.cpp src/client.cpp)
 target_include_directories(boomsense_client PUBLIC include)
 target_link_libraries(boomsense_client
-  PUBLIC boomsense::protocol boomsense::recording boomsense::daemon boomsense::crane
+  PUBLIC boomsense::protocol boomsense::recording boomsense::daemon boomsense::crane boomsense::timing
   PRIVATE boomsense_warnings)
 add_library(boomsense::client ALIAS boomsense_client)
 

@@ -60,6 +60,8 @@ struct Options {
   std::string can_log;
   std::string can_interface;
   double publish_hz = 20.0;
+  double ping_interval_s = 2.0;
+  int64_t usb_delay_us = 0;
 };
 
 int run(const Options& o) {
@@ -81,6 +83,8 @@ int run(const Options& o) {
   settings.bind_address = *bind;
   settings.status_interval_us = (o.no_status || o.live) ? 0 : 1'000'000;
   settings.command_channels = !o.no_commands;
+  settings.ping_interval_us = static_cast<int64_t>(o.ping_interval_s * 1e6);
+  settings.usb_delay_us = o.usb_delay_us;
 
   // INTERFACES 5: an output that cannot be created fails at start. Flushed
   // 5 times a second (at least once a second is the contract).
@@ -118,6 +122,9 @@ int run(const Options& o) {
     live_side.emplace(lo, clock);
     c.set_row_sink([&live_side](size_t server, const protocol::RecordingRow& row) {
       live_side->estimator().push(server, row);
+    });
+    c.set_path_sink([&live_side](const protocol::PathDelayComment& p) {
+      live_side->estimator().set_path_delay(p.serial, static_cast<double>(p.min_delay_us) * 1e-6);
     });
   }
   // The views are refreshed between loop turns: a shorter poll timeout.
@@ -187,7 +194,16 @@ int main(int argc, char** argv) {
                  "read the ECU's reference from this SocketCAN interface (CAN_RAW, e.g. can0)")
       ->excludes("--can-log");
   app.add_option("--publish-hz", o.publish_hz, "page updates per second")->capture_default_str();
-  app.add_flag("--no-command-channel", o.no_commands, "do not connect to the servers' TCP PORT+1");
+  app.add_flag("--no-command-channel", o.no_commands,
+               "do not connect to the servers' TCP PORT+1 (then no path delay is measured)");
+  app.add_option("--ping-interval-s", o.ping_interval_s,
+                 "time the round trip of a 'ping' on each command channel this often; half the smallest is the "
+                 "path delay written as '# path SERIAL min_delay_us N' (0: never)")
+      ->capture_default_str();
+  app.add_option("--usb-delay-us", o.usb_delay_us,
+                 "the USB's own minimum delay from a unit's sample to its server, added to N (no round trip "
+                 "sees it; a Teensy on full-speed USB: about 100)")
+      ->capture_default_str();
   try {
     app.parse(argc, argv);
     o.count_given = count->count() > 0;
@@ -198,6 +214,9 @@ int main(int argc, char** argv) {
       throw CLI::RequiredError("--calib DIR (with --live, --http, --can-log or --can-interface)");
     if (o.http_port > 65535) throw CLI::ValidationError("--http", "port must be 0..65535");
     if (!(o.publish_hz >= 1.0 && o.publish_hz <= 200.0)) throw CLI::ValidationError("--publish-hz", "must be 1..200");
+    if (!(o.ping_interval_s == 0.0 || (o.ping_interval_s >= 0.01 && o.ping_interval_s <= 3600.0)))
+      throw CLI::ValidationError("--ping-interval-s", "must be 0 or 0.01..3600");
+    if (o.usb_delay_us < 0 || o.usb_delay_us > 100'000) throw CLI::ValidationError("--usb-delay-us", "must be 0..100000");
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }

@@ -19,7 +19,6 @@
 #include "boomsense/protocol/recording.hpp"
 #include "boomsense/timing/clock_aligner.hpp"
 #include "boomsense/timing/error_stats.hpp"
-#include "boomsense/timing/unit_clocks.hpp"
 
 namespace bt = boomsense::timing;
 namespace bp = boomsense::protocol;
@@ -99,15 +98,15 @@ int main(int argc, char** argv) try {
   }
   if (serial.empty()) throw std::runtime_error(dir + "/recording.tsv: no frames of the units in units.json");
 
-  bt::UnitClocks online_clocks;
+  std::map<uint32_t, bt::ClockAligner> online_clocks;  // one aligner per unit, on its path's minimum delay
   for (const auto& [s, u] : units) {
     bt::ClockAlignerParams p;
     const auto md = min_delay_s.find(u.server);
     p.min_delay_s = md == min_delay_s.end() ? 0.0 : md->second;
-    online_clocks.set_params(s, p);
+    online_clocks.emplace(s, bt::ClockAligner(p));
   }
   std::vector<int64_t> online(serial.size());
-  for (size_t i = 0; i < serial.size(); ++i) online[i] = online_clocks.push(serial[i], dev[i], recv[i]);
+  for (size_t i = 0; i < serial.size(); ++i) online[i] = online_clocks.at(serial[i]).push(dev[i], recv[i]);
 
   const double t_first_us = truth_us.front();
   std::printf("| unit | server | crystal ppm | est. drift ppm | online mean | online RMSE | online max | offline mean | offline RMSE | offline max | raw recv max |\n");
@@ -138,7 +137,7 @@ int main(int argc, char** argv) try {
     const auto off = bt::compute_error_stats(e_off);
     const auto raw = bt::compute_error_stats(e_raw);
     std::printf("| %d | %d | %.2f | %.2f | %.4f | %.4f | %.4f | %.4f | %.4f | %.4f | %.3f |\n", u.unit, u.server,
-                u.crystal_ppm, online_clocks.find(s)->estimate().drift_ppm, on.mean, on.rmse, on.max_abs, off.mean,
+                u.crystal_ppm, online_clocks.at(s).estimate().drift_ppm, on.mean, on.rmse, on.max_abs, off.mean,
                 off.rmse, off.max_abs, raw.max_abs);
     worst_on = std::max(worst_on, on.max_abs);
     worst_off = std::max(worst_off, off.max_abs);

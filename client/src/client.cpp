@@ -4,7 +4,9 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <stdexcept>
 
@@ -30,12 +32,16 @@ Client::Client(const ClientSettings& settings, RecordingOutput& output,
       clock_(clock),
       ingest_(settings.servers.size()),
       warned_malformed_(settings.servers.size(), false),
-      commands_(settings.servers, settings.reconnect_interval_us, clock,
+      commands_(settings.servers,
+                {settings.reconnect_interval_us, settings.ping_interval_us, settings.path_window_s}, clock,
                 [this](size_t server, std::string_view line) {
                   const ServerEndpoint& s = settings_.servers[server];
                   messages_(fmt::format("server {}:{}: {}", s.ip, s.port + 1, daemon::escape_for_log(line)));
-                }),
-      board_(settings.servers.size(), settings.units) {
+                },
+                [this](size_t server, double one_way_s) { on_path_delay(server, one_way_s); }),
+      board_(settings.servers.size(), settings.units),
+      path_us_(settings.servers.size()),
+      serials_(settings.servers.size()) {
   for (const auto& server : settings_.servers) {
     const int fd = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
     if (fd < 0) throw std::runtime_error(fmt::format("UDP socket: {}", std::strerror(errno)));
@@ -137,6 +143,11 @@ void Client::handle_datagram(size_t server_index, const uint8_t* data, size_t si
   const int64_t mono_us = clock_.monotonic_us();
   const protocol::DatagramError error =
       ingest_.accept(server_index, data, size, recv_us, [&](const protocol::RecordingRow& row) {
+        auto& seen = serials_[server_index];
+        if (std::find(seen.begin(), seen.end(), row.frame.serial) == seen.end()) {
+          seen.push_back(row.frame.serial);  // a new unit on this path: its `# path` line first
+          if (path_us_[server_index]) write_path(row.frame.serial, *path_us_[server_index]);
+        }
         output_.append(row);
         board_.record(server_index, row.frame.serial, row.frame.temp_raw, mono_us);
         if (row_sink_) row_sink_(server_index, row);
@@ -149,6 +160,20 @@ void Client::handle_datagram(size_t server_index, const uint8_t* data, size_t si
 }
 
 void Client::send_command(std::string_view line) { commands_.send_to_all(line); }
+
+void Client::on_path_delay(size_t server, double one_way_s) {
+  const int64_t us = static_cast<int64_t>(std::llround(one_way_s * 1e6)) + settings_.usb_delay_us;
+  auto& last = path_us_[server];
+  if (last && std::llabs(us - *last) < settings_.path_change_us) return;
+  last = us;
+  for (uint32_t serial : serials_[server]) write_path(serial, us);
+}
+
+void Client::write_path(uint32_t serial, int64_t min_delay_us) {
+  const protocol::PathDelayComment c{serial, min_delay_us};
+  output_.append_line(protocol::format_path_comment(c));
+  if (path_sink_) path_sink_(c);
+}
 
 void Client::read_input() {
   char buffer[1024];

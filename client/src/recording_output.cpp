@@ -39,9 +39,8 @@ void RecordingOutput::append(const protocol::RecordingRow& row) {
   ++rows_;
 }
 
-void RecordingOutput::append_comment(const std::string& text) {
-  buffer_ += "# ";
-  buffer_ += text;
+void RecordingOutput::append_line(std::string_view line) {
+  buffer_ += line;
   buffer_ += '\n';
 }
 

@@ -33,12 +33,18 @@ void ReplayFeed::push(const protocol::RecordingRow& row) {
   ++summary_.rows;
 }
 
+void ReplayFeed::push_path_delay(const protocol::PathDelayComment& c) {
+  pipeline_.set_path_delay(c.serial, static_cast<double>(c.min_delay_us) * 1e-6);
+  ++summary_.path_delays;
+}
+
 void ReplayFeed::finish() { pipeline_.finish(); }
 
 ReplaySummary replay_recording(pipeline::Pipeline& pipeline, const std::filesystem::path& recording,
                                const crane::JointReferenceSeries* reference, const ReplayProgress& progress) {
   protocol::RecordingReader reader(recording);
   ReplayFeed feed(pipeline, reference);
+  reader.set_path_delay_sink([&feed](const protocol::PathDelayComment& c) { feed.push_path_delay(c); });
   const double total_bytes = progress ? static_cast<double>(std::filesystem::file_size(recording)) : 0.0;
   while (auto row = reader.next()) {
     feed.push(*row);

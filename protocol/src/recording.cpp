@@ -8,6 +8,7 @@
 #include <charconv>
 #include <cstring>
 #include <ctime>
+#include <algorithm>
 #include <limits>
 
 namespace boomsense::protocol {
@@ -114,6 +115,30 @@ std::optional<RecordingRow> parse_recording_line(std::string_view line) {
   return row;
 }
 
+std::string format_path_comment(const PathDelayComment& c) {
+  return "# path " + std::to_string(c.serial) + " min_delay_us " + std::to_string(c.min_delay_us);
+}
+
+std::optional<PathDelayComment> parse_path_comment(std::string_view line) noexcept {
+  while (!line.empty() && (line.back() == '\n' || line.back() == '\r')) line.remove_suffix(1);
+  std::string_view words[5];
+  size_t n = 0;
+  size_t pos = 0;
+  while (pos < line.size()) {
+    const size_t start = line.find_first_not_of(" \t", pos);
+    if (start == std::string_view::npos) break;
+    const size_t end = std::min(line.find_first_of(" \t", start), line.size());
+    if (n == 5) return std::nullopt;
+    words[n++] = line.substr(start, end - start);
+    pos = end;
+  }
+  if (n != 5 || words[0] != "#" || words[1] != "path" || words[3] != "min_delay_us") return std::nullopt;
+  PathDelayComment c;
+  if (!parse_int(words[2], c.serial) || c.serial > kSerialMask || !parse_int(words[4], c.min_delay_us))
+    return std::nullopt;
+  return c;
+}
+
 RecordingReader::RecordingReader(const std::filesystem::path& path, BadLinePolicy policy)
     : path_(path), in_(path), policy_(policy) {
   if (!in_) throw RecordingError(path.string() + ": cannot open recording: " + std::strerror(errno));
@@ -122,6 +147,11 @@ RecordingReader::RecordingReader(const std::filesystem::path& path, BadLinePolic
 std::optional<RecordingRow> RecordingReader::next() {
   while (std::getline(in_, line_)) {
     ++line_number_;
+    if (path_sink_) {
+      const size_t first = line_.find_first_not_of(" \t");
+      if (first != std::string::npos && line_[first] == '#')
+        if (const auto c = parse_path_comment(line_)) path_sink_(*c);
+    }
     try {
       if (auto row = parse_recording_line(line_)) return row;
     } catch (const std::invalid_argument& e) {

@@ -213,3 +213,27 @@ TEST(ReadStrikesCsv, GivenABadSpanOrPositionThenTheErrorNamesFileLineAndColumn) 
   EXPECT_EQ(s[1].span, 4);
   fs::remove_all(dir);
 }
+
+TEST(ReplayRecording, GivenPathLinesInTheRecordingThenEachUnitsClockSubtractsItsPathFromThere) {
+  const fs::path dir = temp_dir();
+  const boomsense::testing::SyntheticCrane crane;
+  const auto rows = crane.rows(1.0, [](double) { return pose_at(15, -40); });
+  // GIVEN the same recording twice, once with the client's `# path` lines at the top
+  boomsense::testing::write_recording(dir / "plain.tsv", rows);
+  {
+    std::ofstream out(dir / "path.tsv");
+    for (int unit = 1; unit <= 6; ++unit)
+      out << boomsense::protocol::format_path_comment({crane.config.serial_by_unit.at(unit), 412}) << "\n";
+    for (const auto& r : rows) out << boomsense::protocol::format_recording_row(r);
+  }
+  bp::Pipeline plain(crane.config, {}, std::nullopt, std::nullopt);
+  bp::Pipeline with_path(crane.config, {}, std::nullopt, std::nullopt);
+  EXPECT_EQ(bo::replay_recording(plain, dir / "plain.tsv", nullptr).path_delays, 0u);
+  EXPECT_EQ(bo::replay_recording(with_path, dir / "path.tsv", nullptr).path_delays, 6u);
+  // THEN every unit's samples are 412 us earlier on the cabin clock
+  for (int unit = 1; unit <= 6; ++unit) {
+    EXPECT_NEAR(plain.unit(unit).last_t_s - with_path.unit(unit).last_t_s, 412e-6, 0.5e-6) << unit;  // us in epoch doubles
+    EXPECT_DOUBLE_EQ(with_path.unit(unit).path_delay_s, 412e-6);
+  }
+  fs::remove_all(dir);
+}

@@ -147,3 +147,42 @@ TEST(Recording, TimestampedNameUsesLocalTime) {
   EXPECT_EQ(name.rfind("out/run_19", 0), 0u) << name;
   EXPECT_EQ(name.size(), std::string("out/run_YYYYmmdd-HHMMSS").size());
 }
+
+TEST(PathComment, GivenTheContractFormThenItParsesAndFormatsBack) {
+  const bp::PathDelayComment c{1193046, 412};
+  EXPECT_EQ(bp::format_path_comment(c), "# path 1193046 min_delay_us 412");
+  EXPECT_EQ(bp::parse_path_comment("# path 1193046 min_delay_us 412"), c);
+  EXPECT_EQ(bp::parse_path_comment("  #\tpath  1193046\tmin_delay_us  412 \r\n"), c) << "any blanks between words";
+  for (const char* other : {"# path 1193046 min_delay_us", "# path x min_delay_us 412", "# path 1193046 delay_us 412",
+                            "# path 16777216 min_delay_us 1", "# path 1 min_delay_us 1.5", "# note", "",
+                            "# path 1 min_delay_us 2 extra"})
+    EXPECT_FALSE(bp::parse_path_comment(other).has_value()) << other;
+}
+
+TEST(PathComment, GivenARecordingWithPathLinesThenTheReaderHandsEachOnBeforeTheRowAfterIt) {
+  const fs::path dir = temp_dir();
+  const fs::path p = dir / "path.tsv";
+  const bp::RecordingRow row = sample_row();
+  {
+    std::ofstream out(p);
+    out << "# path 1193046 min_delay_us 150\n" << bp::format_recording_row(row) << "# something else\n"
+        << "# path 1193047 min_delay_us 500\n" << bp::format_recording_row(row);
+  }
+  bp::RecordingReader reader(p);
+  std::vector<std::pair<uint64_t, bp::PathDelayComment>> seen;  // (rows read before it, comment)
+  uint64_t rows = 0;
+  reader.set_path_delay_sink([&](const bp::PathDelayComment& c) { seen.emplace_back(rows, c); });
+  while (reader.next()) ++rows;
+  EXPECT_EQ(rows, 2u);
+  ASSERT_EQ(seen.size(), 2u);
+  EXPECT_EQ(seen[0].first, 0u);
+  EXPECT_EQ(seen[0].second.min_delay_us, 150);
+  EXPECT_EQ(seen[1].first, 1u);
+  EXPECT_EQ(seen[1].second.serial, 1193047u);
+  // and a reader without a sink reads the same rows
+  bp::RecordingReader plain(p);
+  int n = 0;
+  while (plain.next()) ++n;
+  EXPECT_EQ(n, 2);
+  fs::remove_all(dir);
+}

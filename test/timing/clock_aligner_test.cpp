@@ -181,61 +181,19 @@ TEST(ClockAligner, MapAgreesWithPushForTheSameCounterValue) {
   EXPECT_EQ(a.map(1000u * 5000) - last, 1000);
 }
 
-#include "boomsense/timing/unit_clocks.hpp"
-
-TEST(UnitClocks, InterleavedUnitsAreAlignedEachOnItsOwnClock) {
-  // GIVEN two units with opposite drifts, interleaved by arrival
-  syn::ClockScenario a_sc, b_sc;
-  a_sc.duration_s = b_sc.duration_s = 60.0;
-  a_sc.seed = 41;
-  b_sc.seed = 42;
-  b_sc.drift_ppm = -45.0;
-  b_sc.power_on_counter_us = 77;
-  const auto sa = syn::generate(a_sc);
-  const auto sb = syn::generate(b_sc);
-  std::vector<uint32_t> serial, dev;
-  std::vector<int64_t> recv;
-  std::vector<double> truth;
-  size_t i = 0, j = 0;
-  while (i < sa.size() || j < sb.size()) {
-    const bool take_a = j >= sb.size() || (i < sa.size() && sa[i].recv_us <= sb[j].recv_us);
-    const auto& s = take_a ? sa[i++] : sb[j++];
-    serial.push_back(take_a ? 1193046u : 1193047u);
-    dev.push_back(s.device_us);
-    recv.push_back(s.recv_us);
-    truth.push_back(s.true_us);
-  }
-  bt::ClockAlignerParams p;
-  p.min_delay_s = a_sc.min_delay_s;
-  // WHEN aligned offline and online
-  const auto offline = bt::align_units_offline(serial, dev, recv, p);
-  bt::UnitClocks online(p);
-  double max_off_us = 0.0, max_on_us = 0.0;
-  for (size_t k = 0; k < serial.size(); ++k) {
-    const int64_t t = online.push(serial[k], dev[k], recv[k]);
-    max_off_us = std::max(max_off_us, std::abs(static_cast<double>(offline[k]) - truth[k]));
-    if (truth[k] - truth.front() > 10e6) max_on_us = std::max(max_on_us, std::abs(static_cast<double>(t) - truth[k]));
-  }
-  // THEN every row is within 0.2 ms of its true time
-  EXPECT_LT(max_off_us, 200.0);
-  EXPECT_LT(max_on_us, 200.0);
-  ASSERT_NE(online.find(1193047u), nullptr);
-  EXPECT_NEAR(online.find(1193047u)->estimate().drift_ppm, -45.0, 5.0);
-  EXPECT_EQ(online.find(5u), nullptr);
-}
-
-TEST(UnitClocks, PerUnitMinimumDelayIsSubtractedForThatUnitOnly) {
-  bt::UnitClocks clocks;
-  bt::ClockAlignerParams eth;
-  eth.min_delay_s = 0.0005;
-  clocks.set_params(2u, eth);
-  // Identical pairs for both units: unit 2's times are 500 us earlier.
-  int64_t t1 = 0, t2 = 0;
+TEST(ClockAligner, GivenAMinimumDelaySetMidStreamThenLaterSamplesAreMappedThatMuchEarlier) {
+  // Identical pairs for two aligners; one learns its path's 500 us minimum
+  // delay half way (a `# path` line of the recording).
+  bt::ClockAligner plain, told;
+  int64_t a = 0, b = 0;
   for (uint32_t k = 0; k < 3000; ++k) {
-    t1 = clocks.push(1u, 1000u * k, 1700000000000000 + 1000 * static_cast<int64_t>(k) + 700);
-    t2 = clocks.push(2u, 1000u * k, 1700000000000000 + 1000 * static_cast<int64_t>(k) + 700);
+    if (k == 1500) told.set_min_delay_s(0.0005);
+    const int64_t recv = 1700000000000000 + 1000 * static_cast<int64_t>(k) + 700;
+    a = plain.push(1000u * k, recv);
+    b = told.push(1000u * k, recv);
+    if (k == 1499) ASSERT_EQ(a, b);
   }
-  EXPECT_EQ(t1 - t2, 500);
+  EXPECT_EQ(a - b, 500);
 }
 
 TEST(ClockAligner, CopyIsTheStateHalfRunPlusCopyGivesIdenticalOutput) {

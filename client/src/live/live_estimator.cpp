@@ -145,6 +145,7 @@ Snapshot LiveEstimator::snapshot() {
       u.clock_offset_change_ms = (st.clock_offset_s - first) * 1e3;
     }
     u.drift_ppm = st.clock_drift_ppm;
+    u.path_delay_ms = st.path_delay_s * 1e3;
     u.at_rest = st.at_rest;
     s.units.push_back(u);
   }
@@ -208,6 +209,7 @@ std::string to_json(const Snapshot& s) {
                      {"clock_offset_s", fin(u.clock_offset_s)},
                      {"clock_offset_change_ms", fin(u.clock_offset_change_ms)},
                      {"drift_ppm", fin(u.drift_ppm)},
+                     {"path_delay_ms", fin(u.path_delay_ms)},
                      {"at_rest", u.at_rest}});
   }
   nlohmann::json impacts = nlohmann::json::array();

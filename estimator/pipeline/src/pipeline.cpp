@@ -96,6 +96,14 @@ void Pipeline::push_reference(const crane::JointReference& ref) {
   }
 }
 
+void Pipeline::set_path_delay(uint32_t serial, double min_delay_s) {
+  const auto unit_no = crane_.unit_of_serial(serial);
+  if (!unit_no || !in_range(*unit_no)) return;
+  Unit& u = units_[static_cast<size_t>(*unit_no - 1)];
+  u.clock.set_min_delay_s(min_delay_s);
+  u.state.path_delay_s = min_delay_s;
+}
+
 void Pipeline::push(const protocol::RecordingRow& row) {
   ++stats_.rows;
   const auto unit_no = crane_.unit_of_serial(row.frame.serial);

@@ -227,30 +227,3 @@ std::vector<int64_t> align_offline(std::span<const uint32_t> device_us, std::spa
 }
 
 }  // namespace boomsense::timing
-
-#include "boomsense/timing/unit_clocks.hpp"
-
-namespace boomsense::timing {
-
-std::vector<int64_t> align_units_offline(std::span<const uint32_t> serial, std::span<const uint32_t> device_us,
-                                         std::span<const int64_t> recv_us, const ClockAlignerParams& params) {
-  const size_t n = std::min({serial.size(), device_us.size(), recv_us.size()});
-  std::map<uint32_t, std::vector<size_t>> rows;
-  for (size_t i = 0; i < n; ++i) rows[serial[i]].push_back(i);
-  std::vector<int64_t> out(n);
-  std::vector<uint32_t> dev;
-  std::vector<int64_t> recv;
-  for (const auto& [unit, idx] : rows) {
-    dev.clear();
-    recv.clear();
-    for (size_t i : idx) {
-      dev.push_back(device_us[i]);
-      recv.push_back(recv_us[i]);
-    }
-    const std::vector<int64_t> t = align_offline(dev, recv, params);
-    for (size_t k = 0; k < idx.size(); ++k) out[idx[k]] = t[k];
-  }
-  return out;
-}
-
-}  // namespace boomsense::timing

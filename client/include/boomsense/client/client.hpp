@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -32,6 +33,15 @@ struct ClientSettings {
   int64_t status_interval_us = 1'000'000;     // 0: no status line
   int64_t reconnect_interval_us = 2'000'000;  // command channel retries
   bool command_channels = true;
+  // Path delay (INTERFACES section 2, `# path SERIAL min_delay_us N`): a
+  // `ping` on each command channel this often (0: none); N is half the
+  // smallest round trip of the last path_window_s plus usb_delay_us, the
+  // USB's own minimum from the unit's sample to the server's read, which no
+  // round trip can see (a Teensy on full-speed USB: about 100 us).
+  int64_t ping_interval_us = 2'000'000;
+  double path_window_s = 600.0;
+  int64_t usb_delay_us = 0;
+  int64_t path_change_us = 2;  // a new `# path` line when N changed by at least this
 };
 
 class Client {
@@ -58,6 +68,13 @@ class Client {
   using RowSink = std::function<void(size_t server_index, const protocol::RecordingRow& row)>;
   void set_row_sink(RowSink sink) { row_sink_ = std::move(sink); }
 
+  // Called with every `# path` line written (before the rows it applies
+  // to), so the online estimator aligns the clocks as a replay will.
+  using PathSink = std::function<void(const protocol::PathDelayComment& comment)>;
+  void set_path_sink(PathSink sink) { path_sink_ = std::move(sink); }
+  // The path delay of server i as last written (N of its `# path` lines).
+  std::optional<int64_t> path_delay_us(size_t server) const { return path_us_[server]; }
+
   void run_once(int timeout_ms);
   bool quit_requested() const { return quit_; }
 
@@ -74,6 +91,8 @@ class Client {
   void receive(size_t server_index, int budget);
   void handle_datagram(size_t server_index, const uint8_t* data, size_t size, int64_t recv_us);
   void read_input();
+  void on_path_delay(size_t server, double one_way_s);
+  void write_path(uint32_t serial, int64_t min_delay_us);
 
   ClientSettings settings_;
   RecordingOutput& output_;
@@ -85,6 +104,9 @@ class Client {
   CommandClient commands_;
   StatusBoard board_;
   RowSink row_sink_;
+  PathSink path_sink_;
+  std::vector<std::optional<int64_t>> path_us_;     // per server: N as last written
+  std::vector<std::vector<uint32_t>> serials_;      // per server: the units seen from it
   int input_fd_ = -1;
   int wake_fd_ = -1;
   std::string input_;

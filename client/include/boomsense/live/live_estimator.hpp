@@ -65,6 +65,7 @@ struct UnitView {
   double clock_offset_s = 0;  // cabin - device (the device's power-on time on the cabin clock)
   double clock_offset_change_ms = 0;  // since the unit's first estimate
   double drift_ppm = 0;
+  double path_delay_ms = 0;   // the path's measured minimum delay (0: unknown)
   bool at_rest = false;
 };
 
@@ -107,6 +108,9 @@ class LiveEstimator {
   void push(size_t server_index, const protocol::RecordingRow& row);
   // A CAN reference sample (cabin clock, time order).
   void push_reference(const crane::JointReference& ref);
+  // The client's measured minimum path delay of a unit (what it writes as
+  // `# path` into the recording): the pipeline's clock alignment uses it.
+  void set_path_delay(uint32_t serial, double min_delay_s) { pipe_.set_path_delay(serial, min_delay_s); }
   // Loss counts by server index (the client's sequence trackers).
   void set_losses(std::vector<uint64_t> lost_by_server) { lost_by_server_ = std::move(lost_by_server); }
 

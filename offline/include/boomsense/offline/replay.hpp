@@ -5,7 +5,10 @@
 // Order: rows in file order (arrival order per unit, as the live client
 // pushed them); a reference sample is pushed as soon as the rows' receive
 // time has reached its time, before the row that passed it. That is the
-// order in which the live client would have seen both.
+// order in which the live client would have seen both. A `# path` comment
+// (the client's measured minimum path delay of a unit) applies from where it
+// stands in the file, as it did live; a recording without one is aligned
+// without (INTERFACES section 2).
 #pragma once
 
 #include <cstdint>
@@ -34,6 +37,7 @@ pipeline::PipelineParams offline_pipeline_params(AttitudeVariant attitude, bool 
 struct ReplaySummary {
   uint64_t rows = 0;
   uint64_t references = 0;          // reference samples pushed
+  uint64_t path_delays = 0;         // `# path` comments applied
   double first_recv_s = 0, last_recv_s = 0;
 };
 
@@ -44,6 +48,8 @@ class ReplayFeed {
   ReplayFeed(pipeline::Pipeline& pipeline, const crane::JointReferenceSeries* reference);
 
   void push(const protocol::RecordingRow& row);
+  // A `# path` comment of the recording: that unit's path delay from here on.
+  void push_path_delay(const protocol::PathDelayComment& comment);
   // End of input: the pipeline's finish().
   void finish();
   const ReplaySummary& summary() const { return summary_; }

@@ -7,6 +7,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <optional>
 #include <stdexcept>
 #include <string>
@@ -41,6 +42,22 @@ std::string format_recording_row(const RecordingRow& row);
 // folded back into int16 range.
 std::optional<RecordingRow> parse_recording_line(std::string_view line);
 
+// The comment `# path SERIAL min_delay_us N` (INTERFACES section 2): the
+// smallest one-way delay, in microseconds, from that unit's frame to its
+// recv_* stamp, as the client measured it. Readers use it where present and
+// work without it.
+struct PathDelayComment {
+  uint32_t serial = 0;
+  int64_t min_delay_us = 0;
+  friend bool operator==(const PathDelayComment&, const PathDelayComment&) = default;
+};
+
+// "# path 1193046 min_delay_us 412", without line end.
+std::string format_path_comment(const PathDelayComment& comment);
+// The comment if `line` is one (blanks or tabs between the words, N an
+// integer, a 24-bit serial); nullopt for any other line. Cannot fail.
+std::optional<PathDelayComment> parse_path_comment(std::string_view line) noexcept;
+
 enum class BadLinePolicy { kFail, kSkipAndCount };
 
 class RecordingReader {
@@ -52,7 +69,11 @@ class RecordingReader {
   // Next data row, or nullopt at end of file. In kFail mode a bad line throws
   // RecordingError naming file and line; in kSkipAndCount mode it is skipped
   // and counted in bad_lines(), and the first one is kept in first_bad_line().
+  // A `# path` comment on the way is handed to the path-delay sink first.
   std::optional<RecordingRow> next();
+
+  // Called for every `# path` comment, in file order, before the row after it.
+  void set_path_delay_sink(std::function<void(const PathDelayComment&)> sink) { path_sink_ = std::move(sink); }
 
   uint64_t line_number() const { return line_number_; }
   // Bytes of the file consumed so far (for progress).
@@ -69,6 +90,7 @@ class RecordingReader {
   uint64_t line_number_ = 0;
   uint64_t bad_lines_ = 0;
   std::string first_bad_line_;
+  std::function<void(const PathDelayComment&)> path_sink_;
 };
 
 // Creates `base` + ".tsv" new, or `base-1.tsv`, `base-2.tsv`, ... if taken

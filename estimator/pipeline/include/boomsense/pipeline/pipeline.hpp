@@ -90,6 +90,7 @@ struct UnitState {
   double temp_degC = 0;        // smoothed
   double clock_offset_s = 0;   // cabin - device
   double clock_drift_ppm = 0;
+  double path_delay_s = 0;     // minimum delay of its path, as the client measured it (0: unknown)
   Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
   Eigen::Vector3d transient_mps2 = Eigen::Vector3d::Zero();
   bool at_rest = false;
@@ -136,6 +137,10 @@ class Pipeline {
   // while no pose calibration exists (fitting it), q2 and q3 for the slew
   // compensation.
   void push_reference(const crane::JointReference& ref);
+  // The minimum delay of the path of the unit with `serial` (the client's
+  // `# path` measurement, INTERFACES section 2): its clock alignment
+  // subtracts it from then on. Units of other serials ignore it.
+  void set_path_delay(uint32_t serial, double min_delay_s);
   // End of input: emits the remaining grid points and open impact events.
   void finish();
 

@@ -83,6 +83,9 @@ class ClockAligner {
   int64_t map(uint32_t device_us) const;
 
   ClockEstimate estimate() const;
+  // The path's minimum delay, e.g. as the client measured it later in a
+  // recording (`# path` lines): later samples are mapped that much earlier.
+  void set_min_delay_s(double min_delay_s) { params_.min_delay_s = min_delay_s; }
   uint64_t resets() const { return resets_; }
   uint64_t samples() const { return samples_; }
   const ClockAlignerParams& params() const { return params_; }
