@@ -39,9 +39,13 @@ endif()
 set(BOOMSENSE_MODULES
   protocol
   crane
+  can
   firmware
   estimator
   sim
+  report
+  offline
+  daemon
   server
   client
   tools

@@ -16,17 +16,11 @@
 #include <optional>
 #include <stdexcept>
 
-#include "boomsense/can/can_source.hpp"
-#include "boomsense/can/reference.hpp"
 #include "boomsense/client/client.hpp"
-#include "boomsense/client/units.hpp"
+#include "boomsense/crane/config.hpp"
 #include "boomsense/daemon/log.hpp"
 #include "boomsense/daemon/net.hpp"
-#include "boomsense/live/can_follower.hpp"
-#include "boomsense/live/http_server.hpp"
-#include "boomsense/live/live_estimator.hpp"
-#include "boomsense/live/page.hpp"
-#include "boomsense/live/terminal_view.hpp"
+#include "boomsense/live/live_side.hpp"
 
 namespace {
 
@@ -66,124 +60,8 @@ struct Options {
   std::string can_log;
   std::string can_interface;
   double publish_hz = 20.0;
-};
-
-// The online estimator and its views (--calib, --live, --http, --can-log):
-// driven from the client's loop; the page server runs on its own thread.
-class LiveSide {
- public:
-  LiveSide(const Options& o, const boomsense::daemon::Clock& clock, int view_fd)
-      : clock_(clock),
-        estimator_(boomsense::pipeline::load_pipeline_inputs(o.config, o.calib), clock) {
-    using namespace boomsense;
-    if (!o.can_log.empty()) {
-      can_fd_ = ::open(o.can_log.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
-      if (can_fd_ < 0) throw std::runtime_error(fmt::format("--can-log {}: {}", o.can_log, std::strerror(errno)));
-    }
-    if (!o.can_interface.empty()) {
-      // Kernel filters for the reference and its transport frames. Fails at
-      // start where the kernel has no CAN.
-      socketcan_.emplace(o.can_interface, can::reference_filters(decoder_.layout()));
-      daemon::log(daemon::LogLevel::kNotice, "CAN reference from {}", socketcan_->describe());
-    }
-    if (o.http_port >= 0) {
-      const auto bind = daemon::parse_ipv4(o.http_bind);
-      if (!bind) throw std::runtime_error(fmt::format("--http-bind '{}' is not an IPv4 address", o.http_bind));
-      http_.emplace(*bind, static_cast<uint16_t>(o.http_port), live::page_html());
-      http_bind_ = o.http_bind;
-      daemon::log(daemon::LogLevel::kNotice, "live page on http://{}:{}/", o.http_bind, http_->port());
-    }
-    publish_period_us_ = static_cast<int64_t>(1e6 / o.publish_hz);
-    if (o.live) view_.emplace(view_fd);
-  }
-  ~LiveSide() {
-    if (can_fd_ >= 0) ::close(can_fd_);
-  }
-
-  boomsense::live::LiveEstimator& estimator() { return estimator_; }
-
-  // Called after every loop turn: CAN reference, snapshots for the page
-  // (publish_hz) and the terminal (5 Hz).
-  void tick(const boomsense::client::Client& c) {
-    read_can();
-    const int64_t now_us = clock_.monotonic_us();
-    if (now_us < next_publish_us_) return;
-    next_publish_us_ = now_us + publish_period_us_;
-    std::vector<uint64_t> lost;
-    for (const auto& k : c.counts()) lost.push_back(k.lost);
-    estimator_.set_losses(std::move(lost));
-    const boomsense::live::Snapshot snap = estimator_.snapshot();
-    if (http_) http_->publish(boomsense::live::to_json(snap));
-    if (view_ && now_us >= next_view_us_) {
-      next_view_us_ = now_us + 200'000;
-      std::vector<std::string> lines = boomsense::live::render_terminal(snap);
-      if (http_)
-        lines.push_back(fmt::format("page: http://{}:{}/  ({} browser connection(s) so far)", http_bind_, http_->port(),
-                                    http_->stats().connections));
-      lines.emplace_back("type 'quit' or press Ctrl-C to stop");
-      view_->show(lines);
-    }
-  }
-
-  void report() const {
-    const auto& h = estimator_.latency();
-    const auto& p = estimator_.processing_latency();
-    boomsense::daemon::log(boomsense::daemon::LogLevel::kNotice,
-                           "estimator: {} joint-angle outputs, latency frame->angle p50 {:.3f} ms p99 {:.3f} ms max {:.3f} ms; "
-                           "from the estimator's input p50 {:.3f} ms p99 {:.3f} ms max {:.3f} ms",
-                           h.count(), h.quantile_us(0.5) * 1e-3, h.quantile_us(0.99) * 1e-3, h.max_us() * 1e-3,
-                           p.quantile_us(0.5) * 1e-3, p.quantile_us(0.99) * 1e-3, p.max_us() * 1e-3);
-    if (http_) {
-      const auto st = http_->stats();
-      boomsense::daemon::log(boomsense::daemon::LogLevel::kNotice,
-                             "page: {} connection(s), {} updates sent, {} dropped for slow browsers", st.connections,
-                             st.events_sent, st.events_dropped);
-    }
-  }
-
- private:
-  void read_can() {
-    if (socketcan_) {
-      boomsense::can::CanFrame frame;
-      for (int i = 0; i < 64 && socketcan_->read(frame, 0) == boomsense::can::CanReadStatus::kFrame; ++i) {
-        to_send_.clear();
-        const auto r = decoder_.push(frame, &to_send_);
-        for (const auto& f : to_send_) socketcan_->write(f);  // transport protocol CTS / acks
-        if (!r) continue;
-        boomsense::pipeline::ReferenceSample ref;
-        ref.t_s = static_cast<double>(r->t_us) * 1e-6;
-        ref.q.q1_rad = r->q1_rad;
-        ref.q.q2_rad = r->q2_rad;
-        ref.q.q3_rad = r->q3_rad;
-        ref.q.q4_m = r->q4_m;
-        estimator_.push_reference(ref);
-      }
-    }
-    if (can_fd_ < 0) return;
-    char buffer[8192];
-    for (int i = 0; i < 16; ++i) {
-      const ssize_t n = ::read(can_fd_, buffer, sizeof buffer);
-      if (n <= 0) break;  // end of the file for now: it may grow
-      refs_.clear();
-      follower_.feed(std::string_view(buffer, static_cast<size_t>(n)), refs_);
-      for (const auto& r : refs_) estimator_.push_reference(r);
-    }
-  }
-
-  const boomsense::daemon::Clock& clock_;
-  boomsense::live::LiveEstimator estimator_;
-  std::optional<boomsense::live::TerminalView> view_;
-  std::string http_bind_;
-  std::optional<boomsense::live::HttpServer> http_;
-  int can_fd_ = -1;
-  std::optional<boomsense::can::SocketCanSource> socketcan_;
-  boomsense::can::ReferenceDecoder decoder_;
-  std::vector<boomsense::can::CanFrame> to_send_;
-  boomsense::live::CandumpFollower follower_;
-  std::vector<boomsense::pipeline::ReferenceSample> refs_;
-  int64_t publish_period_us_ = 50'000;
-  int64_t next_publish_us_ = 0;
-  int64_t next_view_us_ = 0;
+  double ping_interval_s = 2.0;
+  int64_t usb_delay_us = 0;
 };
 
 int run(const Options& o) {
@@ -196,12 +74,17 @@ int run(const Options& o) {
   } else {
     settings.servers = client::load_servers_file(o.servers_file);
   }
-  if (!o.config.empty()) settings.units = client::load_unit_table(o.config);
+  if (!o.config.empty()) {
+    settings.units = client::unit_entries(crane::load_crane_config(o.config));
+    if (settings.units.empty()) throw std::runtime_error(o.config + ": [units] maps no unit to a serial");
+  }
   const auto bind = daemon::parse_ipv4(o.bind_address);
   if (!bind) throw std::runtime_error(fmt::format("--bind '{}' is not an IPv4 address", o.bind_address));
   settings.bind_address = *bind;
   settings.status_interval_us = (o.no_status || o.live) ? 0 : 1'000'000;
   settings.command_channels = !o.no_commands;
+  settings.ping_interval_us = static_cast<int64_t>(o.ping_interval_s * 1e6);
+  settings.usb_delay_us = o.usb_delay_us;
 
   // INTERFACES 5: an output that cannot be created fails at start. Flushed
   // 5 times a second (at least once a second is the contract).
@@ -225,11 +108,23 @@ int run(const Options& o) {
   client::Client c(settings, *output, [message_fd](std::string_view line) { write_line(message_fd, line); }, clock);
   c.set_input_fd(STDIN_FILENO);
   c.set_wake_fd(wake[0]);
-  std::optional<LiveSide> live_side;
+  std::optional<live::LiveSide> live_side;
   if (!o.calib.empty()) {
-    live_side.emplace(o, clock, message_fd);
+    live::LiveOptions lo;
+    lo.config = o.config;
+    lo.calib = o.calib;
+    lo.can_log = o.can_log;
+    lo.can_interface = o.can_interface;
+    lo.http_port = o.http_port;
+    lo.http_bind = o.http_bind;
+    lo.publish_hz = o.publish_hz;
+    lo.terminal_fd = o.live ? message_fd : -1;
+    live_side.emplace(lo, clock);
     c.set_row_sink([&live_side](size_t server, const protocol::RecordingRow& row) {
       live_side->estimator().push(server, row);
+    });
+    c.set_path_sink([&live_side](const protocol::PathDelayComment& p) {
+      live_side->estimator().set_path_delay(p.serial, static_cast<double>(p.min_delay_us) * 1e-6);
     });
   }
   // The views are refreshed between loop turns: a shorter poll timeout.
@@ -239,7 +134,11 @@ int run(const Options& o) {
   const int64_t end_us = o.duration_s > 0 ? clock.monotonic_us() + static_cast<int64_t>(o.duration_s * 1e6) : 0;
   while (!g_stop && !c.quit_requested() && (end_us == 0 || clock.monotonic_us() < end_us)) {
     c.run_once(turn_ms);
-    if (live_side) live_side->tick(c);
+    if (live_side) {
+      std::vector<uint64_t> lost;
+      for (const auto& k : c.counts()) lost.push_back(k.lost);
+      live_side->tick(lost);
+    }
   }
   c.drain_and_flush();
   if (live_side) {
@@ -295,7 +194,16 @@ int main(int argc, char** argv) {
                  "read the ECU's reference from this SocketCAN interface (CAN_RAW, e.g. can0)")
       ->excludes("--can-log");
   app.add_option("--publish-hz", o.publish_hz, "page updates per second")->capture_default_str();
-  app.add_flag("--no-command-channel", o.no_commands, "do not connect to the servers' TCP PORT+1");
+  app.add_flag("--no-command-channel", o.no_commands,
+               "do not connect to the servers' TCP PORT+1 (then no path delay is measured)");
+  app.add_option("--ping-interval-s", o.ping_interval_s,
+                 "time the round trip of a 'ping' on each command channel this often; half the smallest is the "
+                 "path delay written as '# path SERIAL min_delay_us N' (0: never)")
+      ->capture_default_str();
+  app.add_option("--usb-delay-us", o.usb_delay_us,
+                 "the USB's own minimum delay from a unit's sample to its server, added to N (no round trip "
+                 "sees it; a Teensy on full-speed USB: about 100)")
+      ->capture_default_str();
   try {
     app.parse(argc, argv);
     o.count_given = count->count() > 0;
@@ -306,6 +214,9 @@ int main(int argc, char** argv) {
       throw CLI::RequiredError("--calib DIR (with --live, --http, --can-log or --can-interface)");
     if (o.http_port > 65535) throw CLI::ValidationError("--http", "port must be 0..65535");
     if (!(o.publish_hz >= 1.0 && o.publish_hz <= 200.0)) throw CLI::ValidationError("--publish-hz", "must be 1..200");
+    if (!(o.ping_interval_s == 0.0 || (o.ping_interval_s >= 0.01 && o.ping_interval_s <= 3600.0)))
+      throw CLI::ValidationError("--ping-interval-s", "must be 0 or 0.01..3600");
+    if (o.usb_delay_us < 0 || o.usb_delay_us > 100'000) throw CLI::ValidationError("--usb-delay-us", "must be 0..100000");
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }

@@ -110,7 +110,7 @@ TEST(BandDetector, GivenASpikeOnOneUnitOnlyThenTheEventIsDiscarded) {
 TEST(BandDetector, NeverTriggersDuringItsWarmUp) {
   SyntheticBoom boom;
   bi::BandDetector detector;
-  EXPECT_TRUE(run(detector, boom, {{3, 0.5, 1.0, 40.0}}, 1.8, 6).empty());
+  EXPECT_TRUE(run(detector, boom, {{3, 0.5, 0.8, 40.0}}, 1.8, 6).empty());
 }
 
 TEST(BandDetector, RejectsNaNUnknownUnitsAndOutOfOrderSamplesAndCountsThem) {

@@ -9,6 +9,8 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <filesystem>
+#include <fstream>
 #include <optional>
 #include <string>
 #include <thread>
@@ -18,8 +20,10 @@
 #include "boomsense/live/can_follower.hpp"
 #include "boomsense/live/http_server.hpp"
 #include "boomsense/live/live_estimator.hpp"
+#include "boomsense/live/live_side.hpp"
 #include "boomsense/live/page.hpp"
 #include "boomsense/live/terminal_view.hpp"
+#include "synthetic_calibration.hpp"
 
 namespace bl = boomsense::live;
 
@@ -76,10 +80,10 @@ TEST(LatencyHistogram, GivenKnownLatenciesWhenAskedForQuantilesThenBinEdgesBrack
 }
 
 TEST(CandumpFollower, GivenLinesSplitAnywhereWhenFedThenEveryReferenceMessageDecodedOnce) {
-  boomsense::can::ReferenceSample truth{1'700'000'000'123'456, 0.1, 0.5, -0.7, 2.345};
+  const boomsense::crane::JointState truth{0.1, 0.5, -0.7, 2.345};
   const auto payload = boomsense::can::encode_reference_payload({}, truth);
   boomsense::can::CanFrame frame;
-  frame.t_us = truth.t_us;
+  frame.t_us = 1'700'000'000'123'456;
   frame.id = 0x0CFF1080;
   frame.extended = true;
   frame.len = 8;
@@ -87,7 +91,7 @@ TEST(CandumpFollower, GivenLinesSplitAnywhereWhenFedThenEveryReferenceMessageDec
   const std::string ecu = boomsense::can::format_candump_line(frame, "can0") + "\n";
   const std::string text = ecu + "(1700000000.200000) can0 0CF00400#0102030405060708\nnot candump\n" + ecu;
   bl::CandumpFollower f;
-  std::vector<boomsense::pipeline::ReferenceSample> out;
+  std::vector<boomsense::crane::JointReference> out;
   for (size_t i = 0; i < text.size(); i += 7) f.feed(std::string_view(text).substr(i, 7), out);
   ASSERT_EQ(out.size(), 2u);
   EXPECT_NEAR(out[0].t_s, 1'700'000'000.123456, 1e-6);
@@ -237,4 +241,134 @@ TEST(TerminalView, GivenATerminalThatNeverReadsWhenFramesAreShownThenShowNeverWa
   EXPECT_NE(all.find("frame 199\x1b[K\n"), std::string::npos) << "the newest frame is written";
   EXPECT_NE(all.find("\x1b[?25h"), std::string::npos) << "the cursor is shown again at exit";
   EXPECT_LT(all.size(), 100u * 2100u) << "frames not yet written were replaced, not queued";
+}
+
+// ---- LiveEstimator, constructed directly on synthetic rows -----------------
+
+namespace {
+using boomsense::testing::SyntheticCrane;
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+boomsense::pipeline::PipelineInputs live_inputs(const SyntheticCrane& crane, bool with_pose) {
+  boomsense::pipeline::PipelineInputs in;
+  in.crane = crane.config;
+  if (with_pose) in.pose = boomsense::testing::calibrate(crane);
+  return in;
+}
+}  // namespace
+
+TEST(LiveEstimator, GivenRowsOfAStillCraneWhenSnapshottedThenEstimateUnitsRatesAndLatencyAreThere) {
+  const SyntheticCrane crane;
+  boomsense::daemon::ManualClock clock;
+  bl::LiveEstimator live(live_inputs(crane, true), clock);
+  const auto truth = boomsense::testing::pose_deg(22, -45);
+  // GIVEN each unit behind its own server, rows read 100 us after their kernel stamp
+  for (const auto& r : crane.rows(3.0, [&](double) { return truth; })) {
+    clock.set(r.recv_time_us + 100, r.recv_time_us);
+    live.push(static_cast<size_t>(r.frame.serial - crane.config.serial_by_unit.at(1)), r);
+  }
+  live.set_losses({0, 0, 7, 0, 0, 0});
+  const bl::Snapshot s = live.snapshot();
+  // THEN the estimate is the pose, with the boom drawn unit 1 -> unit 6
+  ASSERT_TRUE(s.estimate.valid);
+  EXPECT_NEAR(s.estimate.q2_deg, 22.0, 0.05);
+  EXPECT_NEAR(s.estimate.q3_deg, -45.0, 0.05);
+  EXPECT_DOUBLE_EQ(s.estimate.q4_m, 2.0) << "no reference: the default extension";
+  EXPECT_GE(s.estimate.boom.size(), 7u);
+  EXPECT_FALSE(s.reference.valid);
+  EXPECT_TRUE(s.pose_calibrated);
+  EXPECT_FALSE(s.impacts_calibrated);
+  // every unit seen at 1 kHz, the loss of its server attached
+  ASSERT_EQ(s.units.size(), 6u);
+  for (const auto& u : s.units) {
+    EXPECT_TRUE(u.seen) << u.unit;
+    EXPECT_FALSE(u.stale) << u.unit;
+    EXPECT_NEAR(u.rate_hz, 1000.0, 2.0) << u.unit;
+  }
+  EXPECT_EQ(s.units[2].lost, 7u);
+  EXPECT_EQ(s.rows, 18000u);
+  // every published angle counted once, 100 us after the stamp of the row that completed it
+  EXPECT_EQ(s.latency_count, s.angle_outputs);
+  EXPECT_GT(s.angle_outputs, 250u);
+  EXPECT_NEAR(s.latency_p50_ms, 0.11, 0.011) << "100 us falls in the 100..110 us bin";
+  // WHEN a second passes without frames THEN the units are stale
+  clock.advance_us(1'500'000);
+  EXPECT_TRUE(live.snapshot().units[0].stale);
+}
+
+TEST(LiveEstimator, GivenACanReferenceThenTheSnapshotCarriesItAndTheEstimateUsesItsExtension) {
+  const SyntheticCrane crane;
+  boomsense::daemon::ManualClock clock;
+  bl::LiveEstimator live(live_inputs(crane, true), clock);
+  boomsense::crane::JointReference ref;
+  ref.t_s = static_cast<double>(crane.epoch_us) * 1e-6;
+  ref.q = boomsense::testing::pose_deg(21, -44);
+  ref.q.q4_m = 3.4;
+  live.push_reference(ref);
+  for (const auto& r : crane.rows(1.5, [](double) { return boomsense::testing::pose_deg(22, -45); })) {
+    clock.set(r.recv_time_us, r.recv_time_us);
+    live.push(0, r);
+  }
+  const bl::Snapshot s = live.snapshot();
+  ASSERT_TRUE(s.reference.valid);
+  EXPECT_NEAR(s.reference.q2_deg, 21.0, 1e-9);
+  EXPECT_DOUBLE_EQ(s.reference.q4_m, 3.4);
+  EXPECT_EQ(s.reference_samples, 1u);
+  ASSERT_TRUE(s.estimate.valid);
+  EXPECT_DOUBLE_EQ(s.estimate.q4_m, 3.4);
+}
+
+TEST(LiveEstimator, GivenNoPoseCalibrationThenNoEstimateIsPublishedButUnitsAre) {
+  const SyntheticCrane crane;
+  boomsense::daemon::ManualClock clock;
+  bl::LiveEstimator live(live_inputs(crane, false), clock);
+  for (const auto& r : crane.rows(0.5, [](double) { return boomsense::testing::pose_deg(22, -45); })) {
+    clock.set(r.recv_time_us, r.recv_time_us);
+    live.push(0, r);
+  }
+  const bl::Snapshot s = live.snapshot();
+  EXPECT_FALSE(s.estimate.valid);
+  EXPECT_FALSE(s.pose_calibrated);
+  EXPECT_EQ(s.latency_count, 0u);
+  EXPECT_TRUE(s.units[4].seen);
+  std::string text;
+  for (const auto& line : bl::render_terminal(s)) text += line + "\n";
+  EXPECT_NE(text.find("no pose.json"), std::string::npos) << text;
+}
+
+// ---- LiveSide: the estimator with its CAN source and page, as the client runs it
+
+TEST(LiveSide, GivenAGrowingCandumpFileAndAPageWhenTickedThenTheReferenceReachesThePublishedSnapshot) {
+  const auto dir = std::filesystem::temp_directory_path() / ("bs_live_side_" + std::to_string(::getpid()));
+  std::filesystem::create_directories(dir);
+  const auto can_log = dir / "can.log";
+  { std::ofstream(can_log) << "# empty so far\n"; }
+  boomsense::daemon::ManualClock clock;
+  bl::LiveOptions o;
+  o.config = BOOMSENSE_CRANE_TOML;
+  o.calib = BOOMSENSE_LIVE_CALIB_DIR;
+  o.can_log = can_log;
+  o.http_port = 0;
+  bl::LiveSide side(o, clock);
+  ASSERT_TRUE(side.http_port().has_value());
+  const int fd = connect_to(*side.http_port());
+  send_text(fd, "GET /events HTTP/1.1\r\n\r\n");
+  read_until(fd, "retry:", 2000);
+  // WHEN the ECU's message is appended to the file and the loop ticks
+  const boomsense::crane::JointState q{0.0, 0.5, -0.7, 3.1};
+  const auto payload = boomsense::can::encode_reference_payload({}, q);
+  boomsense::can::CanFrame frame;
+  frame.t_us = clock.realtime_us();
+  frame.id = 0x0CFF1080;
+  frame.extended = true;
+  frame.len = 8;
+  std::copy(payload.begin(), payload.end(), frame.data.begin());
+  { std::ofstream(can_log, std::ios::app) << boomsense::can::format_candump_line(frame, "can0") << "\n"; }
+  side.tick({0, 0, 0, 0, 0, 0});
+  // THEN the page's next event carries the reference
+  const std::string events = read_until(fd, "\"reference_samples\":1", 2000);
+  EXPECT_NE(events.find("\"reference_samples\":1"), std::string::npos) << events.substr(0, 300);
+  EXPECT_NE(events.find("\"q4_m\":3.1"), std::string::npos);
+  ::close(fd);
+  std::filesystem::remove_all(dir);
 }

@@ -27,7 +27,7 @@ namespace fs = std::filesystem;
 struct CalibImuArgs {
   std::string dir;
   std::vector<std::string> files;
-  std::string method = "auto";
+  std::string method = "auto", pipeline = "ours";
   size_t window_samples = cal::SmoothingParams{}.window_samples;
   double min_range_degC = 4.0;
   bool no_heldout = false;
@@ -73,16 +73,18 @@ void run(const CalibImuArgs& args) {
   cal::SessionOptions options;
   options.min_range_degC = args.min_range_degC;
   options.heldout = !args.no_heldout;
-  if (args.method != "auto") {
+  const bool design_document = args.pipeline == "design-document";
+  const std::string method = design_document ? "design-document" : args.method;
+  if (method != "auto") {
     options.auto_method = false;
     bool found = false;
     for (auto m : {cal::FitMethod::kDesignDocument, cal::FitMethod::kPerTemperatureRobust, cal::FitMethod::kJoint,
                    cal::FitMethod::kJointCrossAxis})
-      if (args.method == cal::to_string(m)) options.method = m, found = true;
-    if (!found) throw std::runtime_error("--method " + args.method + ": unknown (auto, design-document, per-temperature-robust, joint, joint-cross-axis)");
+      if (method == cal::to_string(m)) options.method = m, found = true;
+    if (!found) throw std::runtime_error("--method " + method + ": unknown (auto, design-document, per-temperature-robust, joint, joint-cross-axis)");
   }
   cal::PreprocessParams pre;
-  pre.smoothing.window_samples = args.window_samples;
+  pre.smoothing.window_samples = design_document ? size_t{20001} : args.window_samples;
 
   const fs::path dir(args.dir);
   for (const auto& f : args.files)
@@ -172,6 +174,9 @@ void add_calib_imu_command(CLI::App& app) {
       ->check(CLI::Range(size_t{3}, size_t{10000001}));
   cmd->add_option("--min-range", args->min_range_degC, "Smallest temperature range (degC) 6 poses must cover")
       ->capture_default_str();
+  cmd->add_option("--pipeline", args->pipeline,
+                  "ours (default) or design-document: its per-temperature fits with its 20001-sample smoothing")
+      ->check(CLI::IsMember({"ours", "design-document"}));
   cmd->add_flag("--no-heldout", args->no_heldout, "Skip the leave-one-pose-out comparison of the methods");
   cmd->add_option("--jobs", args->jobs, "Threads (0: one per core, at most 4)")->capture_default_str();
   cmd->callback([args] { run(*args); });

@@ -460,6 +460,23 @@ ImpactLocation WaveModel::locate(const ImpactEvent& e, const LocatorContext& con
   out.model_position = out.position;
   out.position = position_by(fit_.position_mode[ui(out.span)], e, out.span, out.position);
   out.located = fit_.max_cost <= 0 || best <= fit_.max_cost;
+  // The unit nearest a strike hears it first: a first unit that is not at
+  // an end of the span found, clearly ahead of both ends (by more than two
+  // sigmas of their picks), is not a strike there (section 4.4.2 discards
+  // such events: "all of these were unintentional detections caused by rapid
+  // crane motions").
+  const int primary = e.primary_unit;
+  if (out.located && primary >= 1 && primary <= kUnitCount && primary != out.span && primary != out.span + 1) {
+    double lead = kInf;
+    for (int end : {out.span, out.span + 1}) {
+      const UnitOnset& o = e.units[ui(end)];
+      if (!o.detected) continue;
+      const double sigma = std::hypot(fit_.timing_sigma0_s, fit_.timing_sigma_snr_s / std::max(o.snr, 1.0));
+      lead = std::min(lead, (o.onset_s - fit_.delay_s[ui(end)]) - (e.units[ui(primary)].onset_s - fit_.delay_s[ui(primary)]) -
+                                2.0 * sigma);
+    }
+    if (lead > 0) out.located = false;
+  }
   return out;
 }
 

@@ -67,7 +67,7 @@ struct BandDetectorParams {
   double duplicate_s = 0.005;        // an event whose onset repeats the previous one's within this is merged
   double aftershock_s = 1.0;         // within this of an event ...
   double aftershock_ratio = 0.25;    // ... one below this share of its peak at every unit is merged
-  double warmup_s = 2.0;             // a unit's floor settles this long before it may trigger
+  double warmup_s = 1.0;             // a unit's floor settles this long before it may trigger (1000 samples)
   double gap_s = 0.1;                // a step longer than this restarts the unit's filter ...
   double settle_s = 0.2;             // ... and the unit does not trigger for this long after
   double max_wait_s = 0.5;           // how long past the window a lagging unit is awaited

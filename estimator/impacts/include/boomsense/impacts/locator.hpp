@@ -150,7 +150,9 @@ class WaveModel {
   // or more units.
   static WaveModel fit(const std::vector<CalibrationStrike>& strikes, const Params& params);
 
-  // located is false when fewer than two units detected or the cost exceeds max_cost.
+  // located is false when fewer than two units detected, the cost exceeds
+  // max_cost, or the first unit is not at an end of the span found and heard
+  // the event clearly (two sigmas) before both ends.
   ImpactLocation locate(const ImpactEvent& event, const LocatorContext& context = {}) const;
   // The position a mode gives for an event located on `span` (model_position if unavailable).
   double position_by(PositionMode mode, const ImpactEvent& event, int span, double model_position) const;

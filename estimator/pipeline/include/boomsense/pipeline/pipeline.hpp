@@ -4,13 +4,17 @@
 //
 // Per frame: unit from the crane TOML's [units] -> device clock aligned to
 // the cabin clock -> causal temperature smoothing and the IMU calibration ->
-// slew centripetal/tangential compensation -> DCM attitude filter. Then, on a
-// fixed output grid of the cabin clock, once every unit the angles need has
-// passed a grid time (a watermark: late Ethernet units are waited for, never
-// extrapolated): gamma of units 2..5 interpolated to that time -> joint
-// angles (eqs. 8, 9). The transient accelerations feed the impact detector;
-// its events are located on the boom from the current pose.
-// No I/O, no clock reads: time comes from the rows.
+// the gyro's correction from the pose calibration -> the joints' rates
+// (JointRateEstimator: slew, lift, transfer from the gyros) -> the boom's
+// rigid-body acceleration at the unit subtracted -> DCM attitude filter ->
+// StillnessDetector. Then, on the
+// OutputGrid of the cabin clock, once every unit the angles need has passed a
+// grid time (a watermark: late Ethernet units are waited for, never
+// extrapolated): the angle units' gammas interpolated to that time -> joint
+// angles (eqs. 8, 9). The calibrated accelerations feed the impact detector;
+// its events are located on the boom by the locator the impact calibration
+// chose. Which unit does what comes from
+// crane::CraneTopology. No I/O, no clock reads: time comes from the rows.
 #pragma once
 
 #include <Eigen/Core>
@@ -23,17 +27,22 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "boomsense/attitude/dcm_ekf.hpp"
 #include "boomsense/calibration/imu_calibration.hpp"
 #include "boomsense/calibration/preprocess.hpp"
 #include "boomsense/crane/config.hpp"
+#include "boomsense/crane/joint_reference.hpp"
 #include "boomsense/crane/kinematics.hpp"
 #include "boomsense/impacts/band_detector.hpp"
 #include "boomsense/impacts/detector.hpp"
 #include "boomsense/impacts/locator.hpp"
 #include "boomsense/impacts/locator_selection.hpp"
+#include "boomsense/pipeline/joint_rate.hpp"
+#include "boomsense/pipeline/output_grid.hpp"
+#include "boomsense/pipeline/stillness.hpp"
 #include "boomsense/pose/joint_angles.hpp"
 #include "boomsense/protocol/recording.hpp"
 #include "boomsense/timing/clock_aligner.hpp"
@@ -71,35 +80,24 @@ attitude::Params crane_attitude_params();
 
 struct PipelineParams {
   attitude::Params attitude = crane_attitude_params();
-  bool compensate_slew = true;       // subtract the slew's rigid-body acceleration (ours)
-  bool compensate_boom_motion = true;  // ... and the lift's and transfer's (ours)
-  double output_period_s = 0.01;     // joint-angle grid on the cabin clock
-  double max_unit_lag_s = 0.25;      // a unit this far behind the newest is not waited for
-  double slew_rate_tau_s = 0.02;     // low-pass of the joint rates (and of their derivatives)
-  double default_extension_m = 2.0;  // q4 when no reference gives it
+  bool compensate_slew = true;        // subtract the slew's rigid-body acceleration (ours)
+  bool compensate_boom_motion = true; // ... and the lift's and transfer's (ours)
+  OutputGridParams grid;              // joint-angle grid: 10 ms, units lagging 0.25 s not waited for
+  double joint_rate_tau_s = 0.02;     // JointRateParams::tau_s; its gap is attitude.max_gap_s [s]
+  StillnessParams still;              // "still": 0.5 deg/s, 0.15 m/s^2, low-passed over 0.5 s
+  double gamma_history_s = 1.0;       // gammas kept for the grid's interpolation (> grid.max_unit_lag_s) [s]
+  double default_extension_m = 2.0;   // q4 when no reference gives it [m]
+  bool detect_impacts = true;         // run the detector (located only with an impact calibration)
   // Each unit's attitude filter starts from the mean of its first samples
-  // over this long, if the gyro stays below filter_start_rate_radps
-  // meanwhile (else from the first sample, as the filter would).
+  // over this long, if its gyro stays below filter_start_rate_radps
+  // meanwhile (else from the first sample, as the filter would): one sample
+  // of a boom that rings is 1-2 deg off its mean. 0: the first sample. [s]
   double filter_start_s = 0.2;
   double filter_start_rate_radps = 2.0 * 3.14159265358979323846 / 180.0;
-  // "Still" (robust pose fit, status): angular rate and transient
-  // acceleration, low-passed over still_tau_s, below these.
-  double still_rate_radps = 0.5 * 3.14159265358979323846 / 180.0;
-  double still_transient_mps2 = 0.15;
-  double still_tau_s = 0.5;
-  bool detect_impacts = true;        // run the detector (located only with an impact calibration)
   // The detector when no impact calibration says which (calibration sessions).
   DetectorKind detector = DetectorKind::kBand;
   impacts::BandDetectorParams band_detector;
   impacts::DesignDocumentDetectorParams design_document_detector;
-};
-
-// A joint reference (from the ECU's CAN) the pipeline may use: q4 for the
-// arcs of impact location, and, while fitting the pose calibration, q for
-// the slew compensation. Times on the cabin clock.
-struct ReferenceSample {
-  double t_s = 0;
-  crane::JointState q;
 };
 
 struct UnitState {
@@ -110,6 +108,7 @@ struct UnitState {
   double temp_degC = 0;        // smoothed
   double clock_offset_s = 0;   // cabin - device
   double clock_drift_ppm = 0;
+  double path_delay_s = 0;     // minimum delay of its path, as the client measured it (0: unknown)
   Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
   Eigen::Vector3d transient_mps2 = Eigen::Vector3d::Zero();
   bool at_rest = false;
@@ -119,16 +118,16 @@ struct UnitState {
 struct AngleOutput {
   double t_s = 0;
   double q2_rad = 0, q3_rad = 0;
-  double q1_rate_radps = 0;   // slew rate from unit 5's gyro
+  double q1_rate_radps = 0;   // slew rate from the slew unit's gyro
   double q1_rad = 0;          // integrated slew (relative to the start; drifts slowly)
-  std::array<double, 7> gamma_rad{};  // [2..5]
-  bool still = false;         // units 3, 4, 5 at rest
+  std::array<double, 7> gamma_rad{};  // by unit number, the angle units' (pose::PoseSample's layout)
+  bool still = false;         // the topology's still units at rest
 };
 
 struct ImpactOutput {
   impacts::ImpactEvent event;
-  impacts::ImpactLocation location;            // the calibrated locator's
-  double span2_scale = 1.0;                    // the telescope's travel-time scale used
+  impacts::ImpactLocation location;  // the calibrated locator's
+  double span2_scale = 1.0;          // the telescope's travel-time scale the locator used
 };
 
 struct PipelineStats {
@@ -150,16 +149,23 @@ class Pipeline {
            PipelineParams params = {});
 
   void push(const protocol::RecordingRow& row);
-  // A reference sample (CAN). Optional; in time order.
-  void push_reference(const ReferenceSample& ref);
+  // A joint reference sample (the ECU's CAN), optional, in time order. The
+  // pipeline uses the latest one: q4 for the arcs of impact location, and,
+  // while no pose calibration exists (fitting it), q2 and q3 for the slew
+  // compensation.
+  void push_reference(const crane::JointReference& ref);
+  // The minimum delay of the path of the unit with `serial` (the client's
+  // `# path` measurement, INTERFACES section 2): its clock alignment
+  // subtracts it from then on. Units of other serials ignore it.
+  void set_path_delay(uint32_t serial, double min_delay_s);
   // End of input: emits the remaining grid points and open impact events.
   void finish();
 
   std::function<void(const AngleOutput&)> on_angles;
   std::function<void(const ImpactOutput&)> on_impact;
   // Every detected event before location (what the impact calibration pairs
-  // with its reference strikes), with span 2's length over its length at
-  // the default extension when a reference gives q4 (else nullopt).
+  // with its reference strikes), with span 2's length when a reference gives
+  // the extension (else nullopt).
   std::function<void(const impacts::ImpactEvent&, std::optional<double> span2_length_m)> on_impact_event;
   // Every sample of every unit as the filter gets it: calibrated and
   // corrected, before the motion compensation (for calibration fits).
@@ -186,12 +192,14 @@ class Pipeline {
     timing::ClockAligner clock;
     calibration::CausalTemperatureSmoother temp;
     attitude::DcmEkf filter;
-    std::deque<GammaPoint> gammas;  // recent, for the output grid
+    StillnessDetector stillness;
+    std::deque<GammaPoint> gammas;  // recent, for the output grid (angle units)
     int64_t last_device_us = INT64_MIN;
-    double motion_lp = 0;       // low-passed |gyro - bias| / rate_ref + |transient| / accel_ref
-    double last_filter_t_s = 0;
-    // The filter's start: the mean of the first filter_start_s of samples
-    // (one sample of a boom that rings is 1-2 deg off its mean).
+    // Its roles (crane::CraneTopology).
+    bool slew = false, boom = false, angle = false, still = false, required = false;
+    pose::PlaneAxes axes;  // angle units
+    Eigen::Matrix3d gyro_correction = Eigen::Matrix3d::Identity();  // from the pose calibration
+    // The filter's start: the mean of the first filter_start_s of samples.
     bool filter_started = false;
     double start_t_s = 0;
     Eigen::Vector3d start_accel_sum = Eigen::Vector3d::Zero(), start_gyro_sum = Eigen::Vector3d::Zero();
@@ -199,11 +207,11 @@ class Pipeline {
   };
 
   void process_unit_sample(int unit, Unit& u, double t_s, const Eigen::Vector3d& accel, const Eigen::Vector3d& gyro);
-  std::optional<double> span2_length_m() const;
   void emit_grid();
-  bool gamma_at(int unit, double t_s, double& gamma, bool& at_rest) const;
+  void emit_angles(double t_s);
+  bool gamma_at(const Unit& u, double t_s, double& gamma, bool& at_rest) const;
   void handle_events();
-  const crane::JointState& compensation_pose() const;
+  std::optional<double> span2_length_m() const;
 
   crane::CraneConfig crane_;
   crane::Kinematics kinematics_;
@@ -212,28 +220,16 @@ class Pipeline {
   std::optional<ImpactCalibration> impact_cal_;
   PipelineParams params_;
   std::array<Unit, kUnits> units_;
-  std::array<pose::PlaneAxes, 7> axes_{};
-  std::array<Eigen::Matrix3d, kUnits> gyro_correction_ = [] {
-    std::array<Eigen::Matrix3d, kUnits> a;
-    a.fill(Eigen::Matrix3d::Identity());
-    return a;
-  }();
-  bool angles_calibrated_ = false;
-  Eigen::Vector3d slew_axis_unit5_ = Eigen::Vector3d::UnitZ();
+  Eigen::Vector3d slew_axis_ = Eigen::Vector3d::UnitZ();  // in the slew unit's frame
+  // The joints' motion from the gyros: slew (the slew unit), lift (unit 4),
+  // transfer (unit 3 less the lift).
+  JointRateEstimator slew_, lift_, transfer_;
+  OutputGrid grid_;
   std::unique_ptr<impacts::EventDetector> detector_;
   impacts::Span2Tracker span2_;
-  // A joint's rate from the gyros, low-passed, and its derivative, low-passed again.
-  struct JointRateTrack {
-    double raw_radps = 0, lp_radps = 0, accel_radps2 = 0, t_last_s = 0;
-    bool started = false;
-    void update(double t_s, double rate_radps, double tau_s);
-  };
-  std::array<JointRateTrack, 3> joint_rate_{};  // q1 (unit 5), q2 (unit 4), q3 (unit 3 - unit 4)
-  double q1_rad_ = 0;
+  bool angles_calibrated_ = false;
+  bool have_reference_ = false;
   crane::JointState q_current_;
-  std::optional<ReferenceSample> reference_;
-  double next_grid_s_ = 0;
-  bool grid_started_ = false;
   double newest_s_ = -1e300;
   PipelineStats stats_;
 };

@@ -1,0 +1,215 @@
+#include "boomsense/offline/pose_drive.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <stdexcept>
+
+namespace boomsense::offline {
+namespace {
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+}  // namespace
+
+PoseSampleCollector::PoseSampleCollector(pipeline::Pipeline& pipeline, const crane::JointReferenceSeries& reference,
+                                         PoseDriveParams params)
+    : pipeline_(pipeline), reference_(reference), params_(std::move(params)) {
+  pipeline.on_angles = [this](const pipeline::AngleOutput& o) { on_angles(o); };
+}
+
+void PoseSampleCollector::on_angles(const pipeline::AngleOutput& o) {
+  const auto r = reference_.at(o.t_s);
+  if (!r) {
+    ++outside_reference_;
+    return;
+  }
+  pose::PoseSample s;
+  s.t_s = o.t_s;
+  s.gamma_rad = o.gamma_rad;
+  for (int k = 2; k <= 5; ++k) s.valid[static_cast<size_t>(k)] = pipeline_.unit(k).frames > 0;
+  s.q2_ref_rad = r->q2_rad;
+  s.q3_ref_rad = r->q3_rad;
+  // Still: the reference says no joint moved over [t - settle, t + after]
+  // (sampled every 0.1 s; a gap in the reference is not still).
+  s.still = true;
+  std::array<double, 4> lo{1e9, 1e9, 1e9, 1e9}, hi{-1e9, -1e9, -1e9, -1e9};
+  for (double dt = -params_.settle_s; dt <= params_.still_after_s + 1e-9; dt += 0.1) {
+    const auto q = reference_.at(o.t_s + dt);
+    if (!q) {
+      s.still = false;
+      break;
+    }
+    const std::array<double, 4> v{q->q1_rad, q->q2_rad, q->q3_rad, q->q4_m};
+    for (size_t k = 0; k < 4; ++k) {
+      lo[k] = std::min(lo[k], v[k]);
+      hi[k] = std::max(hi[k], v[k]);
+    }
+  }
+  const double limit = params_.still_travel_deg * kDeg;
+  s.still = s.still && hi[0] - lo[0] < limit && hi[1] - lo[1] < limit && hi[2] - lo[2] < limit && hi[3] - lo[3] < 0.005;
+  samples_.push_back(s);
+}
+
+GyroAxisCollector::GyroAxisCollector(pipeline::Pipeline& pipeline, const crane::JointReferenceSeries& reference,
+                                     PoseDriveParams params)
+    : reference_(reference), params_(std::move(params)), fits_(params_.ecu_latencies_s.size()) {
+  for (auto& per_lag : fits_)
+    for (int k = 2; k <= 5; ++k) per_lag[static_cast<size_t>(k)].emplace(k != 5);  // unit 5 rides no joint but the slew
+  pipeline.on_unit_sample = [this](int unit, double t_s, const Eigen::Vector3d&, const Eigen::Vector3d& gyro) {
+    on_sample(unit, t_s, gyro);
+  };
+}
+
+void GyroAxisCollector::on_sample(int unit, double t_s, const Eigen::Vector3d& gyro) {
+  if (unit < 2 || unit > 5) return;
+  Window& w = windows_[static_cast<size_t>(unit)];
+  const double dt = t_s - w.last_s;
+  if (!w.open || dt <= 0 || dt > 0.05) {  // the start, or a gap: a new window
+    w = {true, t_s, t_s, Eigen::Vector3d::Zero()};
+    return;
+  }
+  w.integral += gyro * dt;
+  w.last_s = t_s;
+  if (w.last_s - w.start_s >= params_.gyro_window_s) {
+    close(unit, w);
+    w = {true, t_s, t_s, Eigen::Vector3d::Zero()};
+  }
+}
+
+void GyroAxisCollector::close(int unit, const Window& w) {
+  const double length = w.last_s - w.start_s;
+  if (length < 0.5 * params_.gyro_window_s) return;
+  for (size_t l = 0; l < params_.ecu_latencies_s.size(); ++l) {
+    const auto q0 = reference_.at(w.start_s - params_.ecu_latencies_s[l]);
+    const auto q1 = reference_.at(w.last_s - params_.ecu_latencies_s[l]);
+    if (!q0 || !q1) continue;
+    // Unit 4 rides the lift; units 2 and 3 the lift and the transfer (parallel axes).
+    const double joint = unit == 4 ? q1->q2_rad - q0->q2_rad : (q1->q2_rad + q1->q3_rad) - (q0->q2_rad + q0->q3_rad);
+    fits_[l][static_cast<size_t>(unit)]->add(w.integral, joint, pose::wrap_angle(q1->q1_rad - q0->q1_rad), length);
+  }
+}
+
+GyroAxisCollector::Result GyroAxisCollector::result() const {
+  size_t best = 0;
+  double best_sum = std::numeric_limits<double>::infinity();
+  for (size_t l = 0; l < fits_.size(); ++l) {
+    double sum = 0;
+    int fitted = 0;
+    for (int k = 2; k <= 5; ++k) {
+      std::string why;
+      if (const auto g = fits_[l][static_cast<size_t>(k)]->fit(params_.gyro_fit, why)) {
+        sum += g->residual_radps * g->residual_radps;
+        ++fitted;
+      }
+    }
+    if (fitted > 0 && sum < best_sum) {
+      best_sum = sum;
+      best = l;
+    }
+  }
+  Result r;
+  if (fits_.empty()) return r;
+  r.latency_s = params_.ecu_latencies_s[best];
+  for (int k = 2; k <= 5; ++k) {
+    UnitResult& u = r.units[static_cast<size_t>(k)];
+    u.fit = fits_[best][static_cast<size_t>(k)]->fit(params_.gyro_fit, u.why_not);
+  }
+  return r;
+}
+
+PoseFitReport fit_pose_samples(const std::vector<pose::PoseSample>& samples, const PoseDriveParams& params) {
+  PoseFitReport rep;
+  rep.samples = samples.size();
+  rep.still_samples =
+      static_cast<size_t>(std::count_if(samples.begin(), samples.end(), [](const pose::PoseSample& s) { return s.still; }));
+  rep.used = params.method;
+  if (params.method == pose::PoseFitMethod::kRobust && rep.still_samples < params.min_still_samples) {
+    // Too few rests in the drive for the robust fit: the design document's
+    // means over the whole drive instead.
+    rep.used = pose::PoseFitMethod::kDesignDocument;
+    rep.fell_back = true;
+  }
+  rep.calibration = pose::fit_pose_calibration(samples, rep.used);
+  const auto errors = [&](const pose::PoseCalibration& cal, std::vector<double>& e2, std::vector<double>& e3) {
+    e2.clear();
+    e3.clear();
+    for (const auto& s : samples) {
+      const pose::JointAngles q =
+          pose::estimate_joint_angles(cal, s.gamma_rad[3], s.gamma_rad[4], s.gamma_rad[5],
+                                      s.valid[2] ? std::optional<double>(s.gamma_rad[2]) : std::nullopt);
+      e2.push_back(pose::wrap_angle(q.q2_rad - s.q2_ref_rad) / kDeg);
+      e3.push_back(pose::wrap_angle(q.q3_rad - s.q3_ref_rad) / kDeg);
+    }
+  };
+  std::vector<double> e2, e3;
+  rep.q3_rmse_with_unit2_deg = rep.q3_rmse_without_unit2_deg = std::numeric_limits<double>::quiet_NaN();
+  if (rep.calibration.beta3_unit2_rad) {
+    // Unit 2 rides the telescope: its acceleration along the boom and its arm
+    // in a slew depend on the extension, which nothing compensates when the
+    // extension is unknown; it joins q3 only where it makes the drive better.
+    pose::PoseCalibration without = rep.calibration;
+    without.beta3_unit2_rad.reset();
+    errors(rep.calibration, e2, e3);
+    rep.q3_rmse_with_unit2_deg = timing::compute_error_stats(e3).rmse;
+    errors(without, e2, e3);
+    rep.q3_rmse_without_unit2_deg = timing::compute_error_stats(e3).rmse;
+    rep.unit2_used = rep.q3_rmse_with_unit2_deg < params.unit2_gain * rep.q3_rmse_without_unit2_deg;
+    if (!rep.unit2_used) rep.calibration.beta3_unit2_rad.reset();
+  }
+  errors(rep.calibration, e2, e3);
+  rep.q2_error_deg = timing::compute_error_stats(e2);
+  rep.q3_error_deg = timing::compute_error_stats(e3);
+  return rep;
+}
+
+PoseDriveReport fit_pose_drive(const pipeline::PipelineInputs& in, const std::filesystem::path& recording,
+                               const crane::JointReferenceSeries& reference, const std::string& reference_name,
+                               const PoseDriveParams& params, const pipeline::PipelineParams& pipeline_params,
+                               const std::function<void(const std::string&)>& warn, const ReplayProgress& progress) {
+  pipeline::PipelineParams pp = pipeline_params;
+  pp.detect_impacts = false;
+  PoseDriveReport rep;
+  // Pass 1: the gyros against the reference.
+  pose::PoseCalibration gyro_only;
+  gyro_only.angles_fitted = false;
+  if (params.fit_gyros) {
+    pipeline::Pipeline pass1(in.crane, in.imu, std::nullopt, std::nullopt, pp);
+    GyroAxisCollector gyros(pass1, reference, params);
+    replay_recording(pass1, recording, &reference, progress);
+    rep.gyros = gyros.result();
+    rep.gyros_fitted = true;
+    for (int k = 2; k <= 5; ++k) {
+      const auto& u = rep.gyros.units[static_cast<size_t>(k)];
+      if (u.fit) gyro_only.gyro[static_cast<size_t>(k)] = u.fit;
+      else if (warn)
+        warn("unit " + std::to_string(k) + ": gyro not fitted (" + u.why_not +
+             "); its gyro is used as calibrated and its axis as Table 2 says");
+    }
+  }
+  // Pass 2: the gammas with the gyros corrected and the measured axes; the
+  // reference pose drives the motion compensation meanwhile.
+  pipeline::Pipeline pipe(in.crane, in.imu, gyro_only, std::nullopt, pp);
+  PoseSampleCollector collector(pipe, reference, params);
+  replay_recording(pipe, recording, &reference, progress);
+  require_angle_units(pipe, in.crane, recording);
+  if (collector.samples().empty())
+    throw std::runtime_error(recording.string() + ": no sample overlaps the CAN reference in time (" + reference_name +
+                             ")");
+  rep.outside_reference = collector.outside_reference();
+  const auto& samples = collector.samples();
+  const auto still = static_cast<size_t>(
+      std::count_if(samples.begin(), samples.end(), [](const pose::PoseSample& s) { return s.still; }));
+  if (params.method == pose::PoseFitMethod::kRobust && still < params.min_still_samples && warn)
+    warn(recording.string() + ": only " + std::to_string(still) + " still samples (" +
+         std::to_string(params.min_still_samples) +
+         " needed for the robust fit; pause 3-5 s between motions); using the design document's means over all " +
+         std::to_string(samples.size()) + " samples");
+  try {
+    rep.fit = fit_pose_samples(collector.samples(), params);
+  } catch (const std::runtime_error& e) {
+    throw std::runtime_error(recording.string() + " + " + reference_name + ": " + e.what());
+  }
+  rep.fit.calibration.gyro = gyro_only.gyro;
+  return rep;
+}
+
+}  // namespace boomsense::offline
