@@ -135,7 +135,9 @@ TEST(RigidBodyAcceleration, AConstantSlewPullsEachUnitInwardByOmegaSquaredR) {
     const Eigen::Vector3d a_base = t.linear() * bp::rigid_body_acceleration_in_unit(k, unit, q, m);
     EXPECT_NEAR(a_base.norm(), 0.25 * r, 1e-5) << unit;
     EXPECT_NEAR(a_base.z(), 0.0, 1e-6);
-    if (r > 1e-6) EXPECT_LT(a_base.dot(Eigen::Vector3d(p.x(), p.y(), 0)), 0.0) << unit;  // inward
+    if (r > 1e-6) {
+      EXPECT_LT(a_base.dot(Eigen::Vector3d(p.x(), p.y(), 0)), 0.0) << unit;  // inward
+    }
   }
 }
 

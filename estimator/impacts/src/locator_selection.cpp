@@ -200,11 +200,11 @@ LocatorSelection select_locator(const std::vector<CalibrationStrike>& strikes, c
       PositionMode mode = PositionMode::kModel;
       if (me.count[i] >= 3) {
         double best_err = me.sum[i][0];
-        const PositionMode all[3] = {PositionMode::kModel, PositionMode::kRegression, PositionMode::kMean};
+        const PositionMode modes[3] = {PositionMode::kModel, PositionMode::kRegression, PositionMode::kMean};
         for (size_t m = 1; m < 3; ++m)
           if (me.sum[i][m] < 0.9 * best_err) {
             best_err = me.sum[i][m];
-            mode = all[m];
+            mode = modes[m];
           }
         sel.position_error[i] = {me.sum[i][0] / me.count[i], me.sum[i][1] / me.count[i], me.sum[i][2] / me.count[i]};
       }

@@ -163,7 +163,8 @@ JointAngles estimate_joint_angles(const PoseCalibration& cal, double gamma3, dou
 Eigen::Vector3d rigid_body_acceleration_in_unit(const crane::Kinematics& kinematics, int unit, const crane::JointState& q,
                                                 const JointMotion& m) {
   constexpr double h = 0.01;
-  const auto at = [&](double t) {
+  // (Returns a Vector3d: translation() of the temporary frame is a view of it.)
+  const auto at = [&](double t) -> Eigen::Vector3d {
     crane::JointState s = q;
     s.q1_rad += m.rate_radps[0] * t + 0.5 * m.accel_radps2[0] * t * t;
     s.q2_rad += m.rate_radps[1] * t + 0.5 * m.accel_radps2[1] * t * t;
