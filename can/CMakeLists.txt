@@ -10,7 +10,7 @@ add_library(boomsense_can STATIC
   src/reference.cpp
   src/filter.cpp)
 target_include_directories(boomsense_can PUBLIC include)
-target_link_libraries(boomsense_can PUBLIC boomsense::crane PRIVATE boomsense_warnings tomlplusplus::tomlplusplus)
+target_link_libraries(boomsense_can PUBLIC boomsense::crane boomsense::protocol PRIVATE boomsense_warnings tomlplusplus::tomlplusplus)
 add_library(boomsense::can ALIAS boomsense_can)
 
 # The SocketCAN adapter (CAN_RAW sockets): a thin separate target, linked by

@@ -1,5 +1,7 @@
 #include "boomsense/can/candump.hpp"
 
+#include "boomsense/protocol/files.hpp"
+
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -206,7 +208,7 @@ std::string format_candump_line(const CanFrame& frame, std::string_view interfac
 
 CandumpReader::CandumpReader(const std::filesystem::path& path, CandumpBadLine policy)
     : path_(path), in_(path), policy_(policy) {
-  if (!in_) throw std::runtime_error(path.string() + ": cannot open CAN log: " + std::strerror(errno));
+  if (!in_) throw protocol::ParseError(path, 0, std::string("cannot open CAN log: ") + std::strerror(errno));
 }
 
 std::optional<CandumpRecord> CandumpReader::next() {
@@ -219,11 +221,11 @@ std::optional<CandumpRecord> CandumpReader::next() {
       return record;
     }
     if (e == CandumpError::kSkip) continue;
-    const std::string where = path_.string() + ":" + std::to_string(line_number_) + ": " + to_string(e);
-    if (policy_ == CandumpBadLine::kFail) throw std::runtime_error(where);
-    if (bad_lines_++ == 0) first_bad_line_ = where;
+    const protocol::ParseError error(path_, line_number_, to_string(e));
+    if (policy_ == CandumpBadLine::kFail) throw error;
+    if (bad_lines_++ == 0) first_bad_line_ = error.what();
   }
-  if (in_.bad()) throw std::runtime_error(path_.string() + ": read error");
+  if (in_.bad()) throw protocol::ParseError(path_, 0, "read error");
   return std::nullopt;
 }
 

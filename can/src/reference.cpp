@@ -10,6 +10,7 @@
 #include <toml++/toml.h>
 
 #include "boomsense/can/j1939.hpp"
+#include "boomsense/protocol/files.hpp"
 
 namespace boomsense::can {
 namespace {
@@ -80,9 +81,7 @@ ReferenceLayout parse_reference_layout_toml(std::string_view toml_text, std::str
   try {
     doc = toml::parse(toml_text, w);
   } catch (const toml::parse_error& e) {
-    std::ostringstream msg;
-    msg << w << ":" << e.source().begin.line << ": " << e.description();
-    throw std::runtime_error(msg.str());
+    throw protocol::ParseError(w, e.source().begin.line, std::string(e.description()));
   }
   ReferenceLayout layout;
   const toml::table* ref = doc["can"]["reference"].as_table();
@@ -138,7 +137,7 @@ ReferenceLayout parse_reference_layout_toml(std::string_view toml_text, std::str
 
 ReferenceLayout load_reference_layout(const std::filesystem::path& crane_toml) {
   std::ifstream in(crane_toml, std::ios::binary);
-  if (!in) throw std::runtime_error(crane_toml.string() + ": cannot open");
+  if (!in) throw protocol::ParseError(crane_toml, 0, "cannot open");
   std::ostringstream text;
   text << in.rdbuf();
   return parse_reference_layout_toml(text.str(), crane_toml.string());

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 
 #include "boomsense/daemon/net.hpp"
+#include "boomsense/protocol/files.hpp"
 
 namespace boomsense::client {
 
@@ -40,24 +41,27 @@ std::vector<ServerEndpoint> parse_servers(std::string_view text, const std::stri
     std::istringstream fields(line);
     std::string ip, port, extra;
     if (!(fields >> ip)) continue;  // blank or comment
+    const auto line_no = static_cast<uint64_t>(number);
     if (!(fields >> port) || (fields >> extra))
-      throw std::runtime_error(fmt::format("{}:{}: expected 'IP PORT', got '{}'", source, number, line));
-    try {
-      servers.push_back(make_server(ip, port));
-    } catch (const std::invalid_argument& e) {
-      throw std::runtime_error(fmt::format("{}:{}: {}", source, number, e.what()));
-    }
+      throw protocol::ParseError(source, line_no, fmt::format("expected 'IP PORT', got '{}'", line));
+    const auto address = daemon::parse_ipv4(ip);
+    if (!address)
+      throw protocol::ParseError(source, line_no, fmt::format("IP '{}' is not a dot-decimal IPv4 address", ip));
+    const auto p = daemon::parse_port(port);
+    if (!p || *p == 65535)
+      throw protocol::ParseError(source, line_no, fmt::format("PORT '{}' is not a port in 1..65534", port));
+    servers.push_back(ServerEndpoint{ip, *address, *p});
     // The client binds UDP PORT for each server: a port twice cannot work.
     if (!ports.insert(servers.back().port).second)
-      throw std::runtime_error(fmt::format("{}:{}: port {} is listed twice", source, number, port));
+      throw protocol::ParseError(source, line_no, fmt::format("port {} is listed twice", port));
   }
-  if (servers.empty()) throw std::runtime_error(fmt::format("{}: no servers listed", source));
+  if (servers.empty()) throw protocol::ParseError(source, 0, "no servers listed");
   return servers;
 }
 
 std::vector<ServerEndpoint> load_servers_file(const std::filesystem::path& path) {
   std::ifstream in(path);
-  if (!in) throw std::runtime_error(fmt::format("{}: cannot open", path.string()));
+  if (!in) throw protocol::ParseError(path, 0, "cannot open");
   std::stringstream text;
   text << in.rdbuf();
   return parse_servers(text.str(), path.string());

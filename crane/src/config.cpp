@@ -1,5 +1,6 @@
 #include "boomsense/crane/config.hpp"
 
+#include <charconv>
 #include <cmath>
 #include <fstream>
 #include <set>
@@ -9,15 +10,15 @@
 
 #include <toml++/toml.h>
 
+#include "boomsense/protocol/files.hpp"
+
 namespace boomsense::crane {
 namespace {
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
 [[noreturn]] void fail(std::string_view source, const toml::source_region& where, const std::string& what) {
-  std::string msg(source);
-  if (where.begin.line > 0) msg += ":" + std::to_string(where.begin.line);
-  throw std::runtime_error(msg + ": " + what);
+  throw protocol::ParseError(std::string(source), where.begin.line, what);
 }
 
 double number(std::string_view source, const toml::node& node, const std::string& key) {
@@ -33,12 +34,14 @@ int parse_index(std::string_view source, const toml::node& where, std::string_vi
   if (key.substr(0, prefix.size()) != prefix) {
     fail(source, where.source(), "unknown key '" + std::string(key) + "'");
   }
-  const std::string digits(key.substr(prefix.size()));
-  if (digits.empty() || digits.find_first_not_of("0123456789") != std::string::npos) {
+  const std::string_view digits = key.substr(prefix.size());
+  int i = 0;
+  const auto [ptr, ec] = std::from_chars(digits.data(), digits.data() + digits.size(), i);
+  if (digits.empty() || digits.front() == '-' || digits.front() == '+' || ptr != digits.data() + digits.size() ||
+      (ec != std::errc() && ec != std::errc::result_out_of_range)) {
     fail(source, where.source(), "unknown key '" + std::string(key) + "'");
   }
-  const int i = std::stoi(digits);
-  if (i < lo || i > hi) {
+  if (ec == std::errc::result_out_of_range || i < lo || i > hi) {
     fail(source, where.source(), "'" + std::string(key) + "' is not in " + std::string(prefix) +
                                      std::to_string(lo) + ".." + std::to_string(hi));
   }
@@ -147,7 +150,7 @@ CraneConfig parse_crane_config(std::string_view text, std::string_view source) {
 
 CraneConfig load_crane_config(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path.string() + ": cannot open crane config");
+  if (!in) throw protocol::ParseError(path, 0, "cannot open crane config");
   std::ostringstream ss;
   ss << in.rdbuf();
   return parse_crane_config(ss.str(), path.string());

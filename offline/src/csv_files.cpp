@@ -5,6 +5,7 @@
 #include <string>
 
 #include "boomsense/offline/csv_table.hpp"
+#include "boomsense/protocol/files.hpp"
 
 namespace boomsense::offline {
 
@@ -16,9 +17,9 @@ std::vector<report::AngleSample> read_angles_csv(const std::filesystem::path& pa
   for (size_t r = 0; r < t.rows(); ++r) {
     v.push_back({t.number(r, ct), t.number(r, c2), t.number(r, c3)});
     if (r > 0 && v[r].t_s < v[r - 1].t_s)
-      throw std::runtime_error(path.string() + ":" + std::to_string(t.line(r)) + ": time_s goes backwards");
+      throw protocol::ParseError(path, static_cast<uint64_t>(t.line(r)), "time_s goes backwards");
   }
-  if (v.empty()) throw std::runtime_error(path.string() + ": no rows");
+  if (v.empty()) throw protocol::ParseError(path, 0, "no rows");
   return v;
 }
 
@@ -40,7 +41,7 @@ std::vector<report::ReferenceStrike> read_strikes_csv(const std::filesystem::pat
   for (size_t r = 0; r < t.rows(); ++r) {
     v.push_back({t.number(r, ct), t.integer(r, cs, 1, 5), t.number(r, cp), t.line(r)});
     if (v.back().position < 0 || v.back().position > 1)
-      throw std::runtime_error(path.string() + ":" + std::to_string(t.line(r)) + ": position must be within 0..1");
+      throw protocol::ParseError(path, static_cast<uint64_t>(t.line(r)), "position must be within 0..1");
   }
   return v;
 }

@@ -1,5 +1,7 @@
 #include "boomsense/offline/csv_table.hpp"
 
+#include "boomsense/protocol/files.hpp"
+
 #include <charconv>
 #include <cmath>
 #include <fstream>
@@ -32,10 +34,10 @@ std::vector<std::string> split(std::string_view line) {
 
 CsvTable CsvTable::read(const std::filesystem::path& path, const std::vector<std::string>& required) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path.string() + ": cannot open");
+  if (!in) throw protocol::ParseError(path, 0, "cannot open");
   std::ostringstream ss;
   ss << in.rdbuf();
-  if (in.bad()) throw std::runtime_error(path.string() + ": read error");
+  if (in.bad()) throw protocol::ParseError(path, 0, "read error");
   return parse(ss.str(), path.string(), required);
 }
 
@@ -58,16 +60,17 @@ CsvTable CsvTable::parse(std::string_view text, const std::string& name, const s
       have_header = true;
       for (const auto& r : required)
         if (!t.has_column(r))
-          throw std::runtime_error(name + ":" + std::to_string(line_no) + ": header lacks column '" + r + "'");
+          throw protocol::ParseError(name, static_cast<uint64_t>(line_no), "header lacks column '" + r + "'");
       continue;
     }
     if (fields.size() != t.header_.size())
-      throw std::runtime_error(name + ":" + std::to_string(line_no) + ": " + std::to_string(fields.size()) +
-                               " fields, header has " + std::to_string(t.header_.size()));
+      throw protocol::ParseError(name, static_cast<uint64_t>(line_no),
+                                 std::to_string(fields.size()) + " fields, header has " +
+                                     std::to_string(t.header_.size()));
     t.cells_.push_back(std::move(fields));
     t.lines_.push_back(line_no);
   }
-  if (!have_header) throw std::runtime_error(name + ": empty (no header line)");
+  if (!have_header) throw protocol::ParseError(name, 0, "empty (no header line)");
   return t;
 }
 
@@ -88,16 +91,16 @@ double CsvTable::number(size_t r, size_t c) const {
   double v = 0;
   const auto [ptr, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
   if (s.empty() || ec != std::errc() || ptr != s.data() + s.size() || !std::isfinite(v))
-    throw std::runtime_error(name_ + ":" + std::to_string(lines_[r]) + ": " + header_[c] + " '" + s +
-                             "' is not a number");
+    throw protocol::ParseError(name_, static_cast<uint64_t>(lines_[r]), header_[c] + " '" + s + "' is not a number");
   return v;
 }
 
 int CsvTable::integer(size_t r, size_t c, int lo, int hi) const {
   const double v = number(r, c);
   if (v != std::floor(v) || v < lo || v > hi)
-    throw std::runtime_error(name_ + ":" + std::to_string(lines_[r]) + ": " + header_[c] + " '" + cells_[r][c] +
-                             "' must be an integer " + std::to_string(lo) + ".." + std::to_string(hi));
+    throw protocol::ParseError(name_, static_cast<uint64_t>(lines_[r]),
+                               header_[c] + " '" + cells_[r][c] + "' must be an integer " + std::to_string(lo) +
+                                   ".." + std::to_string(hi));
   return static_cast<int>(v);
 }
 

@@ -10,6 +10,14 @@
 
 namespace boomsense::protocol {
 
+
+uint64_t line_of_offset(std::string_view text, size_t offset) noexcept {
+  uint64_t line = 1;
+  const size_t end = offset < text.size() ? offset : text.size();
+  for (size_t i = 0; i < end; ++i) line += text[i] == '\n' ? 1u : 0u;
+  return line;
+}
+
 void write_file_atomically(const std::filesystem::path& path, std::string_view content) {
   std::filesystem::path temp = path;
   temp += ".tmp-" + std::to_string(::getpid());

@@ -15,6 +15,7 @@ namespace boomsense::protocol {
 namespace {
 
 constexpr int kColumns = 13;
+constexpr size_t kBlockBytes = 1 << 20;
 
 template <typename T>
 bool parse_int(std::string_view field, T& out) {
@@ -22,13 +23,6 @@ bool parse_int(std::string_view field, T& out) {
   const char* last = field.data() + field.size();
   auto [ptr, ec] = std::from_chars(first, last, out);
   return ec == std::errc() && ptr == last;
-}
-
-int16_t checked_i16(std::string_view field, const char* name) {
-  int32_t v = 0;
-  if (!parse_int(field, v) || v < -32768 || v > 32767)
-    throw std::invalid_argument(std::string("column ") + name + " is not an int16: '" + std::string(field) + "'");
-  return static_cast<int16_t>(v);
 }
 
 }  // namespace
@@ -52,67 +46,97 @@ std::string format_recording_row(const RecordingRow& row) {
   return std::string(buf.data(), static_cast<size_t>(n));
 }
 
-std::optional<RecordingRow> parse_recording_line(std::string_view line) {
-  while (!line.empty() && (line.back() == '\n' || line.back() == '\r')) line.remove_suffix(1);
-  size_t start = line.find_first_not_of(" \t");
-  if (start == std::string_view::npos) return std::nullopt;
-  if (line[start] == '#') return std::nullopt;
+namespace {
 
-  std::array<std::string_view, kColumns> fields;
-  int count = 0;
-  size_t pos = 0;
-  while (pos <= line.size()) {
-    size_t tab = line.find('\t', pos);
-    if (tab == std::string_view::npos) tab = line.size();
-    std::string_view field = line.substr(pos, tab - pos);
-    const size_t first = field.find_first_not_of(' ');
-    field = first == std::string_view::npos ? std::string_view{} : field.substr(first);
-    while (!field.empty() && field.back() == ' ') field.remove_suffix(1);
-    if (count == kColumns)
-      throw std::invalid_argument("more than 13 tab-separated columns");
-    fields[static_cast<size_t>(count++)] = field;
-    pos = tab + 1;
+constexpr const char* kColumnNames[kColumns] = {"ax",     "ay",      "az",     "gx",      "gy",
+                                                "gz",     "temp",    "serial", "send_s",  "send_us",
+                                                "recv_s", "recv_us", "usec"};
+
+// One field at p: blanks, an integer, blanks; then a tab or the end. Sets
+// `field` to the field's text (for messages) and advances p past the tab.
+template <typename T>
+bool take_int(const char*& p, const char* end, T& value, std::string_view& field, bool last) noexcept {
+  const char* start = p;
+  while (p < end && *p != '\t') ++p;
+  field = std::string_view(start, static_cast<size_t>(p - start));
+  const char* a = start;
+  const char* b = p;
+  while (a < b && *a == ' ') ++a;
+  while (b > a && b[-1] == ' ') --b;
+  if (p < end) ++p;  // the tab
+  (void)last;
+  const auto [ptr, ec] = std::from_chars(a, b, value);
+  return a < b && ec == std::errc() && ptr == b;
+}
+
+}  // namespace
+
+std::string describe(const RowErrorDetail& d) {
+  const std::string name = d.column >= 0 && d.column < kColumns ? kColumnNames[d.column] : "?";
+  const std::string text(d.field);
+  switch (d.error) {
+    case RowError::kOk: return "ok";
+    case RowError::kNoRow: return "blank or comment line";
+    case RowError::kColumnCount:
+      return d.columns_found > kColumns ? "more than 13 tab-separated columns"
+                                        : "expected 13 tab-separated columns, found " + std::to_string(d.columns_found);
+    case RowError::kNotInt16: return "column " + name + " is not an int16: '" + text + "'";
+    case RowError::kBadTemperature: return "column temp is not a 16-bit integer: '" + text + "'";
+    case RowError::kBadSerial: return "column serial is not a 24-bit decimal: '" + text + "'";
+    case RowError::kBadTime: return "column " + name + " is not a non-negative integer: '" + text + "'";
+    case RowError::kMicrosecondsRange: return "microsecond column out of range 0..999999";
+    case RowError::kBadCounter: return "column usec is not a uint32: '" + text + "'";
   }
-  if (count != kColumns)
-    throw std::invalid_argument("expected 13 tab-separated columns, found " + std::to_string(count));
+  return "unknown error";
+}
 
-  static constexpr const char* kNames[kColumns] = {"ax",     "ay",      "az",     "gx",      "gy",
-                                                   "gz",     "temp",    "serial", "send_s",  "send_us",
-                                                   "recv_s", "recv_us", "usec"};
+RowError parse_recording_row(std::string_view line, RecordingRow& out, RowErrorDetail* detail) noexcept {
+  while (!line.empty() && (line.back() == '\n' || line.back() == '\r')) line.remove_suffix(1);
+  const size_t first = line.find_first_not_of(" \t");
+  if (first == std::string_view::npos || line[first] == '#') return RowError::kNoRow;
+  RowErrorDetail local;
+  RowErrorDetail& d = detail != nullptr ? *detail : local;
+  // The column count first (one scan), so a short or long line says so.
+  int tabs = 0;
+  for (char c : line) tabs += c == '\t' ? 1 : 0;
+  if (tabs != kColumns - 1) {
+    d = {RowError::kColumnCount, -1, tabs + 1, {}};
+    return d.error;
+  }
+  const char* p = line.data();
+  const char* const end = line.data() + line.size();
+  const auto fail = [&](RowError e, int column, std::string_view field) {
+    d = {e, column, kColumns, field};
+    return e;
+  };
   RecordingRow row;
-  for (int axis = 0; axis < 3; ++axis) {
-    row.frame.accel_raw[axis] = checked_i16(fields[static_cast<size_t>(axis)], kNames[axis]);
-    row.frame.gyro_raw[axis] = checked_i16(fields[static_cast<size_t>(3 + axis)], kNames[3 + axis]);
+  std::string_view field;
+  for (int c = 0; c < 6; ++c) {
+    int32_t v = 0;
+    if (!take_int(p, end, v, field, false) || v < -32768 || v > 32767) return fail(RowError::kNotInt16, c, field);
+    (c < 3 ? row.frame.accel_raw[c] : row.frame.gyro_raw[c - 3]) = static_cast<int16_t>(v);
   }
   int32_t temp = 0;
-  if (!parse_int(fields[6], temp) || temp < -32768 || temp > 65535)
-    throw std::invalid_argument("column temp is not a 16-bit integer: '" + std::string(fields[6]) + "'");
+  if (!take_int(p, end, temp, field, false) || temp < -32768 || temp > 65535)
+    return fail(RowError::kBadTemperature, 6, field);
   // Old clients printed the temperature as unsigned 16-bit: fold it back.
   if (temp > 32767) temp -= 65536;
   row.frame.temp_raw = static_cast<int16_t>(temp);
-
   uint32_t serial = 0;
-  if (!parse_int(fields[7], serial) || serial > kSerialMask)
-    throw std::invalid_argument("column serial is not a 24-bit decimal: '" + std::string(fields[7]) + "'");
+  if (!take_int(p, end, serial, field, false) || serial > kSerialMask) return fail(RowError::kBadSerial, 7, field);
   row.frame.serial = serial;
-
   int64_t t[4] = {};
-  for (int i = 0; i < 4; ++i) {
-    if (!parse_int(fields[static_cast<size_t>(8 + i)], t[i]) || t[i] < 0)
-      throw std::invalid_argument(std::string("column ") + kNames[8 + i] +
-                                  " is not a non-negative integer: '" +
-                                  std::string(fields[static_cast<size_t>(8 + i)]) + "'");
-  }
-  if (t[1] > 999999 || t[3] > 999999)
-    throw std::invalid_argument("microsecond column out of range 0..999999");
+  for (int i = 0; i < 4; ++i)
+    if (!take_int(p, end, t[i], field, false) || t[i] < 0) return fail(RowError::kBadTime, 8 + i, field);
+  if (t[1] > 999999 || t[3] > 999999) return fail(RowError::kMicrosecondsRange, t[1] > 999999 ? 9 : 11, {});
   row.send_time_us = t[0] * 1000000 + t[1];
   row.recv_time_us = t[2] * 1000000 + t[3];
-
   uint32_t usec = 0;
-  if (!parse_int(fields[12], usec))
-    throw std::invalid_argument("column usec is not a uint32: '" + std::string(fields[12]) + "'");
+  if (!take_int(p, end, usec, field, true)) return fail(RowError::kBadCounter, 12, field);
   row.frame.device_us = usec;
-  return row;
+  out = row;
+  d = {};
+  return RowError::kOk;
 }
 
 std::string format_path_comment(const PathDelayComment& c) {
@@ -140,33 +164,69 @@ std::optional<PathDelayComment> parse_path_comment(std::string_view line) noexce
 }
 
 RecordingReader::RecordingReader(const std::filesystem::path& path, BadLinePolicy policy)
-    : path_(path), in_(path), policy_(policy) {
-  if (!in_) throw RecordingError(path.string() + ": cannot open recording: " + std::strerror(errno));
+    : path_(path), policy_(policy) {
+  fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd_ < 0) throw RecordingError(path, 0, std::string("cannot open recording: ") + std::strerror(errno));
+  buffer_.resize(kBlockBytes);
+}
+
+RecordingReader::~RecordingReader() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+bool RecordingReader::next_line(std::string_view& line) {
+  for (;;) {
+    const char* start = buffer_.data() + begin_;
+    const void* nl = std::memchr(start, '\n', end_ - begin_);
+    if (nl != nullptr) {
+      const auto n = static_cast<size_t>(static_cast<const char*>(nl) - start);
+      line = std::string_view(start, n);
+      begin_ += n + 1;
+      bytes_consumed_ += n + 1;
+      return true;
+    }
+    if (eof_) {
+      if (begin_ == end_) return false;
+      line = std::string_view(start, end_ - begin_);  // a last line without LF
+      bytes_consumed_ += end_ - begin_;
+      begin_ = end_;
+      return true;
+    }
+    // Keep the partial line, refill behind it (grow for a line longer than a block).
+    if (begin_ > 0) {
+      std::memmove(buffer_.data(), start, end_ - begin_);
+      end_ -= begin_;
+      begin_ = 0;
+    }
+    if (end_ == buffer_.size()) buffer_.resize(buffer_.size() * 2);
+    const ssize_t n = ::read(fd_, buffer_.data() + end_, buffer_.size() - end_);
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      throw RecordingError(path_, 0, std::string("read error: ") + std::strerror(errno));
+    }
+    if (n == 0) eof_ = true;
+    end_ += static_cast<size_t>(n);
+  }
 }
 
 std::optional<RecordingRow> RecordingReader::next() {
-  while (std::getline(in_, line_)) {
+  std::string_view line;
+  RowErrorDetail detail;
+  RecordingRow row;
+  while (next_line(line)) {
     ++line_number_;
-    if (path_sink_) {
-      const size_t first = line_.find_first_not_of(" \t");
-      if (first != std::string::npos && line_[first] == '#')
-        if (const auto c = parse_path_comment(line_)) path_sink_(*c);
+    const RowError e = parse_recording_row(line, row, &detail);
+    if (e == RowError::kOk) return row;
+    if (e == RowError::kNoRow) {
+      if (path_sink_)
+        if (const auto c = parse_path_comment(line)) path_sink_(*c);
+      continue;
     }
-    try {
-      if (auto row = parse_recording_line(line_)) return row;
-    } catch (const std::invalid_argument& e) {
-      const std::string where = path_.string() + ":" + std::to_string(line_number_) + ": " + e.what();
-      if (policy_ == BadLinePolicy::kFail) throw RecordingError(where);
-      if (bad_lines_++ == 0) first_bad_line_ = where;
-    }
+    const RecordingError error(path_, line_number_, describe(detail));
+    if (policy_ == BadLinePolicy::kFail) throw error;
+    if (bad_lines_++ == 0) first_bad_line_ = error.what();
   }
-  if (in_.bad()) throw RecordingError(path_.string() + ": read error");
   return std::nullopt;
-}
-
-uint64_t RecordingReader::bytes_read() {
-  const auto pos = in_.tellg();
-  return pos < 0 ? 0 : static_cast<uint64_t>(pos);
 }
 
 std::filesystem::path create_new_file(const std::string& base, const std::string& extension, int& fd_out) {

@@ -115,7 +115,8 @@ TEST(ClientPathDelay, GivenAServerAnsweringPingsThenThePathLineIsWrittenBeforeTh
   EXPECT_EQ(c->serial, 0x123456u);
   EXPECT_GE(c->min_delay_us, 100) << "the USB delay is added";
   EXPECT_LT(c->min_delay_us, 100 + 20'000) << "loopback";
-  EXPECT_TRUE(bp::parse_recording_line(second).has_value()) << second;
+  bp::RecordingRow row;
+  EXPECT_EQ(bp::parse_recording_row(second, row), bp::RowError::kOk) << second;
   ASSERT_FALSE(sunk.empty());
   EXPECT_EQ(sunk.front(), *c);
   // and only the user's pong was shown

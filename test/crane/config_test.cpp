@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "boomsense/crane/config.hpp"
+#include "boomsense/protocol/files.hpp"
 
 namespace bc = boomsense::crane;
 
@@ -71,4 +72,15 @@ TEST(CraneConfig, GivenACanReferenceTableThenTheCraneParserLeavesItToTheCanLibra
   const auto config = bc::parse_crane_config("[units]\n1 = 5\n[can.reference]\nsource_address = 0x81\n", "crane.toml");
   EXPECT_EQ(config.serial_by_unit.at(1), 5u);
   EXPECT_NE(error_of("can = 3\n").find("can must be a table"), std::string::npos);
+}
+
+TEST(CraneConfig, GivenAnIndexTooLargeForAnIntThenATypedErrorNamesFileAndLineNotAStoiException) {
+  try {
+    bc::parse_crane_config("[geometry.tip.link99999999999]\na_m = 1\n", "crane.toml");
+    FAIL();
+  } catch (const boomsense::protocol::ParseError& e) {
+    EXPECT_EQ(e.file(), "crane.toml");
+    EXPECT_EQ(e.line(), 1u);
+    EXPECT_NE(e.reason().find("link99999999999"), std::string::npos) << e.what();
+  }
 }

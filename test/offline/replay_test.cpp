@@ -237,3 +237,24 @@ TEST(ReplayRecording, GivenPathLinesInTheRecordingThenEachUnitsClockSubtractsIts
   }
   fs::remove_all(dir);
 }
+
+TEST(CalibrationFiles, GivenAJsonSyntaxErrorThenTheTypedErrorNamesFileAndLine) {
+  const fs::path dir = temp_dir();
+  { std::ofstream(dir / "pose.json") << "{\n  \"version\": 1,\n  \"method\": robust\n}\n"; }
+  try {
+    bp::read_pose_calibration(dir / "pose.json");
+    FAIL();
+  } catch (const boomsense::protocol::ParseError& e) {
+    EXPECT_EQ(e.line(), 3u) << e.what();
+    EXPECT_EQ(std::string(e.what()).rfind((dir / "pose.json").string() + ":3: not valid JSON", 0), 0u) << e.what();
+  }
+  { std::ofstream(dir / "pose.json") << "{\"version\": 1, \"method\": \"robust\"}\n"; }
+  try {
+    bp::read_pose_calibration(dir / "pose.json");
+    FAIL();
+  } catch (const boomsense::protocol::ParseError& e) {
+    EXPECT_EQ(e.line(), 0u) << "a missing key has no line";
+    EXPECT_NE(e.reason().find("beta2_deg"), std::string::npos) << e.what();
+  }
+  fs::remove_all(dir);
+}

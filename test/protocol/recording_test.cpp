@@ -4,6 +4,8 @@
 #include <unistd.h>
 
 #include <fstream>
+#include <optional>
+#include <string>
 #include <vector>
 
 namespace bp = boomsense::protocol;
@@ -24,6 +26,21 @@ bp::RecordingRow sample_row() {
   row.send_time_us = 1700000000000001LL;
   row.recv_time_us = 1700000000999999LL;
   return row;
+}
+
+// The row, or nullopt for a blank/comment line; a malformed line fails the test.
+std::optional<bp::RecordingRow> parse(std::string_view line) {
+  bp::RecordingRow row;
+  const bp::RowError e = bp::parse_recording_row(line, row);
+  EXPECT_TRUE(e == bp::RowError::kOk || e == bp::RowError::kNoRow) << line;
+  if (e != bp::RowError::kOk) return std::nullopt;
+  return row;
+}
+
+std::string error_of(std::string_view line) {
+  bp::RecordingRow row;
+  bp::RowErrorDetail d;
+  return bp::parse_recording_row(line, row, &d) == bp::RowError::kOk ? "" : bp::describe(d);
 }
 
 fs::path temp_dir() {
@@ -65,17 +82,17 @@ TEST(Recording, FieldsLineUpOnEightColumnTabStops) {
 
 TEST(Recording, ParsesWhatItFormats) {
   const bp::RecordingRow row = sample_row();
-  const auto parsed = bp::parse_recording_line(bp::format_recording_row(row));
+  const auto parsed = parse(bp::format_recording_row(row));
   ASSERT_TRUE(parsed.has_value());
   EXPECT_EQ(*parsed, row);
 }
 
 TEST(Recording, SkipsCommentsAndBlankLinesAndToleratesLeadingSpaces) {
-  EXPECT_FALSE(bp::parse_recording_line("# a comment").has_value());
-  EXPECT_FALSE(bp::parse_recording_line("   # indented comment").has_value());
-  EXPECT_FALSE(bp::parse_recording_line("").has_value());
-  EXPECT_FALSE(bp::parse_recording_line("   \t ").has_value());
-  const auto row = bp::parse_recording_line("  1\t 2\t3\t4\t5\t6\t7\t  8\t9\t10\t11\t12\t13\r");
+  EXPECT_FALSE(parse("# a comment").has_value());
+  EXPECT_FALSE(parse("   # indented comment").has_value());
+  EXPECT_FALSE(parse("").has_value());
+  EXPECT_FALSE(parse("   \t ").has_value());
+  const auto row = parse("  1\t 2\t3\t4\t5\t6\t7\t  8\t9\t10\t11\t12\t13\r");
   ASSERT_TRUE(row.has_value());
   EXPECT_EQ(row->frame.serial, 8u);
   EXPECT_EQ(row->send_time_us, 9000010);
@@ -83,19 +100,48 @@ TEST(Recording, SkipsCommentsAndBlankLinesAndToleratesLeadingSpaces) {
 }
 
 TEST(Recording, FoldsUnsignedTemperatureOfOldRecordingsIntoRange) {
-  const auto row = bp::parse_recording_line("0\t0\t0\t0\t0\t0\t63036\t1\t0\t0\t0\t0\t0");
+  const auto row = parse("0\t0\t0\t0\t0\t0\t63036\t1\t0\t0\t0\t0\t0");
   ASSERT_TRUE(row.has_value());
   EXPECT_EQ(row->frame.temp_raw, 63036 - 65536);
 }
 
-TEST(Recording, RejectsMalformedLinesWithAReason) {
-  EXPECT_THROW(bp::parse_recording_line("1\t2\t3"), std::invalid_argument);
-  EXPECT_THROW(bp::parse_recording_line("0\t0\t0\t0\t0\t0\t0\t1\t0\t0\t0\t0\t0\t0"), std::invalid_argument);
-  EXPECT_THROW(bp::parse_recording_line("40000\t0\t0\t0\t0\t0\t0\t1\t0\t0\t0\t0\t0"), std::invalid_argument);
-  EXPECT_THROW(bp::parse_recording_line("x\t0\t0\t0\t0\t0\t0\t1\t0\t0\t0\t0\t0"), std::invalid_argument);
-  EXPECT_THROW(bp::parse_recording_line("0\t0\t0\t0\t0\t0\t0\t16777216\t0\t0\t0\t0\t0"), std::invalid_argument);
-  EXPECT_THROW(bp::parse_recording_line("0\t0\t0\t0\t0\t0\t0\t1\t0\t1000000\t0\t0\t0"), std::invalid_argument);
-  EXPECT_THROW(bp::parse_recording_line("0\t0\t0\t0\t0\t0\t0\t1\t0\t0\t0\t0\t4294967296"), std::invalid_argument);
+TEST(Recording, RejectsMalformedLinesWithATypedErrorAndAReason) {
+  EXPECT_EQ(error_of("1\t2\t3"), "expected 13 tab-separated columns, found 3");
+  EXPECT_EQ(error_of("0\t0\t0\t0\t0\t0\t0\t1\t0\t0\t0\t0\t0\t0"), "more than 13 tab-separated columns");
+  EXPECT_EQ(error_of("40000\t0\t0\t0\t0\t0\t0\t1\t0\t0\t0\t0\t0"), "column ax is not an int16: '40000'");
+  EXPECT_EQ(error_of("0\t0\t0\t0\tx\t0\t0\t1\t0\t0\t0\t0\t0"), "column gy is not an int16: 'x'");
+  EXPECT_EQ(error_of("0\t0\t0\t0\t0\t0\t0\t16777216\t0\t0\t0\t0\t0"),
+            "column serial is not a 24-bit decimal: '16777216'");
+  EXPECT_EQ(error_of("0\t0\t0\t0\t0\t0\t0\t1\t0\t1000000\t0\t0\t0"), "microsecond column out of range 0..999999");
+  EXPECT_EQ(error_of("0\t0\t0\t0\t0\t0\t0\t1\t0\t0\t-1\t0\t0"), "column recv_s is not a non-negative integer: '-1'");
+  EXPECT_EQ(error_of("0\t0\t0\t0\t0\t0\t0\t1\t0\t0\t0\t0\t4294967296"), "column usec is not a uint32: '4294967296'");
+  EXPECT_EQ(error_of("0\t0\t0\t0\t0\t0\t0\t1\t0\t\t0\t0\t5"), "column send_us is not a non-negative integer: ''");
+  bp::RecordingRow row;
+  EXPECT_EQ(bp::parse_recording_row("0\t0\t0\t0\t0\t0\t70000\t1\t0\t0\t0\t0\t0", row), bp::RowError::kBadTemperature);
+}
+
+TEST(Recording, GivenARowSplitAcrossTheReadersBlocksThenEveryRowIsReadOnce) {
+  // 30000 rows (3 MB, three 1 MiB blocks) and a last line without LF.
+  const fs::path path = temp_dir() / "blocks.tsv";
+  bp::RecordingRow row = sample_row();
+  {
+    std::ofstream out(path);
+    for (uint32_t i = 0; i < 30000; ++i) {
+      row.frame.device_us = i;
+      std::string text = bp::format_recording_row(row);
+      if (i == 29999) text.pop_back();
+      out << text;
+    }
+  }
+  bp::RecordingReader reader(path);
+  uint32_t n = 0;
+  while (auto r = reader.next()) {
+    ASSERT_EQ(r->frame.device_us, n);
+    ++n;
+  }
+  EXPECT_EQ(n, 30000u);
+  EXPECT_EQ(reader.bytes_read(), fs::file_size(path));
+  fs::remove(path);
 }
 
 TEST(Recording, ReaderNamesFileAndLineOfABadLine) {

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <iterator>
 #include <limits>
 #include <nlohmann/json.hpp>
 #include <stdexcept>
@@ -106,10 +107,11 @@ void write_calibration(const ImuCalibration& cal, const std::filesystem::path& p
 }
 
 ImuCalibration read_calibration(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path.string() + ": cannot open calibration file");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw protocol::ParseError(path, 0, "cannot open calibration file");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   try {
-    const auto j = nlohmann::json::parse(in);
+    const auto j = nlohmann::json::parse(text);
     if (j.value("format", std::string()) != "boomsense-imu-calibration")
       throw std::runtime_error("not a boomsense IMU calibration (format field)");
     ImuCalibration cal;
@@ -148,12 +150,15 @@ ImuCalibration read_calibration(const std::filesystem::path& path) {
         cal.scores.push_back({sj.value("method", std::string()), sj.value("heldout_rms_mps2", 0.0),
                               sj.value("heldout_gyro_rms_radps", 0.0), sj.value("folds", size_t{0})});
     return cal;
+  } catch (const nlohmann::json::parse_error& e) {
+    throw protocol::ParseError(path, protocol::line_of_offset(text, e.byte == 0 ? 0 : e.byte - 1),
+                               std::string("not valid JSON: ") + e.what());
   } catch (const nlohmann::json::exception& e) {
-    throw std::runtime_error(path.string() + ": " + e.what());
+    throw protocol::ParseError(path, 0, e.what());
+  } catch (const protocol::ParseError&) {
+    throw;
   } catch (const std::runtime_error& e) {
-    const std::string msg = e.what();
-    if (msg.rfind(path.string(), 0) == 0) throw;
-    throw std::runtime_error(path.string() + ": " + msg);
+    throw protocol::ParseError(path, 0, e.what());
   }
 }
 

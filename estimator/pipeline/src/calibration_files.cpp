@@ -5,6 +5,7 @@
 #include "boomsense/protocol/files.hpp"
 
 #include <fstream>
+#include <iterator>
 #include <stdexcept>
 
 namespace boomsense::pipeline {
@@ -19,20 +20,22 @@ void write_json_atomically(const nlohmann::json& j, const std::filesystem::path&
 }
 
 nlohmann::json read_json(const std::filesystem::path& path) {
-  std::ifstream in(path);
-  if (!in) throw std::runtime_error(path.string() + ": cannot open");
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw protocol::ParseError(path, 0, "cannot open");
+  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
   try {
-    return nlohmann::json::parse(in);
-  } catch (const nlohmann::json::exception& e) {
-    throw std::runtime_error(path.string() + ": not valid JSON: " + e.what());
+    return nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw protocol::ParseError(path, protocol::line_of_offset(text, e.byte == 0 ? 0 : e.byte - 1),
+                               std::string("not valid JSON: ") + e.what());
   }
 }
 
 void check_version(const nlohmann::json& j, int supported, const std::filesystem::path& path) {
   const int v = j.value("version", 0);
   if (v < 1 || v > supported)
-    throw std::runtime_error(path.string() + ": unsupported version " + std::to_string(v) + " (this build reads 1.." +
-                             std::to_string(supported) + ")");
+    throw protocol::ParseError(path, 0, "unsupported version " + std::to_string(v) + " (this build reads 1.." +
+                                            std::to_string(supported) + ")");
 }
 
 }  // namespace
@@ -67,8 +70,10 @@ pose::PoseCalibration read_pose_calibration(const std::filesystem::path& path) {
     cal.samples_used = j.value("samples_used", size_t{0});
     cal.fit_spread_deg = j.value("fit_spread_deg", 0.0);
     return cal;
+  } catch (const protocol::ParseError&) {
+    throw;
   } catch (const std::exception& e) {
-    throw std::runtime_error(path.string() + ": " + e.what());
+    throw protocol::ParseError(path, 0, e.what());
   }
 }
 
@@ -112,8 +117,10 @@ ImpactCalibration read_impact_calibration(const std::filesystem::path& path) {
     if (cal.method == LocatorMethod::kDesignDocument && !cal.design_document)
       throw std::runtime_error("method design-document but no design_document section");
     return cal;
+  } catch (const protocol::ParseError&) {
+    throw;
   } catch (const std::exception& e) {
-    throw std::runtime_error(path.string() + ": " + e.what());
+    throw protocol::ParseError(path, 0, e.what());
   }
 }
 

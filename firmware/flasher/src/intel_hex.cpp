@@ -16,7 +16,7 @@ int hex_digit(char c) {
 }
 
 [[noreturn]] void fail(std::string_view name, size_t line, const std::string& what) {
-  throw HexError(std::string(name) + ":" + std::to_string(line) + ": " + what);
+  throw HexError(std::string(name), line, what);
 }
 
 }  // namespace
@@ -106,8 +106,8 @@ HexFile parse_intel_hex(std::string_view text, std::string_view name) {
         fail(name, line_no, "unknown record type " + std::to_string(type));
     }
   }
-  if (!eof) throw HexError(std::string(name) + ": no end-of-file record (truncated file?)");
-  if (seen.empty()) throw HexError(std::string(name) + ": no data records");
+  if (!eof) throw HexError(std::string(name), 0, "no end-of-file record (truncated file?)");
+  if (seen.empty()) throw HexError(std::string(name), 0, "no data records");
   file.min_address = seen.begin()->first;
   file.end_address = seen.rbegin()->first + 1;
   file.data_bytes = seen.size();
@@ -116,11 +116,11 @@ HexFile parse_intel_hex(std::string_view text, std::string_view name) {
 
 HexFile read_intel_hex_file(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw HexError(path + ": cannot open");
+  if (!in) throw HexError(path, 0, "cannot open");
   std::ostringstream content;
   content << in.rdbuf();
   const std::string text = content.str();
-  if (text.size() > 64u * 1024u * 1024u) throw HexError(path + ": larger than 64 MiB, not a firmware image");
+  if (text.size() > 64u * 1024u * 1024u) throw HexError(path, 0, "larger than 64 MiB, not a firmware image");
   return parse_intel_hex(text, path);
 }
 

@@ -51,12 +51,13 @@ enum class CandumpBadLine { kFail, kSkipAndCount };
 // A candump log file read line by line. Errors name file and line.
 class CandumpReader {
  public:
-  // Throws std::runtime_error ("PATH: cannot open CAN log: reason").
+  // Throws protocol::ParseError ("PATH: cannot open CAN log: reason").
   explicit CandumpReader(const std::filesystem::path& path,
                          CandumpBadLine policy = CandumpBadLine::kSkipAndCount);
 
   // Next frame or nullopt at end of file. kFail: a bad line throws
-  // std::runtime_error "PATH:LINE: reason"; kSkipAndCount: it is counted.
+  // protocol::ParseError "PATH:LINE: reason"; kSkipAndCount: it is counted
+  // (the line parser itself returns a typed CandumpError, never throws).
   std::optional<CandumpRecord> next();
 
   uint64_t line_number() const { return line_number_; }

@@ -56,9 +56,9 @@ struct CraneConfig {
   std::optional<int> unit_of_serial(uint32_t serial) const;
 };
 
-// Throws std::runtime_error "FILE: what" (with the TOML line where known) on
-// unreadable files, syntax errors, unknown units/links/keys, serials outside
-// 24 bits or used twice.
+// Throws protocol::ParseError "FILE:LINE: what" (the TOML line where known)
+// on unreadable files, syntax errors, unknown units/links/keys, serials
+// outside 24 bits or used twice.
 CraneConfig load_crane_config(const std::filesystem::path& path);
 CraneConfig parse_crane_config(std::string_view toml_text, std::string_view source_name);
 

@@ -12,7 +12,7 @@ namespace boomsense::offline {
 
 class CsvTable {
  public:
-  // Throws std::runtime_error "PATH:LINE: what" when the file cannot be read,
+  // Throws protocol::ParseError "PATH:LINE: what" when the file cannot be read,
   // has no header, lacks one of `required` columns, or a row has another
   // number of fields than the header.
   static CsvTable read(const std::filesystem::path& path, const std::vector<std::string>& required);

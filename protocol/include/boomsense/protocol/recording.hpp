@@ -6,13 +6,13 @@
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
-#include <fstream>
 #include <functional>
 #include <optional>
 #include <stdexcept>
 #include <string>
 #include <string_view>
 
+#include "boomsense/protocol/files.hpp"
 #include "boomsense/protocol/frame.hpp"
 
 namespace boomsense::protocol {
@@ -26,9 +26,9 @@ struct RecordingRow {
 };
 
 // "FILE:LINE: what" — thrown for a bad line (strict mode) or an unreadable file.
-class RecordingError : public std::runtime_error {
+class RecordingError : public ParseError {
  public:
-  using std::runtime_error::runtime_error;
+  using ParseError::ParseError;
 };
 
 // Formats one row, aligned for 8-column tabs (every field is right-aligned
@@ -36,11 +36,33 @@ class RecordingError : public std::runtime_error {
 // trailing blanks.
 std::string format_recording_row(const RecordingRow& row);
 
-// Parses one line. Returns nullopt for blank and `#` comment lines; throws
-// std::invalid_argument with a reason (no file/line) for a malformed line.
-// A temperature written as unsigned 16-bit by old clients (32768..65535) is
-// folded back into int16 range.
-std::optional<RecordingRow> parse_recording_line(std::string_view line);
+// Why a line is not a row. Typed: the parser never throws.
+enum class RowError : uint8_t {
+  kOk,
+  kNoRow,            // blank or `#` comment line: not an error, no row
+  kColumnCount,      // not 13 tab-separated columns
+  kNotInt16,         // ax..gz outside int16 or not an integer
+  kBadTemperature,   // temp not a 16-bit integer
+  kBadSerial,        // serial not a 24-bit decimal
+  kBadTime,          // send_s, send_us, recv_s, recv_us not a non-negative integer
+  kMicrosecondsRange,  // send_us or recv_us above 999999
+  kBadCounter,       // usec not a uint32
+};
+
+// Where in the line: the column (0-based, -1 for the line) and its text.
+struct RowErrorDetail {
+  RowError error = RowError::kOk;
+  int column = -1;
+  int columns_found = 0;
+  std::string_view field;
+};
+// "column ax is not an int16: 'x'", "expected 13 tab-separated columns, found 3", ...
+std::string describe(const RowErrorDetail& detail);
+
+// Parses one line (a trailing CR/LF is allowed) into `out`, which is written
+// only on kOk. A temperature written as unsigned 16-bit by old clients
+// (32768..65535) is folded back into int16 range. Cannot throw.
+RowError parse_recording_row(std::string_view line, RecordingRow& out, RowErrorDetail* detail = nullptr) noexcept;
 
 // The comment `# path SERIAL min_delay_us N` (INTERFACES section 2): the
 // smallest one-way delay, in microseconds, from that unit's frame to its
@@ -60,11 +82,16 @@ std::optional<PathDelayComment> parse_path_comment(std::string_view line) noexce
 
 enum class BadLinePolicy { kFail, kSkipAndCount };
 
+// A recording read in large blocks (no per-line stream calls: replay reads
+// millions of rows), lines split in place.
 class RecordingReader {
  public:
   // Throws RecordingError if the file cannot be opened.
   explicit RecordingReader(const std::filesystem::path& path,
                            BadLinePolicy policy = BadLinePolicy::kFail);
+  ~RecordingReader();
+  RecordingReader(const RecordingReader&) = delete;
+  RecordingReader& operator=(const RecordingReader&) = delete;
 
   // Next data row, or nullopt at end of file. In kFail mode a bad line throws
   // RecordingError naming file and line; in kSkipAndCount mode it is skipped
@@ -77,16 +104,22 @@ class RecordingReader {
 
   uint64_t line_number() const { return line_number_; }
   // Bytes of the file consumed so far (for progress).
-  uint64_t bytes_read();
+  uint64_t bytes_read() const { return bytes_consumed_; }
   uint64_t bad_lines() const { return bad_lines_; }
   const std::string& first_bad_line() const { return first_bad_line_; }
   const std::filesystem::path& path() const { return path_; }
 
  private:
+  // The next line (without its LF) or false at the end of the file.
+  bool next_line(std::string_view& line);
+
   std::filesystem::path path_;
-  std::ifstream in_;
+  int fd_ = -1;
   BadLinePolicy policy_;
-  std::string line_;
+  std::string buffer_;
+  size_t begin_ = 0, end_ = 0;  // unread bytes: buffer_[begin_, end_)
+  bool eof_ = false;
+  uint64_t bytes_consumed_ = 0;
   uint64_t line_number_ = 0;
   uint64_t bad_lines_ = 0;
   std::string first_bad_line_;

@@ -17,7 +17,8 @@ std::filesystem::path impact_calibration_path(const std::filesystem::path& dir);
 void write_pose_calibration(const pose::PoseCalibration& cal, const std::filesystem::path& path);
 void write_impact_calibration(const ImpactCalibration& cal, const std::filesystem::path& path);
 
-// Throw std::runtime_error "PATH: what" on unreadable or malformed files.
+// Throw protocol::ParseError "PATH: what" on unreadable or malformed files
+// ("PATH:LINE: not valid JSON: ..." for a syntax error).
 pose::PoseCalibration read_pose_calibration(const std::filesystem::path& path);
 ImpactCalibration read_impact_calibration(const std::filesystem::path& path);
 

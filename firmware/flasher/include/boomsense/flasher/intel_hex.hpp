@@ -10,12 +10,15 @@
 #include <string_view>
 #include <vector>
 
+#include "boomsense/protocol/files.hpp"
+
 namespace boomsense::flasher {
 
-// "NAME:LINE: reason" (or "NAME: reason"), one line.
-class HexError : public std::runtime_error {
+// "NAME:LINE: reason" (or "NAME: reason"), one line: the project's typed
+// parse error (file, line, reason).
+class HexError : public protocol::ParseError {
  public:
-  using std::runtime_error::runtime_error;
+  using protocol::ParseError::ParseError;
 };
 
 struct HexSegment {
