@@ -52,21 +52,31 @@ constexpr const char* kColumnNames[kColumns] = {"ax",     "ay",      "az",     "
                                                 "gz",     "temp",    "serial", "send_s",  "send_us",
                                                 "recv_s", "recv_us", "usec"};
 
-// One field at p: blanks, an integer, blanks; then a tab or the end. Sets
-// `field` to the field's text (for messages) and advances p past the tab.
-template <typename T>
-bool take_int(const char*& p, const char* end, T& value, std::string_view& field, bool last) noexcept {
-  const char* start = p;
-  while (p < end && *p != '\t') ++p;
-  field = std::string_view(start, static_cast<size_t>(p - start));
-  const char* a = start;
-  const char* b = p;
-  while (a < b && *a == ' ') ++a;
-  while (b > a && b[-1] == ' ') --b;
-  if (p < end) ++p;  // the tab
-  (void)last;
-  const auto [ptr, ec] = std::from_chars(a, b, value);
-  return a < b && ec == std::errc() && ptr == b;
+// One field at p: blanks, an optional '-', 1..18 digits, blanks; p is left
+// on the tab or the end after it (the caller checks which). Hand-rolled:
+// replay parses millions of rows, and this is its inner loop.
+inline bool take_int(const char*& p, const char* end, int64_t& value) noexcept {
+  while (p < end && *p == ' ') ++p;
+  const bool negative = p < end && *p == '-';
+  if (negative) ++p;
+  const char* digits = p;
+  uint64_t acc = 0;
+  while (p < end && static_cast<unsigned>(*p - '0') < 10u) {
+    acc = acc * 10u + static_cast<unsigned>(*p - '0');
+    ++p;
+  }
+  const auto n = p - digits;
+  if (n == 0 || n > 18) return false;
+  while (p < end && *p == ' ') ++p;
+  value = negative ? -static_cast<int64_t>(acc) : static_cast<int64_t>(acc);
+  return p == end || *p == '\t';
+}
+
+// The text of the field that starts at `start` (for messages).
+std::string_view field_at(const char* start, const char* end) noexcept {
+  const char* q = start;
+  while (q < end && *q != '\t') ++q;
+  return std::string_view(start, static_cast<size_t>(q - start));
 }
 
 }  // namespace
@@ -92,50 +102,61 @@ std::string describe(const RowErrorDetail& d) {
 
 RowError parse_recording_row(std::string_view line, RecordingRow& out, RowErrorDetail* detail) noexcept {
   while (!line.empty() && (line.back() == '\n' || line.back() == '\r')) line.remove_suffix(1);
-  const size_t first = line.find_first_not_of(" \t");
-  if (first == std::string_view::npos || line[first] == '#') return RowError::kNoRow;
-  RowErrorDetail local;
-  RowErrorDetail& d = detail != nullptr ? *detail : local;
-  // The column count first (one scan), so a short or long line says so.
-  int tabs = 0;
-  for (char c : line) tabs += c == '\t' ? 1 : 0;
-  if (tabs != kColumns - 1) {
-    d = {RowError::kColumnCount, -1, tabs + 1, {}};
-    return d.error;
-  }
   const char* p = line.data();
   const char* const end = line.data() + line.size();
-  const auto fail = [&](RowError e, int column, std::string_view field) {
-    d = {e, column, kColumns, field};
-    return e;
-  };
-  RecordingRow row;
-  std::string_view field;
-  for (int c = 0; c < 6; ++c) {
-    int32_t v = 0;
-    if (!take_int(p, end, v, field, false) || v < -32768 || v > 32767) return fail(RowError::kNotInt16, c, field);
-    (c < 3 ? row.frame.accel_raw[c] : row.frame.gyro_raw[c - 3]) = static_cast<int16_t>(v);
+  {
+    const char* q = p;
+    while (q < end && (*q == ' ' || *q == '\t')) ++q;
+    if (q == end || *q == '#') return RowError::kNoRow;
   }
-  int32_t temp = 0;
-  if (!take_int(p, end, temp, field, false) || temp < -32768 || temp > 65535)
-    return fail(RowError::kBadTemperature, 6, field);
+  // Each column's limits; the kind of error its failure is.
+  static constexpr int64_t kLo[kColumns] = {-32768, -32768, -32768, -32768, -32768, -32768, -32768, 0, 0, 0, 0, 0, 0};
+  static constexpr int64_t kHi[kColumns] = {32767,         32767,         32767,         32767,     32767,
+                                            32767,         65535,         kSerialMask,   INT64_MAX, 999999,
+                                            INT64_MAX,     999999,        0xFFFFFFFFLL};
+  static constexpr RowError kKind[kColumns] = {
+      RowError::kNotInt16, RowError::kNotInt16,       RowError::kNotInt16,   RowError::kNotInt16,
+      RowError::kNotInt16, RowError::kNotInt16,       RowError::kBadTemperature, RowError::kBadSerial,
+      RowError::kBadTime,  RowError::kBadTime,        RowError::kBadTime,    RowError::kBadTime,
+      RowError::kBadCounter};
+  int64_t v[kColumns];
+  for (int c = 0; c < kColumns; ++c) {
+    const char* start = p;
+    const bool number = take_int(p, end, v[c]);
+    // Not a number up to a tab (or the end): a bad field, unless the line
+    // simply has too few or too many columns, which is said first.
+    const bool early_end = p == end && c < kColumns - 1;
+    const bool extra = c == kColumns - 1 && p < end;
+    if (!number || early_end || extra) {
+      int tabs = 0;
+      for (const char* q = line.data(); q < end; ++q) tabs += *q == '\t' ? 1 : 0;
+      RowErrorDetail d;
+      if (tabs != kColumns - 1) d = {RowError::kColumnCount, -1, tabs + 1, {}};
+      else d = {kKind[c], c, kColumns, field_at(start, end)};
+      if (detail != nullptr) *detail = d;
+      return d.error;
+    }
+    const bool in_range = v[c] >= kLo[c] && v[c] <= kHi[c];
+    if (!in_range) {
+      RowErrorDetail d{kKind[c], c, kColumns, field_at(start, end)};
+      if ((c == 9 || c == 11) && v[c] > kHi[c]) d = {RowError::kMicrosecondsRange, c, kColumns, {}};
+      if (detail != nullptr) *detail = d;
+      return d.error;
+    }
+    if (p < end) ++p;  // the tab
+  }
+  RecordingRow& row = out;
+  for (int a = 0; a < 3; ++a) {
+    row.frame.accel_raw[a] = static_cast<int16_t>(v[a]);
+    row.frame.gyro_raw[a] = static_cast<int16_t>(v[3 + a]);
+  }
   // Old clients printed the temperature as unsigned 16-bit: fold it back.
-  if (temp > 32767) temp -= 65536;
-  row.frame.temp_raw = static_cast<int16_t>(temp);
-  uint32_t serial = 0;
-  if (!take_int(p, end, serial, field, false) || serial > kSerialMask) return fail(RowError::kBadSerial, 7, field);
-  row.frame.serial = serial;
-  int64_t t[4] = {};
-  for (int i = 0; i < 4; ++i)
-    if (!take_int(p, end, t[i], field, false) || t[i] < 0) return fail(RowError::kBadTime, 8 + i, field);
-  if (t[1] > 999999 || t[3] > 999999) return fail(RowError::kMicrosecondsRange, t[1] > 999999 ? 9 : 11, {});
-  row.send_time_us = t[0] * 1000000 + t[1];
-  row.recv_time_us = t[2] * 1000000 + t[3];
-  uint32_t usec = 0;
-  if (!take_int(p, end, usec, field, true)) return fail(RowError::kBadCounter, 12, field);
-  row.frame.device_us = usec;
-  out = row;
-  d = {};
+  row.frame.temp_raw = static_cast<int16_t>(v[6] > 32767 ? v[6] - 65536 : v[6]);
+  row.frame.serial = static_cast<uint32_t>(v[7]);
+  row.send_time_us = v[8] * 1000000 + v[9];
+  row.recv_time_us = v[10] * 1000000 + v[11];
+  row.frame.device_us = static_cast<uint32_t>(v[12]);
+  if (detail != nullptr) *detail = {};
   return RowError::kOk;
 }
 
