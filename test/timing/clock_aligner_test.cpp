@@ -191,7 +191,9 @@ TEST(ClockAligner, GivenAMinimumDelaySetMidStreamThenLaterSamplesAreMappedThatMu
     const int64_t recv = 1700000000000000 + 1000 * static_cast<int64_t>(k) + 700;
     a = plain.push(1000u * k, recv);
     b = told.push(1000u * k, recv);
-    if (k == 1499) ASSERT_EQ(a, b);
+    if (k == 1499) {
+      ASSERT_EQ(a, b);
+    }
   }
   EXPECT_EQ(a - b, 500);
 }
