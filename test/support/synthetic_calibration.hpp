@@ -27,7 +27,7 @@ inline crane::JointState pose_deg(double q2, double q3, double q1 = 0.0) {
 // Holds each pose for `hold_s`, moving between them in `move_s` (smoothstep).
 struct Poses {
   std::vector<crane::JointState> list;
-  double hold_s = 6.0, move_s = 2.0;
+  double hold_s = 4.0, move_s = 1.5;
   double duration_s() const { return static_cast<double>(list.size()) * (hold_s + move_s) - move_s; }
   // True in the second half of a hold: the filters have settled after the move.
   bool settled(double t) const {
@@ -49,7 +49,7 @@ struct Poses {
 
 // The pose calibration fitted from a synthetic drive through the pipeline
 // itself (no pose calibration yet: gammas only), against the true joints.
-inline pose::PoseCalibration calibrate(const SyntheticCrane& crane) {
+inline pose::PoseCalibration fit_calibration(const SyntheticCrane& crane) {
   pipeline::PipelineParams params;
   params.detect_impacts = false;
   pipeline::Pipeline pipe(crane.config, {}, std::nullopt, std::nullopt, params);
@@ -70,6 +70,18 @@ inline pose::PoseCalibration calibrate(const SyntheticCrane& crane) {
   for (const auto& r : crane.rows(truth.duration_s(), std::cref(truth))) pipe.push(r);
   pipe.finish();
   return pose::fit_pose_calibration(samples, pose::PoseFitMethod::kRobust);
+}
+
+// The same, fitted once per test program for the default SyntheticCrane
+// (the drive at 250 Hz: the fit needs rests, not rate, and the sanitizer
+// build runs it in a few seconds).
+inline pose::PoseCalibration calibrate(const SyntheticCrane&) {
+  static const pose::PoseCalibration cal = [] {
+    SyntheticCrane drive;
+    drive.rate_hz = 250.0;
+    return fit_calibration(drive);
+  }();
+  return cal;
 }
 
 }  // namespace boomsense::testing
