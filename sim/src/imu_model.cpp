@@ -38,10 +38,37 @@ double ThermalModel::at(double t_s) const {
 }
 
 Eigen::Vector3d ImuErrors::accel_bias_mps2(double temp_degC) const {
-  return bias(accel_bias_coef, temp_degC - reference_temp_degC);
+  const double d = temp_degC - reference_temp_degC;
+  return bias(accel_bias_coef, d) + Eigen::Vector3d(accel_bias_cubic[0], accel_bias_cubic[1], accel_bias_cubic[2]) * d * d * d;
 }
 Eigen::Vector3d ImuErrors::gyro_bias_radps(double temp_degC) const {
-  return bias(gyro_bias_coef, temp_degC - reference_temp_degC);
+  const double d = temp_degC - reference_temp_degC;
+  return bias(gyro_bias_coef, d) + Eigen::Vector3d(gyro_bias_cubic[0], gyro_bias_cubic[1], gyro_bias_cubic[2]) * d * d * d;
+}
+
+Butterworth2::Butterworth2(double fc, double fs) {
+  if (!(fc > 0.0) || fc >= fs / 2.0) return;  // off
+  const double K = std::tan(std::numbers::pi * fc / fs);
+  const double norm = 1.0 / (1.0 + std::sqrt(2.0) * K + K * K);
+  b0_ = K * K * norm;
+  b1_ = 2.0 * b0_;
+  b2_ = b0_;
+  a1_ = 2.0 * (K * K - 1.0) * norm;
+  a2_ = (1.0 - std::sqrt(2.0) * K + K * K) * norm;
+  pass_ = false;
+}
+
+double Butterworth2::step(double x) {
+  if (pass_) return x;
+  if (!started_) {  // steady state at x (unit DC gain)
+    z2_ = (b2_ - a2_) * x;
+    z1_ = (1.0 - b0_) * x;
+    started_ = true;
+  }
+  const double y = b0_ * x + z1_;
+  z1_ = b1_ * x - a1_ * y + z2_;
+  z2_ = b2_ * x - a2_ * y;
+  return y;
 }
 
 ImuErrors draw_imu_errors(const ImuParams& p, Rng& rng) {
@@ -58,6 +85,20 @@ ImuErrors draw_imu_errors(const ImuParams& p, Rng& rng) {
             rng.uniform(-1.0, 1.0) * p.gyro_bias_slope_max_degps_per_degC * kDeg,
             rng.uniform(-1.0, 1.0) * p.gyro_bias_curvature_max_degps_per_degC2 * kDeg};
   }
+  for (size_t a = 0; a < 3; ++a) {
+    e.accel_bias_cubic[a] = rng.uniform(-1.0, 1.0) * p.accel_bias_cubic_max_mps2_per_degC3;
+    e.gyro_bias_cubic[a] = rng.uniform(-1.0, 1.0) * p.gyro_bias_cubic_max_degps_per_degC3 * kDeg;
+    e.accel_gain_tempco[a] = rng.uniform(-1.0, 1.0) * p.accel_gain_tempco_max_per_degC;
+    e.gyro_gain_tempco[a] = rng.uniform(-1.0, 1.0) * p.gyro_gain_tempco_max_per_degC;
+    e.accel_nonlinearity[a] = rng.uniform(-1.0, 1.0) * p.accel_nonlinearity;
+    e.gyro_nonlinearity[a] = rng.uniform(-1.0, 1.0) * p.gyro_nonlinearity;
+  }
+  const double g_sens = p.gyro_g_sensitivity_degps_per_g * kDeg / protocol::kGravity_mps2;
+  for (int r = 0; r < 3; ++r) {
+    for (int c = 0; c < 3; ++c) e.gyro_g_sensitivity(r, c) = rng.uniform(-1.0, 1.0) * g_sens;
+  }
+  e.dlpf_accel_hz = p.dlpf_accel_hz;
+  e.dlpf_gyro_hz = p.dlpf_gyro_hz;
   e.reference_temp_degC = p.reference_temp_degC;
   e.accel_noise_mps2 = p.accel_noise_mps2;
   e.gyro_noise_radps = p.gyro_noise_degps * kDeg;
@@ -73,18 +114,43 @@ int16_t quantise_temp(double temp_degC) {
   return saturate((temp_degC - protocol::kTempOffsetDegC) * protocol::kTempLsbPerDegC);
 }
 
+Mpu6050Model::Mpu6050Model(const ImuErrors& errors, uint64_t noise_seed) : errors_(errors), rng_(noise_seed) {
+  for (size_t i = 0; i < 3; ++i) {
+    dlpf_[i] = Butterworth2(errors_.dlpf_accel_hz, errors_.sample_rate_hz);
+    dlpf_[i + 3] = Butterworth2(errors_.dlpf_gyro_hz, errors_.sample_rate_hz);
+  }
+}
+
 RawImuSample Mpu6050Model::measure(const SensorTruth& truth) {
   const Eigen::Vector3d f(truth.specific_force_mps2[0], truth.specific_force_mps2[1], truth.specific_force_mps2[2]);
   const Eigen::Vector3d w(truth.angular_rate_radps[0], truth.angular_rate_radps[1], truth.angular_rate_radps[2]);
   const double temp = truth.die_temp_degC;
-  const Eigen::Vector3d fm = errors_.accel_gain * f + errors_.accel_bias_mps2(temp);
-  const Eigen::Vector3d wm = errors_.gyro_gain * w + errors_.gyro_bias_radps(temp);
+  const double dT = temp - errors_.reference_temp_degC;
+  // Full scales at the section 1 configuration (+-8 g, +-500 deg/s).
+  constexpr double kAccelFs = 32768.0 / protocol::kAccelLsbPerG * protocol::kGravity_mps2;
+  constexpr double kGyroFs = 32768.0 / protocol::kGyroLsbPerDegps * kDeg;
+  Eigen::Vector3d fm = errors_.accel_gain * f;
+  Eigen::Vector3d wm = errors_.gyro_gain * w + errors_.gyro_g_sensitivity * f;
+  for (int i = 0; i < 3; ++i) {
+    const auto a = static_cast<size_t>(i);
+    fm[i] *= 1.0 + errors_.accel_gain_tempco[a] * dT;
+    wm[i] *= 1.0 + errors_.gyro_gain_tempco[a] * dT;
+    fm[i] += errors_.accel_nonlinearity[a] * kAccelFs * std::pow(f[i] / kAccelFs, 3);
+    wm[i] += errors_.gyro_nonlinearity[a] * kGyroFs * std::pow(w[i] / kGyroFs, 3);
+  }
+  fm += errors_.accel_bias_mps2(temp);
+  wm += errors_.gyro_bias_radps(temp);
   RawImuSample s;
   for (int i = 0; i < 3; ++i) {
-    s.accel_raw[static_cast<size_t>(i)] = quantise_accel(fm[i] + rng_.normal(0.0, errors_.accel_noise_mps2));
+    const auto a = static_cast<size_t>(i);
+    // The ADC clips at full scale before the digital filter.
+    const double fa = dlpf_[a].step(std::clamp(fm[i], -kAccelFs, kAccelFs));
+    s.accel_raw[a] = quantise_accel(fa + rng_.normal(0.0, errors_.accel_noise_mps2));
   }
   for (int i = 0; i < 3; ++i) {
-    s.gyro_raw[static_cast<size_t>(i)] = quantise_gyro(wm[i] + rng_.normal(0.0, errors_.gyro_noise_radps));
+    const auto a = static_cast<size_t>(i);
+    const double wa = dlpf_[a + 3].step(std::clamp(wm[i], -kGyroFs, kGyroFs));
+    s.gyro_raw[a] = quantise_gyro(wa + rng_.normal(0.0, errors_.gyro_noise_radps));
   }
   s.temp_raw = quantise_temp(temp + rng_.normal(0.0, errors_.temp_noise_degC));
   return s;

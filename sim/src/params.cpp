@@ -13,7 +13,7 @@
 namespace boomsense::sim {
 namespace {
 
-using Target = std::variant<double*, std::string*, std::span<double>>;
+using Target = std::variant<double*, std::string*, std::span<double>, Range*>;
 
 struct Binding {
   const char* section;
@@ -31,40 +31,50 @@ std::vector<Binding> bindings(SimParams& p) {
   auto& i = p.imu;
   auto& h = p.thermal;
   auto& tm = p.timing;
+  auto& mo = p.mounting;
+  auto& de = p.deflection;
+  auto& hy = p.hydraulics;
+  auto& w = p.waves;
   auto& im = p.impacts;
+  auto& ba = p.bait;
   auto& r = p.reference;
   auto& cn = p.can;
   auto& cb = p.calibration;
+  auto& ds = p.dataset;
   return {
       {"", "crane_config", "path", "crane TOML (INTERFACES section 4), relative to this file's folder", &p.crane_config},
       {"session", "start_epoch_s", "s", "client UTC at true time 0; the INTERFACES section 3 example's epoch", &s.start_epoch_s},
       {"session", "gravity_mps2", "m/s^2", "INTERFACES section 1 fixes g = 9.81 for the scales; the thesis assumed it too (3.4.1)", &s.gravity_mps2},
-      {"session", "hardware_seed", "1", "the crane's six units (IMU errors, crystals) are drawn from this seed, not from --seed: the same units in every session, as in the field", &s.hardware_seed},
-      {"motion", "initial", "deg,deg,deg,m,deg", "q1..q5 at start: a working pose with the outer boom pointing outwards (Table 1 zero has it vertical)", std::span<double>(m.initial)},
+      {"session", "hardware_seed", "1", "the crane instance (units' IMU errors and crystals, their mounting, the boom's stiffness and masses, hydraulics, wave paths, ECU errors) is drawn from this seed, not from --seed: the same crane in every session, as in the field", &s.hardware_seed},
+      {"motion", "initial", "deg,deg,deg,m,deg", "q1..q5 at start of the still programme and of the thesis-order motion list before the per-seed draw", std::span<double>(m.initial)},
       {"motion", "slow_slew_degps", "deg/s", "slow slew of the thesis' motion session (3.4.2); typical forestry crane", &m.slow_slew_degps},
       {"motion", "fast_slew_degps", "deg/s", "fast slew; forestry cranes slew at up to about 40 deg/s", &m.fast_slew_degps},
-      {"motion", "sweep_slew_degps", "deg/s", "long constant-rate sweep (issue 3: long constant-rate slews)", &m.sweep_slew_degps},
-      {"motion", "sweep_angle_deg", "deg", "sweep length: 10 s at the sweep rate", &m.sweep_angle_deg},
       {"motion", "lift_degps", "deg/s", "hydraulic lift cylinder, assumed", &m.lift_degps},
       {"motion", "transfer_degps", "deg/s", "hydraulic transfer cylinder, assumed", &m.transfer_degps},
       {"motion", "extension_mps", "m/s", "telescope speed, assumed", &m.extension_mps},
       {"motion", "rotator_degps", "deg/s", "tool rotator, assumed", &m.rotator_degps},
-      {"motion", "ramp_s", "s", "acceleration ramp of a smooth lever movement (raised-cosine velocity ramp)", &m.ramp_s},
-      {"motion", "abrupt_ramp_s", "s", "ramp of a sudden control change; excites sway and the non-impact transients", &m.abrupt_ramp_s},
-      {"motion", "pause_s", "s", "pause between elemental motions (thesis 4.3.2: short intervals of no control input)", &m.pause_s},
-      {"motion", "q2_min_deg", "deg", "lift range used by the random programme", &m.q2_min_deg},
-      {"motion", "q2_max_deg", "deg", "lift range used by the random programme", &m.q2_max_deg},
-      {"motion", "q3_min_deg", "deg", "transfer range used by the random programme", &m.q3_min_deg},
-      {"motion", "q3_max_deg", "deg", "transfer range used by the random programme", &m.q3_max_deg},
+      {"motion", "pause_s", "s", "pause before the first motion (thesis 4.3.2: short intervals of no control input)", &m.pause_s},
+      {"motion", "q2_min_deg", "deg", "lift range of the drawn poses and moves", &m.q2_min_deg},
+      {"motion", "q2_max_deg", "deg", "lift range of the drawn poses and moves", &m.q2_max_deg},
+      {"motion", "q3_min_deg", "deg", "transfer range of the drawn poses and moves", &m.q3_min_deg},
+      {"motion", "q3_max_deg", "deg", "transfer range of the drawn poses and moves", &m.q3_max_deg},
       {"motion", "q4_min_m", "m", "d4 range (whole distance, INTERFACES section 3)", &m.q4_min_m},
       {"motion", "q4_max_m", "m", "d4 range", &m.q4_max_m},
+      {"motion", "amplitude_scale", "1", "per seed and motion: amplitude of an elemental motion times a draw from this range (an operator never repeats a move exactly)", &m.amplitude_scale},
+      {"motion", "rate_scale", "1", "per seed and motion: lever rate times a draw from this range", &m.rate_scale},
+      {"motion", "ramp_range_s", "s", "per motion: raised-cosine velocity ramps of smooth lever movements drawn from this range", &m.ramp_range_s},
+      {"motion", "pause_range_s", "s", "pauses between motions (issue 12: a real drive rests for 2 to 4 s)", &m.pause_range_s},
+      {"motion", "pause_share", "1", "share of motions followed by a pause; the others run straight into the next", &m.pause_share},
+      {"motion", "constant_slew_degps", "deg/s", "rates of the constant-rate slews of a drive (above the 5.7 deg/s of crane_eval's slew phases, below the ~40 deg/s of a forestry crane)", &m.constant_slew_degps},
+      {"motion", "constant_slew_deg", "deg", "lengths of the constant-rate slews", &m.constant_slew_deg},
+      {"motion", "abrupt_ramp_range_s", "s", "ramps of sudden lever changes (valve slams, abrupt stops); they excite sway and the joints' hydraulic ringing", &m.abrupt_ramp_range_s},
       {"tool", "pendulum_length_m", "m", "equivalent length of the tool as a physical pendulum (pole longer than the 0.8 m to unit 1); ~0.5 Hz sway", &t.pendulum_length_m},
       {"tool", "sway_damping_ratio", "1", "free pivot with friction; sway visibly rings for tens of seconds", &t.sway_damping_ratio},
       {"chassis", "roll0_deg", "deg", "ground not level; gives unit 6 a non-trivial gravity direction", &c.roll0_deg},
       {"chassis", "pitch0_deg", "deg", "ground not level", &c.pitch0_deg},
-      {"chassis", "tilt_per_reach_deg_per_m", "deg/m", "quasi-static sway of the tractor on its tyres per metre of horizontal tip reach, assumed", &c.tilt_per_reach_deg_per_m},
-      {"imu", "accel_noise_mps2", "m/s^2", "MPU-6050 datasheet: 400 ug/sqrt(Hz) over ~260 Hz bandwidth, ~0.06 m/s^2 rms; 0.04 with the DLPF", &i.accel_noise_mps2},
-      {"imu", "gyro_noise_degps", "deg/s", "MPU-6050 datasheet: 0.05 deg/s rms total noise (at 100 Hz), 0.005 deg/s/sqrt(Hz)", &i.gyro_noise_degps},
+      {"chassis", "tilt_per_reach_deg_per_m", "deg/m", "quasi-static sway of the tractor on its tyres per metre of horizontal tip reach (thesis 3.1: no outriggers, the chassis sways on suspension and tyres), assumed", &c.tilt_per_reach_deg_per_m},
+      {"imu", "accel_noise_mps2", "m/s^2", "MPU-6050 datasheet: 400 ug/sqrt(Hz) over the 184 Hz DLPF (noise bandwidth of a 2nd-order Butterworth 1.11 x 184 Hz): 0.056 m/s^2 rms", &i.accel_noise_mps2},
+      {"imu", "gyro_noise_degps", "deg/s", "MPU-6050 datasheet: 0.005 deg/s/sqrt(Hz) over 1.11 x 188 Hz: 0.072 deg/s rms", &i.gyro_noise_degps},
       {"imu", "temp_noise_degC", "degC", "temperature sensor noise, assumed (raw step is 1/340 degC)", &i.temp_noise_degC},
       {"imu", "gain_sigma", "1", "per-axis scale error; datasheet tolerance +-3 % (3 sigma)", &i.gain_sigma},
       {"imu", "cross_axis_sigma", "1", "cross-axis sensitivity; datasheet +-2 %", &i.cross_axis_sigma},
@@ -72,16 +82,27 @@ std::vector<Binding> bindings(SimParams& p) {
       {"imu", "accel_bias_sigma_mps2", "m/s^2", "zero-g offset at 25 degC; datasheet +-50 mg (x, y), +-80 mg (z)", &i.accel_bias_sigma_mps2},
       {"imu", "accel_bias_slope_max_mps2_per_degC", "m/s^2/degC", "zero-g change with temperature (datasheet +-35 mg over -40..85 degC is typical; issue 3 and thesis Fig. 7 show up to ~2 m/s^2 over -25..+50)", &i.accel_bias_slope_max_mps2_per_degC},
       {"imu", "accel_bias_curvature_max_mps2_per_degC2", "m/s^2/degC^2", "bias curves are smooth but not straight (thesis 4.1: piecewise-linear fit needed)", &i.accel_bias_curvature_max_mps2_per_degC2},
+      {"imu", "accel_bias_cubic_max_mps2_per_degC3", "m/s^2/degC^3", "cubic term: the curve bends differently below and above room temperature (thesis Fig. 7); up to ~0.13 m/s^2 at 40 degC from T_ref", &i.accel_bias_cubic_max_mps2_per_degC3},
       {"imu", "gyro_bias_sigma_degps", "deg/s", "zero-rate output; datasheet +-20 deg/s untrimmed, ~1 deg/s after factory trim is usual", &i.gyro_bias_sigma_degps},
       {"imu", "gyro_bias_slope_max_degps_per_degC", "deg/s/degC", "ZRO variation; datasheet +-20 deg/s over -40..85 degC; thesis cites up to 5 deg/s over -25..70", &i.gyro_bias_slope_max_degps_per_degC},
       {"imu", "gyro_bias_curvature_max_degps_per_degC2", "deg/s/degC^2", "smooth, not straight", &i.gyro_bias_curvature_max_degps_per_degC2},
+      {"imu", "gyro_bias_cubic_max_degps_per_degC3", "deg/s/degC^3", "cubic term, as for the accelerometer", &i.gyro_bias_cubic_max_degps_per_degC3},
+      {"imu", "accel_gain_tempco_max_per_degC", "1/degC", "accelerometer sensitivity change vs temperature, datasheet +-0.02 %/degC; uniform per axis in +-max", &i.accel_gain_tempco_max_per_degC},
+      {"imu", "gyro_gain_tempco_max_per_degC", "1/degC", "gyroscope sensitivity variation over temperature, datasheet +-2 % over -40..85 degC", &i.gyro_gain_tempco_max_per_degC},
+      {"imu", "gyro_g_sensitivity_degps_per_g", "deg/s/g", "gyroscope linear acceleration sensitivity, datasheet 0.1 deg/s/g; each matrix entry uniform in +-value", &i.gyro_g_sensitivity_degps_per_g},
+      {"imu", "accel_nonlinearity", "1", "datasheet: 0.5 % of full scale (best-fit straight line); a cubic per axis reaching +-value x FS at full scale", &i.accel_nonlinearity},
+      {"imu", "gyro_nonlinearity", "1", "datasheet: 0.2 % of full scale", &i.gyro_nonlinearity},
+      {"imu", "dlpf_accel_hz", "Hz", "DLPF_CFG 1 as the firmware sets it (firmware/core mpu6050.hpp; register map 4.3: accel 184 Hz); a 2nd-order Butterworth at this corner; 0 = off", &i.dlpf_accel_hz},
+      {"imu", "dlpf_gyro_hz", "Hz", "DLPF_CFG 1: gyro 188 Hz; 0 = off", &i.dlpf_gyro_hz},
       {"thermal", "ambient_degC", "degC", "thesis 3.1: ambient 20..30 degC during the experiments", &h.ambient_degC},
       {"thermal", "self_heating_min_degC", "degC", "die above ambient in the sealed enclosure (Teensy + regulator), assumed; units differ", &h.self_heating_min_degC},
       {"thermal", "self_heating_max_degC", "degC", "see self_heating_min_degC", &h.self_heating_max_degC},
       {"thermal", "time_constant_min_s", "s", "first-order thermal time constant of an aluminium enclosure, assumed; units differ", &h.time_constant_min_s},
       {"thermal", "time_constant_max_s", "s", "see time_constant_min_s", &h.time_constant_max_s},
       {"timing", "sample_rate_hz", "Hz", "1 kHz per unit (thesis 3.3.1; INTERFACES section 5)", &tm.sample_rate_hz},
-      {"timing", "crystal_ppm_max", "ppm", "Teensy 3.2 16 MHz crystal: tens of ppm (issue 3); uniform in +-max", &tm.crystal_ppm_max},
+      {"timing", "crystal_ppm_max", "ppm", "Teensy 3.2 16 MHz crystal at 25 degC: tens of ppm (issue 3); uniform in +-max", &tm.crystal_ppm_max},
+      {"timing", "crystal_tempco_max_ppm_per_degC", "ppm/degC", "AT-cut crystal: linear term of its cubic frequency-temperature curve set by the cut angle (Vig, Quartz Crystal Resonators and Oscillators tutorial); uniform in +-max; the die temperature stands for the crystal's", &tm.crystal_tempco_max_ppm_per_degC},
+      {"timing", "crystal_cubic_ppm_per_degC3", "ppm/degC^3", "AT-cut crystal: cubic term about 25 degC (about 1e-4 ppm/K^3 for the AT cut)", &tm.crystal_cubic_ppm_per_degC3},
       {"timing", "poll_jitter_us", "us", "latency between sample and reading the counter in the poll loop (I2C read of 14 bytes at 400 kHz takes ~350 us, jitter much less)", &tm.poll_jitter_us},
       {"timing", "usb_latency_min_s", "s", "USB full-speed serial: 1 ms frames, so 0.1..1.1 ms to the host's read", &tm.usb_latency_min_s},
       {"timing", "usb_latency_max_s", "s", "see usb_latency_min_s", &tm.usb_latency_max_s},
@@ -92,22 +113,59 @@ std::vector<Binding> bindings(SimParams& p) {
       {"timing", "burst_rate_per_s", "1/s", "rate of congestion bursts on the boom's switch (Poisson), assumed", &tm.burst_rate_per_s},
       {"timing", "burst_duration_s", "s", "length of a burst", &tm.burst_duration_s},
       {"timing", "burst_extra_delay_max_s", "s", "queueing delay at a burst's start, draining linearly", &tm.burst_extra_delay_max_s},
+      {"timing", "burst_loss_probability", "1", "per frame during a burst: the client's socket buffer overflows", &tm.burst_loss_probability},
+      {"timing", "stall_rate_per_s", "1/s", "a server (mini PC or cabin computer) stops reading its USB ports for a while (scheduling, USB hub), Poisson; assumed", &tm.stall_rate_per_s},
+      {"timing", "stall_s", "s", "length of a stall; the frames wait in the serial buffers and then arrive in a rush", &tm.stall_s},
       {"timing", "loopback_delay_s", "s", "units 5-6: server and client on the cabin computer (loopback UDP)", &tm.loopback_delay_s},
       {"timing", "loss_probability", "1", "occasional lost frames (checksum errors, UDP drops), per frame", &tm.loss_probability},
       {"timing", "random_power_on", "0/1", "1: each unit's 32-bit us counter starts anywhere (it wraps after 71.6 min); 0: at 0", &tm.random_power_on},
-      {"impacts", "wave_speed_mps", "m/s", "bending-wave group speed along the boom; thesis 4.4.2 time differences of a few ms over 2-3 m spans", &im.wave_speed_mps},
-      {"impacts", "attenuation_length_m", "m", "amplitude falls by e per this distance along the centre line, assumed", &im.attenuation_length_m},
-      {"impacts", "ring_decay_s", "s", "decay time of the ringing; thesis 4.4.1: most vibration is over within the 0.27 s window", &im.ring_decay_s},
-      {"impacts", "frequencies_hz", "Hz", "two bending modes seen below the 500 Hz Nyquist rate, assumed", std::span<double>(im.frequencies_hz)},
-      {"impacts", "unit_gain", "1", "per unit 1..6: unit 5 sits on damped laser-scanner mount (thesis 4.4.1, 62.5 % threshold), unit 6 is on the chassis and rarely sees impacts", std::span<double>(im.unit_gain)},
-      {"impacts", "soft_peak_mps2", "m/s^2", "soft strike at the source; above the thesis' 2.5 m/s^2 detection threshold after some metres", &im.soft_peak_mps2},
-      {"impacts", "hard_peak_mps2", "m/s^2", "hard strike; still below +-8 g at the nearest unit", &im.hard_peak_mps2},
-      {"impacts", "gyro_per_accel_radps_per_mps2", "rad/s per m/s^2", "angular part of the vibration, assumed", &im.gyro_per_accel_radps_per_mps2},
+      {"mounting", "enabled", "0/1", "1: each unit's clamp is rotated and offset against Table 2", &mo.enabled},
+      {"mounting", "misalignment_sigma_deg", "deg", "per axis (x, y, z of the unit): packages clamped by hand to welded profiles are not square, a few degrees (issue 12); normal, clipped at misalignment_max_deg", &mo.misalignment_sigma_deg},
+      {"mounting", "misalignment_max_deg", "deg", "see misalignment_sigma_deg", &mo.misalignment_max_deg},
+      {"mounting", "position_sigma_m", "m", "per axis: where the clamp sits against the Table 2 point, assumed (a tape measure on a boom)", &mo.position_sigma_m},
+      {"deflection", "enabled", "0/1", "1: the booms bend under their own weight and the tool's (Euler-Bernoulli cantilevers), the column tilts", &de.enabled},
+      {"deflection", "inner_mass_kg_per_m", "kg/m", "inner (lift) boom: steel box ~200x200x8 mm is 48 kg/m, plus cylinders and hoses", &de.inner_mass_kg_per_m},
+      {"deflection", "outer_mass_kg_per_m", "kg/m", "outer boom with the extension inside: box ~150x150x8 mm is 36 kg/m, nested, with hoses", &de.outer_mass_kg_per_m},
+      {"deflection", "inner_ei_nm2", "N m^2", "bending stiffness E I of the inner boom: E = 210 GPa, I of a 200x200x8 mm box 3.8e-5 m^4 gives 7.9e6", &de.inner_ei_nm2},
+      {"deflection", "outer_ei_nm2", "N m^2", "outer boom and extension: a 150x150x8 mm box gives 3.2e6, the telescope's overlap less", &de.outer_ei_nm2},
+      {"deflection", "tool_mass_kg", "kg", "tool at the tip: thesis 3.1, a passive steel weight at the end of a one metre pole, with rotator and link", &de.tool_mass_kg},
+      {"deflection", "column_stiffness_nm_per_rad", "N m/rad", "rotational stiffness of the slew column's foot (slew bearing, its bolts and the crane frame), assumed", &de.column_stiffness_nm_per_rad},
+      {"deflection", "telescope_play_deg", "deg", "the extension slides on wear pads with clearance (about 0.5-1 mm over a ~0.4 m overlap); gravity takes up the play", &de.telescope_play_deg},
+      {"deflection", "telescope_play_moment_nm", "N m", "bending moment at the housing at which the play is half taken up (tanh), assumed", &de.telescope_play_moment_nm},
+      {"hydraulics", "enabled", "0/1", "1: joints follow the commanded trajectory through a lightly damped second-order response", &hy.enabled},
+      {"hydraulics", "slew_frequency_hz", "Hz", "hydraulic natural frequency w_h = sqrt(4 beta A^2 / (V m)) (Merritt, Hydraulic Control Systems, 1967, ch. 6); the slew drives the largest inertia, so lowest", &hy.slew_frequency_hz},
+      {"hydraulics", "lift_frequency_hz", "Hz", "lift cylinder, see slew_frequency_hz; a few Hz for a boom of this size", &hy.lift_frequency_hz},
+      {"hydraulics", "transfer_frequency_hz", "Hz", "transfer cylinder (smaller inertia than lift)", &hy.transfer_frequency_hz},
+      {"hydraulics", "extension_frequency_hz", "Hz", "telescope cylinder", &hy.extension_frequency_hz},
+      {"hydraulics", "damping_ratio", "1", "valve-controlled actuators are lightly damped, zeta ~0.05..0.2 (Merritt); per joint", &hy.damping_ratio},
+      {"waves", "flexural_kappa_m_per_sqrt_s", "m/s^0.5", "(E I / rho A)^(1/4) of the booms: flexural phase speed c = kappa sqrt(w), group speed 2c (Euler-Bernoulli; Cremer, Heckl, Petersson: Structure-Borne Sound); 150-200 mm steel boxes with hoses give 13..18", &w.flexural_kappa_m_per_sqrt_s},
+      {"waves", "band_hz", "Hz", "band of the synthesised wave components (log-spaced), below the 500 Hz Nyquist rate", &w.band_hz},
+      {"waves", "components", "count", "wave components per strike and unit (each a causal damped sine arriving at its own group delay)", &w.components},
+      {"waves", "attenuation_length_m", "m", "amplitude falls by e per this distance along the centre line (radiation into hoses, friction), per crane", &w.attenuation_length_m},
+      {"waves", "joint_transmission", "1", "share of the amplitude passed by each pinned joint, the telescope's pads, the tool's pivot and the slew bearing (impedance change at a junction, Cremer-Heckl ch. 6), per crane and joint", &w.joint_transmission},
+      {"waves", "telescope_housing_m", "m", "the extension leaves the outer boom's housing this far from its root (where the pads are), assumed", &w.telescope_housing_m},
+      {"waves", "loss_factor", "1", "structural loss factor eta of a bolted, pinned steel boom (Cremer-Heckl: built-up structures 0.01..0.1); a component at f rings with decay rate pi f eta", &w.loss_factor},
+      {"waves", "max_ring_s", "s", "longest decay time of a component (thesis 4.4.1: most vibration is over within the 0.27 s window)", &w.max_ring_s},
+      {"waves", "mount_frequency_hz", "Hz", "resonance of each unit's package on its clamp, per crane and unit (an enclosure on a bracket: tens to hundreds of Hz), assumed", &w.mount_frequency_hz},
+      {"waves", "mount_damping_ratio", "1", "damping of that resonance (rubber-free metal clamp: a few per cent)", &w.mount_damping_ratio},
+      {"waves", "unit_gain", "1", "per unit 1..6: coupling of the package to the boom; unit 5 sits on the damped laser-scanner mount (thesis 4.4.1, 62.5 % threshold); unit 6 on the chassis", std::span<double>(w.unit_gain)},
+      {"waves", "contact_time_s", "s", "contact time of a strike (hammer or log on steel: 1..4 ms); the half-sine force pulse's spectrum sets the high frequencies", &w.contact_time_s},
+      {"waves", "source_spectrum_exponent", "1", "acceleration spectrum of a point-driven beam grows as f^0.5 per relative band (mobility ~ 1/sqrt(w), Cremer-Heckl)", &w.source_spectrum_exponent},
+      {"waves", "polarisation_spread", "1", "mode conversion at joints turns the motion's direction: per unit, the strike direction plus this much of a random vector", &w.polarisation_spread},
+      {"impacts", "soft_peak_mps2", "m/s^2", "softest strike at the source; above the thesis' 2.5 m/s^2 detection threshold after some metres; strengths are log-uniform between soft and hard", &im.soft_peak_mps2},
+      {"impacts", "hard_peak_mps2", "m/s^2", "hardest strike at the source: a hammer or log on steel gives ~10 g and more where it hits, so a hard strike near a unit clips the +-8 g range (issue 12)", &im.hard_peak_mps2},
       {"impacts", "rigid_rad_per_mps2", "rad per m/s^2", "rigid-body response: slew (side strikes) or lift (ground contact) jolt per unit of peak", &im.rigid_rad_per_mps2},
-      {"impacts", "rigid_frequency_hz", "Hz", "boom's first rigid-body mode on its hydraulics, assumed", &im.rigid_frequency_hz},
+      {"impacts", "rigid_frequency_hz", "Hz", "boom's first rigid-body mode on its hydraulics under a strike, assumed", &im.rigid_frequency_hz},
       {"impacts", "rigid_decay_s", "s", "decay of that mode", &im.rigid_decay_s},
-      {"impacts", "transient_rad", "rad", "jolt of the lift joint at a sudden control change (non-impact transient)", &im.transient_rad},
-      {"impacts", "strike_spacing_m", "m", "thesis 3.4.3: a strike about every 0.5 m from the tool to the slew axis", &im.strike_spacing_m},
+      {"impacts", "series", "count", "strike series per session, each at its own pose and extension (thesis 3.4.3 struck from the tool to the slew axis)", &im.series},
+      {"impacts", "strikes_per_span", "count", "strikes per span and series, at random positions stratified along the span (spans 1..5)", &im.strikes_per_span},
+      {"impacts", "interval_s", "s", "time between strikes (thesis 3.4.3: one person striking along the boom)", &im.interval_s},
+      {"impacts", "moving_share", "1", "share of strikes made while a joint moves slowly", &im.moving_share},
+      {"impacts", "baits_per_series", "count", "transients per series that are not strikes on the boom (valve slams, chassis knocks)", &im.baits_per_series},
+      {"bait", "valve_slam_peak_mps2", "m/s^2", "structure-borne knock at the cylinder when a valve closes abruptly (pressure spike, Joukowsky dp = rho c v), at the source", &ba.valve_slam_peak_mps2},
+      {"bait", "valve_slam_rise_s", "s", "rise time of that knock: a pressure spike is slower than a metal-on-metal contact, so it is poorer in high frequencies", &ba.valve_slam_rise_s},
+      {"bait", "chassis_knock_peak_mps2", "m/s^2", "something knocks the tractor (a door, a log against the frame), at the source beyond unit 6", &ba.chassis_knock_peak_mps2},
+      {"bait", "tool_touch_peak_mps2", "m/s^2", "the tool set down on the ground during a drive", &ba.tool_touch_peak_mps2},
       {"reference", "scan_rate_hz", "Hz", "laser scanner rate, thesis 4.4.1: about 75 Hz; reference time is a scan time", &r.scan_rate_hz},
       {"reference", "position_noise_m", "m", "where the striking object crosses the scan plane, assumed", &r.position_noise_m},
       {"reference", "time_jitter_s", "s", "scanner time stamp jitter on the laptop, assumed (INTERFACES: within about 20 ms)", &r.time_jitter_s},
@@ -115,20 +173,42 @@ std::vector<Binding> bindings(SimParams& p) {
       {"can", "ecu_crystal_ppm_max", "ppm", "ECU clock error, uniform in +-max", &cn.ecu_crystal_ppm_max},
       {"can", "latency_s", "s", "8-byte extended frame at 250 kbit/s (~0.5 ms) plus the adapter", &cn.latency_s},
       {"can", "jitter_s", "s", "adapter/USB time-stamp jitter, uniform 0..jitter", &cn.jitter_s},
-      {"can", "angle_noise_rad", "rad", "magnetostrictive cylinder sensors -> angles, about one LSB", &cn.angle_noise_rad},
-      {"can", "extension_noise_m", "m", "one LSB", &cn.extension_noise_m},
-      {"can", "other_traffic_hz", "Hz", "unrelated frames (engine 0x0CF00400) that decoders must ignore; 0 = none", &cn.other_traffic_hz},
+      {"can", "angle_noise_deg", "deg", "noise of the ECU's joint-angle sensors (cylinder position sensors mapped to angles), assumed", &cn.angle_noise_deg},
+      {"can", "extension_noise_m", "m", "noise of the extension sensor, assumed", &cn.extension_noise_m},
+      {"can", "angle_offset_sigma_deg", "deg", "per crane and joint: the ECU's zero was set against an inclinometer at installation, assumed; the ECU is a measurement, not the truth", &cn.angle_offset_sigma_deg},
+      {"can", "extension_offset_sigma_m", "m", "per crane: the extension sensor's zero, assumed", &cn.extension_offset_sigma_m},
+      {"can", "scale_sigma", "1", "per crane and joint: scale error of the cylinder-stroke-to-angle map, assumed", &cn.scale_sigma},
+      {"can", "angle_resolution_deg", "deg", "the ECU's angle resolution before encoding (a 12-bit conversion over ~90 deg of stroke), assumed", &cn.angle_resolution_deg},
+      {"can", "extension_resolution_m", "m", "extension resolution (the 1 mm of the CAN encoding)", &cn.extension_resolution_m},
+      {"can", "filter_time_constant_s", "s", "per crane: first-order low-pass of the ECU's sensor inputs, assumed", &cn.filter_time_constant_s},
+      {"can", "processing_delay_s", "s", "per crane: the ECU sends the value of its previous control cycle (latency before the bus), assumed", &cn.processing_delay_s},
+      {"can", "other_traffic_hz", "Hz", "engine EEC1 (0x0CF00400) that decoders must ignore; 0 = none of the other devices' traffic", &cn.other_traffic_hz},
+      {"can", "other_ecu_rate_hz", "Hz", "PGN 0xFF10 from another source address (0x0CFF1081: another controller on the bus, INTERFACES section 3: another device)", &cn.other_ecu_rate_hz},
+      {"can", "dm1_period_s", "s", "the ECU's diagnostic DM1 as a J1939 transport-protocol broadcast (TP.CM BAM 0x1CECFF80 + TP.DT 0x1CEBFF80, SAE J1939-21)", &cn.dm1_period_s},
+      {"can", "dropout_rate_per_s", "1/s", "the USB-CAN adapter drops frames for a while (receive overrun), Poisson; assumed", &cn.dropout_rate_per_s},
+      {"can", "dropout_s", "s", "length of a dropout", &cn.dropout_s},
       {"calibration", "poses", "count", "still poses per session, >= 8 (INTERFACES calib imu needs 6 or more)", &cb.poses},
       {"calibration", "pose_duration_s", "s", "length of each pose's recording; the sweep is compressed in time", &cb.pose_duration_s},
       {"calibration", "start_temp_degC", "degC", "thesis 3.4.1: cooled to about -25 degC in a freezer", &cb.start_temp_degC},
       {"calibration", "end_temp_degC", "degC", "thesis 3.4.1: heated to over 50 degC with a hot air gun", &cb.end_temp_degC},
       {"calibration", "start_spread_degC", "degC", "units do not start at exactly the same temperature", &cb.start_spread_degC},
+      {"dataset", "pose_s", "s", "length of each still calibration pose (crane-dev's have 60 s; shorter keeps a crane's data set quick to make)", &ds.pose_s},
+      {"dataset", "pose_start_degC", "degC", "units start each pose cold (out of a freezer or a cold morning), per unit", &ds.pose_start_degC},
+      {"dataset", "pose_end_degC", "degC", "and warm to about this by the pose's end", &ds.pose_end_degC},
+      {"dataset", "cal_drive_s", "s", "calibration drive (crane-dev README: about 140 s with pauses)", &ds.cal_drive_s},
+      {"dataset", "eval_drive_s", "s", "evaluation drive (about 210 s), another trajectory", &ds.eval_drive_s},
+      {"dataset", "session_ambient_degC", "degC", "outdoor temperature of a motion or strike session, per session", &ds.session_ambient_degC},
+      {"dataset", "spare_unit", "0/1", "1: a seventh unit (a spare, not in crane.toml) lies in the calibration fixture too", &ds.spare_unit},
+      {"dataset", "reference_time_sigma_s", "s", "an operator notes the strike time (crane-dev README: within about 20 ms)", &ds.reference_time_sigma_s},
+      {"dataset", "reference_time_max_s", "s", "the note's time error is clipped here", &ds.reference_time_max_s},
+      {"dataset", "reference_position_sigma_m", "m", "and its position along the span (about 4 cm)", &ds.reference_position_sigma_m},
   };
 }
 
 std::string format_default(const Target& t) {
   if (const auto* d = std::get_if<double*>(&t)) return fmt::format("{}", **d);
   if (const auto* s = std::get_if<std::string*>(&t)) return fmt::format("\"{}\"", **s);
+  if (const auto* r = std::get_if<Range*>(&t)) return fmt::format("[{}, {}]", (**r)[0], (**r)[1]);
   const auto span = std::get<std::span<double>>(t);
   std::string out = "[";
   for (size_t k = 0; k < span.size(); ++k) out += fmt::format("{}{}", k ? ", " : "", span[k]);
@@ -153,6 +233,12 @@ void assign(std::string_view source, const toml::node& n, const std::string& nam
     auto v = n.value<std::string>();
     if (!v) fail(source, n.source(), name + " must be a string");
     **s = *v;
+  } else if (auto* r = std::get_if<Range*>(&t)) {
+    const auto* arr = n.as_array();
+    if (arr == nullptr || arr->size() != 2) fail(source, n.source(), name + " must be an array [min, max]");
+    const double lo = as_number(source, (*arr)[0], name), hi = as_number(source, (*arr)[1], name);
+    if (lo > hi) fail(source, n.source(), name + " must be [min, max] with min <= max");
+    **r = {lo, hi};
   } else {
     const auto span = std::get<std::span<double>>(t);
     const auto* arr = n.as_array();
@@ -169,8 +255,40 @@ void validate(std::string_view source, const SimParams& p) {
   };
   positive(p.timing.sample_rate_hz, "timing.sample_rate_hz");
   positive(p.can.rate_hz, "can.rate_hz");
-  positive(p.impacts.wave_speed_mps, "impacts.wave_speed_mps");
-  positive(p.impacts.ring_decay_s, "impacts.ring_decay_s");
+  positive(p.waves.flexural_kappa_m_per_sqrt_s[0], "waves.flexural_kappa_m_per_sqrt_s");
+  positive(p.waves.band_hz[0], "waves.band_hz");
+  positive(p.waves.max_ring_s, "waves.max_ring_s");
+  positive(p.waves.mount_frequency_hz[0], "waves.mount_frequency_hz");
+  positive(p.waves.attenuation_length_m[0], "waves.attenuation_length_m");
+  positive(p.waves.contact_time_s[0], "waves.contact_time_s");
+  positive(p.waves.loss_factor[0], "waves.loss_factor");
+  positive(p.bait.valve_slam_rise_s[0], "bait.valve_slam_rise_s");
+  positive(p.hydraulics.slew_frequency_hz[0], "hydraulics.slew_frequency_hz");
+  positive(p.hydraulics.lift_frequency_hz[0], "hydraulics.lift_frequency_hz");
+  positive(p.hydraulics.transfer_frequency_hz[0], "hydraulics.transfer_frequency_hz");
+  positive(p.hydraulics.extension_frequency_hz[0], "hydraulics.extension_frequency_hz");
+  positive(p.deflection.inner_ei_nm2[0], "deflection.inner_ei_nm2");
+  positive(p.deflection.outer_ei_nm2[0], "deflection.outer_ei_nm2");
+  positive(p.deflection.column_stiffness_nm_per_rad[0], "deflection.column_stiffness_nm_per_rad");
+  positive(p.deflection.telescope_play_moment_nm, "deflection.telescope_play_moment_nm");
+  positive(p.dataset.pose_s, "dataset.pose_s");
+  positive(p.dataset.cal_drive_s, "dataset.cal_drive_s");
+  positive(p.dataset.eval_drive_s, "dataset.eval_drive_s");
+  positive(p.impacts.interval_s[0], "impacts.interval_s");
+  auto ratio = [&](const Range& r, const char* name) {
+    if (!(r[0] > 0.0 && r[1] < 1.0)) throw std::runtime_error(fmt::format("{}: {} must lie in (0, 1)", source, name));
+  };
+  ratio(p.hydraulics.damping_ratio, "hydraulics.damping_ratio");
+  ratio(p.waves.mount_damping_ratio, "waves.mount_damping_ratio");
+  if (p.waves.components < 1 || p.waves.components > 64) {
+    throw std::runtime_error(fmt::format("{}: waves.components must be in 1..64", source));
+  }
+  if (p.waves.band_hz[1] >= p.timing.sample_rate_hz / 2.0) {
+    throw std::runtime_error(fmt::format("{}: waves.band_hz must stay below half of timing.sample_rate_hz", source));
+  }
+  if (p.impacts.strikes_per_span < 1 || p.impacts.series < 1) {
+    throw std::runtime_error(fmt::format("{}: impacts.series and impacts.strikes_per_span must be >= 1", source));
+  }
   positive(p.tool.pendulum_length_m, "tool.pendulum_length_m");
   positive(p.reference.scan_rate_hz, "reference.scan_rate_hz");
   positive(p.calibration.pose_duration_s, "calibration.pose_duration_s");

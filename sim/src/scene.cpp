@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <stdexcept>
 #include <string>
@@ -55,16 +56,19 @@ Scene::Scene(crane::Kinematics kinematics, const SimParams& params, Programme pr
     t.start_degC = th.ambient_degC + rng.uniform(0.0, 1.0) * heat;  // powered a while already
     t.time_constant_s = rng.uniform(th.time_constant_min_s, th.time_constant_max_s);
   }
-  max_ring_s_ = 12.0 * params_.impacts.ring_decay_s;
+  instance_ = draw_crane_instance(params_, static_cast<uint64_t>(params_.session.hardware_seed));
+  for (size_t j = 0; j < 4; ++j) {
+    compliance_[j] = JointCompliance(programme_.joints[j], instance_.hydraulics[j].frequency_hz,
+                                     instance_.hydraulics[j].damping_ratio);
+  }
   for (const auto& j : programme_.jolts) max_jolt_s_ = std::max(max_jolt_s_, 12.0 * j.decay_s);
 
-  const auto& ip = params_.impacts;
+  Rng wave_rng(stream_seed(seed, 2100));
   for (const auto& imp : programme_.impacts) {
     ImpactTruth truth;
     truth.impact = imp;
     const auto q = tracks(imp.t_s);
-    std::array<double, 6> s{};
-    for (int u = 1; u <= 6; ++u) s[static_cast<size_t>(u - 1)] = kinematics_.unit_arc_m(u, q);
+    const auto s = true_unit_arcs(q);
     truth.span = 5;
     for (int k = 1; k <= 5; ++k) {
       if (imp.arc_m <= s[static_cast<size_t>(k)] || k == 5) {
@@ -74,23 +78,56 @@ Scene::Scene(crane::Kinematics kinematics, const SimParams& params, Programme pr
         break;
       }
     }
-    for (size_t u = 0; u < 6; ++u) {
-      const double d = std::abs(s[u] - imp.arc_m);
-      // Bending waves: arrival after d / c, amplitude e^{-d / attenuation}.
-      truth.arrival[u] = ImpactArrival{imp.t_s + d / ip.wave_speed_mps,
-                                       imp.peak_mps2 * std::exp(-d / ip.attenuation_length_m) * ip.unit_gain[u], d};
+    truth.q4_m = q.q4_m;
+    for (size_t j = 0; j < 5; ++j) {
+      const double qd = std::abs(programme_.joints[j].at(imp.t_s).qd);
+      if (j == 3 ? qd > 0.002 : qd > 0.2 * kDeg) truth.moving = true;
     }
+    // Where waves cross joints: the centre line's points (crane::Kinematics
+    // order: unit 1, pivot, elbow offset end, O3, O2, column top, base, unit 6).
+    const auto line = kinematics_.centre_line(q);
+    std::vector<double> arc(line.size(), 0.0);
+    for (size_t i = 1; i < line.size(); ++i) arc[i] = arc[i - 1] + (line[i] - line[i - 1]).norm();
+    WaveGeometry geo;
+    geo.unit_arc_m = s;
+    geo.joint_arc_m[kToolPivot] = arc[1];
+    geo.joint_arc_m[kTelescopePads] = std::max(arc[1], arc[2] - params_.waves.telescope_housing_m);
+    geo.joint_arc_m[kElbow] = arc[3];
+    geo.joint_arc_m[kLiftJoint] = arc[4];
+    geo.joint_arc_m[kSlewBearing] = arc[6];
+    WaveSource src;
+    src.t_s = imp.t_s;
+    src.arc_m = imp.arc_m;
+    src.peak_mps2 = imp.peak_mps2;
+    src.contact_s = imp.contact_s;
+    src.direction_base = Eigen::Vector3d(imp.direction_base[0], imp.direction_base[1], imp.direction_base[2]);
+    waves_.emplace_back(src, instance_.waves, params_.waves, geo, wave_rng);
+    const ImpactWaves& w = waves_.back();
+    for (int u = 1; u <= 6; ++u) {
+      truth.arrival[static_cast<size_t>(u - 1)] = ImpactArrival{w.onset_s(u), w.amplitude_mps2(u), w.distance_m(u)};
+    }
+    max_ring_s_ = std::max(max_ring_s_, w.end_s() - imp.t_s);
     impacts_.push_back(truth);
   }
 }
 
-crane::JointState Scene::tracks(double t_s) const {
+crane::JointState Scene::commanded(double t_s) const {
   crane::JointState q;
   q.q1_rad = programme_.joints[0].at(t_s).q;
   q.q2_rad = programme_.joints[1].at(t_s).q;
   q.q3_rad = programme_.joints[2].at(t_s).q;
   q.q4_m = programme_.joints[3].at(t_s).q;
   q.q5_rad = programme_.joints[4].at(t_s).q;
+  return q;
+}
+
+crane::JointState Scene::tracks(double t_s) const {
+  crane::JointState q = commanded(t_s);
+  // Hydraulic compliance around the commanded track (hydraulics.hpp).
+  q.q1_rad += compliance_[0].at(t_s);
+  q.q2_rad += compliance_[1].at(t_s);
+  q.q3_rad += compliance_[2].at(t_s);
+  q.q4_m += compliance_[3].at(t_s);
   // Rigid-body jolts: A e^{-tau/decay} (1 - cos(2 pi f tau)), tau >= 0.
   const auto& jolts = programme_.jolts;
   auto it = std::lower_bound(jolts.begin(), jolts.end(), t_s - max_jolt_s_,
@@ -101,6 +138,29 @@ crane::JointState Scene::tracks(double t_s) const {
         it->amplitude * std::exp(-tau / it->decay_s) * (1.0 - std::cos(2.0 * kPi * it->frequency_hz * tau));
   }
   return q;
+}
+
+std::array<double, 6> Scene::true_unit_arcs(const crane::JointState& q) const {
+  // The nearest point of the centre line to each true unit position.
+  const auto line = kinematics_.centre_line(q);
+  std::array<double, 6> out{};
+  for (int u = 2; u <= 6; ++u) {
+    const Eigen::Vector3d p = base_from_unit(u, q, false).translation();
+    double best = std::numeric_limits<double>::infinity(), best_arc = 0.0, arc = 0.0;
+    for (size_t i = 0; i + 1 < line.size(); ++i) {
+      const Eigen::Vector3d d = line[i + 1] - line[i];
+      const double len = d.norm();
+      const double x = len > 0 ? std::clamp((p - line[i]).dot(d) / (len * len), 0.0, 1.0) : 0.0;
+      const double dist = (line[i] + x * d - p).norm();
+      if (dist < best - 1e-12) {
+        best = dist;
+        best_arc = arc + x * len;
+      }
+      arc += len;
+    }
+    out[static_cast<size_t>(u - 1)] = best_arc;
+  }
+  return out;
 }
 
 std::array<double, 2> Scene::chassis_tilt(const crane::JointState& q) const {
@@ -224,14 +284,45 @@ crane::JointState Scene::joints(double t_s) {
   return q;
 }
 
+Eigen::Isometry3d Scene::base_from_unit(int unit, const crane::JointState& q, bool deflected) const {
+  const auto frames = kinematics_.tip_frames(q);
+  Eigen::Isometry3d T_bu = kinematics_.unit_frame(unit, q, frames);
+  if (deflected && instance_.boom.enabled && unit >= 2 && unit <= 5) {
+    // The boom's bending turns the frame about the axis normal to the boom's
+    // plane (deflection.hpp); the point stays.
+    const BoomBending bend(instance_.boom, params_.session.gravity_mps2, frames[3].translation(),
+                           frames[2].translation(), frames[1].translation(), q.q1_rad);
+    T_bu.linear() =
+        Eigen::AngleAxisd(bend.unit_angle_rad(unit, T_bu.translation()), bend.axis_base()).toRotationMatrix() *
+        T_bu.linear();
+  }
+  // The clamp: rotated and offset against Table 2.
+  return T_bu * instance_.mounting[static_cast<size_t>(unit - 1)].transform();
+}
+
+BoomBending Scene::bending(double t_s) const {
+  const crane::JointState q = tracks(t_s);
+  const auto frames = kinematics_.tip_frames(q);
+  return BoomBending(instance_.boom, params_.session.gravity_mps2, frames[3].translation(), frames[2].translation(),
+                     frames[1].translation(), q.q1_rad);
+}
+
 Eigen::Isometry3d Scene::world_from_unit(int unit, double t_s) {
   const crane::JointState q = unit == 1 ? joints(t_s) : tracks(t_s);
-  const auto frames = kinematics_.tip_frames(q);
-  const auto tilt = tilt_from_tip(frames[3].translation());
+  const auto tilt = chassis_tilt(q);
   Eigen::Isometry3d T_wb = Eigen::Isometry3d::Identity();
   T_wb.linear() = (Eigen::AngleAxisd(tilt[0], Eigen::Vector3d::UnitX()) *
                    Eigen::AngleAxisd(tilt[1], Eigen::Vector3d::UnitY())).toRotationMatrix();
-  return T_wb * kinematics_.unit_frame(unit, q, frames);
+  return T_wb * base_from_unit(unit, q, true);
+}
+
+Eigen::Isometry3d Scene::rigid_world_from_unit(int unit, double t_s) {
+  const crane::JointState q = unit == 1 ? joints(t_s) : tracks(t_s);
+  const auto tilt = chassis_tilt(q);
+  Eigen::Isometry3d T_wb = Eigen::Isometry3d::Identity();
+  T_wb.linear() = (Eigen::AngleAxisd(tilt[0], Eigen::Vector3d::UnitX()) *
+                   Eigen::AngleAxisd(tilt[1], Eigen::Vector3d::UnitY())).toRotationMatrix();
+  return T_wb * kinematics_.unit_frame(unit, q);
 }
 
 SensorTruth Scene::sample(int unit, double t_s) {
@@ -258,17 +349,16 @@ SensorTruth Scene::sample(int unit, double t_s) {
 }
 
 void Scene::add_vibration(int unit, double t_s, const Eigen::Isometry3d& T_world_unit, SensorTruth& out) const {
-  const auto& ip = params_.impacts;
-  const double window = max_ring_s_ + 30.0 / ip.wave_speed_mps;
-  auto it = std::lower_bound(impacts_.begin(), impacts_.end(), t_s - window,
+  auto it = std::lower_bound(impacts_.begin(), impacts_.end(), t_s - max_ring_s_,
                              [](const ImpactTruth& i, double t) { return i.impact.t_s < t; });
-  const auto u = static_cast<size_t>(unit - 1);
   Eigen::Matrix3d R_base_unit;
   bool have_rotation = false;
   for (; it != impacts_.end() && it->impact.t_s <= t_s; ++it) {
-    const ImpactArrival& arr = it->arrival[u];
-    const double tau = t_s - arr.arrival_s;
-    if (tau < 0.0 || tau > max_ring_s_) continue;
+    const ImpactWaves& w = waves_[static_cast<size_t>(it - impacts_.begin())];
+    if (t_s < w.onset_s(unit) || t_s > w.end_s()) continue;
+    double accel = 0.0, rate = 0.0;
+    w.at(unit, t_s, accel, rate);
+    if (accel == 0.0 && rate == 0.0) continue;
     if (!have_rotation) {
       const auto tilt = chassis_tilt(tracks(t_s));
       const Eigen::Matrix3d R_wb = (Eigen::AngleAxisd(tilt[0], Eigen::Vector3d::UnitX()) *
@@ -276,29 +366,32 @@ void Scene::add_vibration(int unit, double t_s, const Eigen::Isometry3d& T_world
       R_base_unit = R_wb.transpose() * T_world_unit.linear();
       have_rotation = true;
     }
-    // Ringing burst: A e^{-tau/decay} (0.6 sin(2 pi f1 tau) + 0.4 sin(2 pi f2 tau)).
-    const double v = arr.amplitude_mps2 * std::exp(-tau / ip.ring_decay_s) *
-                     (0.6 * std::sin(2 * kPi * ip.frequencies_hz[0] * tau) +
-                      0.4 * std::sin(2 * kPi * ip.frequencies_hz[1] * tau));
-    const Eigen::Vector3d dir(it->impact.direction_base[0], it->impact.direction_base[1], it->impact.direction_base[2]);
-    Eigen::Vector3d axis = Eigen::Vector3d::UnitZ().cross(dir);
-    if (axis.norm() < 0.1) axis = Eigen::Vector3d::UnitY();  // vertical push: the boom pitches
-    axis.normalize();
-    const Eigen::Vector3d f = R_base_unit.transpose() * dir * v;
-    const Eigen::Vector3d w = R_base_unit.transpose() * axis * (v * ip.gyro_per_accel_radps_per_mps2);
+    const Eigen::Vector3d f = R_base_unit.transpose() * w.direction(unit) * accel;
+    const Eigen::Vector3d r = R_base_unit.transpose() * w.axis(unit) * rate;
     for (int i = 0; i < 3; ++i) {
       out.specific_force_mps2[static_cast<size_t>(i)] += f[i];
-      out.angular_rate_radps[static_cast<size_t>(i)] += w[i];
+      out.angular_rate_radps[static_cast<size_t>(i)] += r[i];
     }
   }
 }
 
 StillSource::StillSource(std::array<Eigen::Matrix3d, 6> R_world_unit, std::array<ThermalModel, 6> thermal,
                          double gravity_mps2)
-    : R_world_unit_(R_world_unit), thermal_(thermal), gravity_mps2_(gravity_mps2) {}
+    : R_world_unit_(R_world_unit.begin(), R_world_unit.end()),
+      thermal_(thermal.begin(), thermal.end()),
+      gravity_mps2_(gravity_mps2) {}
+
+StillSource::StillSource(std::vector<Eigen::Matrix3d> R_world_unit, std::vector<ThermalModel> thermal,
+                         double gravity_mps2)
+    : R_world_unit_(std::move(R_world_unit)), thermal_(std::move(thermal)), gravity_mps2_(gravity_mps2) {
+  if (thermal_.size() != R_world_unit_.size()) throw std::invalid_argument("StillSource: one thermal model per unit");
+}
 
 SensorTruth StillSource::sample(int unit, double t_s) {
-  check(unit, t_s);
+  if (unit < 1 || static_cast<size_t>(unit) > R_world_unit_.size()) {
+    throw std::out_of_range("sim: unit " + std::to_string(unit) + " is not in the fixture");
+  }
+  if (!(t_s >= 0.0)) throw std::out_of_range("sim: time " + std::to_string(t_s) + " s is before the session start");
   const auto u = static_cast<size_t>(unit - 1);
   const Eigen::Vector3d f = R_world_unit_[u].transpose() * Eigen::Vector3d(0, 0, gravity_mps2_);
   SensorTruth out;

@@ -12,53 +12,22 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "boomsense/sim/can_bus.hpp"
 #include "boomsense/sim/rng.hpp"
+#include "session_io.hpp"
 
 namespace boomsense::sim {
 namespace {
+
+using namespace io;
 
 constexpr double kPi = std::numbers::pi;
 constexpr double kDeg = kPi / 180.0;
 
 // Stream ids of stream_seed(): each kind of randomness has its own.
 constexpr uint64_t kStreamUnit = 100, kStreamServer = 300, kStreamBursts = 400, kStreamCan = 500,
-                   kStreamFrames = 600, kStreamReference = 700, kStreamCalib = 800;
-
-struct FileCloser {
-  void operator()(std::FILE* f) const { std::fclose(f); }
-};
-using File = std::unique_ptr<std::FILE, FileCloser>;
-
-// Creates `path` new ("wx": an existing file is never opened).
-File create_new(const std::filesystem::path& path, std::vector<std::filesystem::path>& files) {
-  std::FILE* f = std::fopen(path.c_str(), "wx");
-  if (f == nullptr) {
-    if (errno == EEXIST) throw std::runtime_error(path.string() + ": exists; will not overwrite it");
-    throw std::runtime_error(path.string() + ": cannot create: " + std::strerror(errno));
-  }
-  std::setvbuf(f, nullptr, _IOFBF, 1 << 20);
-  files.push_back(path);
-  return File(f);
-}
-
-void finish(File& f, const std::filesystem::path& path) {
-  if (std::ferror(f.get()) != 0 || std::fclose(f.release()) != 0) {
-    throw std::runtime_error(path.string() + ": write failed");
-  }
-}
-
-void put(std::FILE* f, const std::string& s) { std::fwrite(s.data(), 1, s.size(), f); }
-
-// Epoch microseconds as "s.uuuuuu" (exact, no floating point).
-std::string epoch_text(int64_t us) { return fmt::format("{}.{:06d}", us / 1000000, us % 1000000); }
-
-void prepare_dir(const std::filesystem::path& dir) {
-  std::error_code ec;
-  std::filesystem::create_directories(dir, ec);
-  if (ec || !std::filesystem::is_directory(dir)) {
-    throw std::runtime_error(dir.string() + ": cannot create output directory");
-  }
-}
+                   kStreamFrames = 600, kStreamReference = 700, kStreamCalib = 800, kStreamCrystal = 900,
+                   kStreamStalls = 950;
 
 std::vector<Burst> draw_bursts(const TimingParams& p, uint64_t seed, double t_end_s) {
   std::vector<Burst> bursts;
@@ -70,6 +39,21 @@ std::vector<Burst> draw_bursts(const TimingParams& p, uint64_t seed, double t_en
   return bursts;
 }
 
+// Per server: intervals in which it reads none of its USB ports.
+std::array<std::vector<Burst>, 3> draw_stalls(const TimingParams& p, uint64_t seed, double t_end_s) {
+  std::array<std::vector<Burst>, 3> stalls;
+  if (p.stall_rate_per_s <= 0) return stalls;
+  for (size_t s = 0; s < 3; ++s) {
+    Rng rng(stream_seed(seed, kStreamStalls + s));
+    for (double t = rng.exponential(1.0 / p.stall_rate_per_s); t < t_end_s; t += rng.exponential(1.0 / p.stall_rate_per_s)) {
+      const double d = rng.uniform(p.stall_s[0], p.stall_s[1]);
+      stalls[s].push_back({t, d, 0.0});
+      t += d;
+    }
+  }
+  return stalls;
+}
+
 nlohmann::json matrix_json(const Eigen::Matrix3d& m) {
   nlohmann::json j = nlohmann::json::array();
   for (int r = 0; r < 3; ++r) j.push_back({m(r, 0), m(r, 1), m(r, 2)});
@@ -77,12 +61,15 @@ nlohmann::json matrix_json(const Eigen::Matrix3d& m) {
 }
 
 void write_units_json(const std::filesystem::path& path, const Hardware& hw, const SessionOptions& o,
-                      const std::array<ThermalModel, 6>* thermal, std::vector<std::filesystem::path>& files) {
+                      const std::array<ThermalModel, 6>* thermal, const CraneInstance& crane,
+                      std::vector<std::filesystem::path>& files) {
   nlohmann::json j;
   j["generator"] = "boomsense sim";
   j["seed"] = o.seed;
   j["command"] = o.command_line;
-  j["bias_model"] = "b(T) = c0 + c1 (T - T_ref) + c2 (T - T_ref)^2; measured = gain * true + b(T) + noise";
+  j["bias_model"] =
+      "b(T) = c0 + c1 dT + c2 dT^2 + c3 dT^3 (dT = T - T_ref); measured = DLPF(diag(1 + tempco dT) gain * true + "
+      "nonlinearity + G_g f + b(T)) + noise (docs/simulator.md)";
   for (const auto& u : hw.units) {
     nlohmann::json ju;
     ju["unit"] = u.unit;
@@ -96,6 +83,20 @@ void write_units_json(const std::filesystem::path& path, const Hardware& hw, con
     ju["accel_bias_coef_mps2"] = u.errors.accel_bias_coef;
     ju["gyro_bias_coef_radps"] = u.errors.gyro_bias_coef;
     ju["reference_temp_degC"] = u.errors.reference_temp_degC;
+    ju["accel_bias_cubic_mps2_per_degC3"] = u.errors.accel_bias_cubic;
+    ju["gyro_bias_cubic_radps_per_degC3"] = u.errors.gyro_bias_cubic;
+    ju["accel_gain_tempco_per_degC"] = u.errors.accel_gain_tempco;
+    ju["gyro_gain_tempco_per_degC"] = u.errors.gyro_gain_tempco;
+    ju["gyro_g_sensitivity_radps_per_mps2"] = matrix_json(u.errors.gyro_g_sensitivity);
+    ju["accel_nonlinearity"] = u.errors.accel_nonlinearity;
+    ju["gyro_nonlinearity"] = u.errors.gyro_nonlinearity;
+    ju["crystal_tempco_ppm_per_degC"] = u.crystal_tempco_ppm_per_degC;
+    ju["crystal_cubic_ppm_per_degC3"] = u.crystal_cubic_ppm_per_degC3;
+    const auto& m = crane.mounting[static_cast<size_t>(u.unit - 1)];
+    ju["mounting_angles_rad_xyz"] = m.angles_rad;
+    ju["mounting_offset_m"] = {m.offset_m.x(), m.offset_m.y(), m.offset_m.z()};
+    ju["wave_mount_frequency_hz"] = crane.waves.mount_frequency_hz[static_cast<size_t>(u.unit - 1)];
+    ju["wave_mount_damping_ratio"] = crane.waves.mount_damping_ratio[static_cast<size_t>(u.unit - 1)];
     if (thermal != nullptr) {
       const auto& t = (*thermal)[static_cast<size_t>(u.unit - 1)];
       ju["thermal"] = {{"start_degC", t.start_degC}, {"settle_degC", t.settle_degC}, {"time_constant_s", t.time_constant_s}};
@@ -105,26 +106,43 @@ void write_units_json(const std::filesystem::path& path, const Hardware& hw, con
   for (size_t s = 0; s < hw.servers.size(); ++s) {
     j["servers"].push_back({{"server", s}, {"offset_s", hw.servers[s].offset_s}, {"drift_ppm", hw.servers[s].drift_ppm}});
   }
+  const auto& b = crane.boom;
+  j["boom"] = {{"enabled", b.enabled},
+               {"inner_mass_kg_per_m", b.inner_mass_kg_per_m},
+               {"outer_mass_kg_per_m", b.outer_mass_kg_per_m},
+               {"inner_ei_nm2", b.inner_ei_nm2},
+               {"outer_ei_nm2", b.outer_ei_nm2},
+               {"tool_mass_kg", b.tool_mass_kg},
+               {"column_stiffness_nm_per_rad", b.column_stiffness_nm_per_rad},
+               {"telescope_play_rad", b.telescope_play_rad}};
+  for (size_t k = 0; k < 4; ++k) {
+    j["hydraulics"].push_back({{"joint", k + 1},
+                               {"frequency_hz", crane.hydraulics[k].frequency_hz},
+                               {"damping_ratio", crane.hydraulics[k].damping_ratio}});
+  }
+  j["waves"] = {{"kappa_m_per_sqrt_s", crane.waves.kappa_m_per_sqrt_s},
+                {"attenuation_length_m", crane.waves.attenuation_length_m},
+                {"loss_factor", crane.waves.loss_factor},
+                {"joint_transmission_pivot_pads_elbow_lift_slew", crane.waves.joint_transmission}};
+  j["ecu"] = {{"offset_rad_rad_rad_m", crane.ecu.offset},
+              {"scale", crane.ecu.scale},
+              {"filter_time_constant_s", crane.ecu.filter_time_constant_s},
+              {"processing_delay_s", crane.ecu.processing_delay_s},
+              {"crystal_ppm", crane.ecu.crystal_ppm}};
   File f = create_new(path, files);
   put(f.get(), j.dump(2) + "\n");
   finish(f, path);
 }
 
-uint64_t write_recording(const std::filesystem::path& path, RecordingGenerator& gen, const std::string& header,
-                         std::vector<std::filesystem::path>& files) {
-  File f = create_new(path, files);
-  put(f.get(), header);
-  put(f.get(), "# ax\tay\taz\tgx\tgy\tgz\ttemp\tserial\tsend_s\tsend_us\trecv_s\trecv_us\tusec\n");
-  protocol::RecordingRow row;
-  uint64_t n = 0;
-  while (gen.next(row)) {
-    put(f.get(), protocol::format_recording_row(row));
-    ++n;
-  }
-  finish(f, path);
-  return n;
-}
 
+}  // namespace
+
+namespace {
+void draw_crystal(const TimingParams& tm, Rng& rng, UnitDevice& d) {
+  d.crystal_ppm = rng.uniform(-tm.crystal_ppm_max, tm.crystal_ppm_max);
+  d.crystal_tempco_ppm_per_degC = rng.uniform(-1.0, 1.0) * tm.crystal_tempco_max_ppm_per_degC;
+  d.crystal_cubic_ppm_per_degC3 = tm.crystal_cubic_ppm_per_degC3;
+}
 }  // namespace
 
 Hardware draw_hardware(const SimParams& p, const crane::CraneConfig& crane, uint64_t seed) {
@@ -145,6 +163,11 @@ Hardware draw_hardware(const SimParams& p, const crane::CraneConfig& crane, uint
     d.phase_s = power_on.uniform(0.0, 1.0 / tm.sample_rate_hz);
     d.server = u <= 2 ? 1 : (u <= 4 ? 2 : 0);  // thesis 3.2.4 cabling
     d.errors = draw_imu_errors(p.imu, rng);
+    d.errors.sample_rate_hz = tm.sample_rate_hz;
+    Rng crystal(stream_seed(hardware_seed, kStreamCrystal + static_cast<uint64_t>(u)));
+    const double ppm = d.crystal_ppm;
+    draw_crystal(tm, crystal, d);
+    d.crystal_ppm = ppm;
   }
   for (size_t s = 1; s < 3; ++s) {
     Rng rng(stream_seed(seed, kStreamServer + s));
@@ -152,6 +175,23 @@ Hardware draw_hardware(const SimParams& p, const crane::CraneConfig& crane, uint
     hw.servers[s].drift_ppm = rng.uniform(-tm.mini_pc_clock_drift_ppm_max, tm.mini_pc_clock_drift_ppm_max);
   }
   return hw;
+}
+
+UnitDevice draw_spare_unit(const SimParams& p, int unit, uint32_t serial, uint64_t seed) {
+  const auto& tm = p.timing;
+  const auto hardware_seed = static_cast<uint64_t>(p.session.hardware_seed);
+  Rng rng(stream_seed(hardware_seed, kStreamUnit + static_cast<uint64_t>(unit)));
+  Rng power_on(stream_seed(seed, kStreamUnit + 100u + static_cast<uint64_t>(unit)));
+  UnitDevice d;
+  d.unit = unit;
+  d.serial = serial;
+  draw_crystal(tm, rng, d);
+  d.counter0_us = tm.random_power_on != 0.0 ? static_cast<uint32_t>(power_on.next_u64() >> 32) : 0u;
+  d.phase_s = power_on.uniform(0.0, 1.0 / tm.sample_rate_hz);
+  d.server = 0;  // on the bench: the laptop's USB
+  d.errors = draw_imu_errors(p.imu, rng);
+  d.errors.sample_rate_hz = tm.sample_rate_hz;
+  return d;
 }
 
 struct RecordingGenerator::Stream {
@@ -162,10 +202,12 @@ struct RecordingGenerator::Stream {
   Mpu6050Model mpu;
   Rng rng;
   const std::vector<Burst>* bursts = nullptr;
-  size_t burst_cursor = 0;
-  double t0_s = 0, t_end_s = 0, period_s = 0;
+  const std::vector<Burst>* stalls = nullptr;
+  size_t burst_cursor = 0, stall_cursor = 0;
+  double t0_s = 0, t_end_s = 0, rate_hz = 1000;
+  double t_local_s = 0.0;   // true time of sample k since t0_s
+  double device0_s = 0.0;   // device time of sample 0 since power-on
   int64_t epoch_us = 0;
-  uint64_t period_us = 1000;
   uint64_t k = 0;  // next sample index
   double t_server_s = -1e9, t_client_s = -1e9;
   bool has_row = false;
@@ -184,27 +226,38 @@ struct RecordingGenerator::Stream {
     if (t < b.start_s) return 0.0;
     return b.extra_delay_s * (1.0 - (t - b.start_s) / b.duration_s);  // queue drains linearly
   }
+  // A stalled server reads the frame when the stall ends.
+  double after_stall(double t) {
+    if (stalls == nullptr) return t;
+    while (stall_cursor < stalls->size() && (*stalls)[stall_cursor].start_s + (*stalls)[stall_cursor].duration_s < t) ++stall_cursor;
+    if (stall_cursor >= stalls->size()) return t;
+    const Burst& s = (*stalls)[stall_cursor];
+    return t >= s.start_s ? s.start_s + s.duration_s : t;
+  }
 
   // Advances to the next delivered frame; false at the end of the session.
   bool advance() {
     while (true) {
-      // Device: sample k at device time k / rate, i.e. true time phase + k period / (1 + ppm).
-      const double t_local = dev.phase_s + static_cast<double>(k) * period_s;
-      if (t_local >= t_end_s - t0_s) return has_row = false;
-      const double t_true = t0_s + t_local;
-      const SensorTruth truth = source->sample(dev.unit, t_local);
+      if (t_local_s >= t_end_s - t0_s) return has_row = false;
+      const double t_true = t0_s + t_local_s;
+      const SensorTruth truth = source->sample(dev.unit, t_local_s);
       const RawImuSample raw = mpu.measure(truth);
       // Counter: power-on offset + elapsed device microseconds + poll latency, mod 2^32.
-      const double elapsed_us = t_true * 1e6 * (1.0 + dev.crystal_ppm * 1e-6);
+      const double device_s = device0_s + static_cast<double>(k) / rate_hz;
       const auto jitter_us = static_cast<uint64_t>(rng.uniform(0.0, tp->poll_jitter_us));
-      const uint64_t counter = static_cast<uint64_t>(dev.counter0_us) + static_cast<uint64_t>(std::llround(elapsed_us)) + jitter_us;
+      const uint64_t counter = static_cast<uint64_t>(dev.counter0_us) + static_cast<uint64_t>(std::llround(device_s * 1e6)) + jitter_us;
+      // The next sample comes one device period later: 1 / (rate (1 + ppm(T))) in true time.
+      const double dT = truth.die_temp_degC - 25.0;
+      const double ppm = dev.crystal_ppm + dev.crystal_tempco_ppm_per_degC * dT + dev.crystal_cubic_ppm_per_degC3 * dT * dT * dT;
+      t_local_s += 1.0 / (rate_hz * (1.0 + ppm * 1e-6));
       // USB to the server, which reads in order; then UDP to the client, in order.
-      t_server_s = std::max(t_server_s, t_true + rng.uniform(tp->usb_latency_min_s, tp->usb_latency_max_s));
+      t_server_s = after_stall(std::max(t_server_s, t_true + rng.uniform(tp->usb_latency_min_s, tp->usb_latency_max_s)));
+      const double burst = dev.server == 0 ? 0.0 : burst_extra(t_server_s);
       const double net = dev.server == 0
                              ? tp->loopback_delay_s + rng.exponential(tp->loopback_delay_s / 2.0)
-                             : tp->ethernet_delay_s + rng.exponential(tp->ethernet_jitter_mean_s) + burst_extra(t_server_s);
+                             : tp->ethernet_delay_s + rng.exponential(tp->ethernet_jitter_mean_s) + burst;
       t_client_s = std::max(t_client_s, t_server_s + net);
-      const bool is_lost = rng.chance(tp->loss_probability);
+      const bool is_lost = rng.chance(tp->loss_probability) || (burst > 0.0 && rng.chance(tp->burst_loss_probability));
       ++k;
       ++sent;
       if (is_lost) {
@@ -231,14 +284,19 @@ RecordingGenerator::RecordingGenerator(const SimParams& params, const Hardware& 
   const auto session_seed = stream_seed(seed, static_cast<uint64_t>(std::llround(t0_s * 1000.0)));
   // Congestion bursts on the boom's switch delay every Ethernet unit alike.
   bursts_ = std::make_shared<std::vector<Burst>>(draw_bursts(params.timing, session_seed, t0_s + duration_s));
-  for (const auto& dev : hw.units) {
-    auto* s = new Stream(params.timing, dev, hw.servers[static_cast<size_t>(dev.server)], source,
-                         session_seed);
-    s->period_s = 1.0 / (params.timing.sample_rate_hz * (1.0 + dev.crystal_ppm * 1e-6));
+  stalls_ = std::make_shared<std::array<std::vector<Burst>, 3>>(draw_stalls(params.timing, session_seed, t0_s + duration_s));
+  std::vector<UnitDevice> devices(hw.units.begin(), hw.units.end());
+  devices.insert(devices.end(), hw.spares.begin(), hw.spares.end());
+  for (const auto& dev : devices) {
+    auto* s = new Stream(params.timing, dev, hw.servers[static_cast<size_t>(dev.server)], source, session_seed);
+    s->rate_hz = params.timing.sample_rate_hz;
+    s->t_local_s = dev.phase_s;
+    s->device0_s = (t0_s + dev.phase_s) * (1.0 + dev.crystal_ppm * 1e-6);
     s->t0_s = t0_s;
     s->t_end_s = t0_s + duration_s;
     s->epoch_us = epoch_us - std::llround(t0_s * 1e6);  // UTC of true time 0
     s->bursts = dev.server != 0 ? bursts_.get() : nullptr;
+    s->stalls = &(*stalls_)[static_cast<size_t>(dev.server)];
     s->advance();
     streams_.push_back(s);
   }
@@ -310,15 +368,9 @@ LiveFrames::Item LiveFrames::next() {
 }
 
 std::string format_ecu_candump(int64_t t_us, double q1_rad, double q2_rad, double q3_rad, double q4_m) {
-  auto i16 = [](double v, double lsb) {
-    return static_cast<uint16_t>(static_cast<int16_t>(std::clamp(std::nearbyint(v / lsb), -32768.0, 32767.0)));
-  };
-  const uint16_t w[4] = {i16(q1_rad, 1e-4), i16(q2_rad, 1e-4), i16(q3_rad, 1e-4),
-                         static_cast<uint16_t>(std::clamp(std::nearbyint(q4_m * 1000.0), 0.0, 65535.0))};
-  std::string data;
-  for (uint16_t v : w) data += fmt::format("{:02X}{:02X}", v & 0xFFu, v >> 8);
-  return fmt::format("({}) can0 0CFF1080#{}\n", epoch_text(t_us), data);
+  return fmt::format("({}) can0 {}\n", epoch_text(t_us), ecu_frame_text(q1_rad, q2_rad, q3_rad, q4_m));
 }
+
 
 SessionSummary run_session(const SimParams& params, const crane::CraneConfig& crane, const SessionOptions& o) {
   prepare_dir(o.out_dir);
@@ -354,47 +406,17 @@ SessionSummary run_session(const SimParams& params, const crane::CraneConfig& cr
     }
     finish(f, path);
   }
-  // CAN: the ECU's reference at ~100 Hz, its own clock, quantised; plus other traffic.
-  {
-    const auto path = o.out_dir / "can.log";
-    File f = create_new(path, sum.files);
-    Rng rng(stream_seed(o.seed, kStreamCan));
-    const auto& cp = params.can;
-    const double ppm = rng.uniform(-cp.ecu_crystal_ppm_max, cp.ecu_crystal_ppm_max);
-    const double period = 1.0 / (cp.rate_hz * (1.0 + ppm * 1e-6));
-    double t_ecu = rng.uniform(0.0, period);
-    double t_other = cp.other_traffic_hz > 0 ? rng.uniform(0.0, 1.0 / cp.other_traffic_hz) : 1e300;
-    int64_t last_us = 0;
-    while (t_ecu < duration || t_other < duration) {
-      const bool ecu = t_ecu <= t_other;
-      const double t = ecu ? t_ecu : t_other;
-      if (t >= duration) break;
-      const int64_t stamp_us = std::max<int64_t>(last_us + 1, epoch_us + std::llround((t + cp.latency_s + rng.uniform(0.0, cp.jitter_s)) * 1e6));
-      last_us = stamp_us;
-      if (ecu) {
-        const auto q = scene.joints(t);
-        put(f.get(), format_ecu_candump(stamp_us, q.q1_rad + rng.normal(0.0, cp.angle_noise_rad),
-                                        q.q2_rad + rng.normal(0.0, cp.angle_noise_rad),
-                                        q.q3_rad + rng.normal(0.0, cp.angle_noise_rad),
-                                        q.q4_m + rng.normal(0.0, cp.extension_noise_m)));
-        t_ecu += period;
-      } else {
-        // EEC1 from the engine (SA 0x00): engine speed ~1500 rpm at 0.125 rpm/bit.
-        const auto rpm = static_cast<uint16_t>(std::llround((1500.0 + rng.normal(0.0, 5.0)) / 0.125));
-        put(f.get(), fmt::format("({}) can0 0CF00400#F07D7D{:02X}{:02X}FFFFFF\n", epoch_text(stamp_us), rpm & 0xFFu, rpm >> 8));
-        t_other += 1.0 / cp.other_traffic_hz;
-      }
-    }
-    finish(f, path);
-  }
+  // CAN: the ECU's measurement at ~100 Hz and the other devices' traffic.
+  write_can_log(o.out_dir / "can.log", scene, params, stream_seed(o.seed, kStreamCan), duration, epoch_us, sum.files);
   // Impacts: truth, and the laser-scanner-like reference.
   {
     const auto path = o.out_dir / "impacts_truth.csv";
     File f = create_new(path, sum.files);
-    put(f.get(), "time_s,kind,span,position,arc_m,peak_mps2,dir_x,dir_y,dir_z,arrival1_s,arrival2_s,arrival3_s,arrival4_s,arrival5_s,arrival6_s\n");
+    put(f.get(), "time_s,kind,span,position,arc_m,peak_mps2,dir_x,dir_y,dir_z,arrival1_s,arrival2_s,arrival3_s,arrival4_s,arrival5_s,arrival6_s,moving,q4_m,contact_s\n");
     for (const auto& it : scene.impacts()) {
       std::string arrivals;
       for (const auto& a : it.arrival) arrivals += "," + epoch_text(epoch_us + std::llround(a.arrival_s * 1e6));
+      arrivals += fmt::format(",{},{:.4f},{:.4f}", it.moving ? 1 : 0, it.q4_m, it.impact.contact_s);
       put(f.get(), fmt::format("{},{},{},{:.4f},{:.4f},{:.3f},{:.4f},{:.4f},{:.4f}{}\n",
                                epoch_text(epoch_us + std::llround(it.impact.t_s * 1e6)), it.impact.kind, it.span,
                                it.position, it.impact.arc_m, it.impact.peak_mps2, it.impact.direction_base[0],
@@ -412,11 +434,12 @@ SessionSummary run_session(const SimParams& params, const crane::CraneConfig& cr
     for (const auto& it : scene.impacts()) {
       const double noise_m = rng.normal(0.0, rp.position_noise_m);
       const double jitter = rng.normal(0.0, rp.time_jitter_s);
-      if (it.impact.kind == "drag") continue;  // stick-slip is not a scanner event
+      // Stick-slip, valve knocks and chassis knocks are not scanner events.
+      if (it.impact.kind == "drag" || it.impact.kind == "valve-slam" || it.impact.kind == "chassis-knock") continue;
       // The scanner sees the striker in the first scan after contact.
       const double t_scan = scan_phase + std::ceil((it.impact.t_s - scan_phase) * rp.scan_rate_hz) / rp.scan_rate_hz;
-      const auto q = scene.joints(it.impact.t_s);
-      const double s0 = kin.unit_arc_m(it.span, q), s1 = kin.unit_arc_m(it.span + 1, q);
+      const auto arcs = scene.true_unit_arcs(scene.joint_tracks(it.impact.t_s));
+      const double s0 = arcs[static_cast<size_t>(it.span - 1)], s1 = arcs[static_cast<size_t>(it.span)];
       const double pos = s1 > s0 ? std::clamp(it.position + noise_m / (s1 - s0), 0.0, 1.0) : it.position;
       put(f.get(), fmt::format("{},{},{:.3f}\n", epoch_text(epoch_us + std::llround((t_scan + jitter) * 1e6)), it.span, pos));
     }
@@ -434,7 +457,7 @@ SessionSummary run_session(const SimParams& params, const crane::CraneConfig& cr
   }
   std::array<ThermalModel, 6> thermal;
   for (int u = 1; u <= 6; ++u) thermal[static_cast<size_t>(u - 1)] = scene.thermal(u);
-  write_units_json(o.out_dir / "units.json", hw, o, &thermal, sum.files);
+  write_units_json(o.out_dir / "units.json", hw, o, &thermal, scene.instance(), sum.files);
   sum.duration_s = duration;
   return sum;
 }
@@ -497,7 +520,8 @@ SessionSummary run_calibration(const SimParams& params, const crane::CraneConfig
     sum.frames += write_recording(o.out_dir / fmt::format("calib_pose{:02d}.tsv", k + 1), gen, header, sum.files);
     sum.lost += gen.frames_lost();
   }
-  write_units_json(o.out_dir / "units.json", hw, o, nullptr, sum.files);
+  write_units_json(o.out_dir / "units.json", hw, o, nullptr,
+                   draw_crane_instance(params, static_cast<uint64_t>(params.session.hardware_seed)), sum.files);
   sum.duration_s = pose_s * poses;
   return sum;
 }

@@ -17,11 +17,16 @@ constexpr double kDeg = std::numbers::pi / 180.0;
 
 Vector3d vec(const std::array<double, 3>& a) { return {a[0], a[1], a[2]}; }
 
+// Level ground and rigid hydraulics: the closed-form answers below assume a
+// joint that follows its commanded track exactly (hydraulic compliance has
+// its own tests in realism_test.cpp). Mounting and deflection stay on: the
+// checks use the unit's true frame, so they must hold with them.
 bs::SimParams level_params() {
   bs::SimParams p;
   p.chassis.roll0_deg = 0;
   p.chassis.pitch0_deg = 0;
   p.chassis.tilt_per_reach_deg_per_m = 0;
+  p.hydraulics.enabled = 0;
   return p;
 }
 
@@ -93,9 +98,16 @@ TEST(ScenePhysics, GivenSlewRampWhenAcceleratingThenTangentialTermAppears) {
 }
 
 TEST(ScenePhysics, GivenMotionProgrammeWhenGyroIntegratedThenMatchesDhRotation) {
+  // Every realism on (compliance, deflection, mounting, tilted chassis): a
+  // slew and a transfer move that stop abruptly, so the joints ring and the
+  // tool sways.
   const auto p = bs::SimParams{};
   const bc::Kinematics k;
-  bs::Scene scene(k, p, bs::build_programme(bs::ProgrammeKind::kMotion, p, k, 5, 20.0), 5);
+  auto prog = bs::build_programme(bs::ProgrammeKind::kStill, p, k, 5, 20.0);
+  const double q1 = p.motion.initial[0] * kDeg, q3 = p.motion.initial[2] * kDeg;
+  prog.joints[0].add(bs::Move{2.5, 4.0, 1.0, q1, q1 + 40 * kDeg, 0.1});
+  prog.joints[2].add(bs::Move{3.0, 3.0, 0.8, q3, q3 + 15 * kDeg, 0.1});
+  bs::Scene scene(k, p, prog, 5);
   for (int unit : {1, 3, 5}) {
     const double t0 = 2.0, t1 = 14.0, dt = 1e-3;  // spans a slew and the tool's sway
     Eigen::Matrix3d R = scene.world_from_unit(unit, t0).linear();
@@ -112,9 +124,13 @@ TEST(ScenePhysics, GivenMotionProgrammeWhenGyroIntegratedThenMatchesDhRotation) 
   }
 }
 
-TEST(ScenePhysics, GivenStrikeWhenWaveTravelsThenUnitKFirstMovesAfterDistanceOverSpeed) {
+TEST(ScenePhysics, GivenStrikeWhenWaveTravelsThenUnitKFirstMovesWhenTheFastestComponentArrives) {
+  // Flexural waves: the highest component of the band travels fastest, at
+  // the group speed 2 kappa sqrt(2 pi f); nothing moves before it arrives.
   auto p = level_params();
-  p.impacts.wave_speed_mps = 500.0;
+  p.waves.flexural_kappa_m_per_sqrt_s = {12.0, 12.0};
+  p.waves.band_hz = {20.0, 320.0};
+  p.waves.components = 8;
   const bc::Kinematics k;
   bs::Programme prog = bs::build_programme(bs::ProgrammeKind::kStill, p, k, 1, 4.0);
   bs::Impact strike;
@@ -127,9 +143,12 @@ TEST(ScenePhysics, GivenStrikeWhenWaveTravelsThenUnitKFirstMovesAfterDistanceOve
   bs::Scene with(k, p, prog, 1);
   bs::Scene without(k, p, prog, 1);
   without.set_vibration_enabled(false);
+  const double f_top = 20.0 * std::pow(320.0 / 20.0, 7.5 / 8.0);  // the highest log-spaced band centre
+  const double c_top = 2.0 * 12.0 * std::sqrt(2.0 * std::numbers::pi * f_top);
+  const auto s = with.true_unit_arcs(with.joint_tracks(strike.t_s));
   for (int unit = 1; unit <= 5; ++unit) {
-    const double d = std::abs(k.unit_arc_m(unit, q) - strike.arc_m);
-    const double expected = strike.t_s + d / p.impacts.wave_speed_mps;
+    const double d = std::abs(s[static_cast<size_t>(unit - 1)] - strike.arc_m);
+    const double expected = strike.t_s + d / c_top;
     double first = -1;
     for (double t = 0.99; t < 1.05; t += 2e-5) {
       const Vector3d diff = vec(with.sample(unit, t).specific_force_mps2) - vec(without.sample(unit, t).specific_force_mps2);
@@ -140,10 +159,10 @@ TEST(ScenePhysics, GivenStrikeWhenWaveTravelsThenUnitKFirstMovesAfterDistanceOve
     }
     EXPECT_NEAR(first, expected, 3e-5) << "unit " << unit << " at " << d << " m";
   }
-  // Farther units see less: amplitude falls with distance.
   EXPECT_EQ(with.impacts().size(), 1u);
   EXPECT_EQ(with.impacts()[0].span, 3);
-  EXPECT_NEAR(with.impacts()[0].position, 0.3, 1e-9);
+  // The true units sit a few centimetres off Table 2: the position is near, not at, 0.3.
+  EXPECT_NEAR(with.impacts()[0].position, 0.3, 0.05);
   EXPECT_GT(with.impacts()[0].arrival[2].amplitude_mps2, with.impacts()[0].arrival[0].amplitude_mps2);
 }
 

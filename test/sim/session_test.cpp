@@ -1,5 +1,8 @@
 // Whole sessions written to real files: formats, determinism, parameters.
+#include <cmath>
 #include <filesystem>
+#include <map>
+#include <vector>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -54,7 +57,10 @@ TEST(SimParams, GivenBadTomlWhenParsedThenOneLineErrorNamesKeyAndLine) {
     return std::string();
   };
   EXPECT_EQ(err("version = 1\n[timing]\nsample_rate = 5\n"), "sim.toml:3: unknown key 'timing.sample_rate'");
-  EXPECT_EQ(err("version = 1\n[impacts]\nunit_gain = [1, 2]\n"), "sim.toml:3: impacts.unit_gain must be an array of 6 numbers");
+  EXPECT_EQ(err("version = 1\n[waves]\nunit_gain = [1, 2]\n"), "sim.toml:3: waves.unit_gain must be an array of 6 numbers");
+  EXPECT_EQ(err("version = 1\n[hydraulics]\nlift_frequency_hz = [3, 1]\n"),
+            "sim.toml:3: hydraulics.lift_frequency_hz must be [min, max] with min <= max");
+  EXPECT_EQ(err("version = 1\n[waves]\nloss_factor = 0.03\n"), "sim.toml:3: waves.loss_factor must be an array [min, max]");
   EXPECT_EQ(err("version = 1\n[can]\nrate_hz = \"fast\"\n"), "sim.toml:3: can.rate_hz must be a finite number");
   EXPECT_EQ(err("version = 1\n[can]\nrate_hz = 0\n"), "sim.toml: can.rate_hz must be > 0");
   EXPECT_EQ(err("[can]\nrate_hz = 10\n"), "sim.toml: missing 'version = 1'");
@@ -97,7 +103,7 @@ TEST(Session, GivenImpactsProgrammeWhenWrittenThenFilesParseAndReferenceFollowsT
   bs::SessionOptions o;
   o.kind = bs::ProgrammeKind::kImpacts;
   o.seed = 7;
-  o.duration_s = 20.0;
+  o.duration_s = 40.0;
   o.out_dir = fresh_dir("impacts");
   const auto sum = bs::run_session(p, crane(), o);
   // The recording parses strictly with the project's own reader.
@@ -105,23 +111,33 @@ TEST(Session, GivenImpactsProgrammeWhenWrittenThenFilesParseAndReferenceFollowsT
   uint64_t n = 0;
   while (reader.next()) ++n;
   EXPECT_EQ(n, sum.frames);
-  EXPECT_NEAR(static_cast<double>(n), 6 * 20000.0, 100.0);
-  // Every reference row is near a truth strike: within a scan period + jitter.
+  EXPECT_NEAR(static_cast<double>(n), 6 * 40000.0, 200.0);
+  // Every reference row is near a truth event that a scanner sees: within a
+  // scan period + jitter (valve and chassis knocks have no reference row).
   std::ifstream ref(o.out_dir / "impacts_reference.csv");
   std::ifstream truth(o.out_dir / "impacts_truth.csv");
   std::string line;
   std::getline(ref, line);
   EXPECT_EQ(line, "time_s,span,position");
   std::getline(truth, line);
+  std::vector<double> truth_t;
+  while (std::getline(truth, line)) {
+    if (line.find(",valve-slam,") == std::string::npos && line.find(",chassis-knock,") == std::string::npos) {
+      truth_t.push_back(std::stod(line.substr(0, line.find(','))));
+    }
+  }
   int rows = 0;
-  std::string rline, tline;
-  while (std::getline(ref, rline) && std::getline(truth, tline)) {
-    const double tr = std::stod(rline.substr(0, rline.find(',')));
-    const double tt = std::stod(tline.substr(0, tline.find(',')));
-    EXPECT_GE(tr - tt, -0.01);
-    EXPECT_LE(tr - tt, 1.0 / 75.0 + 0.01);
+  while (std::getline(ref, line)) {
+    const double tr = std::stod(line.substr(0, line.find(',')));
+    double best = 1e9;
+    for (double tt : truth_t) {
+      if (std::abs(tr - tt) < std::abs(best)) best = tr - tt;
+    }
+    EXPECT_GE(best, -0.01);
+    EXPECT_LE(best, 1.0 / 75.0 + 0.01);
     ++rows;
   }
+  EXPECT_EQ(static_cast<size_t>(rows), truth_t.size());
   EXPECT_GE(rows, 5);
   // CAN log: every line is a candump -l line.
   std::ifstream can(o.out_dir / "can.log");
@@ -130,7 +146,9 @@ TEST(Session, GivenImpactsProgrammeWhenWrittenThenFilesParseAndReferenceFollowsT
     ASSERT_EQ(line.front(), '(');
     if (line.find(" can0 0CFF1080#") != std::string::npos) ++ecu;
   }
-  EXPECT_NEAR(ecu, 2000, 5);
+  // ~100 Hz, less a short adapter dropout if one fell into these 40 s.
+  EXPECT_LE(ecu, 4002);
+  EXPECT_GE(ecu, 3940);
   // Never overwrites: a second run into the same folder fails.
   EXPECT_THROW(bs::run_session(p, crane(), o), std::runtime_error);
   fs::remove_all(o.out_dir);

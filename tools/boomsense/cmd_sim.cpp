@@ -20,6 +20,7 @@
 
 #include "boomsense/crane/config.hpp"
 #include "boomsense/protocol/frame.hpp"
+#include "boomsense/sim/can_bus.hpp"
 #include "boomsense/sim/params.hpp"
 #include "boomsense/sim/rng.hpp"
 #include "boomsense/sim/scene.hpp"
@@ -34,6 +35,7 @@ struct SimArgs {
   std::string out;
   std::string programme = "motion";
   uint64_t seed = 1;
+  int64_t hardware_seed = -1;  // < 0: session.hardware_seed of the config
   double duration_s = 0.0;
   bool list_params = false;
   bool live = false;
@@ -88,7 +90,7 @@ void run_live(const SimArgs& a, const boomsense::sim::SimParams& params, const b
   try {
     kind = bs::parse_programme_kind(a.programme);
   } catch (const std::invalid_argument&) {
-    throw std::runtime_error("sim --live: --programme '" + a.programme + "' is not one of motion, impacts, random, still");
+    throw std::runtime_error("sim --live: --programme '" + a.programme + "' is not one of " + bs::programme_kind_names());
   }
   // Until stopped (--duration 0): eight hours of the programme, repeated and
   // reshuffled, so a demo keeps moving; a pose then holds.
@@ -113,24 +115,27 @@ void run_live(const SimArgs& a, const boomsense::sim::SimParams& params, const b
   std::signal(SIGINT, on_signal);
   std::signal(SIGTERM, on_signal);
   std::signal(SIGPIPE, SIG_IGN);
-  bs::Rng can_rng(bs::stream_seed(a.seed, 501));
-  const double can_period = 1.0 / params.can.rate_hz;
-  double t_can = can_rng.uniform(0.0, can_period);
+  // The ECU and the other devices on the bus (sim/can_bus.hpp), stamped with
+  // the real UTC clock when written.
+  bs::CanTraffic bus(params.can, scene.instance().ecu,
+                     [&scene](double t) {
+                       const auto q = scene.joint_tracks(t);
+                       return std::array<double, 4>{q.q1_rad, q.q2_rad, q.q3_rad, q.q4_m};
+                     },
+                     bs::stream_seed(a.seed, 501));
+  bs::CanFrame can = bus.next();
   const auto start = std::chrono::steady_clock::now();
   auto item = frames.next();
   while (g_stop == 0 && (a.duration_s <= 0 || item.t_s < a.duration_s)) {
-    const double t_next = std::min(item.t_s, t_can);
+    const double t_next = std::min(item.t_s, can.t_s);
     const auto due = start + std::chrono::duration<double>(t_next / a.speed);
     if (std::chrono::steady_clock::now() < due) std::this_thread::sleep_until(due);
-    if (t_can <= item.t_s) {
-      const auto q = scene.joints(t_can);
-      const double n = params.can.angle_noise_rad;
-      const std::string line = bs::format_ecu_candump(utc_now_us(), q.q1_rad + can_rng.normal(0, n),
-                                                      q.q2_rad + can_rng.normal(0, n), q.q3_rad + can_rng.normal(0, n),
-                                                      q.q4_m + can_rng.normal(0, params.can.extension_noise_m));
+    if (can.t_s <= item.t_s) {
+      const int64_t us = utc_now_us();
+      const std::string line = fmt::format("({}.{:06d}) can0 {}\n", us / 1000000, us % 1000000, can.frame);
       std::fwrite(line.data(), 1, line.size(), stdout);
       std::fflush(stdout);
-      t_can += can_period;
+      can = bus.next();
       continue;
     }
     uint8_t bytes[boomsense::protocol::kFrameSize];
@@ -163,7 +168,8 @@ void run(const SimArgs& a, const std::string& command_line) {
   }
   if (a.out.empty() && !a.live) throw std::runtime_error("sim: --out DIR is required");
   if (a.duration_s < 0) throw std::runtime_error("sim: --duration must be >= 0");
-  const bs::SimParams params = bs::load_sim_params(a.config);
+  bs::SimParams params = bs::load_sim_params(a.config);
+  if (a.hardware_seed >= 0) params.session.hardware_seed = static_cast<double>(a.hardware_seed);
   std::filesystem::path crane_path = a.crane;
   if (crane_path.empty()) {
     crane_path = std::filesystem::path(params.crane_config);
@@ -182,12 +188,14 @@ void run(const SimArgs& a, const std::string& command_line) {
   bs::SessionSummary sum;
   if (a.programme == "calibration") {
     sum = bs::run_calibration(params, crane, o);
+  } else if (a.programme == "dataset") {
+    sum = bs::run_dataset(params, crane, o, static_cast<uint64_t>(params.session.hardware_seed));
   } else {
     try {
       o.kind = bs::parse_programme_kind(a.programme);
     } catch (const std::invalid_argument&) {
-      throw std::runtime_error("sim: --programme '" + a.programme +
-                               "' is not one of motion, calibration, impacts, random, still");
+      throw std::runtime_error("sim: --programme '" + a.programme + "' is not one of " +
+                               bs::programme_kind_names() + ", calibration, dataset");
     }
     sum = bs::run_session(params, crane, o);
   }
@@ -203,9 +211,14 @@ void add_sim_command(CLI::App& app) {
   cmd->add_option("--crane", args->crane, "crane TOML (default: crane_config of --config)");
   cmd->add_option("--out", args->out, "output directory (created; existing files are never overwritten)");
   cmd->add_option("--seed", args->seed, "random seed; the same seed gives byte-identical output")->capture_default_str();
-  cmd->add_option("--duration", args->duration_s, "seconds (0: the programme's own length; calibration: per pose)")
+  cmd->add_option("--hardware-seed", args->hardware_seed,
+                  "the crane instance's seed (units, mounting, boom, hydraulics, waves, ECU); default: "
+                  "session.hardware_seed of --config")
+      ->check(CLI::NonNegativeNumber);
+  cmd->add_option("--duration", args->duration_s,
+                  "seconds (0: the programme's own length; calibration and dataset: per still pose)")
       ->capture_default_str();
-  cmd->add_option("--programme", args->programme, "motion | calibration | impacts | random | still")
+  cmd->add_option("--programme", args->programme, "motion | drive | calibration | impacts | random | still | dataset")
       ->capture_default_str();
   cmd->add_flag("--list-params", args->list_params, "print every parameter as a Markdown table and exit");
   cmd->add_flag("--live", args->live,
@@ -217,6 +230,7 @@ void add_sim_command(CLI::App& app) {
       "  boomsense sim --config config/sim.toml --seed 7 --duration 600 --out out/motion\n"
       "  boomsense sim --programme calibration --out out/calib\n"
       "  boomsense sim --programme impacts --out out/impacts\n"
+      "  boomsense sim --programme dataset --seed 7 --hardware-seed 3 --out out/crane3   # crane-dev's layout\n"
       "  boomsense sim --live --pty-dir /tmp/boom --duration 60 > can.log");
   cmd->callback([args, cmd] {
     std::string line = "boomsense sim";

@@ -11,12 +11,17 @@
 
 namespace boomsense::sim {
 
+// A range [min, max] that one crane instance (hardware seed) or one event
+// draws its value from, uniformly.
+using Range = std::array<double, 2>;
+
 struct SessionParams {
   double start_epoch_s = 1700000000.0;  // client UTC at true time 0
   double gravity_mps2 = 9.81;
-  // Seed of the crane's six units (IMU errors, crystals): one crane, the same
-  // units in every session, so a calibration session fits the units that a
-  // motion session of another --seed records.
+  // Seed of the crane instance: its six units (IMU errors, crystals), their
+  // mounting, the boom's stiffness and masses, the hydraulics, the wave
+  // paths and the ECU's errors. A calibration session then fits the crane
+  // that a motion session of another --seed records.
   double hardware_seed = 1.0;
 };
 
@@ -24,18 +29,24 @@ struct MotionParams {
   std::array<double, 5> initial{0.0, 15.0, -110.0, 2.2, 0.0};  // q1..q3 deg, q4 m, q5 deg
   double slow_slew_degps = 10.0;
   double fast_slew_degps = 25.0;
-  double sweep_slew_degps = 15.0;
-  double sweep_angle_deg = 150.0;
   double lift_degps = 6.0;
   double transfer_degps = 10.0;
   double extension_mps = 0.25;
   double rotator_degps = 45.0;
-  double ramp_s = 2.0;
-  double abrupt_ramp_s = 0.12;
   double pause_s = 3.0;
   double q2_min_deg = -10.0, q2_max_deg = 45.0;
   double q3_min_deg = -150.0, q3_max_deg = -40.0;
   double q4_min_m = 1.6, q4_max_m = 3.4;
+  // Per seed: every elemental motion's amplitude and rate are scaled by a
+  // draw from these ranges, pauses are drawn, the order is shuffled.
+  Range amplitude_scale{0.5, 1.5};
+  Range rate_scale{0.6, 1.4};
+  Range ramp_range_s{0.8, 2.5};
+  Range pause_range_s{2.0, 4.0};
+  double pause_share = 0.6;
+  Range constant_slew_degps{6.0, 25.0};
+  Range constant_slew_deg{45.0, 160.0};
+  Range abrupt_ramp_range_s{0.06, 0.15};
 };
 
 struct ToolParams {
@@ -50,8 +61,8 @@ struct ChassisParams {
 };
 
 struct ImuParams {
-  double accel_noise_mps2 = 0.04;
-  double gyro_noise_degps = 0.06;
+  double accel_noise_mps2 = 0.056;
+  double gyro_noise_degps = 0.072;
   double temp_noise_degC = 0.03;
   double gain_sigma = 0.01;
   double cross_axis_sigma = 0.005;
@@ -59,9 +70,18 @@ struct ImuParams {
   double accel_bias_sigma_mps2 = 0.3;
   double accel_bias_slope_max_mps2_per_degC = 0.012;
   double accel_bias_curvature_max_mps2_per_degC2 = 1.5e-4;
+  double accel_bias_cubic_max_mps2_per_degC3 = 2e-6;
   double gyro_bias_sigma_degps = 1.0;
   double gyro_bias_slope_max_degps_per_degC = 0.03;
   double gyro_bias_curvature_max_degps_per_degC2 = 2e-4;
+  double gyro_bias_cubic_max_degps_per_degC3 = 3e-6;
+  double accel_gain_tempco_max_per_degC = 2e-4;
+  double gyro_gain_tempco_max_per_degC = 1.6e-4;
+  double gyro_g_sensitivity_degps_per_g = 0.1;
+  double accel_nonlinearity = 0.005;
+  double gyro_nonlinearity = 0.002;
+  double dlpf_accel_hz = 184.0;
+  double dlpf_gyro_hz = 188.0;
 };
 
 struct ThermalParams {
@@ -73,6 +93,8 @@ struct ThermalParams {
 struct TimingParams {
   double sample_rate_hz = 1000.0;
   double crystal_ppm_max = 30.0;
+  double crystal_tempco_max_ppm_per_degC = 0.3;
+  double crystal_cubic_ppm_per_degC3 = 1e-4;
   double poll_jitter_us = 20.0;
   double usb_latency_min_s = 0.0001, usb_latency_max_s = 0.0011;
   double mini_pc_clock_offset_max_s = 0.02;
@@ -82,25 +104,84 @@ struct TimingParams {
   double burst_rate_per_s = 0.02;
   double burst_duration_s = 0.5;
   double burst_extra_delay_max_s = 0.03;
+  double burst_loss_probability = 0.01;
+  double stall_rate_per_s = 0.005;
+  Range stall_s{0.05, 0.3};
   double loopback_delay_s = 0.00005;
   double loss_probability = 1e-4;
   double random_power_on = 1.0;  // 1: counter starts anywhere in 0..2^32-1; 0: at 0
 };
 
+// Mounting of the units on the boom: clamps are not square.
+struct MountingParams {
+  double enabled = 1.0;
+  double misalignment_sigma_deg = 1.5;  // per axis
+  double misalignment_max_deg = 4.0;    // per axis, the draw is clipped
+  double position_sigma_m = 0.02;       // per axis, in the unit's frame
+};
+
+// Cantilever bending of the inner (lift) and outer (transfer + extension)
+// booms under their own weight and the tool's, and the slew column's tilt.
+struct DeflectionParams {
+  double enabled = 1.0;
+  Range inner_mass_kg_per_m{40.0, 70.0};
+  Range outer_mass_kg_per_m{25.0, 45.0};
+  Range inner_ei_nm2{4e6, 9e6};
+  Range outer_ei_nm2{1.5e6, 3.5e6};
+  Range tool_mass_kg{30.0, 80.0};
+  Range column_stiffness_nm_per_rad{1e7, 3e7};
+  Range telescope_play_deg{0.03, 0.15};
+  double telescope_play_moment_nm = 400.0;
+};
+
+// Oil-column compliance of the joints: a lightly damped second-order
+// response of each joint around its commanded trajectory.
+struct HydraulicsParams {
+  double enabled = 1.0;
+  Range slew_frequency_hz{0.8, 2.0};
+  Range lift_frequency_hz{1.5, 3.5};
+  Range transfer_frequency_hz{2.0, 4.5};
+  Range extension_frequency_hz{3.0, 6.0};
+  Range damping_ratio{0.05, 0.2};
+};
+
+// Structure-borne flexural (bending) waves from a strike.
+struct WaveParams {
+  Range flexural_kappa_m_per_sqrt_s{13.0, 18.0};  // (EI / rho A)^(1/4): c_phase = kappa sqrt(omega)
+  Range band_hz{20.0, 400.0};                     // synthesis band (log-spaced components)
+  double components = 16;
+  Range attenuation_length_m{3.0, 6.0};
+  Range joint_transmission{0.4, 0.8};             // amplitude passed per joint crossed
+  double telescope_housing_m = 1.0;
+  Range loss_factor{0.02, 0.05};
+  double max_ring_s = 0.3;
+  Range mount_frequency_hz{60.0, 250.0};
+  Range mount_damping_ratio{0.03, 0.15};
+  std::array<double, 6> unit_gain{1.0, 1.0, 1.0, 1.0, 0.6, 0.5};
+  Range contact_time_s{0.001, 0.004};
+  double source_spectrum_exponent = 0.5;
+  double polarisation_spread = 0.3;
+};
+
 struct ImpactParams {
-  double wave_speed_mps = 700.0;
-  double attenuation_length_m = 4.0;
-  double ring_decay_s = 0.03;
-  std::array<double, 2> frequencies_hz{48.0, 115.0};
-  std::array<double, 6> unit_gain{1.0, 1.0, 1.0, 1.0, 0.6, 0.08};
-  double soft_peak_mps2 = 12.0;
-  double hard_peak_mps2 = 40.0;
-  double gyro_per_accel_radps_per_mps2 = 0.004;
+  double soft_peak_mps2 = 10.0;
+  double hard_peak_mps2 = 120.0;
   double rigid_rad_per_mps2 = 4e-5;
   double rigid_frequency_hz = 1.6;
   double rigid_decay_s = 0.5;
-  double transient_rad = 0.0015;
-  double strike_spacing_m = 0.5;
+  double series = 2;
+  double strikes_per_span = 4;
+  Range interval_s{2.0, 3.5};
+  double moving_share = 0.15;
+  double baits_per_series = 2;
+};
+
+// Transients that are not strikes on the boom.
+struct BaitParams {
+  Range valve_slam_peak_mps2{2.0, 8.0};
+  Range valve_slam_rise_s{0.008, 0.025};
+  Range chassis_knock_peak_mps2{5.0, 25.0};
+  Range tool_touch_peak_mps2{5.0, 20.0};
 };
 
 struct ReferenceParams {
@@ -114,9 +195,20 @@ struct CanParams {
   double ecu_crystal_ppm_max = 50.0;
   double latency_s = 0.0005;
   double jitter_s = 0.0003;
-  double angle_noise_rad = 1e-4;
+  double angle_noise_deg = 0.02;
   double extension_noise_m = 0.001;
+  double angle_offset_sigma_deg = 0.05;
+  double extension_offset_sigma_m = 0.003;
+  double scale_sigma = 0.001;
+  double angle_resolution_deg = 0.02;
+  double extension_resolution_m = 0.001;
+  Range filter_time_constant_s{0.005, 0.03};
+  Range processing_delay_s{0.002, 0.015};
   double other_traffic_hz = 10.0;
+  double other_ecu_rate_hz = 20.0;
+  double dm1_period_s = 1.0;
+  double dropout_rate_per_s = 0.005;
+  Range dropout_s{0.1, 0.5};
 };
 
 struct CalibrationParams {
@@ -125,6 +217,20 @@ struct CalibrationParams {
   double start_temp_degC = -25.0;
   double end_temp_degC = 50.0;
   double start_spread_degC = 2.0;
+};
+
+// `--programme dataset`: the sessions of one crane in crane-dev's layout.
+struct DatasetParams {
+  double pose_s = 40.0;
+  Range pose_start_degC{-6.0, -1.0};
+  Range pose_end_degC{36.0, 40.0};
+  double cal_drive_s = 140.0;
+  double eval_drive_s = 210.0;
+  Range session_ambient_degC{0.0, 28.0};
+  double spare_unit = 1;
+  double reference_time_sigma_s = 0.007;
+  double reference_time_max_s = 0.02;
+  double reference_position_sigma_m = 0.04;
 };
 
 struct SimParams {
@@ -136,10 +242,16 @@ struct SimParams {
   ImuParams imu;
   ThermalParams thermal;
   TimingParams timing;
+  MountingParams mounting;
+  DeflectionParams deflection;
+  HydraulicsParams hydraulics;
+  WaveParams waves;
   ImpactParams impacts;
+  BaitParams bait;
   ReferenceParams reference;
   CanParams can;
   CalibrationParams calibration;
+  DatasetParams dataset;
 };
 
 // One documented parameter: `section.key`, unit and why it has its value.

@@ -12,40 +12,63 @@
 #include <Eigen/Geometry>
 
 #include "boomsense/crane/kinematics.hpp"
+#include "boomsense/sim/crane_instance.hpp"
+#include "boomsense/sim/deflection.hpp"
+#include "boomsense/sim/hydraulics.hpp"
 #include "boomsense/sim/imu_model.hpp"
 #include "boomsense/sim/motion_source.hpp"
 #include "boomsense/sim/params.hpp"
 #include "boomsense/sim/programme.hpp"
+#include "boomsense/sim/waves.hpp"
 
 namespace boomsense::sim {
 
 // An impact as each unit sees it (computed once, at the strike's pose).
 struct ImpactArrival {
-  double arrival_s = 0.0;      // t_strike + |s_unit - s_strike| / c
-  double amplitude_mps2 = 0.0; // peak e^{-distance/attenuation} gain_unit
+  double arrival_s = 0.0;      // first arrival: t_strike + d / c_g(highest component)
+  double amplitude_mps2 = 0.0; // peak e^{-d/attenuation} prod(joints crossed) gain_unit, before the mount
   double distance_m = 0.0;     // along the centre line
 };
 
 struct ImpactTruth {
   Impact impact;
-  int span = 1;          // 1..5 (INTERFACES section 4)
+  int span = 1;          // 1..5 (INTERFACES section 4), between the TRUE unit positions
   double position = 0.0; // 0 at unit span, 1 at unit span+1
+  double q4_m = 0.0;     // extension at the strike
+  bool moving = false;   // a joint was moving (commanded rate above 0.2 deg/s or 2 mm/s)
   std::array<ImpactArrival, 6> arrival;
 };
 
 class Scene final : public UnitMotionSource {
  public:
   // `programme` must outlive nothing: it is copied. seed draws the units'
-  // thermal parameters (stream independent of the IMU error draws).
+  // thermal parameters and the per-event wave details; the crane instance
+  // (mounting, boom, hydraulics, wave paths) comes from
+  // params.session.hardware_seed. `kinematics` is the crane's nominal
+  // geometry (Tables 1 and 2); the true units sit where the instance's
+  // mounting puts them.
   Scene(crane::Kinematics kinematics, const SimParams& params, Programme programme, uint64_t seed);
 
   SensorTruth sample(int unit, double t_s) override;
 
-  // Full joint state (tracks + jolts + sway) at true time t_s.
+  // Full joint state (tracks + hydraulic compliance + jolts + sway) at true time t_s.
   crane::JointState joints(double t_s);
+  // The same without the tool's sway (cheaper; what the ECU measures).
+  crane::JointState joint_tracks(double t_s) const { return tracks(t_s); }
+  // The commanded joints alone (no compliance, no jolts).
+  crane::JointState commanded(double t_s) const;
   // Chassis roll and pitch (rad): R_world_base = Rx(roll) Ry(pitch).
   std::array<double, 2> chassis_tilt(const crane::JointState& q) const;
+  // The unit's true frame: rigid chain, boom deflection, mounting.
   Eigen::Isometry3d world_from_unit(int unit, double t_s);
+  // The rigid Table 1/2 frame at the same joints (no deflection, no mounting).
+  Eigen::Isometry3d rigid_world_from_unit(int unit, double t_s);
+  BoomBending bending(double t_s) const;
+  const CraneInstance& instance() const { return instance_; }
+  const JointCompliance& compliance(int joint) const { return compliance_[static_cast<size_t>(joint - 1)]; }
+  const ImpactWaves& waves(size_t impact_index) const { return waves_[impact_index]; }
+  // True arc positions of units 1..6 along the centre line at joints q.
+  std::array<double, 6> true_unit_arcs(const crane::JointState& q) const;
 
   const Programme& programme() const { return programme_; }
   const std::vector<ImpactTruth>& impacts() const { return impacts_; }
@@ -59,6 +82,7 @@ class Scene final : public UnitMotionSource {
 
  private:
   crane::JointState tracks(double t_s) const;  // no sway
+  Eigen::Isometry3d base_from_unit(int unit, const crane::JointState& q, bool deflected) const;
   void extend_pendulum(double t_s);
   std::array<double, 2> tilt_from_tip(const Eigen::Vector3d& tip_m) const;
   Eigen::Vector3d grid_tip(int64_t half_step);
@@ -68,7 +92,10 @@ class Scene final : public UnitMotionSource {
   SimParams params_;
   Programme programme_;
   std::array<ThermalModel, 6> thermal_;
+  CraneInstance instance_;
+  std::array<JointCompliance, 4> compliance_;
   std::vector<ImpactTruth> impacts_;
+  std::vector<ImpactWaves> waves_;  // one per impact
   bool vibration_ = true;
   double max_ring_s_ = 0.0;
   double max_jolt_s_ = 0.0;
@@ -86,11 +113,13 @@ class Scene final : public UnitMotionSource {
 class StillSource final : public UnitMotionSource {
  public:
   StillSource(std::array<Eigen::Matrix3d, 6> R_world_unit, std::array<ThermalModel, 6> thermal, double gravity_mps2);
+  // Any number of units (1..N), e.g. six and a spare.
+  StillSource(std::vector<Eigen::Matrix3d> R_world_unit, std::vector<ThermalModel> thermal, double gravity_mps2);
   SensorTruth sample(int unit, double t_s) override;
 
  private:
-  std::array<Eigen::Matrix3d, 6> R_world_unit_;
-  std::array<ThermalModel, 6> thermal_;
+  std::vector<Eigen::Matrix3d> R_world_unit_;
+  std::vector<ThermalModel> thermal_;
   double gravity_mps2_;
 };
 

@@ -23,7 +23,11 @@ namespace boomsense::sim {
 struct UnitDevice {
   int unit = 1;
   uint32_t serial = 0;
-  double crystal_ppm = 0.0;     // device clock runs (1 + ppm 1e-6) fast
+  // Crystal: the device clock runs (1 + ppm(T) 1e-6) fast, ppm(T) =
+  // crystal_ppm + tempco (T - 25) + cubic (T - 25)^3 (AT cut), T the die's.
+  double crystal_ppm = 0.0;
+  double crystal_tempco_ppm_per_degC = 0.0;
+  double crystal_cubic_ppm_per_degC3 = 0.0;
   uint32_t counter0_us = 0;     // microsecond counter at true time 0
   double phase_s = 0.0;         // first sample's true time, in [0, 1 / rate)
   int server = 0;               // 0: cabin computer (USB); 1, 2: mini PCs (Ethernet)
@@ -44,8 +48,13 @@ struct Burst {
 struct Hardware {
   std::array<UnitDevice, 6> units;
   std::array<ServerClock, 3> servers;
+  // Units beyond the crane's six (a spare in the calibration fixture; unit
+  // numbers 7, 8, ...; the source must answer for them).
+  std::vector<UnitDevice> spares;
 };
 Hardware draw_hardware(const SimParams& params, const crane::CraneConfig& crane, uint64_t seed);
+// A spare unit's device (unit number `unit` >= 7), from the hardware seed.
+UnitDevice draw_spare_unit(const SimParams& params, int unit, uint32_t serial, uint64_t seed);
 
 // Rows of one session for all units, in the order the client receives them
 // (per unit FIFO; across units by receive time, ties by unit).
@@ -68,6 +77,7 @@ class RecordingGenerator {
   struct Stream;
   std::vector<Stream*> streams_;
   std::shared_ptr<std::vector<Burst>> bursts_;  // the boom switch's, shared by Ethernet units
+  std::shared_ptr<std::array<std::vector<Burst>, 3>> stalls_;  // per server: it reads no USB for a while
 };
 
 // Live streaming: the frames every package sends, in true-time order, endless
@@ -123,5 +133,14 @@ SessionSummary run_calibration(const SimParams& params, const crane::CraneConfig
 
 // Candump -l line of INTERFACES section 3 for the ECU frame (q rad, q4 m).
 std::string format_ecu_candump(int64_t t_us, double q1_rad, double q2_rad, double q3_rad, double q4_m);
+
+// `--programme dataset`: one crane's sessions in crane-dev's layout
+// (/work/shared/crane-dev/README.md): crane.toml, calib/pose_1..8.tsv,
+// motion/{cal,eval}.tsv + _can.log + _truth.csv, impacts/{cal,eval}.tsv +
+// _ref.csv + _truth.csv. The crane (units, serials, mounting, boom, wave
+// paths, ECU) comes from `hardware_seed`; the drives, strike sessions,
+// temperatures and power-ons from options.seed. Files are created new.
+SessionSummary run_dataset(const SimParams& params, const crane::CraneConfig& crane, const SessionOptions& options,
+                           uint64_t hardware_seed);
 
 }  // namespace boomsense::sim
