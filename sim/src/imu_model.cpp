@@ -143,13 +143,15 @@ RawImuSample Mpu6050Model::measure(const SensorTruth& truth) {
   RawImuSample s;
   for (int i = 0; i < 3; ++i) {
     const auto a = static_cast<size_t>(i);
-    // The ADC clips at full scale before the digital filter.
-    const double fa = dlpf_[a].step(std::clamp(fm[i], -kAccelFs, kAccelFs));
+    // The sense element and converter span the largest range (+-16 g, +-2000
+    // deg/s); the +-8 g setting scales the digital output, which clips at
+    // int16 after the digital filter.
+    const double fa = dlpf_[a].step(std::clamp(fm[i], -2.0 * kAccelFs, 2.0 * kAccelFs));
     s.accel_raw[a] = quantise_accel(fa + rng_.normal(0.0, errors_.accel_noise_mps2));
   }
   for (int i = 0; i < 3; ++i) {
     const auto a = static_cast<size_t>(i);
-    const double wa = dlpf_[a + 3].step(std::clamp(wm[i], -kGyroFs, kGyroFs));
+    const double wa = dlpf_[a + 3].step(std::clamp(wm[i], -4.0 * kGyroFs, 4.0 * kGyroFs));
     s.gyro_raw[a] = quantise_gyro(wa + rng_.normal(0.0, errors_.gyro_noise_radps));
   }
   s.temp_raw = quantise_temp(temp + rng_.normal(0.0, errors_.temp_noise_degC));

@@ -153,7 +153,7 @@ std::vector<Binding> bindings(SimParams& p) {
       {"waves", "source_spectrum_exponent", "1", "acceleration spectrum of a point-driven beam grows as f^0.5 per relative band (mobility ~ 1/sqrt(w), Cremer-Heckl)", &w.source_spectrum_exponent},
       {"waves", "polarisation_spread", "1", "mode conversion at joints turns the motion's direction: per unit, the strike direction plus this much of a random vector", &w.polarisation_spread},
       {"impacts", "soft_peak_mps2", "m/s^2", "softest strike at the source; above the thesis' 2.5 m/s^2 detection threshold after some metres; strengths are log-uniform between soft and hard", &im.soft_peak_mps2},
-      {"impacts", "hard_peak_mps2", "m/s^2", "hardest strike at the source: a hammer or log on steel gives ~10 g and more where it hits, so a hard strike near a unit clips the +-8 g range (issue 12)", &im.hard_peak_mps2},
+      {"impacts", "hard_peak_mps2", "m/s^2", "hardest strike at the source: a hammer or log on steel gives tens of g where it hits, so a hard strike near a unit clips the +-8 g range (issue 12)", &im.hard_peak_mps2},
       {"impacts", "rigid_rad_per_mps2", "rad per m/s^2", "rigid-body response: slew (side strikes) or lift (ground contact) jolt per unit of peak", &im.rigid_rad_per_mps2},
       {"impacts", "rigid_frequency_hz", "Hz", "boom's first rigid-body mode on its hydraulics under a strike, assumed", &im.rigid_frequency_hz},
       {"impacts", "rigid_decay_s", "s", "decay of that mode", &im.rigid_decay_s},

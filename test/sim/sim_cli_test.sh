@@ -35,4 +35,51 @@ wait $LIVE || fail "live run: $(cat "$DIR/live.err")"
 [ "$(wc -c < "$DIR/unit2.bin")" -eq 2400 ] || fail "live pty gave $(wc -c < "$DIR/unit2.bin") bytes"
 [ "$(od -An -tx1 -N1 "$DIR/unit2.bin" | tr -d ' ')" = "0d" ] || fail "live pty does not start with a frame delimiter"
 [ "$(grep -c ' can0 0CFF1080#' "$DIR/can.log")" -ge 150 ] || fail "live CAN: $(wc -l < "$DIR/can.log") lines"
+# A driven session of its own per seed.
+"$BIN" sim --config "$CONFIG" --programme drive --seed 8 --duration 6 --out "$DIR/d8" 2>"$DIR/err" || fail "drive: $(cat "$DIR/err")"
+"$BIN" sim --config "$CONFIG" --programme drive --seed 9 --duration 6 --out "$DIR/d9" 2>"$DIR/err" || fail "drive: $(cat "$DIR/err")"
+cmp -s "$DIR/d8/truth.csv" "$DIR/d9/truth.csv" && fail "two drive seeds drove the same trajectory"
+
+# Dataset mode: crane-dev's layout (shared/crane-dev/README.md), small.
+cat > "$DIR/small.toml" <<EOF
+version = 1
+crane_config = "$(cd "$(dirname "$CONFIG")" && pwd)/crane.toml"
+[dataset]
+cal_drive_s = 8
+eval_drive_s = 8
+[impacts]
+series = 1
+strikes_per_span = 1
+baits_per_series = 1
+EOF
+ds() { "$BIN" sim --config "$DIR/small.toml" --programme dataset --seed 4 --hardware-seed "$1" --duration 1 --out "$2" 2>"$DIR/err" ||
+  fail "dataset: $(cat "$DIR/err")"; }
+ds 1000003 "$DIR/ds"
+for f in crane.toml calib/pose_1.tsv calib/pose_8.tsv motion/cal.tsv motion/cal_can.log motion/cal_truth.csv \
+  motion/eval.tsv motion/eval_can.log motion/eval_truth.csv impacts/cal.tsv impacts/cal_ref.csv impacts/cal_truth.csv \
+  impacts/eval.tsv impacts/eval_ref.csv impacts/eval_truth.csv; do
+  [ -s "$DIR/ds/$f" ] || fail "dataset: missing $f"
+done
+[ "$(find "$DIR/ds" -type f | wc -l)" -eq 21 ] || fail "dataset: not exactly crane-dev's 21 files: $(find "$DIR/ds" -type f)"
+[ "$(grep -c '^[1-6] = [0-9]*$' "$DIR/ds/crane.toml")" -eq 6 ] || fail "dataset: crane.toml: $(cat "$DIR/ds/crane.toml")"
+[ "$(head -1 "$DIR/ds/motion/cal_truth.csv")" = "time_s,q1,q2,q3,q4" ] || fail "dataset: motion truth header"
+[ "$(head -1 "$DIR/ds/impacts/cal_truth.csv")" = "time_s,span,position,kind,path_m,q4_m,moving,strength_ms2" ] || fail "impact truth header"
+[ "$(head -1 "$DIR/ds/impacts/cal_ref.csv")" = "time_s,span,position" ] || fail "dataset: ref header"
+# The operator's notes list the strikes on the boom, not the markers and baits.
+[ "$(grep -c ',impact,' "$DIR/ds/impacts/cal_truth.csv")" -eq "$(($(wc -l < "$DIR/ds/impacts/cal_ref.csv") - 1))" ] ||
+  fail "dataset: ref rows differ from the truth's impacts"
+grep -q ',marker,' "$DIR/ds/impacts/cal_truth.csv" || fail "dataset: no marker"
+grep -q ',bait,' "$DIR/ds/impacts/cal_truth.csv" || fail "dataset: no bait"
+# Seven units in the calibration fixture (a spare), six on the crane.
+[ "$(grep -v '^#' "$DIR/ds/calib/pose_3.tsv" | awk '{print $8}' | sort -u | wc -l)" -eq 7 ] || fail "dataset: not 7 units in a pose"
+[ "$(grep -v '^#' "$DIR/ds/motion/eval.tsv" | awk '{print $8}' | sort -u | wc -l)" -eq 6 ] || fail "dataset: not 6 units on the crane"
+grep -v '^#' "$DIR/ds/impacts/eval.tsv" | awk 'NF != 13 { bad = 1 } END { exit bad }' || fail "dataset: a row without 13 fields"
+grep -q ' can0 0CFF1081#' "$DIR/ds/motion/cal_can.log" || fail "dataset: no other device on the bus"
+# Deterministic: the same seeds give the same bytes; refuses to overwrite.
+ds 1000003 "$DIR/ds2"
+(cd "$DIR/ds" && find . -type f | sort | xargs md5sum) > "$DIR/a.md5"
+(cd "$DIR/ds2" && find . -type f | sort | xargs md5sum) > "$DIR/b.md5"
+cmp -s "$DIR/a.md5" "$DIR/b.md5" || fail "dataset: same seeds, different bytes"
+"$BIN" sim --config "$DIR/small.toml" --programme dataset --seed 4 --duration 1 --out "$DIR/ds" 2>"$DIR/err" && fail "dataset overwrote"
+grep -q "exists; will not overwrite" "$DIR/err" || fail "dataset: no overwrite message: $(cat "$DIR/err")"
 echo "sim_cli: ok"

@@ -26,8 +26,9 @@ struct ThermalModel {
 //   w_meas = DLPF(sat(diag(1 + k_g (T - T_ref)) gyro_gain w + G f + n3_g(w) + gyro_bias(T))) + n_g,
 // bias_i(T) = c0 + c1 dT + c2 dT^2 + c3 dT^3 per axis (dT = T - T_ref);
 // n3_i(x) = nonlinearity_i FS (x_i / FS)^3 (cubic bow of the transfer curve);
-// G: the gyroscope's linear-acceleration sensitivity; sat: the ADC's full
-// scale; DLPF: the MPU-6050's digital low-pass (2nd-order Butterworth at the
+// G: the gyroscope's linear-acceleration sensitivity; sat: the sensor's
+// largest range (+-16 g, +-2000 deg/s; the configured +-8 g / +-500 deg/s
+// clip at the int16 output after the filter); DLPF: the MPU-6050's digital low-pass (2nd-order Butterworth at the
 // configured corner, on the unit's samples); n: white noise.
 struct ImuErrors {
   Eigen::Matrix3d accel_gain = Eigen::Matrix3d::Identity();  // diagonal: scale, off: cross-axis

@@ -165,7 +165,7 @@ struct WaveParams {
 
 struct ImpactParams {
   double soft_peak_mps2 = 10.0;
-  double hard_peak_mps2 = 120.0;
+  double hard_peak_mps2 = 200.0;
   double rigid_rad_per_mps2 = 4e-5;
   double rigid_frequency_hz = 1.6;
   double rigid_decay_s = 0.5;
