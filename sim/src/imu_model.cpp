@@ -135,8 +135,9 @@ RawImuSample Mpu6050Model::measure(const SensorTruth& truth) {
     const auto a = static_cast<size_t>(i);
     fm[i] *= 1.0 + errors_.accel_gain_tempco[a] * dT;
     wm[i] *= 1.0 + errors_.gyro_gain_tempco[a] * dT;
-    fm[i] += errors_.accel_nonlinearity[a] * kAccelFs * std::pow(f[i] / kAccelFs, 3);
-    wm[i] += errors_.gyro_nonlinearity[a] * kGyroFs * std::pow(w[i] / kGyroFs, 3);
+    const double xf = f[i] / kAccelFs, xw = w[i] / kGyroFs;
+    fm[i] += errors_.accel_nonlinearity[a] * kAccelFs * xf * xf * xf;
+    wm[i] += errors_.gyro_nonlinearity[a] * kGyroFs * xw * xw * xw;
   }
   fm += errors_.accel_bias_mps2(temp);
   wm += errors_.gyro_bias_radps(temp);

@@ -197,7 +197,7 @@ std::vector<Binding> bindings(SimParams& p) {
       {"dataset", "pose_end_degC", "degC", "and warm to about this by the pose's end", &ds.pose_end_degC},
       {"dataset", "cal_drive_s", "s", "calibration drive (crane-dev README: about 140 s with pauses)", &ds.cal_drive_s},
       {"dataset", "eval_drive_s", "s", "evaluation drive (about 210 s), another trajectory", &ds.eval_drive_s},
-      {"dataset", "session_ambient_degC", "degC", "outdoor temperature of a motion or strike session, per session", &ds.session_ambient_degC},
+      {"dataset", "session_ambient_degC", "degC", "outdoor temperature of a motion or strike session, per session (thesis 3.1: 20..30 degC in its experiments; a forestry crane also works on cool days); the die adds its self-heating, inside the calibration sweep", &ds.session_ambient_degC},
       {"dataset", "spare_unit", "0/1", "1: a seventh unit (a spare, not in crane.toml) lies in the calibration fixture too", &ds.spare_unit},
       {"dataset", "reference_time_sigma_s", "s", "an operator notes the strike time (crane-dev README: within about 20 ms)", &ds.reference_time_sigma_s},
       {"dataset", "reference_time_max_s", "s", "the note's time error is clipped here", &ds.reference_time_max_s},

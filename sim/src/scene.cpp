@@ -57,6 +57,7 @@ Scene::Scene(crane::Kinematics kinematics, const SimParams& params, Programme pr
     t.time_constant_s = rng.uniform(th.time_constant_min_s, th.time_constant_max_s);
   }
   instance_ = draw_crane_instance(params_, static_cast<uint64_t>(params_.session.hardware_seed));
+  for (size_t u = 0; u < 6; ++u) mount_[u] = instance_.mounting[u].transform();
   for (size_t j = 0; j < 4; ++j) {
     compliance_[j] = JointCompliance(programme_.joints[j], instance_.hydraulics[j].frequency_hz,
                                      instance_.hydraulics[j].damping_ratio);
@@ -297,7 +298,7 @@ Eigen::Isometry3d Scene::base_from_unit(int unit, const crane::JointState& q, bo
         T_bu.linear();
   }
   // The clamp: rotated and offset against Table 2.
-  return T_bu * instance_.mounting[static_cast<size_t>(unit - 1)].transform();
+  return T_bu * mount_[static_cast<size_t>(unit - 1)];
 }
 
 BoomBending Scene::bending(double t_s) const {
@@ -355,7 +356,7 @@ void Scene::add_vibration(int unit, double t_s, const Eigen::Isometry3d& T_world
   bool have_rotation = false;
   for (; it != impacts_.end() && it->impact.t_s <= t_s; ++it) {
     const ImpactWaves& w = waves_[static_cast<size_t>(it - impacts_.begin())];
-    if (t_s < w.onset_s(unit) || t_s > w.end_s()) continue;
+    if (t_s <= w.onset_s(unit) || t_s > w.end_s(unit)) continue;
     double accel = 0.0, rate = 0.0;
     w.at(unit, t_s, accel, rate);
     if (accel == 0.0 && rate == 0.0) continue;

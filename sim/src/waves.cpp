@@ -59,6 +59,7 @@ ImpactWaves::ImpactWaves(const WaveSource& src, const WavePath& path, const Wave
     if (axis.norm() < 0.1) axis = Eigen::Vector3d::UnitY();
     unit.axis = axis.normalized();
     unit.onset_s = 1e300;
+    unit.end_s = src.t_s;
     for (size_t j = 0; j < n; ++j) {
       const double w = 2.0 * kPi * f[j];
       const double cp = flexural_phase_speed_mps(kappa_, f[j]);
@@ -76,9 +77,16 @@ ImpactWaves::ImpactWaves(const WaveSource& src, const WavePath& path, const Wave
       c.c2 = a * numerator(unit.p2) / ((unit.p2 - c.s0) * (unit.p2 - unit.p1));
       c.rate_per_accel = 1.0 / cp;
       unit.onset_s = std::min(unit.onset_s, c.t_s);
-      // Visible until both the component and the mount's ringing have decayed
-      // by e^-12 (6e-6 of their start).
-      longest = std::max(longest, c.t_s - src.t_s + 12.0 * std::max(1.0 / decay, 1.0 / (z * wn)));
+      // Until the component and the mount's ringing are below 1e-4 m/s^2.
+      constexpr double kFloor = 1e-4;
+      const double size = std::abs(c.c0) + std::abs(c.c1) + std::abs(c.c2);
+      const double slowest = std::min(decay, z * wn);
+      c.end_s = c.t_s + (size > kFloor ? std::log(size / kFloor) / slowest : 0.0);
+      unit.end_s = std::max(unit.end_s, c.end_s);
+      longest = std::max(longest, c.end_s - src.t_s);
+      // Mount terms relative to the strike time.
+      c.c1 *= std::exp(-unit.p1 * (c.t_s - src.t_s));
+      c.c2 *= std::exp(-unit.p2 * (c.t_s - src.t_s));
       unit.components.push_back(c);
     }
   }
@@ -92,13 +100,14 @@ double ImpactWaves::arrival_s(int unit, double f_hz) const {
 void ImpactWaves::at(int unit, double t_s, double& accel, double& rate) const {
   accel = 0.0;
   rate = 0.0;
-  if (t_s > end_s_) return;
   const Unit& u = unit_[static_cast<size_t>(unit - 1)];
+  if (t_s <= u.onset_s || t_s > u.end_s) return;
+  const std::complex<double> e1 = std::exp(u.p1 * (t_s - t0_s_));
+  const std::complex<double> e2 = std::conj(e1);  // p2 = conj(p1)
   for (const Component& c : u.components) {
     const double tau = t_s - c.t_s;
-    if (tau <= 0.0) continue;
-    const std::complex<double> e1 = std::exp(u.p1 * tau);
-    const double y = std::imag(c.c0 * std::exp(c.s0 * tau) + c.c1 * e1 + c.c2 * std::conj(e1));
+    if (tau <= 0.0 || t_s > c.end_s) continue;
+    const double y = std::imag(c.c0 * std::exp(c.s0 * tau) + c.c1 * e1 + c.c2 * e2);
     accel += y;
     rate += y * c.rate_per_accel;
   }

@@ -262,14 +262,6 @@ std::vector<double> bandpass(const std::vector<double>& x, double f0, double Q, 
   return y;
 }
 
-double onset(const std::vector<double>& y, double t0, double fs) {
-  double m = 0;
-  for (double v : y) m = std::max(m, std::abs(v));
-  for (size_t n = 0; n < y.size(); ++n) {
-    if (std::abs(y[n]) > 0.1 * m) return t0 + static_cast<double>(n) / fs;
-  }
-  return 1e9;
-}
 }  // namespace
 
 TEST(Waves, GivenDistantUnitThenHighFrequenciesArriveBeforeLowOnesByTheFlexuralDispersion) {

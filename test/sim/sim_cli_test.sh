@@ -54,7 +54,7 @@ baits_per_series = 1
 EOF
 ds() { "$BIN" sim --config "$DIR/small.toml" --programme dataset --seed 4 --hardware-seed "$1" --duration 1 --out "$2" 2>"$DIR/err" ||
   fail "dataset: $(cat "$DIR/err")"; }
-ds 1000003 "$DIR/ds"
+ds 3 "$DIR/ds"
 for f in crane.toml calib/pose_1.tsv calib/pose_8.tsv motion/cal.tsv motion/cal_can.log motion/cal_truth.csv \
   motion/eval.tsv motion/eval_can.log motion/eval_truth.csv impacts/cal.tsv impacts/cal_ref.csv impacts/cal_truth.csv \
   impacts/eval.tsv impacts/eval_ref.csv impacts/eval_truth.csv; do
@@ -76,7 +76,7 @@ grep -q ',bait,' "$DIR/ds/impacts/cal_truth.csv" || fail "dataset: no bait"
 grep -v '^#' "$DIR/ds/impacts/eval.tsv" | awk 'NF != 13 { bad = 1 } END { exit bad }' || fail "dataset: a row without 13 fields"
 grep -q ' can0 0CFF1081#' "$DIR/ds/motion/cal_can.log" || fail "dataset: no other device on the bus"
 # Deterministic: the same seeds give the same bytes; refuses to overwrite.
-ds 1000003 "$DIR/ds2"
+ds 3 "$DIR/ds2"
 (cd "$DIR/ds" && find . -type f | sort | xargs md5sum) > "$DIR/a.md5"
 (cd "$DIR/ds2" && find . -type f | sort | xargs md5sum) > "$DIR/b.md5"
 cmp -s "$DIR/a.md5" "$DIR/b.md5" || fail "dataset: same seeds, different bytes"

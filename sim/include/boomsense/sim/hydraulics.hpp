@@ -8,7 +8,11 @@
 // overshoot and shudder at w for a few periods. q_c'' of a JointTrack move is
 // a half-sine bump per ramp, A sin(pi tau / r) on [0, r], so e is a sum of
 // closed-form responses (partial fractions of 1 / ((s - i W)(s - p1)(s - p2))),
-// exact and smooth (C2: e'' is continuous because q_c'' is).
+// exact and smooth (C2: e'' is continuous because q_c'' is). After its ramp
+// a bump's forced terms cancel and only the free response remains, so the
+// bumps already over are carried as one running sum of free responses
+// (c_k = c_{k-1} e^{p (t0_k - t0_{k-1})} + F_k): an evaluation costs the
+// same however long the programme.
 #pragma once
 
 #include <complex>
@@ -32,13 +36,12 @@ class JointCompliance {
   struct Bump {
     double t0_s = 0.0, ramp_s = 0.0, accel = 0.0;  // q_c'' = accel sin(pi (t - t0) / ramp) on the ramp
     std::complex<double> w, a0, a1, a2;           // i pi / ramp, residues of the response to sin(W tau) u(tau)
+    std::complex<double> free1, free2;            // sum of the free responses of bumps 0..k, at t0_k
   };
   double response(const Bump& b, double tau) const;  // to sin(W tau) u(tau)
 
-  std::vector<Bump> bumps_;  // sorted by t0_s
+  std::vector<Bump> bumps_;  // sorted by t0_s; they do not overlap (one joint's moves do not)
   std::complex<double> p1_, p2_;
-  double window_s_ = 0.0;
-  double max_ramp_s_ = 0.0;
 };
 
 }  // namespace boomsense::sim

@@ -226,7 +226,7 @@ struct DatasetParams {
   Range pose_end_degC{36.0, 40.0};
   double cal_drive_s = 140.0;
   double eval_drive_s = 210.0;
-  Range session_ambient_degC{0.0, 28.0};
+  Range session_ambient_degC{5.0, 30.0};
   double spare_unit = 1;
   double reference_time_sigma_s = 0.007;
   double reference_time_max_s = 0.02;

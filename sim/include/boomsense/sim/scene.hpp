@@ -93,6 +93,7 @@ class Scene final : public UnitMotionSource {
   Programme programme_;
   std::array<ThermalModel, 6> thermal_;
   CraneInstance instance_;
+  std::array<Eigen::Isometry3d, 6> mount_;  // instance_.mounting[u].transform(), once
   std::array<JointCompliance, 4> compliance_;
   std::vector<ImpactTruth> impacts_;
   std::vector<ImpactWaves> waves_;  // one per impact

@@ -65,8 +65,10 @@ class ImpactWaves {
   void at(int unit, double t_s, double& accel_mps2, double& rate_radps) const;
   const Eigen::Vector3d& direction(int unit) const { return unit_[static_cast<size_t>(unit - 1)].direction; }
   const Eigen::Vector3d& axis(int unit) const { return unit_[static_cast<size_t>(unit - 1)].axis; }
-  // First arrival (the fastest component) and last time with a visible signal.
+  // First arrival (the fastest component) and the last time with a signal
+  // above 1e-4 m/s^2 (a twentieth of an LSB), at a unit and at any unit.
   double onset_s(int unit) const { return unit_[static_cast<size_t>(unit - 1)].onset_s; }
+  double end_s(int unit) const { return unit_[static_cast<size_t>(unit - 1)].end_s; }
   double end_s() const { return end_s_; }
   double amplitude_mps2(int unit) const { return unit_[static_cast<size_t>(unit - 1)].amplitude_mps2; }
   double distance_m(int unit) const { return unit_[static_cast<size_t>(unit - 1)].distance_m; }
@@ -76,15 +78,19 @@ class ImpactWaves {
  private:
   struct Component {
     double t_s = 0.0;            // arrival
+    double end_s = 0.0;          // below 1e-4 m/s^2 from here on
     std::complex<double> s0;     // -a + i w
-    std::complex<double> c0, c1, c2;  // response = Im(c0 e^{s0 tau} + c1 e^{p1 tau} + c2 e^{p2 tau})
+    // response = Im(c0 e^{s0 tau} + c1 e^{p1 tau} + c2 e^{p2 tau}), tau = t - t_s;
+    // the mount's terms are kept relative to the strike (c1 e^{-p1 (t_s - t0)})
+    // so that one exponential per unit serves every component.
+    std::complex<double> c0, c1, c2;
     double rate_per_accel = 0.0;      // 1 / c_p
   };
   struct Unit {
     std::vector<Component> components;
     std::complex<double> p1, p2;  // mount poles
     Eigen::Vector3d direction, axis;
-    double onset_s = 0.0, amplitude_mps2 = 0.0, distance_m = 0.0;
+    double onset_s = 0.0, end_s = 0.0, amplitude_mps2 = 0.0, distance_m = 0.0;
   };
   std::array<Unit, 6> unit_;
   double t0_s_ = 0.0, kappa_ = 15.0, end_s_ = 0.0;

@@ -1,0 +1,118 @@
+#!/usr/bin/env bash
+# Held-out benchmark (issue 12): K simulated cranes that no development run
+# has seen, in crane-dev's layout, scored by crane-dev's own crane_eval.py.
+#
+#   bench/heldout/run.sh [--cranes K] [--first N] [--bindir build/release/bin] [--work DIR]
+#                        [--crane-dev DIR] [--eval PATH/crane_eval.py] [--dev]
+#
+# Seeds (docs/performance.md, "held-out"): development uses seeds below
+# 1 000 000 (config/sim.toml's hardware_seed 1, the tests' and benches'
+# small seeds). Held-out crane k (k = 0 .. K-1) is
+#     boomsense sim --programme dataset --hardware-seed $((1000000 + N + k)) --seed $((2000000 + N + k))
+# (N = --first, default 0): its units, mounting, boom, hydraulics, wave paths
+# and ECU come from the hardware seed, its drives, strike sessions,
+# temperatures and power-ons from the seed. Seeds from 1 000 000 up are for
+# scoring only: never tune against them, never use them in a test.
+# --dev uses development cranes instead (hardware seed 100 + N + k, seed
+# 200 + N + k): for trying changes, whose figures are not held out.
+#
+# Each crane is generated into DIR/crane-H.partial and renamed to
+# DIR/crane-H when `boomsense sim` succeeded; check_dataset.py then checks it
+# is complete (every file, rows over the truth's duration, headers) before
+# crane_eval.py runs on it. Prints one table: per crane and the mean of the
+# RESULT figures (crane-dev's row too with --crane-dev). Exit 1 if a crane is
+# incomplete or an evaluation fails.
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+cranes=3
+first=0
+bin=build/release/bin
+work=build/heldout
+crane_dev=
+eval_py=../shared/crane-dev/crane_eval.py
+hw_base=1000000
+seed_base=2000000
+label=held-out
+[[ -f $eval_py ]] || eval_py=/work/shared/crane-dev/crane_eval.py
+while (($#)); do
+  case "$1" in
+    --cranes) cranes=$2; shift 2 ;;
+    --first) first=$2; shift 2 ;;
+    --bindir) bin=$2; shift 2 ;;
+    --work) work=$2; shift 2 ;;
+    --crane-dev) crane_dev=$2; shift 2 ;;
+    --eval) eval_py=$2; shift 2 ;;
+    --dev) hw_base=100; seed_base=200; label=development; shift ;;
+    *) echo "run.sh: error: unknown option '$1'" >&2; exit 2 ;;
+  esac
+done
+[[ $cranes =~ ^[0-9]+$ && $first =~ ^[0-9]+$ ]] || { echo "run.sh: error: --cranes and --first take numbers" >&2; exit 2; }
+B=$bin/boomsense
+[[ -x $B ]] || { echo "run.sh: error: $B is not built (cmake --build --preset release --target boomsense)" >&2; exit 2; }
+[[ -f $eval_py ]] || { echo "run.sh: error: no crane_eval.py at $eval_py (--eval)" >&2; exit 2; }
+mkdir -p "$work"
+here=bench/heldout
+status=0
+declare -a names results
+
+evaluate() {  # evaluate NAME DIR: crane_eval.py's RESULT line into results[]; its report in DIR.eval.txt
+  local name=$1 dir=$2 out=$work/$(basename "$2").eval.txt
+  if python3 "$eval_py" --data "$dir" --cmd "$B" >"$out" 2>&1 && grep -q '^RESULT ' "$out"; then
+    names+=("$name")
+    results+=("$(grep '^RESULT ' "$out" | tail -1)")
+  else
+    echo "run.sh: $name: evaluation failed: $(tail -1 "$out")" >&2
+    status=1
+  fi
+}
+
+for ((k = 0; k < cranes; k++)); do
+  hw=$((hw_base + first + k))
+  seed=$((seed_base + first + k))
+  dir=$work/crane-$hw
+  if [[ ! -d $dir ]] || ! python3 $here/check_dataset.py "$dir" >/dev/null; then
+    rm -rf "$dir" "$dir.partial"
+    echo "run.sh: generating $label crane $hw (seed $seed) into $dir" >&2
+    if ! $B sim --programme dataset --hardware-seed "$hw" --seed "$seed" --out "$dir.partial" 2>"$work/crane-$hw.sim.txt"; then
+      echo "run.sh: crane $hw: boomsense sim failed: $(tail -1 "$work/crane-$hw.sim.txt")" >&2
+      status=1
+      continue
+    fi
+    mv "$dir.partial" "$dir"
+  fi
+  if ! python3 $here/check_dataset.py "$dir" >&2; then
+    status=1
+    continue
+  fi
+  evaluate "$label crane $hw (seed $seed)" "$dir"
+done
+if [[ -n $crane_dev ]]; then
+  evaluate "crane-dev" "$crane_dev"
+fi
+
+# The table: per crane, then the mean over the held-out cranes.
+python3 - "${#names[@]}" "${names[@]}" "${results[@]}" <<'EOF'
+import sys
+n = int(sys.argv[1])
+names, lines = sys.argv[2:2 + n], sys.argv[2 + n:2 + 2 * n]
+cols = [('lift_rmse', 'lift RMSE'), ('transfer_rmse', 'transfer RMSE'), ('slew_max', 'max in slews'),
+        ('span_acc_all', 'right span, all'), ('detected', 'detected'), ('n_ref', 'strikes'),
+        ('mae_span', 'MAE span'), ('fp', 'false, strike rec.'), ('fp_motion', 'false, eval drive')]
+rows = []
+for name, line in zip(names, lines):
+    kv = dict(x.split('=', 1) for x in line.split()[1:])
+    rows.append((name, {k: float(kv[k]) for k, _ in cols}))
+print('| crane | ' + ' | '.join(h for _, h in cols) + ' |')
+print('|---' * (len(cols) + 1) + '|')
+fmt = lambda k, v: ('%d' % v) if k in ('detected', 'n_ref', 'fp', 'fp_motion') else ('%.3f' % v)
+for name, r in rows:
+    print('| %s | ' % name + ' | '.join(fmt(k, r[k]) for k, _ in cols) + ' |')
+held = [(name, r) for name, r in rows if name != 'crane-dev']
+if held:
+    kind = held[0][0].split()[0]
+    held = [r for _, r in held]
+    mean = {k: sum(r[k] for r in held) / len(held) for k, _ in cols}
+    print('| mean of %d %s | ' % (len(held), kind) + ' | '.join('%.3f' % mean[k] if k not in ('detected', 'n_ref', 'fp', 'fp_motion')
+                                                           else '%.1f' % mean[k] for k, _ in cols) + ' |')
+EOF
+exit $status
