@@ -9,3 +9,9 @@ target_link_libraries(boomsense_sim
   PRIVATE tomlplusplus::tomlplusplus fmt::fmt nlohmann_json::nlohmann_json boomsense_warnings)
 add_library(boomsense::sim ALIAS boomsense_sim)
 boomsense_tool_link(boomsense::sim)
+# Under the sanitizers (Debug) Eigen at -O0 makes one simulated second of six
+# units cost tens of seconds; -O1 keeps ASan's and UBSan's checks (their
+# documentation recommends -O1 for reasonable speed) and the debug info.
+if(CMAKE_BUILD_TYPE STREQUAL "Debug")
+  target_compile_options(boomsense_sim PRIVATE -O1)
+endif()

@@ -51,6 +51,7 @@ eval_drive_s = 8
 series = 1
 strikes_per_span = 1
 baits_per_series = 1
+interval_s = [0.4, 0.6]
 EOF
 ds() { "$BIN" sim --config "$DIR/small.toml" --programme dataset --seed 4 --hardware-seed "$1" --duration 1 --out "$2" 2>"$DIR/err" ||
   fail "dataset: $(cat "$DIR/err")"; }
