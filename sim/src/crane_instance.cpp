@@ -12,7 +12,7 @@ namespace {
 constexpr double kDeg = std::numbers::pi / 180.0;
 // Stream ids of stream_seed(hardware_seed, id); independent of session.cpp's.
 constexpr uint64_t kStreamMounting = 3000, kStreamBoom = 3100, kStreamHydraulics = 3200, kStreamWaves = 3300,
-                   kStreamEcu = 3400;
+                   kStreamEcu = 3400, kStreamEngine = 3500;
 
 double draw(Rng& rng, const Range& r) { return rng.uniform(r[0], r[1]); }
 
@@ -78,6 +78,16 @@ CraneInstance draw_crane_instance(const SimParams& p, uint64_t hardware_seed) {
       path.mount_frequency_hz[u] = draw(rng, w.mount_frequency_hz);
       path.mount_damping_ratio[u] = draw(rng, w.mount_damping_ratio);
     }
+  }
+  {
+    Rng rng(stream_seed(hardware_seed, kStreamEngine));
+    const auto& en = p.engine;
+    auto& e = c.engine;
+    e.enabled = en.enabled != 0.0;
+    e.chassis_rms_mps2 = draw(rng, en.chassis_rms_mps2);
+    e.pump_rms_mps2 = draw(rng, en.pump_rms_mps2);
+    for (auto& ph : e.phase_rad) ph = rng.uniform(0.0, 2.0 * std::numbers::pi);
+    for (auto& d : e.direction_base) d = Eigen::Vector3d(rng.normal(), rng.normal(), rng.normal()).normalized();
   }
   {
     Rng rng(stream_seed(hardware_seed, kStreamEcu));

@@ -36,6 +36,7 @@ std::vector<Binding> bindings(SimParams& p) {
   auto& hy = p.hydraulics;
   auto& w = p.waves;
   auto& im = p.impacts;
+  auto& en = p.engine;
   auto& ba = p.bait;
   auto& r = p.reference;
   auto& cn = p.can;
@@ -152,6 +153,16 @@ std::vector<Binding> bindings(SimParams& p) {
       {"waves", "contact_time_s", "s", "contact time of a strike (hammer or log on steel: 1..4 ms); the half-sine force pulse's spectrum sets the high frequencies", &w.contact_time_s},
       {"waves", "source_spectrum_exponent", "1", "acceleration spectrum of a point-driven beam grows as f^0.5 per relative band (mobility ~ 1/sqrt(w), Cremer-Heckl)", &w.source_spectrum_exponent},
       {"waves", "polarisation_spread", "1", "mode conversion at joints turns the motion's direction: per unit, the strike direction plus this much of a random vector", &w.polarisation_spread},
+      {"engine", "enabled", "0/1", "1: the tractor's engine and hydraulic pump vibrate the chassis and, through the slew bearing, the boom (thesis 4.2: heavy resonant vibration through the chassis from the boom hydraulics or the engine)", &en.enabled},
+      {"engine", "rpm", "rpm", "engine speed while working the crane (the EEC1 frames on the bus say the same)", &en.rpm},
+      {"engine", "rpm_wander", "rpm", "the governor lets the speed wander by this much (sinusoidal), assumed", &en.rpm_wander},
+      {"engine", "rpm_wander_period_s", "s", "period of that wander", &en.rpm_wander_period_s},
+      {"engine", "chassis_rms_mps2", "m/s^2", "engine-order vibration on the chassis frame at unit 6, per crane: tenths of m/s^2 (a tractor's frame; whole-body vibration at the seat is of order 1 m/s^2, mostly ride), assumed", &en.chassis_rms_mps2},
+      {"engine", "order_weights", "1", "shares of engine orders 1, 2 (the firing order of a four-cylinder four-stroke) and 4", std::span<double>(en.order_weights)},
+      {"engine", "pump_pistons", "count", "axial-piston pump on the engine's shaft: its pressure ripple at pistons x shaft frequency (9 x 25 Hz)", &en.pump_pistons},
+      {"engine", "pump_rms_mps2", "m/s^2", "pump ripple at the slew column at full flow, per crane, assumed; it reaches the boom through the hoses and cylinders", &en.pump_rms_mps2},
+      {"engine", "pump_idle_share", "1", "ripple with no joint moving (stand-by pressure), as a share of full flow's", &en.pump_idle_share},
+      {"engine", "pump_full_flow_degps", "deg/s", "sum of the joints' commanded rates at which the pump delivers full flow", &en.pump_full_flow_degps},
       {"impacts", "soft_peak_mps2", "m/s^2", "softest strike at the source; above the thesis' 2.5 m/s^2 detection threshold after some metres; strengths are log-uniform between soft and hard", &im.soft_peak_mps2},
       {"impacts", "hard_peak_mps2", "m/s^2", "hardest strike at the source: a hammer or log on steel gives tens of g where it hits, so a hard strike near a unit clips the +-8 g range (issue 12)", &im.hard_peak_mps2},
       {"impacts", "rigid_rad_per_mps2", "rad per m/s^2", "rigid-body response: slew (side strikes) or lift (ground contact) jolt per unit of peak", &im.rigid_rad_per_mps2},

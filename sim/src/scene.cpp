@@ -64,6 +64,30 @@ Scene::Scene(crane::Kinematics kinematics, const SimParams& params, Programme pr
   }
   for (const auto& j : programme_.jolts) max_jolt_s_ = std::max(max_jolt_s_, 12.0 * j.decay_s);
 
+  // How much of the chassis' engine vibration and of the pump's ripple (at
+  // the column's foot) reaches each unit: the waves' attenuation and joint
+  // crossings, at the programme's start pose.
+  {
+    const auto q0 = tracks(0.0);
+    const auto s0 = true_unit_arcs(q0);
+    const auto line = kinematics_.centre_line(q0);
+    std::vector<double> arc(line.size(), 0.0);
+    for (size_t i = 1; i < line.size(); ++i) arc[i] = arc[i - 1] + (line[i] - line[i - 1]).norm();
+    const std::array<double, 4> joints{arc[1], arc[3], arc[4], arc[6]};
+    const std::array<size_t, 4> which{kToolPivot, kElbow, kLiftJoint, kSlewBearing};
+    auto reach = [&](double from, double to) {
+      double f = std::exp(-std::abs(to - from) / instance_.waves.attenuation_length_m);
+      for (size_t k = 0; k < joints.size(); ++k) {
+        if ((joints[k] - from) * (joints[k] - to) < 0.0) f *= instance_.waves.joint_transmission[which[k]];
+      }
+      return f;
+    };
+    for (size_t u = 0; u < 6; ++u) {
+      engine_gain_[u] = u == 5 ? 1.0 : reach(s0[5] + 1e-6, s0[u]) * params_.waves.unit_gain[u];
+      pump_gain_[u] = reach(arc[6] - 1e-6, s0[u]) * (u == 5 ? 1.0 : params_.waves.unit_gain[u]);
+    }
+  }
+
   Rng wave_rng(stream_seed(seed, 2100));
   for (const auto& imp : programme_.impacts) {
     ImpactTruth truth;
@@ -346,7 +370,39 @@ SensorTruth Scene::sample(int unit, double t_s) {
   out.angular_rate_radps = {(W(2, 1) - W(1, 2)) / 2.0, (W(0, 2) - W(2, 0)) / 2.0, (W(1, 0) - W(0, 1)) / 2.0};
   out.die_temp_degC = thermal_[static_cast<size_t>(unit - 1)].at(t_s);
   if (vibration_ && !impacts_.empty()) add_vibration(unit, t_s, T0, out);
+  if (instance_.engine.enabled) add_engine(unit, t_s, T0, out);
   return out;
+}
+
+Eigen::Vector3d Scene::engine_vibration_base(int unit, double t) const {
+  const auto& e = instance_.engine;
+  const auto& ep = params_.engine;
+  if (!e.enabled) return Eigen::Vector3d::Zero();
+  // Shaft revolutions: rpm(t) = rpm0 + W sin(2 pi t / P), integrated.
+  const double P = ep.rpm_wander_period_s;
+  const double revs = (ep.rpm * t + ep.rpm_wander * P / (2.0 * kPi) * (1.0 - std::cos(2.0 * kPi * t / P))) / 60.0;
+  const auto& w = ep.order_weights;
+  const double norm = std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+  const double A = std::sqrt(2.0) * e.chassis_rms_mps2 / (norm > 0 ? norm : 1.0);
+  double a = A * (w[0] * std::sin(2.0 * kPi * revs + e.phase_rad[0]) + w[1] * std::sin(4.0 * kPi * revs + e.phase_rad[1]) +
+                  w[2] * std::sin(8.0 * kPi * revs + e.phase_rad[2]));
+  a *= engine_gain_[static_cast<size_t>(unit - 1)];
+  // The pump's ripple grows with the flow the moving joints draw.
+  double rate_degps = 0.0;
+  for (size_t j = 0; j < 3; ++j) rate_degps += std::abs(programme_.joints[j].at(t).qd) / kDeg;
+  rate_degps += std::abs(programme_.joints[3].at(t).qd) / 0.025;  // 0.25 m/s of extension ~ 10 deg/s of flow
+  const double flow = std::min(1.0, rate_degps / ep.pump_full_flow_degps);
+  const double pump = std::sqrt(2.0) * e.pump_rms_mps2 * (ep.pump_idle_share + (1.0 - ep.pump_idle_share) * flow) *
+                      std::sin(2.0 * kPi * ep.pump_pistons * revs + e.phase_rad[3]);
+  a += pump * pump_gain_[static_cast<size_t>(unit - 1)];
+  return e.direction_base[static_cast<size_t>(unit - 1)] * a;
+}
+
+void Scene::add_engine(int unit, double t_s, const Eigen::Isometry3d& T_world_unit, SensorTruth& out) const {
+  // The direction is a random one per unit: taken in the world frame (the
+  // base is tilted by less than a degree against it).
+  const Eigen::Vector3d f = T_world_unit.linear().transpose() * engine_vibration_base(unit, t_s);
+  for (int i = 0; i < 3; ++i) out.specific_force_mps2[static_cast<size_t>(i)] += f[i];
 }
 
 void Scene::add_vibration(int unit, double t_s, const Eigen::Isometry3d& T_world_unit, SensorTruth& out) const {

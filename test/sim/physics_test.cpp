@@ -27,6 +27,7 @@ bs::SimParams level_params() {
   p.chassis.pitch0_deg = 0;
   p.chassis.tilt_per_reach_deg_per_m = 0;
   p.hydraulics.enabled = 0;
+  p.engine.enabled = 0;  // the closed forms are for a crane without the engine's vibration
   return p;
 }
 
@@ -46,7 +47,8 @@ bs::Programme slew_programme(const bs::SimParams& p, double angle_rad, double ra
 }  // namespace
 
 TEST(ScenePhysics, GivenStillCraneWhenSampledThenEveryUnitReadsGravityOnly) {
-  const auto p = bs::SimParams{};  // tilted chassis: gravity is not along base z
+  auto p = bs::SimParams{};  // tilted chassis: gravity is not along base z; mounting, deflection on
+  p.engine.enabled = 0;      // the running engine's vibration is tested in realism_test.cpp
   const bc::Kinematics k;
   bs::Scene scene(k, p, bs::build_programme(bs::ProgrammeKind::kStill, p, k, 1, 10.0), 1);
   for (int unit = 1; unit <= 6; ++unit) {

@@ -54,6 +54,7 @@ bs::Programme hold(const bs::SimParams& p, const bc::Kinematics& k, double q2_de
 TEST(Mounting, GivenMisalignedUnitsWhenStillThenUpVectorDiffersFromRigidDhByTheDrawnRotation) {
   bs::SimParams p;
   p.deflection.enabled = 0;  // only the clamps differ from Table 2
+  p.engine.enabled = 0;
   const bc::Kinematics k;
   bs::Scene scene(k, p, still(p, k, 5.0), 1);
   double largest = 0.0;
@@ -135,6 +136,7 @@ TEST(Deflection, GivenHorizontalBoomThenUnitsDroopByTheSummedCantileverSlopes) {
 TEST(Deflection, GivenPosesWhenStillThenUnitTiltAgainstRigidChainChangesWithLiftTransferAndExtension) {
   bs::SimParams p;
   p.mounting.enabled = 0;  // only the bending differs from the rigid chain
+  p.engine.enabled = 0;
   p.chassis.tilt_per_reach_deg_per_m = 0, p.chassis.roll0_deg = 0, p.chassis.pitch0_deg = 0;
   const bc::Kinematics k;
   auto tilt_deg = [&](double q2, double q3, double q4, int unit) {
@@ -235,6 +237,7 @@ struct Strike {
 Strike strike_at(int span, double position, double peak, double contact_s = 0.002) {
   Strike s;
   s.p.chassis.tilt_per_reach_deg_per_m = 0;
+  s.p.engine.enabled = 0;
   auto prog = still(s.p, s.k, 3.0);
   const auto q = bc::JointState{0, s.p.motion.initial[1] * kDeg, s.p.motion.initial[2] * kDeg, s.p.motion.initial[3], 0, 0, 0};
   bs::Impact i;
@@ -546,6 +549,43 @@ TEST(Ecu, GivenConstantRateSlewThenTheEcuLagsByItsFilterAndDelay) {
   // delay, the bus and the adapter (latency + half the jitter).
   EXPECT_NEAR(lag, e.filter_time_constant_s + e.processing_delay_s + p.can.latency_s + p.can.jitter_s / 2, 1.5e-3);
   EXPECT_GT(lag, 0.005);
+}
+
+// --- the running tractor ----------------------------------------------------
+
+TEST(Engine, GivenRunningTractorThenChassisCarriesEngineOrdersAndThePumpRipplesMoreWhileJointsMove) {
+  bs::SimParams p;
+  p.engine.rpm_wander = 0;  // a steady 1500 rpm: orders at 25, 50, 100 Hz, the pump at 225 Hz
+  const bc::Kinematics k;
+  auto prog = still(p, k, 20.0);
+  const double q1 = p.motion.initial[0] * kDeg;
+  prog.joints[0].add(bs::Move{10.0, 8.0, 1.0, q1, q1 + 60 * kDeg});  // a slew draws flow
+  bs::Scene scene(k, p, prog, 1);
+  // Amplitude of a line at f over [t0, t0 + 2 s] (single-bin DFT, 10 kHz).
+  auto line = [&](int unit, double f, double t0) {
+    std::complex<double> acc = 0;
+    int n = 0;
+    const Vector3d dir = scene.instance().engine.direction_base[static_cast<size_t>(unit - 1)];
+    for (double t = t0; t < t0 + 2.0; t += 1e-4, ++n) {
+      acc += scene.engine_vibration_base(unit, t).dot(dir) * std::polar(1.0, -2 * kPi * f * t);
+    }
+    return 2.0 * std::abs(acc) / n;
+  };
+  const auto& e = scene.instance().engine;
+  const auto& w = p.engine.order_weights;
+  const double A = std::sqrt(2.0) * e.chassis_rms_mps2 / std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
+  EXPECT_NEAR(line(6, 50.0, 2.0), A * w[1], 0.02 * A);  // the firing order at unit 6 (the chassis)
+  EXPECT_NEAR(line(6, 25.0, 2.0), A * w[0], 0.02 * A);
+  EXPECT_LT(line(6, 37.0, 2.0), 0.02 * A);               // nothing between the lines
+  EXPECT_LT(line(3, 50.0, 2.0), line(6, 50.0, 2.0));     // less on the boom, past the slew bearing
+  EXPECT_GT(line(3, 50.0, 2.0), 0.0);
+  // The pump's ripple (9 x 25 Hz): larger while the slew runs than standing by.
+  EXPECT_GT(line(5, 225.0, 12.0), 2.0 * line(5, 225.0, 2.0));
+  // In the sensor frame: a still unit's |f| is g plus this vibration only.
+  p.engine.enabled = 0;
+  bs::Scene quiet(k, p, prog, 1);
+  const Vector3d diff = vec(scene.sample(6, 3.0).specific_force_mps2) - vec(quiet.sample(6, 3.0).specific_force_mps2);
+  EXPECT_NEAR(diff.norm(), scene.engine_vibration_base(6, 3.0).norm(), 1e-9);
 }
 
 // --- programmes -------------------------------------------------------------

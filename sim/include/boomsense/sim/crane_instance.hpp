@@ -61,11 +61,23 @@ struct EcuErrors {
   double crystal_ppm = 0.0;
 };
 
+// The running tractor's vibration (scene.cpp adds it): engine orders 1, 2, 4
+// and the pump's ripple, per crane their strengths, phases and each unit's
+// direction of motion (base frame).
+struct EngineVibration {
+  bool enabled = false;
+  double chassis_rms_mps2 = 0.0;
+  double pump_rms_mps2 = 0.0;
+  std::array<double, 4> phase_rad{};  // orders 1, 2, 4, pump
+  std::array<Eigen::Vector3d, 6> direction_base;
+};
+
 struct CraneInstance {
   std::array<UnitMounting, 6> mounting;
   BoomStructure boom;
   std::array<JointHydraulics, 4> hydraulics;  // q1..q4
   WavePath waves;
+  EngineVibration engine;
   EcuErrors ecu;
 };
 

@@ -163,6 +163,21 @@ struct WaveParams {
   double polarisation_spread = 0.3;
 };
 
+// The running tractor: engine orders and the hydraulic pump's ripple,
+// through the chassis and the slew bearing into the boom.
+struct EngineParams {
+  double enabled = 1.0;
+  double rpm = 1500.0;
+  double rpm_wander = 20.0;
+  double rpm_wander_period_s = 30.0;
+  Range chassis_rms_mps2{0.05, 0.3};
+  std::array<double, 3> order_weights{0.3, 1.0, 0.4};  // engine orders 1, 2, 4
+  double pump_pistons = 9;
+  Range pump_rms_mps2{0.05, 0.3};
+  double pump_idle_share = 0.2;
+  double pump_full_flow_degps = 10.0;
+};
+
 struct ImpactParams {
   double soft_peak_mps2 = 10.0;
   double hard_peak_mps2 = 200.0;
@@ -246,6 +261,7 @@ struct SimParams {
   DeflectionParams deflection;
   HydraulicsParams hydraulics;
   WaveParams waves;
+  EngineParams engine;
   ImpactParams impacts;
   BaitParams bait;
   ReferenceParams reference;

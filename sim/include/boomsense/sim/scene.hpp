@@ -74,8 +74,12 @@ class Scene final : public UnitMotionSource {
   const std::vector<ImpactTruth>& impacts() const { return impacts_; }
   const crane::Kinematics& kinematics() const { return kinematics_; }
   const ThermalModel& thermal(int unit) const { return thermal_[static_cast<size_t>(unit - 1)]; }
-  // Without vibration: the rigid-body truth only (tests compare the two).
+  // Without the strikes' waves (tests compare the two); the engine's
+  // vibration has its own switch, engine.enabled.
   void set_vibration_enabled(bool on) { vibration_ = on; }
+  // The engine's and pump's vibration at unit 1..6 (m/s^2, along the unit's
+  // drawn direction, taken in the world frame).
+  Eigen::Vector3d engine_vibration_base(int unit, double t_s) const;
   // How much of the tool pendulum's grid is kept behind the newest query
   // (default 120 s); earlier queries integrate again from 0.
   void set_sway_window_s(double seconds) { sway_keep_points_ = static_cast<size_t>(std::max(1.0, seconds * 1000.0)); }
@@ -87,6 +91,7 @@ class Scene final : public UnitMotionSource {
   std::array<double, 2> tilt_from_tip(const Eigen::Vector3d& tip_m) const;
   Eigen::Vector3d grid_tip(int64_t half_step);
   void add_vibration(int unit, double t_s, const Eigen::Isometry3d& T_world_unit, SensorTruth& out) const;
+  void add_engine(int unit, double t_s, const Eigen::Isometry3d& T_world_unit, SensorTruth& out) const;
 
   crane::Kinematics kinematics_;
   SimParams params_;
@@ -97,6 +102,7 @@ class Scene final : public UnitMotionSource {
   std::array<JointCompliance, 4> compliance_;
   std::vector<ImpactTruth> impacts_;
   std::vector<ImpactWaves> waves_;  // one per impact
+  std::array<double, 6> engine_gain_{}, pump_gain_{};  // chassis and pump vibration reaching each unit
   bool vibration_ = true;
   double max_ring_s_ = 0.0;
   double max_jolt_s_ = 0.0;
