@@ -25,7 +25,7 @@ void PoseSampleCollector::on_angles(const pipeline::AngleOutput& o) {
   pose::PoseSample s;
   s.t_s = o.t_s;
   s.gamma_rad = o.gamma_rad;
-  for (int k = 2; k <= 5; ++k) s.valid[static_cast<size_t>(k)] = pipeline_.unit(k).frames > 0;
+  for (int k = 2; k <= 5; ++k) s.valid[static_cast<size_t>(k)] = o.gamma_valid[static_cast<size_t>(k)];
   s.q2_ref_rad = r->q2_rad;
   s.q3_ref_rad = r->q3_rad;
   // Still: the reference says no joint moved over [t - settle, t + after]
@@ -133,6 +133,7 @@ PoseFitReport fit_pose_samples(const std::vector<pose::PoseSample>& samples, con
     e2.clear();
     e3.clear();
     for (const auto& s : samples) {
+      if (!(s.valid[3] && s.valid[4] && s.valid[5])) continue;  // a filter not started yet
       const pose::JointAngles q =
           pose::estimate_joint_angles(cal, s.gamma_rad[3], s.gamma_rad[4], s.gamma_rad[5],
                                       s.valid[2] ? std::optional<double>(s.gamma_rad[2]) : std::nullopt);

@@ -20,7 +20,11 @@ cd "$config/.."
 $B sim --programme random --seed 5 --duration 60 --out "$work/drive" >/dev/null 2>&1
 $B sim --programme random --seed 6 --duration 60 --out "$work/eval" >/dev/null 2>&1
 $B sim --programme impacts --seed 7 --out "$work/strikes" >/dev/null 2>&1
+$B sim --programme calibration --seed 4 --out "$work/imu" >/dev/null 2>&1
 mkdir -p "$work/calib"
+# The units' temperature calibration: every seed drives another trajectory
+# at other temperatures, so angles without it are degrees off.
+$B calib imu --calib "$work/calib" "$work"/imu/calib_pose*.tsv >/dev/null 2>&1
 
 # Joint angles: fit on one drive, replay another; replay prints the error
 # statistics against the CAN reference.
@@ -31,10 +35,10 @@ $B replay --config "$crane" --calib "$work/calib" --can "$work/eval/can.log" --a
 head -1 "$work/a.csv" | grep -qx 'time_s,q2_deg,q3_deg' || fail "A.csv header"
 rows=$(($(wc -l <"$work/a.csv") - 1))
 ((rows > 5000)) || fail "A.csv has $rows rows for 60 s at 100 Hz"
-# Without IMU calibration (not fitted here, to keep the test short) the
-# angles are within a degree or two; the benchmark measures the real figure.
-awk '/^q2 lift|^q3 transfer/ { if ($4 + 0 > 2.0) bad = 1 } END { exit bad }' "$work/replay.txt" ||
-  { cat "$work/replay.txt" >&2; fail "joint-angle RMSE above 2 deg"; }
+# One-minute sessions: the angles within a degree (the benchmarks measure
+# the real figures on longer, held-out ones).
+awk '/^q2 lift|^q3 transfer/ { if ($4 + 0 > 1.0) bad = 1 } END { exit bad }' "$work/replay.txt" ||
+  { cat "$work/replay.txt" >&2; fail "joint-angle RMSE above 1 deg"; }
 
 # Impacts: fit on the strike session and replay it.
 $B calib impacts --config "$crane" --calib "$work/calib" --can "$work/strikes/can.log" \

@@ -67,7 +67,14 @@ inline pose::PoseCalibration fit_calibration(const SyntheticCrane& crane) {
     s.still = o.still && truth.settled(o.t_s - t0);
     samples.push_back(s);
   };
-  for (const auto& r : crane.rows(truth.duration_s(), std::cref(truth))) pipe.push(r);
+  // The true joints as the ECU's reference at 100 Hz, as calib pose feeds it
+  // (the motion compensation needs the pose while none is calibrated).
+  double next_ref_s = t0;
+  for (const auto& r : crane.rows(truth.duration_s(), std::cref(truth))) {
+    const double t = static_cast<double>(r.recv_time_us) * 1e-6;
+    for (; next_ref_s <= t; next_ref_s += 0.01) pipe.push_reference({next_ref_s, truth(next_ref_s - t0)});
+    pipe.push(r);
+  }
   pipe.finish();
   return pose::fit_pose_calibration(samples, pose::PoseFitMethod::kRobust);
 }

@@ -74,8 +74,16 @@ Pipeline::Pipeline(crane::CraneConfig crane, calibration::CalibrationSet imu_cal
       span2_(impact_cal_ ? impact_cal_->locator.span2_reference_s() : 0.0) {
   const crane::CraneTopology& topo = crane_.topology;
   check_topology(topo);
-  for (auto& u : units_) {
-    u.filter = attitude::DcmEkf(params_.attitude);
+  for (int k = 1; k <= kUnits; ++k) {
+    Unit& u = units_[static_cast<size_t>(k - 1)];
+    // A gyro without a temperature calibration keeps the filter's own
+    // (BROAD's) bias prior: its raw bias is several deg/s, not the 0.1 deg/s
+    // a calibrated one leaves (crane_attitude_params).
+    attitude::Params ap = params_.attitude;
+    const auto serial = crane_.serial_by_unit.find(k);
+    if (serial == crane_.serial_by_unit.end() || imu_cal_.find(serial->second) == nullptr)
+      ap.initial_bias_var_radps2 = std::max(ap.initial_bias_var_radps2, attitude::Params{}.initial_bias_var_radps2);
+    u.filter = attitude::DcmEkf(ap);
     u.stillness = StillnessDetector(params_.still);
   }
   const auto unit = [this](int k) -> Unit& { return units_[static_cast<size_t>(k - 1)]; };
@@ -263,6 +271,7 @@ void Pipeline::emit_angles(double t_s) {
     if (!u.angle) continue;
     bool rest = false;
     have[static_cast<size_t>(k)] = gamma_at(u, t_s, out.gamma_rad[static_cast<size_t>(k)], rest);
+    out.gamma_valid[static_cast<size_t>(k)] = have[static_cast<size_t>(k)];
     if (u.still) still = still && rest && have[static_cast<size_t>(k)];
     if (u.required) complete = complete && have[static_cast<size_t>(k)];
   }
