@@ -6,9 +6,9 @@
 
 #include <CLI/CLI.hpp>
 
+#include <cerrno>
 #include <csignal>
 #include <cstdio>
-#include <cerrno>
 #include <cstring>
 #include <ctime>
 #include <exception>
@@ -105,7 +105,8 @@ int run(const Options& o) {
   g_wake_write = wake[1];
 
   daemon::SystemClock clock;
-  client::Client c(settings, *output, [message_fd](std::string_view line) { write_line(message_fd, line); }, clock);
+  client::Client c(
+      settings, *output, [message_fd](std::string_view line) { write_line(message_fd, line); }, clock);
   c.set_input_fd(STDIN_FILENO);
   c.set_wake_fd(wake[0]);
   std::optional<live::LiveSide> live_side;
@@ -120,9 +121,8 @@ int run(const Options& o) {
     lo.publish_hz = o.publish_hz;
     lo.terminal_fd = o.live ? message_fd : -1;
     live_side.emplace(lo, clock);
-    c.set_row_sink([&live_side](size_t server, const protocol::RecordingRow& row) {
-      live_side->estimator().push(server, row);
-    });
+    c.set_row_sink(
+        [&live_side](size_t server, const protocol::RecordingRow& row) { live_side->estimator().push(server, row); });
     c.set_path_sink([&live_side](const protocol::PathDelayComment& p) {
       live_side->estimator().set_path_delay(p.serial, static_cast<double>(p.min_delay_us) * 1e-6);
     });
@@ -153,8 +153,9 @@ int run(const Options& o) {
     foreign += k.foreign;
     bad += k.malformed;
   }
-  daemon::log(daemon::LogLevel::kNotice, "stopped: {} frames recorded to {}, lost {}, duplicates {}, foreign {}, bad {}",
-              rows, output->name(), lost, dup, foreign, bad);
+  daemon::log(daemon::LogLevel::kNotice,
+              "stopped: {} frames recorded to {}, lost {}, duplicates {}, foreign {}, bad {}", rows, output->name(),
+              lost, dup, foreign, bad);
   const bool ok = output->flush();
   return ok ? 0 : 1;
 }
@@ -216,12 +217,13 @@ int main(int argc, char** argv) {
     if (!(o.publish_hz >= 1.0 && o.publish_hz <= 200.0)) throw CLI::ValidationError("--publish-hz", "must be 1..200");
     if (!(o.ping_interval_s == 0.0 || (o.ping_interval_s >= 0.01 && o.ping_interval_s <= 3600.0)))
       throw CLI::ValidationError("--ping-interval-s", "must be 0 or 0.01..3600");
-    if (o.usb_delay_us < 0 || o.usb_delay_us > 100'000) throw CLI::ValidationError("--usb-delay-us", "must be 0..100000");
+    if (o.usb_delay_us < 0 || o.usb_delay_us > 100'000)
+      throw CLI::ValidationError("--usb-delay-us", "must be 0..100000");
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
   std::signal(SIGPIPE, SIG_IGN);
-  struct sigaction sa{};
+  struct sigaction sa {};
   sa.sa_handler = on_signal;
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, nullptr);

@@ -4,8 +4,8 @@
 #include <sys/random.h>
 #include <unistd.h>
 
-#include <CLI/CLI.hpp>
 #include <toml++/toml.h>
+#include <CLI/CLI.hpp>
 
 #include <csignal>
 #include <cstdio>
@@ -78,7 +78,8 @@ uint32_t random_session_id() {
 int run(const Options& o) {
   using namespace boomsense;
   if (o.client_ip.empty() || o.port.empty() || o.device.empty() || o.baud.empty())
-    throw std::runtime_error("CLIENT_IP, PORT, SERIAL_DEVICE and BAUD are required (on the command line or in --config)");
+    throw std::runtime_error(
+        "CLIENT_IP, PORT, SERIAL_DEVICE and BAUD are required (on the command line or in --config)");
   const auto client = daemon::parse_ipv4(o.client_ip);
   if (!client) throw std::runtime_error(fmt::format("CLIENT_IP '{}' is not a dot-decimal IPv4 address", o.client_ip));
   const auto port = daemon::parse_port(o.port);
@@ -161,15 +162,14 @@ int main(int argc, char** argv) {
       ->capture_default_str();
   app.add_option("--reopen-interval-s", o.reopen_interval_s, "retry period for a lost device (<= 0.5)")
       ->capture_default_str();
-  app.add_option("--max-connections", o.max_connections, "command-channel connections at once")
-      ->capture_default_str();
+  app.add_option("--max-connections", o.max_connections, "command-channel connections at once")->capture_default_str();
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
   std::signal(SIGPIPE, SIG_IGN);
-  struct sigaction sa{};
+  struct sigaction sa {};
   sa.sa_handler = on_signal;
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, nullptr);

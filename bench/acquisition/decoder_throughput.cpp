@@ -92,8 +92,8 @@ int main(int argc, char** argv) {
   const double dec_clean = decode_mbps(clean, read_bytes, repeats, frames_clean);
   const double dec_faulty = decode_mbps(faulty, read_bytes, repeats, frames_faulty);
   std::printf("memcpy                 %8.0f MB/s\n", copy);
-  std::printf("decoder, clean stream  %8.0f MB/s  (%.1f M frames/s, %llu frames)\n", dec_clean,
-              dec_clean / 24.0, static_cast<unsigned long long>(frames_clean));
+  std::printf("decoder, clean stream  %8.0f MB/s  (%.1f M frames/s, %llu frames)\n", dec_clean, dec_clean / 24.0,
+              static_cast<unsigned long long>(frames_clean));
   std::printf("decoder, fault every 50 %7.0f MB/s  (%llu frames)\n", dec_faulty,
               static_cast<unsigned long long>(frames_faulty));
   return 0;

@@ -12,8 +12,8 @@
 // in kKeys.
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <cstdio>
+#include <cstdlib>
 #include <exception>
 #include <filesystem>
 #include <fstream>
@@ -155,8 +155,9 @@ int main(int argc, char** argv) {
     if (specs.empty()) specs.emplace_back("");
     // EVAL_DEBUG=K prints trial K's errors every EVAL_EVERY (50) samples.
     const long debug_trial = std::getenv("EVAL_DEBUG") != nullptr ? std::atol(std::getenv("EVAL_DEBUG")) : -1;
-    const std::size_t debug_every =
-        std::getenv("EVAL_EVERY") != nullptr ? std::max<std::size_t>(1, std::strtoul(std::getenv("EVAL_EVERY"), nullptr, 10)) : 50;
+    const std::size_t debug_every = std::getenv("EVAL_EVERY") != nullptr
+                                        ? std::max<std::size_t>(1, std::strtoul(std::getenv("EVAL_EVERY"), nullptr, 10))
+                                        : 50;
     for (const auto& spec : specs) {
       const att::Params params = parse_params(spec);
       double sum = 0.0;
@@ -175,8 +176,10 @@ int main(int argc, char** argv) {
           se += a * a;
           ++n;
           if (debug_trial == static_cast<long>(k) && i % debug_every == 0) {
-            const double az = std::acos(std::clamp(o.accel_used_mps2.normalized().dot(u.normalized()), -1.0, 1.0)) * 57.29577951308232;
-            const double araw = std::acos(std::clamp(s.accel_mps2.normalized().dot(u.normalized()), -1.0, 1.0)) * 57.29577951308232;
+            const double az = std::acos(std::clamp(o.accel_used_mps2.normalized().dot(u.normalized()), -1.0, 1.0)) *
+                              57.29577951308232;
+            const double araw =
+                std::acos(std::clamp(s.accel_mps2.normalized().dot(u.normalized()), -1.0, 1.0)) * 57.29577951308232;
             std::printf("%.2f est=%.3f z=%.3f raw=%.3f w=%.3f\n", s.t_s, a, az, araw, s.gyro_radps.norm());
           }
         }

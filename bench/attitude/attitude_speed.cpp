@@ -32,7 +32,8 @@ int main(int argc, char** argv) {
     arg += 2;
   }
   if (argc - arg < 3) {
-    std::fprintf(stderr, "usage: attitude_speed [--accel-range-g G --gyro-range-dps D] paper|improved REPEATS FILE.csv...\n");
+    std::fprintf(stderr,
+                 "usage: attitude_speed [--accel-range-g G --gyro-range-dps D] paper|improved REPEATS FILE.csv...\n");
     return 2;
   }
   att::Variant variant{};
@@ -52,7 +53,8 @@ int main(int argc, char** argv) {
       for (int r = 0; r < repeats; ++r) {
         att::DcmEkf filter(params);
         const auto start = std::chrono::steady_clock::now();
-        for (const att::ImuSample& s : input.samples) checksum += filter.update(s.t_s, s.gyro_radps, s.accel_mps2).up.z();
+        for (const att::ImuSample& s : input.samples)
+          checksum += filter.update(s.t_s, s.gyro_radps, s.accel_mps2).up.z();
         const double elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         if (elapsed_s < best_s) best_s = elapsed_s;
       }

@@ -63,7 +63,8 @@ int main(int argc, char** argv) {
   CLI11_PARSE(app, argc, argv);
 
   std::vector<synth::UnitTruth> truth;
-  for (size_t u = 0; u < units; ++u) truth.push_back(synth::make_truth(1193046 + static_cast<uint32_t>(u), spec.seed, !no_cross));
+  for (size_t u = 0; u < units; ++u)
+    truth.push_back(synth::make_truth(1193046 + static_cast<uint32_t>(u), spec.seed, !no_cross));
   const auto dirs = synth::standard_poses(poses);
   cal::PreprocessParams pre;
   pre.smoothing.window_samples = window;
@@ -96,12 +97,14 @@ int main(int argc, char** argv) {
                    t.b0[1], t.b0[2], t.g0[0], t.g0[1], t.g0[2], t.cross[0], t.cross[1], t.cross[2]);
     std::fclose(f);
   }
-  std::printf("session: %zu units x %zu poses, %.0f Hz, %.0f s per pose (%zu samples per unit and pose), %.0f..%.0f degC%s\n",
-              units, poses, spec.rate_hz, spec.duration_s, static_cast<size_t>(spec.rate_hz * spec.duration_s),
-              spec.start_degC, spec.end_degC, bad_pose ? ", one bad pose (unit 1193046, pose 4)" : "");
+  std::printf(
+      "session: %zu units x %zu poses, %.0f Hz, %.0f s per pose (%zu samples per unit and pose), %.0f..%.0f degC%s\n",
+      units, poses, spec.rate_hz, spec.duration_s, static_cast<size_t>(spec.rate_hz * spec.duration_s), spec.start_degC,
+      spec.end_degC, bad_pose ? ", one bad pose (unit 1193046, pose 4)" : "");
   std::printf("generate %.2f s, preprocess+reduce %.2f s (window %zu samples)\n", t_generate, t_preprocess, window);
 
-  std::printf("\n%-24s %12s %10s %12s %14s %9s\n", "method", "bias m/s^2", "gain %", "gyro deg/s", "heldout m/s^2", "fit s");
+  std::printf("\n%-24s %12s %10s %12s %14s %9s\n", "method", "bias m/s^2", "gain %", "gyro deg/s", "heldout m/s^2",
+              "fit s");
   for (auto m : {cal::FitMethod::kDesignDocument, cal::FitMethod::kPerTemperatureRobust, cal::FitMethod::kJoint,
                  cal::FitMethod::kJointCrossAxis}) {
     Errors worst;

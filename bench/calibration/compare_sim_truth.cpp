@@ -38,7 +38,8 @@ int main(int argc, char** argv) {
     const cal::ImuCalibration c = cal::read_calibration(path);
     Eigen::Matrix3d M;
     for (int r = 0; r < 3; ++r)
-      for (int k = 0; k < 3; ++k) M(r, k) = u.at("accel_gain").at(static_cast<size_t>(r)).at(static_cast<size_t>(k)).get<double>();
+      for (int k = 0; k < 3; ++k)
+        M(r, k) = u.at("accel_gain").at(static_cast<size_t>(r)).at(static_cast<size_t>(k)).get<double>();
     Eigen::HouseholderQR<Eigen::Matrix3d> qr(M.inverse());
     Eigen::Matrix3d R = qr.matrixQR().triangularView<Eigen::Upper>();
     for (int r = 0; r < 3; ++r)
@@ -62,14 +63,15 @@ int main(int argc, char** argv) {
         ew = std::max(ew, std::abs(k.gyro_bias_radps[a] - w));
       }
     }
-    std::printf("%-8u %-18s %5.1f..%4.1f %12.4f %9.4f %12.4f %11.2f\n", serial, c.method.c_str(), c.min_degC, c.max_degC,
-                eb, eg * 100.0, ew * 180.0 / 3.14159265358979323846, cross_err * 1e3);
+    std::printf("%-8u %-18s %5.1f..%4.1f %12.4f %9.4f %12.4f %11.2f\n", serial, c.method.c_str(), c.min_degC,
+                c.max_degC, eb, eg * 100.0, ew * 180.0 / 3.14159265358979323846, cross_err * 1e3);
     worst_b = std::max(worst_b, eb);
     worst_g = std::max(worst_g, eg);
     worst_w = std::max(worst_w, ew);
     worst_c = std::max(worst_c, cross_err);
   }
-  std::printf("worst: bias %.4f m/s^2, gain %.4f %%, gyro bias %.4f deg/s, cross-axis %.2f mrad (cross-axis only if fitted)\n",
-              worst_b, worst_g * 100.0, worst_w * 180.0 / 3.14159265358979323846, worst_c * 1e3);
+  std::printf(
+      "worst: bias %.4f m/s^2, gain %.4f %%, gyro bias %.4f deg/s, cross-axis %.2f mrad (cross-axis only if fitted)\n",
+      worst_b, worst_g * 100.0, worst_w * 180.0 / 3.14159265358979323846, worst_c * 1e3);
   return 0;
 }

@@ -62,7 +62,9 @@ int main(int argc, char** argv) {
     if (std::strcmp(argv[i], "--seconds") == 0) seconds = std::atof(argv[i + 1]);
   }
   std::printf("virtual time per case: %.0f s\n\n", seconds);
-  std::printf("| case | I2C kHz | burst reads/s | frames/s | duplicates/s | init attempts | bus transactions | host ms per virtual s |\n");
+  std::printf(
+      "| case | I2C kHz | burst reads/s | frames/s | duplicates/s | init attempts | bus transactions | host ms per "
+      "virtual s |\n");
   std::printf("|---|---|---|---|---|---|---|---|\n");
   run("poll + compare (original)", 100'000, SampleTrigger::kPollCompare, seconds);
   run("poll + compare (original)", 400'000, SampleTrigger::kPollCompare, seconds);

@@ -4,12 +4,12 @@
 // and for the recording alone (the frames without writing).
 #include <sys/resource.h>
 
+#include <unistd.h>
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
 #include <string>
-#include <unistd.h>
 
 #include "boomsense/crane/config.hpp"
 #include "boomsense/sim/session.hpp"
@@ -21,9 +21,7 @@ double cpu_s() {
   return static_cast<double>(u.ru_utime.tv_sec + u.ru_stime.tv_sec) +
          static_cast<double>(u.ru_utime.tv_usec + u.ru_stime.tv_usec) * 1e-6;
 }
-double wall_s() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
+double wall_s() { return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count(); }
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -31,7 +29,8 @@ int main(int argc, char** argv) {
   const double seconds = argc > 1 ? std::atof(argv[1]) : 600.0;
   const std::string programme = argc > 2 ? argv[2] : "motion";
   const bs::SimParams params = bs::load_sim_params(std::filesystem::path(BOOMSENSE_SOURCE_DIR) / "config/sim.toml");
-  const auto crane = boomsense::crane::load_crane_config(std::filesystem::path(BOOMSENSE_SOURCE_DIR) / "config/crane.toml");
+  const auto crane =
+      boomsense::crane::load_crane_config(std::filesystem::path(BOOMSENSE_SOURCE_DIR) / "config/crane.toml");
 
   // 1. Frames only: physics + sensor + timing models, rows formatted, not written.
   {

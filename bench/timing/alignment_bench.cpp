@@ -65,8 +65,8 @@ double settle_s(const std::vector<syn::ClockSample>& s, const std::vector<int64_
 
 void row(const char* scenario, const char* method, const bt::ErrorStats& st, const bt::ErrorStats& warm,
          double settle) {
-  std::printf("| %s | %s | %.4f | %.4f | %.4f | %.4f | %.3f | %.2f |\n", scenario, method, st.mean, st.rmse,
-              st.abs_p99, st.max_abs, warm.max_abs, settle);
+  std::printf("| %s | %s | %.4f | %.4f | %.4f | %.4f | %.3f | %.2f |\n", scenario, method, st.mean, st.rmse, st.abs_p99,
+              st.max_abs, warm.max_abs, settle);
 }
 
 }  // namespace
@@ -116,7 +116,8 @@ int main(int argc, char** argv) {
     scenarios.push_back(s);
   }
 
-  std::printf("| scenario | method | mean | RMSE | p99 abs | max abs | max abs first 10 s | within 0.2 ms after (s) |\n");
+  std::printf(
+      "| scenario | method | mean | RMSE | p99 abs | max abs | max abs first 10 s | within 0.2 ms after (s) |\n");
   std::printf("|---|---|---|---|---|---|---|---|\n");
   double worst_online_max_ms = 0.0;
   double worst_offline_max_ms = 0.0;
@@ -164,10 +165,14 @@ int main(int argc, char** argv) {
     };
     const auto online_st = steady(online);
     const auto offline_st = steady(offline);
-    row(sc.name.c_str(), "online lower envelope", online_st, stats_ms(samples, online, 0, skip_s), settle_s(samples, online));
-    row(sc.name.c_str(), "offline lower envelope", offline_st, stats_ms(samples, offline, 0, skip_s), settle_s(samples, offline));
+    row(sc.name.c_str(), "online lower envelope", online_st, stats_ms(samples, online, 0, skip_s),
+        settle_s(samples, online));
+    row(sc.name.c_str(), "offline lower envelope", offline_st, stats_ms(samples, offline, 0, skip_s),
+        settle_s(samples, offline));
     row(sc.name.c_str(), "raw receive time", steady(raw), stats_ms(samples, raw, 0, skip_s), settle_s(samples, raw));
-    if (reset_s < 0) row(sc.name.c_str(), "linear stretch (design doc)", steady(stretch), stats_ms(samples, stretch, 0, skip_s), settle_s(samples, stretch));
+    if (reset_s < 0)
+      row(sc.name.c_str(), "linear stretch (design doc)", steady(stretch), stats_ms(samples, stretch, 0, skip_s),
+          settle_s(samples, stretch));
     worst_online_max_ms = std::max(worst_online_max_ms, online_st.max_abs);
     worst_offline_max_ms = std::max(worst_offline_max_ms, offline_st.max_abs);
     std::fprintf(stderr, "%s: %zu samples, online resets %llu, final drift estimate %.2f ppm\n", sc.name.c_str(),

@@ -51,8 +51,10 @@ int main(int argc, char** argv) try {
   std::vector<std::string> truth_files;
   for (int i = 2; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--warmup-s" && i + 1 < argc) warmup_s = std::stod(argv[++i]);
-    else truth_files.push_back(a);
+    if (a == "--warmup-s" && i + 1 < argc)
+      warmup_s = std::stod(argv[++i]);
+    else
+      truth_files.push_back(a);
   }
   std::map<uint32_t, Truth> truth;
   for (const auto& f : truth_files) {
@@ -91,7 +93,8 @@ int main(int argc, char** argv) try {
     u.e_with.push_back(static_cast<double>(a - true_us) * 1e-3);
     u.e_without.push_back(static_cast<double>(b - true_us) * 1e-3);
   }
-  std::printf("| unit serial | path N (us) | without `# path`: mean | max abs | with `# path`: mean | RMSE | max abs |\n");
+  std::printf(
+      "| unit serial | path N (us) | without `# path`: mean | max abs | with `# path`: mean | RMSE | max abs |\n");
   std::printf("|---|---|---|---|---|---|---|\n");
   std::vector<double> mean_with, mean_without;
   double worst_with = 0;
@@ -109,9 +112,10 @@ int main(int argc, char** argv) try {
   const auto spread = [](const std::vector<double>& v) {
     return *std::max_element(v.begin(), v.end()) - *std::min_element(v.begin(), v.end());
   };
-  std::printf("\n%llu rows; errors in ms (aligned - true sample time), after %.0f s. Spread of the unit means "
-              "(mutual misalignment): without `# path` %.4f ms, with %.4f ms; worst |error| with: %.4f ms\n",
-              static_cast<unsigned long long>(rows), warmup_s, spread(mean_without), spread(mean_with), worst_with);
+  std::printf(
+      "\n%llu rows; errors in ms (aligned - true sample time), after %.0f s. Spread of the unit means "
+      "(mutual misalignment): without `# path` %.4f ms, with %.4f ms; worst |error| with: %.4f ms\n",
+      static_cast<unsigned long long>(rows), warmup_s, spread(mean_without), spread(mean_with), worst_with);
   return 0;
 } catch (const std::exception& e) {
   std::fprintf(stderr, "bench_timing_paths: error: %s\n", e.what());

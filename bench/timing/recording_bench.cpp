@@ -109,7 +109,9 @@ int main(int argc, char** argv) try {
   for (size_t i = 0; i < serial.size(); ++i) online[i] = online_clocks.at(serial[i]).push(dev[i], recv[i]);
 
   const double t_first_us = truth_us.front();
-  std::printf("| unit | server | crystal ppm | est. drift ppm | online mean | online RMSE | online max | offline mean | offline RMSE | offline max | raw recv max |\n");
+  std::printf(
+      "| unit | server | crystal ppm | est. drift ppm | online mean | online RMSE | online max | offline mean | "
+      "offline RMSE | offline max | raw recv max |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|\n");
   double worst_on = 0.0, worst_off = 0.0;
   std::vector<double> means_on, means_off;
@@ -147,9 +149,10 @@ int main(int argc, char** argv) try {
   const auto spread = [](const std::vector<double>& v) {
     return *std::max_element(v.begin(), v.end()) - *std::min_element(v.begin(), v.end());
   };
-  std::printf("\n%zu frames; errors in ms (estimate - truth), online after 10 s warm-up. Worst max |error|: online %.4f ms, "
-              "offline %.4f ms; spread of unit means (mutual misalignment): online %.4f ms, offline %.4f ms\n",
-              serial.size(), worst_on, worst_off, spread(means_on), spread(means_off));
+  std::printf(
+      "\n%zu frames; errors in ms (estimate - truth), online after 10 s warm-up. Worst max |error|: online %.4f ms, "
+      "offline %.4f ms; spread of unit means (mutual misalignment): online %.4f ms, offline %.4f ms\n",
+      serial.size(), worst_on, worst_off, spread(means_on), spread(means_off));
   return 0;
 } catch (const std::exception& e) {
   std::fprintf(stderr, "bench_timing_recording: error: %s\n", e.what());

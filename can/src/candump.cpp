@@ -150,7 +150,10 @@ CandumpError parse_candump_line(std::string_view line, CandumpRecord& out) {
   size_t n = 0;
   size_t i = 0;
   while (i < data.size()) {
-    if (data[i] == '.') { ++i; continue; }
+    if (data[i] == '.') {
+      ++i;
+      continue;
+    }
     if (data[i] == '_') break;
     if (i + 1 >= data.size()) return CandumpError::kBadData;
     const int hi = hex_value(data[i]);
@@ -179,14 +182,14 @@ std::string format_candump_line(const CanFrame& frame, std::string_view interfac
   const long long usec = static_cast<long long>(frame.t_us % 1000000);
   int n = 0;
   if (frame.error)
-    n = std::snprintf(head, sizeof head, "(%010lld.%06lld) %.*s %08X#", sec, usec,
-                      static_cast<int>(interface.size()), interface.data(), frame.id | 0x20000000u);
+    n = std::snprintf(head, sizeof head, "(%010lld.%06lld) %.*s %08X#", sec, usec, static_cast<int>(interface.size()),
+                      interface.data(), frame.id | 0x20000000u);
   else if (frame.extended)
-    n = std::snprintf(head, sizeof head, "(%010lld.%06lld) %.*s %08X#", sec, usec,
-                      static_cast<int>(interface.size()), interface.data(), frame.id & kExtendedIdMask);
+    n = std::snprintf(head, sizeof head, "(%010lld.%06lld) %.*s %08X#", sec, usec, static_cast<int>(interface.size()),
+                      interface.data(), frame.id & kExtendedIdMask);
   else
-    n = std::snprintf(head, sizeof head, "(%010lld.%06lld) %.*s %03X#", sec, usec,
-                      static_cast<int>(interface.size()), interface.data(), frame.id & kStandardIdMask);
+    n = std::snprintf(head, sizeof head, "(%010lld.%06lld) %.*s %03X#", sec, usec, static_cast<int>(interface.size()),
+                      interface.data(), frame.id & kStandardIdMask);
   std::string line(head, n > 0 ? static_cast<size_t>(n) : 0);
   if (frame.remote) {
     line += 'R';

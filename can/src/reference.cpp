@@ -1,5 +1,6 @@
 #include "boomsense/can/reference.hpp"
 
+#include <toml++/toml.h>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -7,7 +8,6 @@
 #include <limits>
 #include <sstream>
 #include <stdexcept>
-#include <toml++/toml.h>
 
 #include "boomsense/can/j1939.hpp"
 #include "boomsense/protocol/files.hpp"
@@ -43,7 +43,8 @@ double decode_signal(const SignalLayout& s, const uint8_t* data) {
 void encode_signal(const SignalLayout& s, double value, std::vector<uint8_t>& out) {
   const unsigned bits = 8u * s.width_bytes;
   const double lo = s.is_signed ? -std::ldexp(1.0, static_cast<int>(bits) - 1) : 0.0;
-  const double hi = s.is_signed ? std::ldexp(1.0, static_cast<int>(bits) - 1) - 1.0 : std::ldexp(1.0, static_cast<int>(bits)) - 1.0;
+  const double hi =
+      s.is_signed ? std::ldexp(1.0, static_cast<int>(bits) - 1) - 1.0 : std::ldexp(1.0, static_cast<int>(bits)) - 1.0;
   const double counts = std::clamp(std::round((value - s.offset) / s.scale), lo, hi);
   const auto raw = static_cast<uint32_t>(static_cast<int64_t>(counts));
   for (size_t b = 0; b < s.width_bytes; ++b) out[s.start_byte + b] = static_cast<uint8_t>((raw >> (8 * b)) & 0xFF);
@@ -92,8 +93,8 @@ ReferenceLayout parse_reference_layout_toml(std::string_view toml_text, std::str
     if (n == nullptr) return;
     const auto v = n->value<int64_t>();
     if (!v || *v < lo || *v > hi)
-      throw std::runtime_error(w + ": can.reference." + prefix + key + " must be an integer " +
-                               std::to_string(lo) + ".." + std::to_string(hi));
+      throw std::runtime_error(w + ": can.reference." + prefix + key + " must be an integer " + std::to_string(lo) +
+                               ".." + std::to_string(hi));
     target = static_cast<std::remove_reference_t<decltype(target)>>(*v);
   };
   integer(*ref, "priority", 0, 7, layout.priority, "");
@@ -230,9 +231,9 @@ ReferenceLog load_reference_log(const std::filesystem::path& path, const Referen
   if (samples.empty()) {
     char id[16];
     std::snprintf(id, sizeof id, "0x%08X", layout.identifier());
-    throw std::runtime_error(path.string() + ": no reference messages (identifier " + id + ") among " +
-                             std::to_string(reader.frames()) + " CAN frames" +
-                             (reader.bad_lines() > 0 ? " and " + std::to_string(reader.bad_lines()) + " bad lines" : ""));
+    throw std::runtime_error(
+        path.string() + ": no reference messages (identifier " + id + ") among " + std::to_string(reader.frames()) +
+        " CAN frames" + (reader.bad_lines() > 0 ? " and " + std::to_string(reader.bad_lines()) + " bad lines" : ""));
   }
   // Time order for interpolation; a sample at the instant of another (a line
   // logged twice, or two values at one time) is dropped and counted.

@@ -54,14 +54,11 @@ TransportReassembler::Session* TransportReassembler::find(uint8_t source, uint8_
   return nullptr;
 }
 
-void TransportReassembler::erase(const Session* s) {
-  sessions_.erase(sessions_.begin() + (s - sessions_.data()));
-}
+void TransportReassembler::erase(const Session* s) { sessions_.erase(sessions_.begin() + (s - sessions_.data())); }
 
 void TransportReassembler::send_cm(uint8_t destination, const uint8_t (&bytes)[8], int64_t t_us,
                                    TransportOutput& out) const {
-  CanFrame f = make_frame(kPgnTpCm, static_cast<uint8_t>(params_.own_address), destination,
-                          params_.cm_priority, t_us);
+  CanFrame f = make_frame(kPgnTpCm, static_cast<uint8_t>(params_.own_address), destination, params_.cm_priority, t_us);
   std::copy(bytes, bytes + 8, f.data.begin());
   out.to_send.push_back(f);
 }
@@ -70,8 +67,14 @@ void TransportReassembler::send_cts(Session& s, int64_t t_us, TransportOutput& o
   const auto remaining = static_cast<uint8_t>(s.total_packets - s.next_seq + 1);
   const uint8_t n = std::min({remaining, params_.packets_per_cts, s.sender_window_limit});
   s.window_last = static_cast<uint8_t>(s.next_seq + n - 1);
-  const uint8_t bytes[8] = {kTpCts, n, s.next_seq, 0xFF, 0xFF, static_cast<uint8_t>(s.pgn & 0xFF),
-                            static_cast<uint8_t>((s.pgn >> 8) & 0xFF), static_cast<uint8_t>((s.pgn >> 16) & 0x03)};
+  const uint8_t bytes[8] = {kTpCts,
+                            n,
+                            s.next_seq,
+                            0xFF,
+                            0xFF,
+                            static_cast<uint8_t>(s.pgn & 0xFF),
+                            static_cast<uint8_t>((s.pgn >> 8) & 0xFF),
+                            static_cast<uint8_t>((s.pgn >> 16) & 0x03)};
   send_cm(s.source, bytes, t_us, out);
   s.deadline_us = t_us + params_.t2_us;
 }
@@ -82,8 +85,13 @@ void TransportReassembler::poll(int64_t now_us, TransportOutput& out) {
     if (now_us > s.deadline_us) {
       out.issues.push_back({TransportIssueKind::kTimeout, now_us, s.source, s.destination, s.pgn});
       if (s.responder) {
-        const uint8_t bytes[8] = {kTpAbort, kAbortTimeout, 0xFF, 0xFF, 0xFF,
-                                  static_cast<uint8_t>(s.pgn & 0xFF), static_cast<uint8_t>((s.pgn >> 8) & 0xFF),
+        const uint8_t bytes[8] = {kTpAbort,
+                                  kAbortTimeout,
+                                  0xFF,
+                                  0xFF,
+                                  0xFF,
+                                  static_cast<uint8_t>(s.pgn & 0xFF),
+                                  static_cast<uint8_t>((s.pgn >> 8) & 0xFF),
                                   static_cast<uint8_t>((s.pgn >> 16) & 0x03)};
         send_cm(s.source, bytes, now_us, out);
       }
@@ -111,8 +119,8 @@ bool TransportReassembler::push(const CanFrame& frame, TransportOutput& out) {
   return true;
 }
 
-void TransportReassembler::open_session(const CanFrame& frame, uint8_t source, uint8_t destination,
-                                        bool bam, TransportOutput& out) {
+void TransportReassembler::open_session(const CanFrame& frame, uint8_t source, uint8_t destination, bool bam,
+                                        TransportOutput& out) {
   const uint32_t pgn = pgn_of(frame);
   const size_t size = static_cast<size_t>(frame.data[1]) | (static_cast<size_t>(frame.data[2]) << 8);
   const uint8_t packets = frame.data[3];
@@ -129,8 +137,8 @@ void TransportReassembler::open_session(const CanFrame& frame, uint8_t source, u
   if (sessions_.size() >= params_.max_sessions) {
     out.issues.push_back({TransportIssueKind::kTooManySessions, frame.t_us, source, destination, pgn});
     if (responder) {
-      const uint8_t bytes[8] = {kTpAbort, kAbortNoResources, 0xFF, 0xFF, 0xFF, frame.data[5], frame.data[6],
-                                frame.data[7]};
+      const uint8_t bytes[8] = {kTpAbort, kAbortNoResources, 0xFF,          0xFF,
+                                0xFF,     frame.data[5],     frame.data[6], frame.data[7]};
       send_cm(source, bytes, frame.t_us, out);
     }
     return;
@@ -152,8 +160,7 @@ void TransportReassembler::open_session(const CanFrame& frame, uint8_t source, u
   if (responder) send_cts(sessions_.back(), frame.t_us, out);
 }
 
-void TransportReassembler::on_cm(const CanFrame& frame, uint8_t source, uint8_t destination,
-                                 TransportOutput& out) {
+void TransportReassembler::on_cm(const CanFrame& frame, uint8_t source, uint8_t destination, TransportOutput& out) {
   switch (frame.data[0]) {
     case kTpBam: open_session(frame, source, destination, true, out); return;
     case kTpRts: open_session(frame, source, destination, false, out); return;
@@ -195,13 +202,11 @@ void TransportReassembler::on_cm(const CanFrame& frame, uint8_t source, uint8_t 
       }
       return;
     }
-    default:
-      return;  // other control bytes (extended TP, reserved): not ours
+    default: return;  // other control bytes (extended TP, reserved): not ours
   }
 }
 
-void TransportReassembler::on_dt(const CanFrame& frame, uint8_t source, uint8_t destination,
-                                 TransportOutput& out) {
+void TransportReassembler::on_dt(const CanFrame& frame, uint8_t source, uint8_t destination, TransportOutput& out) {
   Session* s = find(source, destination);
   if (s == nullptr) {
     out.issues.push_back({TransportIssueKind::kUnexpectedData, frame.t_us, source, destination, 0});
@@ -211,8 +216,14 @@ void TransportReassembler::on_dt(const CanFrame& frame, uint8_t source, uint8_t 
   if (seq != s->next_seq || seq > s->window_last) {
     out.issues.push_back({TransportIssueKind::kBadSequence, frame.t_us, s->source, s->destination, s->pgn});
     if (s->responder) {
-      const uint8_t bytes[8] = {kTpAbort, kAbortBadSequence, 0xFF, 0xFF, 0xFF, static_cast<uint8_t>(s->pgn & 0xFF),
-                                static_cast<uint8_t>((s->pgn >> 8) & 0xFF), static_cast<uint8_t>((s->pgn >> 16) & 0x03)};
+      const uint8_t bytes[8] = {kTpAbort,
+                                kAbortBadSequence,
+                                0xFF,
+                                0xFF,
+                                0xFF,
+                                static_cast<uint8_t>(s->pgn & 0xFF),
+                                static_cast<uint8_t>((s->pgn >> 8) & 0xFF),
+                                static_cast<uint8_t>((s->pgn >> 16) & 0x03)};
       send_cm(s->source, bytes, frame.t_us, out);
     }
     erase(s);
@@ -228,9 +239,13 @@ void TransportReassembler::on_dt(const CanFrame& frame, uint8_t source, uint8_t 
     m.destination = s->destination;
     m.data.assign(s->data.begin(), s->data.begin() + static_cast<std::ptrdiff_t>(s->total_bytes));
     if (s->responder) {
-      const uint8_t bytes[8] = {kTpEndOfMsgAck, static_cast<uint8_t>(s->total_bytes & 0xFF),
-                                static_cast<uint8_t>(s->total_bytes >> 8), s->total_packets, 0xFF,
-                                static_cast<uint8_t>(s->pgn & 0xFF), static_cast<uint8_t>((s->pgn >> 8) & 0xFF),
+      const uint8_t bytes[8] = {kTpEndOfMsgAck,
+                                static_cast<uint8_t>(s->total_bytes & 0xFF),
+                                static_cast<uint8_t>(s->total_bytes >> 8),
+                                s->total_packets,
+                                0xFF,
+                                static_cast<uint8_t>(s->pgn & 0xFF),
+                                static_cast<uint8_t>((s->pgn >> 8) & 0xFF),
                                 static_cast<uint8_t>((s->pgn >> 16) & 0x03)};
       send_cm(s->source, bytes, frame.t_us, out);
     }
@@ -249,8 +264,8 @@ void TransportReassembler::on_dt(const CanFrame& frame, uint8_t source, uint8_t 
   }
 }
 
-std::vector<CanFrame> make_bam_frames(uint32_t pgn, uint8_t source, const std::vector<uint8_t>& data,
-                                      int64_t t0_us, int64_t gap_us, uint8_t priority) {
+std::vector<CanFrame> make_bam_frames(uint32_t pgn, uint8_t source, const std::vector<uint8_t>& data, int64_t t0_us,
+                                      int64_t gap_us, uint8_t priority) {
   std::vector<CanFrame> frames;
   CanFrame cm = make_frame(kPgnTpCm, source, kGlobalAddress, priority, t0_us);
   const size_t packets = packets_for(data.size());
@@ -267,8 +282,8 @@ std::vector<CanFrame> make_bam_frames(uint32_t pgn, uint8_t source, const std::v
   return frames;
 }
 
-CanFrame make_rts_frame(uint32_t pgn, uint8_t source, uint8_t destination, size_t size_bytes,
-                        uint8_t max_per_cts, int64_t t_us, uint8_t priority) {
+CanFrame make_rts_frame(uint32_t pgn, uint8_t source, uint8_t destination, size_t size_bytes, uint8_t max_per_cts,
+                        int64_t t_us, uint8_t priority) {
   CanFrame f = make_frame(kPgnTpCm, source, destination, priority, t_us);
   f.data[0] = kTpRts;
   f.data[1] = static_cast<uint8_t>(size_bytes & 0xFF);
@@ -279,8 +294,8 @@ CanFrame make_rts_frame(uint32_t pgn, uint8_t source, uint8_t destination, size_
   return f;
 }
 
-CanFrame make_cts_frame(uint32_t pgn, uint8_t source, uint8_t destination, uint8_t packets,
-                        uint8_t next_seq, int64_t t_us, uint8_t priority) {
+CanFrame make_cts_frame(uint32_t pgn, uint8_t source, uint8_t destination, uint8_t packets, uint8_t next_seq,
+                        int64_t t_us, uint8_t priority) {
   CanFrame f = make_frame(kPgnTpCm, source, destination, priority, t_us);
   f.data[0] = kTpCts;
   f.data[1] = packets;
@@ -291,8 +306,8 @@ CanFrame make_cts_frame(uint32_t pgn, uint8_t source, uint8_t destination, uint8
   return f;
 }
 
-CanFrame make_abort_frame(uint32_t pgn, uint8_t source, uint8_t destination, uint8_t reason,
-                          int64_t t_us, uint8_t priority) {
+CanFrame make_abort_frame(uint32_t pgn, uint8_t source, uint8_t destination, uint8_t reason, int64_t t_us,
+                          uint8_t priority) {
   CanFrame f = make_frame(kPgnTpCm, source, destination, priority, t_us);
   f.data[0] = kTpAbort;
   f.data[1] = reason;
@@ -301,8 +316,8 @@ CanFrame make_abort_frame(uint32_t pgn, uint8_t source, uint8_t destination, uin
   return f;
 }
 
-CanFrame make_dt_frame(uint8_t source, uint8_t destination, const std::vector<uint8_t>& data, uint8_t seq,
-                       int64_t t_us, uint8_t priority) {
+CanFrame make_dt_frame(uint8_t source, uint8_t destination, const std::vector<uint8_t>& data, uint8_t seq, int64_t t_us,
+                       uint8_t priority) {
   CanFrame f = make_frame(kPgnTpDt, source, destination, priority, t_us);
   f.data[0] = seq;
   for (size_t i = 0; i < kTpBytesPerPacket; ++i) {

@@ -24,21 +24,21 @@ namespace {
 constexpr size_t kMaxInputLineBytes = 4096;
 }
 
-Client::Client(const ClientSettings& settings, RecordingOutput& output,
-               std::function<void(std::string_view)> messages, const daemon::Clock& clock)
+Client::Client(const ClientSettings& settings, RecordingOutput& output, std::function<void(std::string_view)> messages,
+               const daemon::Clock& clock)
     : settings_(settings),
       output_(output),
       messages_(std::move(messages)),
       clock_(clock),
       ingest_(settings.servers.size()),
       warned_malformed_(settings.servers.size(), false),
-      commands_(settings.servers,
-                {settings.reconnect_interval_us, settings.ping_interval_us, settings.path_window_s}, clock,
-                [this](size_t server, std::string_view line) {
-                  const ServerEndpoint& s = settings_.servers[server];
-                  messages_(fmt::format("server {}:{}: {}", s.ip, s.port + 1, daemon::escape_for_log(line)));
-                },
-                [this](size_t server, double one_way_s) { on_path_delay(server, one_way_s); }),
+      commands_(
+          settings.servers, {settings.reconnect_interval_us, settings.ping_interval_us, settings.path_window_s}, clock,
+          [this](size_t server, std::string_view line) {
+            const ServerEndpoint& s = settings_.servers[server];
+            messages_(fmt::format("server {}:{}: {}", s.ip, s.port + 1, daemon::escape_for_log(line)));
+          },
+          [this](size_t server, double one_way_s) { on_path_delay(server, one_way_s); }),
       board_(settings.servers.size(), settings.units),
       path_us_(settings.servers.size()),
       serials_(settings.servers.size()) {
@@ -54,7 +54,8 @@ Client::Client(const ClientSettings& settings, RecordingOutput& output,
     setsockopt(fd, SOL_SOCKET, SO_RCVBUF, &rcvbuf, sizeof rcvbuf);
     const sockaddr_in local = daemon::make_endpoint(settings_.bind_address, server.port);
     if (::bind(fd, reinterpret_cast<const sockaddr*>(&local), sizeof local) != 0)
-      throw std::runtime_error(fmt::format("UDP port {} (server {}): {}", server.port, server.ip, std::strerror(errno)));
+      throw std::runtime_error(
+          fmt::format("UDP port {} (server {}): {}", server.port, server.ip, std::strerror(errno)));
   }
   next_status_us_ = clock_.monotonic_us() + settings_.status_interval_us;
 }

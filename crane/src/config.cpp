@@ -29,8 +29,8 @@ double number(std::string_view source, const toml::node& node, const std::string
   fail(source, node.source(), key + " must be a number");
 }
 
-int parse_index(std::string_view source, const toml::node& where, std::string_view key,
-                std::string_view prefix, int lo, int hi) {
+int parse_index(std::string_view source, const toml::node& where, std::string_view key, std::string_view prefix, int lo,
+                int hi) {
   if (key.substr(0, prefix.size()) != prefix) {
     fail(source, where.source(), "unknown key '" + std::string(key) + "'");
   }
@@ -42,8 +42,9 @@ int parse_index(std::string_view source, const toml::node& where, std::string_vi
     fail(source, where.source(), "unknown key '" + std::string(key) + "'");
   }
   if (ec == std::errc::result_out_of_range || i < lo || i > hi) {
-    fail(source, where.source(), "'" + std::string(key) + "' is not in " + std::string(prefix) +
-                                     std::to_string(lo) + ".." + std::to_string(hi));
+    fail(
+        source, where.source(),
+        "'" + std::string(key) + "' is not in " + std::string(prefix) + std::to_string(lo) + ".." + std::to_string(hi));
   }
   return i;
 }
@@ -51,11 +52,16 @@ int parse_index(std::string_view source, const toml::node& where, std::string_vi
 void override_link(std::string_view source, const toml::table& t, const std::string& name, DhLink& link) {
   for (const auto& [k, v] : t) {
     const std::string key(k.str());
-    if (key == "alpha_deg") link.alpha_rad = number(source, v, name + "." + key) * kDeg;
-    else if (key == "a_m") link.a_m = number(source, v, name + "." + key);
-    else if (key == "d_m") link.d_m = number(source, v, name + "." + key);
-    else if (key == "theta_deg") link.theta_rad = number(source, v, name + "." + key) * kDeg;
-    else fail(source, v.source(), "unknown key '" + name + "." + key + "' (alpha_deg, a_m, d_m, theta_deg)");
+    if (key == "alpha_deg")
+      link.alpha_rad = number(source, v, name + "." + key) * kDeg;
+    else if (key == "a_m")
+      link.a_m = number(source, v, name + "." + key);
+    else if (key == "d_m")
+      link.d_m = number(source, v, name + "." + key);
+    else if (key == "theta_deg")
+      link.theta_rad = number(source, v, name + "." + key) * kDeg;
+    else
+      fail(source, v.source(), "unknown key '" + name + "." + key + "' (alpha_deg, a_m, d_m, theta_deg)");
   }
 }
 
@@ -74,7 +80,8 @@ void parse_geometry(std::string_view source, const toml::table& g, Geometry& geo
       const auto* arr = v.as_array();
       if (arr == nullptr || arr->size() != 3) fail(source, v.source(), "geometry.unit6_position_m must be [x, y, z]");
       for (size_t i = 0; i < 3; ++i) {
-        geometry.unit6_position_m[static_cast<Eigen::Index>(i)] = number(source, (*arr)[i], "geometry.unit6_position_m");
+        geometry.unit6_position_m[static_cast<Eigen::Index>(i)] =
+            number(source, (*arr)[i], "geometry.unit6_position_m");
       }
     } else if (key == "tip") {
       for (const auto& [lk, lv] : as_table(source, v, "geometry.tip")) {
@@ -132,7 +139,8 @@ CraneConfig parse_crane_config(std::string_view text, std::string_view source) {
           fail(source, uv.source(), "units." + ukey + ": serial must be an integer in 0..16777215");
         }
         const auto s = static_cast<uint32_t>(*serial);
-        if (!seen.insert(s).second) fail(source, uv.source(), "units." + ukey + ": serial " + std::to_string(s) + " used twice");
+        if (!seen.insert(s).second)
+          fail(source, uv.source(), "units." + ukey + ": serial " + std::to_string(s) + " used twice");
         config.serial_by_unit[ukey[0] - '0'] = s;
       }
     } else if (key == "geometry") {

@@ -13,8 +13,9 @@ JointReferenceSeries::JointReferenceSeries(std::vector<JointReference> samples, 
     : samples_(std::move(samples)), max_gap_s_(max_gap_s) {
   std::stable_sort(samples_.begin(), samples_.end(),
                    [](const JointReference& a, const JointReference& b) { return a.t_s < b.t_s; });
-  const auto end = std::unique(samples_.begin(), samples_.end(),
-                               [](const JointReference& a, const JointReference& b) { return to_us(a.t_s) == to_us(b.t_s); });
+  const auto end = std::unique(samples_.begin(), samples_.end(), [](const JointReference& a, const JointReference& b) {
+    return to_us(a.t_s) == to_us(b.t_s);
+  });
   samples_.erase(end, samples_.end());
 }
 

@@ -11,8 +11,7 @@ namespace {
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
-DhLink link(double alpha_deg, double a_m, double d_m, double theta_deg,
-            LinkVariable variable = LinkVariable::kNone) {
+DhLink link(double alpha_deg, double a_m, double d_m, double theta_deg, LinkVariable variable = LinkVariable::kNone) {
   return DhLink{alpha_deg * kDeg, a_m, d_m, theta_deg * kDeg, variable};
 }
 
@@ -23,8 +22,7 @@ void check_unit(int unit) {
 }
 
 // Closest point of segment [a, b] to p, as the parameter in [0, 1].
-double closest_on_segment(const Eigen::Vector3d& a, const Eigen::Vector3d& b,
-                          const Eigen::Vector3d& p) {
+double closest_on_segment(const Eigen::Vector3d& a, const Eigen::Vector3d& b, const Eigen::Vector3d& p) {
   const Eigen::Vector3d ab = b - a;
   const double len2 = ab.squaredNorm();
   if (len2 <= 0.0) return 0.0;
@@ -39,9 +37,9 @@ Geometry default_geometry() {
   g.tip_links = {link(0, 0, 1.59, 0, LinkVariable::kQ1), link(90, -0.09, 0, 0, LinkVariable::kQ2),
                  link(0, 2.99, 0, 0, LinkVariable::kQ3), link(-90, -0.24, 0, 0, LinkVariable::kQ4)};
   // Table 2 (units), as INTERFACES section 4 restores it.
-  g.unit_chains[0] = UnitChain{5, {link(-90, -0.10, -0.10, -135)}};                         // unit 2
-  g.unit_chains[1] = UnitChain{4, {link(-90, -0.24, 0.47, -90), link(90, 0, -0.10, 0)}};    // unit 3
-  g.unit_chains[2] = UnitChain{3, {link(-90, 2.30, 0, 0), link(0, 0, -0.10, -90)}};         // unit 4
+  g.unit_chains[0] = UnitChain{5, {link(-90, -0.10, -0.10, -135)}};                                      // unit 2
+  g.unit_chains[1] = UnitChain{4, {link(-90, -0.24, 0.47, -90), link(90, 0, -0.10, 0)}};                 // unit 3
+  g.unit_chains[2] = UnitChain{3, {link(-90, 2.30, 0, 0), link(0, 0, -0.10, -90)}};                      // unit 4
   g.unit_chains[3] = UnitChain{1, {link(0, 0, 1.48, -90, LinkVariable::kQ1), link(-87.5297, 0, 0, 0)}};  // unit 5
   return g;
 }
@@ -60,15 +58,15 @@ Eigen::Isometry3d dh_transform_cs(const DhLink& l, const std::array<double, 4>& 
     case LinkVariable::kQ1: theta += q.q1_rad; break;
     case LinkVariable::kQ2: theta += q.q2_rad; break;
     case LinkVariable::kQ3: theta += q.q3_rad; break;
-    case LinkVariable::kQ4: d += q.q4_m; theta_const = true; break;
+    case LinkVariable::kQ4:
+      d += q.q4_m;
+      theta_const = true;
+      break;
   }
   const double ct = theta_const ? cs[2] : std::cos(theta);
   const double st = theta_const ? cs[3] : std::sin(theta);
   Eigen::Isometry3d t;
-  t.matrix() << ct, -st, 0, l.a_m,
-                ca * st, ca * ct, -sa, -sa * d,
-                sa * st, sa * ct, ca, ca * d,
-                0, 0, 0, 1;
+  t.matrix() << ct, -st, 0, l.a_m, ca * st, ca * ct, -sa, -sa * d, sa * st, sa * ct, ca, ca * d, 0, 0, 0, 1;
   return t;
 }
 
@@ -84,7 +82,10 @@ void apply_link(Eigen::Isometry3d& t, const DhLink& l, const std::array<double, 
     case LinkVariable::kQ1: theta += q.q1_rad; break;
     case LinkVariable::kQ2: theta += q.q2_rad; break;
     case LinkVariable::kQ3: theta += q.q3_rad; break;
-    case LinkVariable::kQ4: d += q.q4_m; theta_const = true; break;
+    case LinkVariable::kQ4:
+      d += q.q4_m;
+      theta_const = true;
+      break;
   }
   const double ct = theta_const ? cs[2] : std::cos(theta);
   const double st = theta_const ? cs[3] : std::sin(theta);
@@ -167,8 +168,8 @@ Eigen::Isometry3d Kinematics::unit_frame(int unit, const JointState& q, const Ti
   }
   const UnitChain& chain = geometry_.unit_chains[static_cast<size_t>(unit - 2)];
   // Table 1's links 1..first_link-1, then the unit's Table 2 links.
-  Eigen::Isometry3d t = chain.first_link > 1 ? frames[static_cast<size_t>(chain.first_link - 2)]
-                                             : Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d t =
+      chain.first_link > 1 ? frames[static_cast<size_t>(chain.first_link - 2)] : Eigen::Isometry3d::Identity();
   const auto& cs = unit_cs_[static_cast<size_t>(unit - 2)];
   for (size_t i = 0; i < chain.links.size(); ++i) apply_link(t, chain.links[i], cs[i], q);
   return t;
@@ -184,8 +185,8 @@ std::vector<Eigen::Vector3d> Kinematics::centre_line(const JointState& q) const 
   }
   const Eigen::Vector3d elbow_offset = joint[2] + t.linear().col(0) * geometry_.tip_links[3].a_m;
   const Eigen::Vector3d tip_m = tip(q).translation();
-  return {unit_frame(1, q).translation(), tip_m, elbow_offset, joint[2], joint[1], joint[0],
-          Eigen::Vector3d::Zero(), geometry_.unit6_position_m};
+  return {unit_frame(1, q).translation(), tip_m, elbow_offset, joint[2], joint[1], joint[0], Eigen::Vector3d::Zero(),
+          geometry_.unit6_position_m};
 }
 
 double Kinematics::unit_arc_m(int unit, const JointState& q) const {

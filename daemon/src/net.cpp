@@ -49,8 +49,7 @@ int listen_tcp(in_addr address, uint16_t port, int backlog) {
   const int one = 1;
   setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
   const sockaddr_in endpoint = make_endpoint(address, port);
-  if (::bind(fd, reinterpret_cast<const sockaddr*>(&endpoint), sizeof endpoint) != 0 ||
-      ::listen(fd, backlog) != 0) {
+  if (::bind(fd, reinterpret_cast<const sockaddr*>(&endpoint), sizeof endpoint) != 0 || ::listen(fd, backlog) != 0) {
     const int error = errno;
     ::close(fd);
     throw std::runtime_error(

@@ -3,9 +3,9 @@
 #include <CLI/CLI.hpp>
 
 #include <chrono>
-#include <filesystem>
 #include <csignal>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <optional>
 #include <thread>
@@ -130,8 +130,12 @@ int run(const Options& o) {
       case FaultEvent::Kind::kStuck: bus.set_sda_stuck(on, true); break;
       case FaultEvent::Kind::kShort: bus.set_sda_stuck(on, false); break;
       case FaultEvent::Kind::kHang: bus.set_hang(on); break;
-      case FaultEvent::Kind::kNack: if (on) bus.nack_next(3); break;
-      case FaultEvent::Kind::kReset: if (on) mpu.reset(); break;
+      case FaultEvent::Kind::kNack:
+        if (on) bus.nack_next(3);
+        break;
+      case FaultEvent::Kind::kReset:
+        if (on) mpu.reset();
+        break;
     }
   };
 
@@ -156,8 +160,8 @@ int run(const Options& o) {
     }
     if (fd_serial && fd_serial->broken()) break;
     if ((++iteration & 63u) == 0) {
-      const auto due = real_start + std::chrono::microseconds(static_cast<int64_t>(
-                                        static_cast<double>(clock.sim_now_us()) / o.rate_scale));
+      const auto due = real_start + std::chrono::microseconds(
+                                        static_cast<int64_t>(static_cast<double>(clock.sim_now_us()) / o.rate_scale));
       if (due > std::chrono::steady_clock::now() + std::chrono::microseconds(500)) std::this_thread::sleep_until(due);
     }
   }
@@ -185,12 +189,16 @@ int main(int argc, char** argv) {
   cli.add_option("--motion", o.motion, "still | noise | sim")->capture_default_str();
   cli.add_option("--seed", o.seed, "noise seed")->capture_default_str();
   cli.add_option("--sim-config", o.sim_config, "crane simulator parameters, e.g. config/sim.toml (with --motion sim)");
-  cli.add_option("--programme", o.programme, "simulator programme: motion | impacts | random | still (with --motion sim)");
+  cli.add_option("--programme", o.programme,
+                 "simulator programme: motion | impacts | random | still (with --motion sim)");
   cli.add_option("--unit", o.unit, "unit number 1..6 (with --motion sim)")->check(CLI::Range(1, 6));
   cli.add_option("--rate-scale", o.rate_scale, "virtual seconds per real second")
-      ->check(CLI::PositiveNumber)->capture_default_str();
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cli.add_option("--duration", o.duration_s, "stop after S virtual seconds (0: run until SIGINT/SIGTERM)");
-  cli.add_option("--bus-hz", o.bus_hz, "simulated I2C clock")->check(CLI::Range(10'000u, 3'400'000u))->capture_default_str();
+  cli.add_option("--bus-hz", o.bus_hz, "simulated I2C clock")
+      ->check(CLI::Range(10'000u, 3'400'000u))
+      ->capture_default_str();
   cli.add_option("--trigger", o.trigger, "poll (compare, drop unchanged) | status (INT_STATUS data ready)");
   cli.add_option("--fault", o.faults, "inject KIND@START_S[+DURATION_S]: missing|stuck|short|hang|nack|reset");
   cli.add_flag("--stats", o.stats, "print loop statistics on stderr at exit");

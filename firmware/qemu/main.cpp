@@ -48,8 +48,7 @@ class SysTickClock final : public MicrosClock, public SimTimebase {
   // rate a 400 kHz bus allows, as on the hardware.
   void spend_us(uint32_t us) noexcept override {
     const uint64_t end = now64_us() + us;
-    while (now64_us() < end) {
-    }
+    while (now64_us() < end) {}
   }
 };
 

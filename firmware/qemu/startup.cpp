@@ -14,8 +14,7 @@ void SysTick_Handler();
 }
 
 extern "C" void Default_Handler() {
-  for (;;) {
-  }
+  for (;;) {}
 }
 
 extern "C" [[noreturn]] void Reset_Handler() {
@@ -31,8 +30,7 @@ extern "C" [[noreturn]] void Reset_Handler() {
 
 // A pure virtual call is a bug; stop here rather than run on.
 extern "C" void __cxa_pure_virtual() {
-  for (;;) {
-  }
+  for (;;) {}
 }
 
 using Handler = void (*)();
@@ -45,7 +43,10 @@ extern "C" __attribute__((section(".isr_vector"), used)) const Handler g_vectors
     Default_Handler,  // MemManage
     Default_Handler,  // BusFault
     Default_Handler,  // UsageFault
-    nullptr, nullptr, nullptr, nullptr,
+    nullptr,
+    nullptr,
+    nullptr,
+    nullptr,
     Default_Handler,  // SVCall
     Default_Handler,  // DebugMon
     nullptr,

@@ -25,8 +25,8 @@ std::vector<report::AngleSample> read_angles_csv(const std::filesystem::path& pa
 
 std::vector<report::ImpactEvent> read_impacts_csv(const std::filesystem::path& path) {
   const auto t = CsvTable::read(path, {"time_s", "primary_unit", "span", "position", "magnitude_ms2"});
-  const size_t ct = t.column("time_s"), cu = t.column("primary_unit"), cs = t.column("span"),
-               cp = t.column("position"), cm = t.column("magnitude_ms2");
+  const size_t ct = t.column("time_s"), cu = t.column("primary_unit"), cs = t.column("span"), cp = t.column("position"),
+               cm = t.column("magnitude_ms2");
   std::vector<report::ImpactEvent> v;
   for (size_t r = 0; r < t.rows(); ++r)
     v.push_back({t.number(r, ct), t.integer(r, cu, 1, 6), t.integer(r, cs, 1, 5), t.number(r, cp), t.number(r, cm)});

@@ -64,9 +64,9 @@ CsvTable CsvTable::parse(std::string_view text, const std::string& name, const s
       continue;
     }
     if (fields.size() != t.header_.size())
-      throw protocol::ParseError(name, static_cast<uint64_t>(line_no),
-                                 std::to_string(fields.size()) + " fields, header has " +
-                                     std::to_string(t.header_.size()));
+      throw protocol::ParseError(
+          name, static_cast<uint64_t>(line_no),
+          std::to_string(fields.size()) + " fields, header has " + std::to_string(t.header_.size()));
     t.cells_.push_back(std::move(fields));
     t.lines_.push_back(line_no);
   }
@@ -98,9 +98,9 @@ double CsvTable::number(size_t r, size_t c) const {
 int CsvTable::integer(size_t r, size_t c, int lo, int hi) const {
   const double v = number(r, c);
   if (v != std::floor(v) || v < lo || v > hi)
-    throw protocol::ParseError(name_, static_cast<uint64_t>(lines_[r]),
-                               header_[c] + " '" + cells_[r][c] + "' must be an integer " + std::to_string(lo) +
-                                   ".." + std::to_string(hi));
+    throw protocol::ParseError(
+        name_, static_cast<uint64_t>(lines_[r]),
+        header_[c] + " '" + cells_[r][c] + "' must be an integer " + std::to_string(lo) + ".." + std::to_string(hi));
   return static_cast<int>(v);
 }
 

@@ -64,7 +64,8 @@ ImpactSessionReport fit_impacts(const DetectedEvents& detected, const std::vecto
   impacts::SelectionParams sp;
   if (params.locator == LocatorChoice::kDesignDocument) sp.candidates = {{impacts::LocatorKind::kDesignDocument, {}}};
   if (params.locator == LocatorChoice::kWave)
-    std::erase_if(sp.candidates, [](const impacts::LocatorCandidate& c) { return c.kind != impacts::LocatorKind::kWave; });
+    std::erase_if(sp.candidates,
+                  [](const impacts::LocatorCandidate& c) { return c.kind != impacts::LocatorKind::kWave; });
   const std::string counted =
       " (" + std::to_string(rep.missed) + " of " + std::to_string(strikes.size()) + " strikes had no detected event)";
   try {
@@ -75,10 +76,11 @@ ImpactSessionReport fit_impacts(const DetectedEvents& detected, const std::vecto
   for (const auto& s : rep.selection.scores)
     if (s.candidate.name() == rep.selection.chosen.name() && s.strikes > 0 &&
         s.right_span < params.min_held_out_right * s.strikes)
-      throw std::runtime_error("the best locator (" + s.candidate.name() + ") put only " + std::to_string(s.right_span) +
-                               " of " + std::to_string(s.strikes) +
+      throw std::runtime_error("the best locator (" + s.candidate.name() + ") put only " +
+                               std::to_string(s.right_span) + " of " + std::to_string(s.strikes) +
                                " held-out strikes on the right span; refusing to write a calibration that cannot be "
-                               "trusted (check the reference's times and spans)" + counted);
+                               "trusted (check the reference's times and spans)" +
+                               counted);
   pipeline::ImpactCalibration& cal = rep.calibration;
   cal.detector = params.detector;
   cal.band = pipeline_params.band_detector;
@@ -91,15 +93,23 @@ ImpactSessionReport fit_impacts(const DetectedEvents& detected, const std::vecto
     ++rep.unpaired_events;
     if (cal.locator.locate(detected.events[k], impacts::LocatorContext{}).located) ++rep.unpaired_reported;
   }
-  nlohmann::json report = {{"series", rep.selection.series}, {"strikes_paired", rep.paired},
-                           {"strikes_missed", rep.missed}, {"events", rep.events},
-                           {"chosen", rep.selection.chosen.name()}, {"reason", rep.selection.reason},
-                           {"max_cost", rep.selection.max_cost}, {"unpaired_events", rep.unpaired_events},
+  nlohmann::json report = {{"series", rep.selection.series},
+                           {"strikes_paired", rep.paired},
+                           {"strikes_missed", rep.missed},
+                           {"events", rep.events},
+                           {"chosen", rep.selection.chosen.name()},
+                           {"reason", rep.selection.reason},
+                           {"max_cost", rep.selection.max_cost},
+                           {"unpaired_events", rep.unpaired_events},
                            {"unpaired_events_reported", rep.unpaired_reported}};
   nlohmann::json cands = nlohmann::json::array();
   for (const auto& s : rep.selection.scores)
-    cands.push_back({{"name", s.candidate.name()}, {"held_out", s.strikes}, {"right_span", s.right_span},
-                     {"rejected", s.rejected}, {"mae_span", s.mae_span}, {"failed", s.failed}});
+    cands.push_back({{"name", s.candidate.name()},
+                     {"held_out", s.strikes},
+                     {"right_span", s.right_span},
+                     {"rejected", s.rejected},
+                     {"mae_span", s.mae_span},
+                     {"failed", s.failed}});
   report["candidates"] = cands;
   cal.selection = report;
   return rep;
@@ -131,8 +141,9 @@ ImpactSessionReport fit_impact_session(const pipeline::PipelineInputs& in, const
       if (pipe.unit(unit).frames == 0)
         warn(recording.string() + ": no frames from unit " + std::to_string(unit) + "; it takes no part in location");
     if (!reference)
-      warn("no ECU log (--can): span 2's travel time is fitted per series and followed live from the events that "
-           "cross span 2");
+      warn(
+          "no ECU log (--can): span 2's travel time is fitted per series and followed live from the events that "
+          "cross span 2");
   }
   ImpactSessionReport rep;
   try {

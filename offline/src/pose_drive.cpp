@@ -119,8 +119,8 @@ GyroAxisCollector::Result GyroAxisCollector::result() const {
 PoseFitReport fit_pose_samples(const std::vector<pose::PoseSample>& samples, const PoseDriveParams& params) {
   PoseFitReport rep;
   rep.samples = samples.size();
-  rep.still_samples =
-      static_cast<size_t>(std::count_if(samples.begin(), samples.end(), [](const pose::PoseSample& s) { return s.still; }));
+  rep.still_samples = static_cast<size_t>(
+      std::count_if(samples.begin(), samples.end(), [](const pose::PoseSample& s) { return s.still; }));
   rep.used = params.method;
   if (params.method == pose::PoseFitMethod::kRobust && rep.still_samples < params.min_still_samples) {
     // Too few rests in the drive for the robust fit: the design document's
@@ -180,7 +180,8 @@ PoseDriveReport fit_pose_drive(const pipeline::PipelineInputs& in, const std::fi
     rep.gyros_fitted = true;
     for (int k = 2; k <= 5; ++k) {
       const auto& u = rep.gyros.units[static_cast<size_t>(k)];
-      if (u.fit) gyro_only.gyro[static_cast<size_t>(k)] = u.fit;
+      if (u.fit)
+        gyro_only.gyro[static_cast<size_t>(k)] = u.fit;
       else if (warn)
         warn("unit " + std::to_string(k) + ": gyro not fitted (" + u.why_not +
              "); its gyro is used as calibrated and its axis as Table 2 says");

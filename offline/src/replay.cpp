@@ -70,10 +70,10 @@ void require_angle_units(const pipeline::Pipeline& pipeline, const crane::CraneC
   for (int unit = 3; unit <= 5; ++unit) {
     if (pipeline.unit(unit).frames > 0) continue;
     const auto it = crane.serial_by_unit.find(unit);
-    throw std::runtime_error(recording.string() + ": no frames from unit " + std::to_string(unit) +
-                             (it == crane.serial_by_unit.end() ? " (not in [units])"
-                                                               : " (serial " + std::to_string(it->second) + ")") +
-                             ", which the joint angles need");
+    throw std::runtime_error(
+        recording.string() + ": no frames from unit " + std::to_string(unit) +
+        (it == crane.serial_by_unit.end() ? " (not in [units])" : " (serial " + std::to_string(it->second) + ")") +
+        ", which the joint angles need");
   }
 }
 
@@ -111,8 +111,8 @@ ReplayResult run_replay(const pipeline::PipelineInputs& in, const std::filesyste
   pipe.on_impact = [&](const pipeline::ImpactOutput& o) {
     ++result.impact_rows;
     if (impacts)
-      impacts->write_row(timing::format_impact_row(timing::nearest_us(o.event.time_s), o.event.primary_unit, o.location.span,
-                                                   o.location.position, o.event.magnitude_mps2));
+      impacts->write_row(timing::format_impact_row(timing::nearest_us(o.event.time_s), o.event.primary_unit,
+                                                   o.location.span, o.location.position, o.event.magnitude_mps2));
   };
   result.run = replay_recording(pipe, job.recording, job.reference, progress);
   if (angles) require_angle_units(pipe, in.crane, job.recording);

@@ -26,8 +26,8 @@ int64_t get_i64(const uint8_t* in) noexcept {
 
 }  // namespace
 
-size_t encode_datagram(const DatagramHeader& header, const DatagramRecord* records, size_t count,
-                       uint8_t* out, size_t capacity) noexcept {
+size_t encode_datagram(const DatagramHeader& header, const DatagramRecord* records, size_t count, uint8_t* out,
+                       size_t capacity) noexcept {
   if (count == 0 || count > kMaxRecordsPerDatagram) return 0;
   const size_t size = kDatagramHeaderSize + count * kDatagramRecordSize;
   if (size > capacity) return 0;

@@ -10,7 +10,6 @@
 
 namespace boomsense::protocol {
 
-
 uint64_t line_of_offset(std::string_view text, size_t offset) noexcept {
   uint64_t line = 1;
   const size_t end = offset < text.size() ? offset : text.size();

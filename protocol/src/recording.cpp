@@ -3,12 +3,12 @@
 #include <fcntl.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <cerrno>
 #include <charconv>
 #include <cstring>
 #include <ctime>
-#include <algorithm>
 #include <limits>
 
 namespace boomsense::protocol {
@@ -32,7 +32,10 @@ std::string format_recording_row(const RecordingRow& row) {
   const auto split = [](int64_t t_us, long long& s, long long& us) {
     s = static_cast<long long>(t_us / 1000000);
     us = static_cast<long long>(t_us % 1000000);
-    if (us < 0) { us += 1000000; --s; }
+    if (us < 0) {
+      us += 1000000;
+      --s;
+    }
   };
   long long send_s, send_us, recv_s, recv_us;
   split(row.send_time_us, send_s, send_us);
@@ -40,17 +43,15 @@ std::string format_recording_row(const RecordingRow& row) {
   std::array<char, 160> buf{};
   const int n = std::snprintf(buf.data(), buf.size(),
                               "%6d\t%6d\t%6d\t%6d\t%6d\t%6d\t%6d\t%8u\t%10lld\t%6lld\t%10lld\t%6lld\t%10u\n",
-                              f.accel_raw[0], f.accel_raw[1], f.accel_raw[2], f.gyro_raw[0],
-                              f.gyro_raw[1], f.gyro_raw[2], f.temp_raw, f.serial, send_s, send_us,
-                              recv_s, recv_us, f.device_us);
+                              f.accel_raw[0], f.accel_raw[1], f.accel_raw[2], f.gyro_raw[0], f.gyro_raw[1],
+                              f.gyro_raw[2], f.temp_raw, f.serial, send_s, send_us, recv_s, recv_us, f.device_us);
   return std::string(buf.data(), static_cast<size_t>(n));
 }
 
 namespace {
 
-constexpr const char* kColumnNames[kColumns] = {"ax",     "ay",      "az",     "gx",      "gy",
-                                                "gz",     "temp",    "serial", "send_s",  "send_us",
-                                                "recv_s", "recv_us", "usec"};
+constexpr const char* kColumnNames[kColumns] = {"ax",     "ay",     "az",      "gx",     "gy",      "gz",  "temp",
+                                                "serial", "send_s", "send_us", "recv_s", "recv_us", "usec"};
 
 // One field at p: blanks, an optional '-', 1..18 digits, blanks; p is left
 // on the tab or the end after it (the caller checks which). Hand-rolled:
@@ -111,14 +112,12 @@ RowError parse_recording_row(std::string_view line, RecordingRow& out, RowErrorD
   }
   // Each column's limits; the kind of error its failure is.
   static constexpr int64_t kLo[kColumns] = {-32768, -32768, -32768, -32768, -32768, -32768, -32768, 0, 0, 0, 0, 0, 0};
-  static constexpr int64_t kHi[kColumns] = {32767,         32767,         32767,         32767,     32767,
-                                            32767,         65535,         kSerialMask,   INT64_MAX, 999999,
-                                            INT64_MAX,     999999,        0xFFFFFFFFLL};
+  static constexpr int64_t kHi[kColumns] = {32767,       32767,     32767,  32767,     32767,  32767,       65535,
+                                            kSerialMask, INT64_MAX, 999999, INT64_MAX, 999999, 0xFFFFFFFFLL};
   static constexpr RowError kKind[kColumns] = {
-      RowError::kNotInt16, RowError::kNotInt16,       RowError::kNotInt16,   RowError::kNotInt16,
-      RowError::kNotInt16, RowError::kNotInt16,       RowError::kBadTemperature, RowError::kBadSerial,
-      RowError::kBadTime,  RowError::kBadTime,        RowError::kBadTime,    RowError::kBadTime,
-      RowError::kBadCounter};
+      RowError::kNotInt16, RowError::kNotInt16,       RowError::kNotInt16,  RowError::kNotInt16, RowError::kNotInt16,
+      RowError::kNotInt16, RowError::kBadTemperature, RowError::kBadSerial, RowError::kBadTime,  RowError::kBadTime,
+      RowError::kBadTime,  RowError::kBadTime,        RowError::kBadCounter};
   int64_t v[kColumns];
   for (int c = 0; c < kColumns; ++c) {
     const char* start = p;
@@ -131,8 +130,10 @@ RowError parse_recording_row(std::string_view line, RecordingRow& out, RowErrorD
       int tabs = 0;
       for (const char* q = line.data(); q < end; ++q) tabs += *q == '\t' ? 1 : 0;
       RowErrorDetail d;
-      if (tabs != kColumns - 1) d = {RowError::kColumnCount, -1, tabs + 1, {}};
-      else d = {kKind[c], c, kColumns, field_at(start, end)};
+      if (tabs != kColumns - 1)
+        d = {RowError::kColumnCount, -1, tabs + 1, {}};
+      else
+        d = {kKind[c], c, kColumns, field_at(start, end)};
       if (detail != nullptr) *detail = d;
       return d.error;
     }

@@ -37,7 +37,7 @@ std::vector<double> minus(const std::vector<double>& v, double t0) {
 
 std::string stats_row(const char* name, const ErrorStats& s) {
   return strf("%-34s %7zu %8.3f %8.3f %8.3f %8.3f %8.3f %8.3f\n", name, s.count, s.mean, s.rmse, s.max_abs, s.p25,
-             s.p50, s.p75);
+              s.p50, s.p75);
 }
 
 }  // namespace
@@ -80,14 +80,14 @@ void add_angle_section(ReportDocument& rep, const std::vector<AngleSample>& est,
   const auto eval = evaluate_angles(est, track);
   if (eval.t_s.empty())
     throw std::runtime_error(estimates_name + ": times " + strf("%.3f..%.3f", est.front().t_s, est.back().t_s) +
-                             " do not overlap " + reference_name + " (" + strf("%.3f..%.3f", track.first_s(), track.last_s()) +
-                             ")");
+                             " do not overlap " + reference_name + " (" +
+                             strf("%.3f..%.3f", track.first_s(), track.last_s()) + ")");
   const double t0 = eval.t_s.front();
   rep.heading("Joint angles");
   std::string t = strf("angles: %zu estimates with a reference, %zu without, %.1f s\n", eval.t_s.size(),
-                      eval.without_reference, eval.t_s.back() - t0);
-  t += strf("%-34s %7s %8s %8s %8s %8s %8s %8s\n", "error (deg), estimate - reference", "n", "mean", "rmse",
-            "max|e|", "p25", "p50", "p75");
+                       eval.without_reference, eval.t_s.back() - t0);
+  t += strf("%-34s %7s %8s %8s %8s %8s %8s %8s\n", "error (deg), estimate - reference", "n", "mean", "rmse", "max|e|",
+            "p25", "p50", "p75");
   t += stats_row("q2 lift", eval.q2) + stats_row("q3 transfer", eval.q3);
   std::vector<LabelGroup> groups;
   if (!labels.empty()) {
@@ -170,21 +170,20 @@ void add_impact_section(ReportDocument& rep, const std::vector<ImpactEvent>& eve
   const auto ev = evaluate_impacts(strikes, events, truth, kin, joints_at, hi - lo, tol_s);
 
   rep.heading("Impacts");
-  std::string t = strf("impacts: %zu reference strikes, %zu events, pairing within %.0f ms\n", ev.strikes, ev.events,
-                      tol_s * 1e3);
+  std::string t =
+      strf("impacts: %zu reference strikes, %zu events, pairing within %.0f ms\n", ev.strikes, ev.events, tol_s * 1e3);
   t += strf("right span: %zu of %zu paired (%.1f %%)\n", ev.right_span, ev.paired, ev.percent_right_span);
   t += strf("location error: MAE %.4f spans (mean %+.4f, variance %.4f, p50 |e| %.4f, max |e| %.4f); MAE %.3f m\n",
-           ev.mae_units, ev.mean_err_units, ev.var_err_units, ev.abs_err_units.p50, ev.abs_err_units.max,
-           ev.mae_m);
+            ev.mae_units, ev.mean_err_units, ev.var_err_units, ev.abs_err_units.p50, ev.abs_err_units.max, ev.mae_m);
   t += strf("misses: %zu of %zu strikes (%.1f %%)\n", ev.misses, ev.strikes,
-           ev.strikes ? 100.0 * static_cast<double>(ev.misses) / static_cast<double>(ev.strikes) : 0.0);
+            ev.strikes ? 100.0 * static_cast<double>(ev.misses) / static_cast<double>(ev.strikes) : 0.0);
   t += strf("false detections: %zu (%.3f per minute over %.1f min)%s\n", ev.false_detections, ev.false_per_min,
-           ev.duration_s / 60.0,
-           truth.empty() ? "; no --impact-truth: every unpaired event counts"
-                         : strf("; %zu more events match true non-reference impacts", ev.other_true).c_str());
+            ev.duration_s / 60.0,
+            truth.empty() ? "; no --impact-truth: every unpaired event counts"
+                          : strf("; %zu more events match true non-reference impacts", ev.other_true).c_str());
   if (default_q > 0)
     t += strf("metres: %zu strikes without a CAN reference used the default q4 = %.2f m\n", default_q,
-             crane::JointState{}.q4_m);
+              crane::JointState{}.q4_m);
   t += "confusion matrix (rows: reference span, columns: estimated span)\n      S1   S2   S3   S4   S5\n";
   for (size_t r = 0; r < 5; ++r) {
     t += strf("S%zu ", r + 1);

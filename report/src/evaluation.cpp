@@ -42,8 +42,8 @@ std::vector<LabelGroup> group_by_label(const AngleEvaluation& eval, std::vector<
   std::vector<LabelGroup> groups;
   std::map<std::string, size_t> index;
   for (size_t i = 0; i < eval.t_s.size(); ++i) {
-    auto it = std::upper_bound(labels.begin(), labels.end(), eval.t_s[i],
-                               [](double t, const Label& l) { return t < l.t_s; });
+    auto it =
+        std::upper_bound(labels.begin(), labels.end(), eval.t_s[i], [](double t, const Label& l) { return t < l.t_s; });
     const std::string name = it == labels.begin() ? std::string("(unlabelled)") : (it - 1)->motion;
     auto [pos, inserted] = index.try_emplace(name, groups.size());
     if (inserted) groups.push_back(LabelGroup{name, {}, {}, {}, {}});
@@ -124,8 +124,8 @@ std::vector<int> pair_by_time(const std::vector<double>& reference_s, const std:
 
 ImpactEvaluation evaluate_impacts(const std::vector<ReferenceStrike>& strikes, const std::vector<ImpactEvent>& events,
                                   const std::vector<TrueImpact>& truth, const crane::Kinematics& kinematics,
-                                  const std::function<crane::JointState(double t_s)>& joints_at,
-                                  double duration_s, double tolerance_s) {
+                                  const std::function<crane::JointState(double t_s)>& joints_at, double duration_s,
+                                  double tolerance_s) {
   ImpactEvaluation r;
   r.strikes = strikes.size();
   r.events = events.size();

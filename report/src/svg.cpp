@@ -43,13 +43,13 @@ void widen(double& lo, double& hi) {
 }
 
 std::string open_svg(const Axes& a) {
-  std::string s = "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" + std::to_string(a.width_px) +
-                  "\" height=\"" + std::to_string(a.height_px) + "\" viewBox=\"0 0 " + std::to_string(a.width_px) +
-                  " " + std::to_string(a.height_px) +
+  std::string s = "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" + std::to_string(a.width_px) + "\" height=\"" +
+                  std::to_string(a.height_px) + "\" viewBox=\"0 0 " + std::to_string(a.width_px) + " " +
+                  std::to_string(a.height_px) +
                   "\" font-family=\"sans-serif\" font-size=\"11\">\n<rect width=\"100%\" height=\"100%\" "
                   "fill=\"white\"/>\n";
-  s += "<text x=\"" + num(a.width_px / 2.0) + "\" y=\"18\" text-anchor=\"middle\" font-size=\"13\">" +
-       escape(a.title) + "</text>\n";
+  s += "<text x=\"" + num(a.width_px / 2.0) + "\" y=\"18\" text-anchor=\"middle\" font-size=\"13\">" + escape(a.title) +
+       "</text>\n";
   return s;
 }
 
@@ -78,8 +78,8 @@ std::string draw_axes(const Axes& a, const Frame& f, bool x_ticks = true) {
            tick_label(t, xstep) + "</text>\n";
     }
   }
-  s += "<text x=\"" + num((x0 + x1) / 2) + "\" y=\"" + num(f.h - 8) + "\" text-anchor=\"middle\">" +
-       escape(a.x_label) + "</text>\n";
+  s += "<text x=\"" + num((x0 + x1) / 2) + "\" y=\"" + num(f.h - 8) + "\" text-anchor=\"middle\">" + escape(a.x_label) +
+       "</text>\n";
   s += "<text transform=\"translate(14," + num((y0 + y1) / 2) + ") rotate(-90)\" text-anchor=\"middle\">" +
        escape(a.y_label) + "</text>\n";
   return s;
@@ -128,7 +128,9 @@ void decimate_min_max(const std::vector<double>& x, const std::vector<double>& y
   }
   const double lo = x.front(), hi = x.back();
   const double width = (hi - lo) / columns;
-  auto column_of = [&](size_t k) { return std::min(static_cast<double>(columns - 1), std::floor((x[k] - lo) / width)); };
+  auto column_of = [&](size_t k) {
+    return std::min(static_cast<double>(columns - 1), std::floor((x[k] - lo) / width));
+  };
   size_t i = 0;
   while (i < n) {
     const double col = column_of(i);
@@ -233,17 +235,16 @@ std::string box_plot(const Axes& a, const std::vector<Box>& boxes) {
   for (size_t i = 0; i < boxes.size(); ++i) {
     const Box& b = boxes[i];
     const double cx = f.px(static_cast<double>(i) + 0.5), half = std::min(30.0, slot * 0.3);
-    s += "<text x=\"" + num(cx) + "\" y=\"" + num(f.h - kBottom + 14) + "\" text-anchor=\"middle\">" +
-         escape(b.name) + "</text>\n";
+    s += "<text x=\"" + num(cx) + "\" y=\"" + num(f.h - kBottom + 14) + "\" text-anchor=\"middle\">" + escape(b.name) +
+         "</text>\n";
     if (b.count == 0) continue;
     s += "<line x1=\"" + num(cx) + "\" y1=\"" + num(f.py(b.min)) + "\" x2=\"" + num(cx) + "\" y2=\"" +
          num(f.py(b.max)) + "\" stroke=\"#333\"/>\n";
     for (double w : {b.min, b.max})
       s += "<line x1=\"" + num(cx - half / 2) + "\" y1=\"" + num(f.py(w)) + "\" x2=\"" + num(cx + half / 2) +
            "\" y2=\"" + num(f.py(w)) + "\" stroke=\"#333\"/>\n";
-    s += "<rect x=\"" + num(cx - half) + "\" y=\"" + num(f.py(b.p75)) + "\" width=\"" + num(2 * half) +
-         "\" height=\"" + num(std::max(0.5, f.py(b.p25) - f.py(b.p75))) +
-         "\" fill=\"#cfe0f3\" stroke=\"#1f4fa0\"/>\n";
+    s += "<rect x=\"" + num(cx - half) + "\" y=\"" + num(f.py(b.p75)) + "\" width=\"" + num(2 * half) + "\" height=\"" +
+         num(std::max(0.5, f.py(b.p25) - f.py(b.p75))) + "\" fill=\"#cfe0f3\" stroke=\"#1f4fa0\"/>\n";
     s += "<line x1=\"" + num(cx - half) + "\" y1=\"" + num(f.py(b.p50)) + "\" x2=\"" + num(cx + half) + "\" y2=\"" +
          num(f.py(b.p50)) + "\" stroke=\"#d62728\" stroke-width=\"2\"/>\n";
   }
@@ -258,12 +259,12 @@ std::string histogram(const Axes& a, const std::vector<double>& values, double l
     if (k >= 0 && k < bins) ++counts[static_cast<size_t>(k)];
   }
   const int top = std::max(1, *std::max_element(counts.begin(), counts.end()));
-  Frame f{lo, lo + bin_width * bins, 0, top * 1.1, static_cast<double>(a.width_px),
-          static_cast<double>(a.height_px)};
+  Frame f{lo, lo + bin_width * bins, 0, top * 1.1, static_cast<double>(a.width_px), static_cast<double>(a.height_px)};
   std::string s = open_svg(a) + draw_axes(a, f);
   for (size_t k = 0; k < counts.size(); ++k) {
     if (counts[k] == 0) continue;
-    const double x0 = f.px(lo + bin_width * static_cast<double>(k)), x1 = f.px(lo + bin_width * static_cast<double>(k + 1));
+    const double x0 = f.px(lo + bin_width * static_cast<double>(k)),
+                 x1 = f.px(lo + bin_width * static_cast<double>(k + 1));
     const double y = f.py(counts[k]);
     s += "<rect x=\"" + num(x0) + "\" y=\"" + num(y) + "\" width=\"" + num(std::max(0.5, x1 - x0 - 1)) +
          "\" height=\"" + num(f.py(0) - y) + "\" fill=\"#1f77b4\"/>\n";

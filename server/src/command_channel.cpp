@@ -71,8 +71,7 @@ void CommandChannel::accept_all() {
       static constexpr char kFull[] = "error: too many connections\n";
       [[maybe_unused]] const ssize_t w = ::send(fd, kFull, sizeof kFull - 1, MSG_DONTWAIT | MSG_NOSIGNAL);
       ::close(fd);
-      daemon::log(LogLevel::kWarning, "command channel: refused {} (limit of {} connections)", name,
-                  max_connections_);
+      daemon::log(LogLevel::kWarning, "command channel: refused {} (limit of {} connections)", name, max_connections_);
       continue;
     }
     ++accepted_;
@@ -116,8 +115,7 @@ bool CommandChannel::read_from(Connection& c) {
     }
     c.in.erase(0, start);
     if (c.in.size() > kMaxLineBytes + 2) {
-      daemon::log(LogLevel::kWarning, "command channel: {} sent a line over {} bytes; closing", c.peer,
-                  kMaxLineBytes);
+      daemon::log(LogLevel::kWarning, "command channel: {} sent a line over {} bytes; closing", c.peer, kMaxLineBytes);
       c.out += "error: line longer than 4096 bytes; closing\n";
       c.in.clear();
       c.closing = true;

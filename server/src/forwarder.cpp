@@ -45,8 +45,7 @@ Forwarder::Forwarder(DatagramSink& sink, uint32_t session_id, size_t packet_size
     : sink_(sink), session_id_(session_id), records_per_datagram_(protocol::records_per_datagram(packet_size)) {
   if (records_per_datagram_ == 0)
     throw std::invalid_argument("packet size " + std::to_string(packet_size) + " is below the " +
-                                std::to_string(protocol::kSingleFrameDatagramSize) +
-                                " bytes of a one-frame datagram");
+                                std::to_string(protocol::kSingleFrameDatagramSize) + " bytes of a one-frame datagram");
   pending_.reserve(records_per_datagram_);
   buffer_.resize(protocol::kDatagramHeaderSize + records_per_datagram_ * protocol::kDatagramRecordSize);
 }

@@ -116,8 +116,7 @@ std::string Server::handle_command(std::string_view line) const {
         s.forwarder.frames_dropped, s.forwarder.datagrams_sent, forwarder_.session_id(), s.connections);
   }
   if (line == "help") return "commands: ping, status, help";
-  return fmt::format("error: unknown command '{}' (commands: ping, status, help)",
-                     daemon::escape_for_log(line, 64));
+  return fmt::format("error: unknown command '{}' (commands: ping, status, help)", daemon::escape_for_log(line, 64));
 }
 
 }  // namespace boomsense::server

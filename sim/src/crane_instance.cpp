@@ -35,7 +35,8 @@ CraneInstance draw_crane_instance(const SimParams& p, uint64_t hardware_seed) {
     const auto& m = p.mounting;
     for (auto& u : c.mounting) {
       for (auto& a : u.angles_rad) {
-        a = std::clamp(rng.normal(0.0, m.misalignment_sigma_deg), -m.misalignment_max_deg, m.misalignment_max_deg) * kDeg;
+        a = std::clamp(rng.normal(0.0, m.misalignment_sigma_deg), -m.misalignment_max_deg, m.misalignment_max_deg) *
+            kDeg;
       }
       for (int k = 0; k < 3; ++k) u.offset_m[k] = rng.normal(0.0, m.position_sigma_m);
       if (m.enabled == 0.0) u = UnitMounting{};

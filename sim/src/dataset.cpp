@@ -29,9 +29,10 @@ double draw(Rng& rng, const Range& r) { return rng.uniform(r[0], r[1]); }
 // plain tab-separated (recordings made elsewhere).
 std::string plain_row(const protocol::RecordingRow& r) {
   const auto& f = r.frame;
-  return fmt::format("{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\n", f.accel_raw[0], f.accel_raw[1], f.accel_raw[2],
-                     f.gyro_raw[0], f.gyro_raw[1], f.gyro_raw[2], f.temp_raw, f.serial, r.send_time_us / 1000000,
-                     r.send_time_us % 1000000, r.recv_time_us / 1000000, r.recv_time_us % 1000000, f.device_us);
+  return fmt::format("{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\t{}\n", f.accel_raw[0], f.accel_raw[1],
+                     f.accel_raw[2], f.gyro_raw[0], f.gyro_raw[1], f.gyro_raw[2], f.temp_raw, f.serial,
+                     r.send_time_us / 1000000, r.send_time_us % 1000000, r.recv_time_us / 1000000,
+                     r.recv_time_us % 1000000, f.device_us);
 }
 
 struct RecordingStyle {
@@ -138,7 +139,8 @@ SessionSummary run_dataset(const SimParams& base, const crane::CraneConfig& cran
   const double day = 86400.0;
   const double t_calib = params.session.start_epoch_s + std::floor(epochs.uniform(0.0, 300.0)) * day +
                          std::floor(epochs.uniform(6.0 * 3600.0, 16.0 * 3600.0));
-  const double t_motion = t_calib + std::floor(epochs.uniform(1.0, 10.0)) * day + std::floor(epochs.uniform(0.0, 3600.0));
+  const double t_motion =
+      t_calib + std::floor(epochs.uniform(1.0, 10.0)) * day + std::floor(epochs.uniform(0.0, 3600.0));
   const double t_motion_eval = t_motion + ds.cal_drive_s + std::floor(epochs.uniform(600.0, 3600.0));
   const double t_impacts = t_motion_eval + ds.eval_drive_s + std::floor(epochs.uniform(1800.0, 7200.0));
   auto session = [&](const std::string& name, uint64_t id, double epoch_s) {
@@ -155,7 +157,8 @@ SessionSummary run_dataset(const SimParams& base, const crane::CraneConfig& cran
   Rng style_rng(stream_seed(o.seed, kStreamFormat));
   auto style = [&]() { return RecordingStyle{style_rng.chance(0.5), style_rng.chance(0.7)}; };
   auto header = [&](const std::string& what) {
-    return fmt::format("# boomsense sim dataset recording: {} (hardware seed {}, seed {})\n", what, hardware_seed, o.seed);
+    return fmt::format("# boomsense sim dataset recording: {} (hardware seed {}, seed {})\n", what, hardware_seed,
+                       o.seed);
   };
 
   // Calibration: eight still poses, the units warming from below 0 degC;
@@ -169,7 +172,8 @@ SessionSummary run_dataset(const SimParams& base, const crane::CraneConfig& cran
     std::vector<std::array<int, 8>> faces(n_units);
     for (auto& f : faces) {
       f = {0, 1, 2, 3, 4, 5, 6, 7};
-      for (size_t i = 6; i > 1; --i) std::swap(f[i - 1], f[std::min(static_cast<size_t>(rng.uniform() * static_cast<double>(i)), i - 1)]);
+      for (size_t i = 6; i > 1; --i)
+        std::swap(f[i - 1], f[std::min(static_cast<size_t>(rng.uniform() * static_cast<double>(i)), i - 1)]);
     }
     const double pose_s = o.duration_s > 0 ? o.duration_s : ds.pose_s;
     for (int k = 0; k < 8; ++k) {
@@ -224,8 +228,8 @@ SessionSummary run_dataset(const SimParams& base, const crane::CraneConfig& cran
     const Hardware hw = draw_hardware(s.params, crane, s.seed);
     {
       RecordingGenerator gen(s.params, hw, scene, s.seed, 0.0, prog.duration_s, s.epoch_us);
-      sum.frames += write_styled(root / "impacts" / (name + ".tsv"), gen, header(name + " strike session"), style(),
-                                 sum.files);
+      sum.frames +=
+          write_styled(root / "impacts" / (name + ".tsv"), gen, header(name + " strike session"), style(), sum.files);
       sum.lost += gen.frames_lost();
     }
     auto epoch = [&](double t) { return epoch_text(s.epoch_us + std::llround(t * 1e6)); };
@@ -234,9 +238,9 @@ SessionSummary run_dataset(const SimParams& base, const crane::CraneConfig& cran
       File f = create_new(path, sum.files);
       put(f.get(), "time_s,span,position,kind,path_m,q4_m,moving,strength_ms2\n");
       for (const auto& it : scene.impacts()) {
-        put(f.get(), fmt::format("{},{},{:.6f},{},{:.4f},{:.4f},{},{:.2f}\n", epoch(it.impact.t_s), it.span, it.position,
-                                 kind_of(it.impact.kind), it.impact.arc_m, it.q4_m, it.moving ? 1 : 0,
-                                 it.impact.peak_mps2));
+        put(f.get(),
+            fmt::format("{},{},{:.6f},{},{:.4f},{:.4f},{},{:.2f}\n", epoch(it.impact.t_s), it.span, it.position,
+                        kind_of(it.impact.kind), it.impact.arc_m, it.q4_m, it.moving ? 1 : 0, it.impact.peak_mps2));
       }
       finish(f, path);
     }
@@ -247,8 +251,8 @@ SessionSummary run_dataset(const SimParams& base, const crane::CraneConfig& cran
       Rng rng(stream_seed(s.seed, kStreamReference));
       for (const auto& it : scene.impacts()) {
         if (kind_of(it.impact.kind) != "impact") continue;
-        const double dt = std::clamp(rng.normal(0.0, ds.reference_time_sigma_s), -ds.reference_time_max_s,
-                                     ds.reference_time_max_s);
+        const double dt =
+            std::clamp(rng.normal(0.0, ds.reference_time_sigma_s), -ds.reference_time_max_s, ds.reference_time_max_s);
         const auto arcs = scene.true_unit_arcs(scene.joint_tracks(it.impact.t_s));
         const double len = arcs[static_cast<size_t>(it.span)] - arcs[static_cast<size_t>(it.span - 1)];
         const double noise = rng.normal(0.0, ds.reference_position_sigma_m);

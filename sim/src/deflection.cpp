@@ -41,8 +41,7 @@ BoomBending::BoomBending(const BoomStructure& b, double g, const Eigen::Vector3d
   P1_ = -g * (m2 * L2_ + mt) * r1;
   // Column foot: the moment of every mass about the slew axis.
   auto lever = [&](const Eigen::Vector3d& p) { return p.dot(e_r); };
-  const double M_foot =
-      -g * (m1 * L1_ * lever((o2 + o3) / 2.0) + m2 * L2_ * lever((o3 + tip) / 2.0) + mt * lever(tip));
+  const double M_foot = -g * (m1 * L1_ * lever((o2 + o3) / 2.0) + m2 * L2_ * lever((o3 + tip) / 2.0) + mt * lever(tip));
   column_ = M_foot / b.column_stiffness_nm_per_rad;
   inner_tip_ = cantilever_slope_rad(L1_, ei1_, w1_, P1_, M3_, L1_);
   outer_tip_ = cantilever_slope_rad(L2_, ei2_, w2_, P2_, 0.0, L2_);

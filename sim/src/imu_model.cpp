@@ -39,11 +39,13 @@ double ThermalModel::at(double t_s) const {
 
 Eigen::Vector3d ImuErrors::accel_bias_mps2(double temp_degC) const {
   const double d = temp_degC - reference_temp_degC;
-  return bias(accel_bias_coef, d) + Eigen::Vector3d(accel_bias_cubic[0], accel_bias_cubic[1], accel_bias_cubic[2]) * d * d * d;
+  return bias(accel_bias_coef, d) +
+         Eigen::Vector3d(accel_bias_cubic[0], accel_bias_cubic[1], accel_bias_cubic[2]) * d * d * d;
 }
 Eigen::Vector3d ImuErrors::gyro_bias_radps(double temp_degC) const {
   const double d = temp_degC - reference_temp_degC;
-  return bias(gyro_bias_coef, d) + Eigen::Vector3d(gyro_bias_cubic[0], gyro_bias_cubic[1], gyro_bias_cubic[2]) * d * d * d;
+  return bias(gyro_bias_coef, d) +
+         Eigen::Vector3d(gyro_bias_cubic[0], gyro_bias_cubic[1], gyro_bias_cubic[2]) * d * d * d;
 }
 
 Butterworth2::Butterworth2(double fc, double fs) {
@@ -76,8 +78,7 @@ ImuErrors draw_imu_errors(const ImuParams& p, Rng& rng) {
   e.accel_gain = draw_gain(p.gain_sigma, p.cross_axis_sigma, rng);
   e.gyro_gain = draw_gain(p.gain_sigma, p.cross_axis_sigma, rng);
   for (auto& axis : e.accel_bias_coef) {
-    axis = {rng.normal(0.0, p.accel_bias_sigma_mps2),
-            rng.uniform(-1.0, 1.0) * p.accel_bias_slope_max_mps2_per_degC,
+    axis = {rng.normal(0.0, p.accel_bias_sigma_mps2), rng.uniform(-1.0, 1.0) * p.accel_bias_slope_max_mps2_per_degC,
             rng.uniform(-1.0, 1.0) * p.accel_bias_curvature_max_mps2_per_degC2};
   }
   for (auto& axis : e.gyro_bias_coef) {

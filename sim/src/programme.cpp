@@ -125,7 +125,8 @@ class Builder {
     prog_.duration_s = t_;
     std::stable_sort(prog_.impacts.begin(), prog_.impacts.end(),
                      [](const Impact& a, const Impact& b) { return a.t_s < b.t_s; });
-    std::stable_sort(prog_.jolts.begin(), prog_.jolts.end(), [](const Jolt& a, const Jolt& b) { return a.t0_s < b.t0_s; });
+    std::stable_sort(prog_.jolts.begin(), prog_.jolts.end(),
+                     [](const Jolt& a, const Jolt& b) { return a.t0_s < b.t0_s; });
     return std::move(prog_);
   }
 
@@ -209,7 +210,8 @@ void valve_knock(Builder& b, size_t joint, double at_s) {
     s = arc[3] + b.rng().uniform(0.3, 0.7);
   }
   const auto& bp = b.p().bait;
-  b.impact(at_s, s, draw(b.rng(), bp.valve_slam_peak_mps2), dir, false, "valve-slam", draw(b.rng(), bp.valve_slam_rise_s));
+  b.impact(at_s, s, draw(b.rng(), bp.valve_slam_peak_mps2), dir, false, "valve-slam",
+           draw(b.rng(), bp.valve_slam_rise_s));
 }
 
 // A lever released abruptly: normal start, the valve slammed shut at the end;
@@ -323,8 +325,8 @@ std::vector<std::pair<std::string, Motion>> elemental_motions(const SimParams& p
     add("obstacle-perpendicular" + tag, [=](Builder& b) {
       slew(b, 6 * kDeg, b.p().motion.slow_slew_degps, hard ? abrupt(b) : ramp(b));
       const auto l = b.leftwards();
-      b.impact(b.now(), 0.0, peak * b.rng().uniform(0.7, 1.0), {-l[0], -l[1], 0}, false,
-               "obstacle-perpendicular" + tag, b.contact());
+      b.impact(b.now(), 0.0, peak * b.rng().uniform(0.7, 1.0), {-l[0], -l[1], 0}, false, "obstacle-perpendicular" + tag,
+               b.contact());
       b.pause(1.0);
       slew(b, -6 * kDeg, b.p().motion.slow_slew_degps, ramp(b));
       b.maybe_pause();
@@ -561,7 +563,8 @@ Programme build_programme(ProgrammeKind kind, const SimParams& params, const cra
   Rng start_rng(stream_seed(seed, 1001));
   const auto& mi = params.motion.initial;
   const Pose initial{mi[0] * kDeg, mi[1] * kDeg, mi[2] * kDeg, mi[3], mi[4] * kDeg};
-  Builder b(params, kinematics, stream_seed(seed, 1000), kind == ProgrammeKind::kStill ? initial : draw_start(params, start_rng));
+  Builder b(params, kinematics, stream_seed(seed, 1000),
+            kind == ProgrammeKind::kStill ? initial : draw_start(params, start_rng));
   const auto list = elemental_motions(params);
   auto run = [&](const std::vector<size_t>& order) {
     for (size_t i : order) {

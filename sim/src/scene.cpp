@@ -14,8 +14,8 @@ namespace {
 
 constexpr double kPi = std::numbers::pi;
 constexpr double kDeg = kPi / 180.0;
-constexpr double kSwayStep_s = 1e-3;     // pendulum grid; its period is ~2 s
-constexpr double kDiffStep_s = 1e-4;     // central differences of the poses
+constexpr double kSwayStep_s = 1e-3;  // pendulum grid; its period is ~2 s
+constexpr double kDiffStep_s = 1e-4;  // central differences of the poses
 constexpr double kPivotDiffStep_s = 1e-3;
 
 void check(int unit, double t_s) {
@@ -219,15 +219,17 @@ void Scene::extend_pendulum(double t_s) {
   // over one step (kPivotDiffStep_s = 2 half steps).
   auto deriv = [&](int64_t j, const std::array<double, 4>& s) {
     const Eigen::Vector3d tip = grid_tip(j);
-    const Eigen::Vector3d a_pivot = (grid_tip(j + 2) - 2.0 * tip + grid_tip(j - 2)) / (kPivotDiffStep_s * kPivotDiffStep_s);
+    const Eigen::Vector3d a_pivot =
+        (grid_tip(j + 2) - 2.0 * tip + grid_tip(j - 2)) / (kPivotDiffStep_s * kPivotDiffStep_s);
     const auto tilt = tilt_from_tip(tip);
-    const Eigen::Matrix3d R_wb = (Eigen::AngleAxisd(tilt[0], Eigen::Vector3d::UnitX()) *
-                                  Eigen::AngleAxisd(tilt[1], Eigen::Vector3d::UnitY())).toRotationMatrix();
+    const Eigen::Matrix3d R_wb =
+        (Eigen::AngleAxisd(tilt[0], Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(tilt[1], Eigen::Vector3d::UnitY()))
+            .toRotationMatrix();
     const Eigen::Vector3d ge = R_wb.transpose() * Eigen::Vector3d(0, 0, -g) - a_pivot;
     const double G = std::abs(ge.z());
     const double w0 = std::sqrt(G / L);
-    return std::array<double, 4>{s[1], ge.y() / L - G / L * s[0] - 2 * zeta * w0 * s[1],
-                                 s[3], -ge.x() / L - G / L * s[2] - 2 * zeta * w0 * s[3]};
+    return std::array<double, 4>{s[1], ge.y() / L - G / L * s[0] - 2 * zeta * w0 * s[1], s[3],
+                                 -ge.x() / L - G / L * s[2] - 2 * zeta * w0 * s[3]};
   };
   auto store = [&](int64_t j, const std::array<double, 4>& s) {
     const auto d = deriv(j, s);
@@ -247,8 +249,9 @@ void Scene::extend_pendulum(double t_s) {
     // Start at rest in equilibrium with the (tilted) gravity.
     const auto q = tracks(0.0);
     const auto tilt = chassis_tilt(q);
-    const Eigen::Matrix3d R_wb = (Eigen::AngleAxisd(tilt[0], Eigen::Vector3d::UnitX()) *
-                                  Eigen::AngleAxisd(tilt[1], Eigen::Vector3d::UnitY())).toRotationMatrix();
+    const Eigen::Matrix3d R_wb =
+        (Eigen::AngleAxisd(tilt[0], Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(tilt[1], Eigen::Vector3d::UnitY()))
+            .toRotationMatrix();
     const Eigen::Vector3d gb = R_wb.transpose() * Eigen::Vector3d(0, 0, -g);
     store(0, {gb.y() / std::abs(gb.z()), 0.0, -gb.x() / std::abs(gb.z()), 0.0});
   }
@@ -336,8 +339,9 @@ Eigen::Isometry3d Scene::world_from_unit(int unit, double t_s) {
   const crane::JointState q = unit == 1 ? joints(t_s) : tracks(t_s);
   const auto tilt = chassis_tilt(q);
   Eigen::Isometry3d T_wb = Eigen::Isometry3d::Identity();
-  T_wb.linear() = (Eigen::AngleAxisd(tilt[0], Eigen::Vector3d::UnitX()) *
-                   Eigen::AngleAxisd(tilt[1], Eigen::Vector3d::UnitY())).toRotationMatrix();
+  T_wb.linear() =
+      (Eigen::AngleAxisd(tilt[0], Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(tilt[1], Eigen::Vector3d::UnitY()))
+          .toRotationMatrix();
   return T_wb * base_from_unit(unit, q, true);
 }
 
@@ -345,8 +349,9 @@ Eigen::Isometry3d Scene::rigid_world_from_unit(int unit, double t_s) {
   const crane::JointState q = unit == 1 ? joints(t_s) : tracks(t_s);
   const auto tilt = chassis_tilt(q);
   Eigen::Isometry3d T_wb = Eigen::Isometry3d::Identity();
-  T_wb.linear() = (Eigen::AngleAxisd(tilt[0], Eigen::Vector3d::UnitX()) *
-                   Eigen::AngleAxisd(tilt[1], Eigen::Vector3d::UnitY())).toRotationMatrix();
+  T_wb.linear() =
+      (Eigen::AngleAxisd(tilt[0], Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(tilt[1], Eigen::Vector3d::UnitY()))
+          .toRotationMatrix();
   return T_wb * kinematics_.unit_frame(unit, q);
 }
 
@@ -384,8 +389,9 @@ Eigen::Vector3d Scene::engine_vibration_base(int unit, double t) const {
   const auto& w = ep.order_weights;
   const double norm = std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
   const double A = std::sqrt(2.0) * e.chassis_rms_mps2 / (norm > 0 ? norm : 1.0);
-  double a = A * (w[0] * std::sin(2.0 * kPi * revs + e.phase_rad[0]) + w[1] * std::sin(4.0 * kPi * revs + e.phase_rad[1]) +
-                  w[2] * std::sin(8.0 * kPi * revs + e.phase_rad[2]));
+  double a =
+      A * (w[0] * std::sin(2.0 * kPi * revs + e.phase_rad[0]) + w[1] * std::sin(4.0 * kPi * revs + e.phase_rad[1]) +
+           w[2] * std::sin(8.0 * kPi * revs + e.phase_rad[2]));
   a *= engine_gain_[static_cast<size_t>(unit - 1)];
   // The pump's ripple grows with the flow the moving joints draw.
   double rate_degps = 0.0;
@@ -418,8 +424,9 @@ void Scene::add_vibration(int unit, double t_s, const Eigen::Isometry3d& T_world
     if (accel == 0.0 && rate == 0.0) continue;
     if (!have_rotation) {
       const auto tilt = chassis_tilt(tracks(t_s));
-      const Eigen::Matrix3d R_wb = (Eigen::AngleAxisd(tilt[0], Eigen::Vector3d::UnitX()) *
-                                    Eigen::AngleAxisd(tilt[1], Eigen::Vector3d::UnitY())).toRotationMatrix();
+      const Eigen::Matrix3d R_wb =
+          (Eigen::AngleAxisd(tilt[0], Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(tilt[1], Eigen::Vector3d::UnitY()))
+              .toRotationMatrix();
       R_base_unit = R_wb.transpose() * T_world_unit.linear();
       have_rotation = true;
     }

@@ -25,16 +25,17 @@ constexpr double kPi = std::numbers::pi;
 constexpr double kDeg = kPi / 180.0;
 
 // Stream ids of stream_seed(): each kind of randomness has its own.
-constexpr uint64_t kStreamUnit = 100, kStreamServer = 300, kStreamBursts = 400, kStreamCan = 500,
-                   kStreamFrames = 600, kStreamReference = 700, kStreamCalib = 800, kStreamCrystal = 900,
-                   kStreamStalls = 950;
+constexpr uint64_t kStreamUnit = 100, kStreamServer = 300, kStreamBursts = 400, kStreamCan = 500, kStreamFrames = 600,
+                   kStreamReference = 700, kStreamCalib = 800, kStreamCrystal = 900, kStreamStalls = 950;
 
 std::vector<Burst> draw_bursts(const TimingParams& p, uint64_t seed, double t_end_s) {
   std::vector<Burst> bursts;
   if (p.burst_rate_per_s <= 0) return bursts;
   Rng rng(stream_seed(seed, kStreamBursts));
-  for (double t = rng.exponential(1.0 / p.burst_rate_per_s); t < t_end_s; t += rng.exponential(1.0 / p.burst_rate_per_s)) {
-    bursts.push_back({t, p.burst_duration_s * rng.uniform(0.5, 1.5), p.burst_extra_delay_max_s * rng.uniform(0.2, 1.0)});
+  for (double t = rng.exponential(1.0 / p.burst_rate_per_s); t < t_end_s;
+       t += rng.exponential(1.0 / p.burst_rate_per_s)) {
+    bursts.push_back(
+        {t, p.burst_duration_s * rng.uniform(0.5, 1.5), p.burst_extra_delay_max_s * rng.uniform(0.2, 1.0)});
   }
   return bursts;
 }
@@ -45,7 +46,8 @@ std::array<std::vector<Burst>, 3> draw_stalls(const TimingParams& p, uint64_t se
   if (p.stall_rate_per_s <= 0) return stalls;
   for (size_t s = 0; s < 3; ++s) {
     Rng rng(stream_seed(seed, kStreamStalls + s));
-    for (double t = rng.exponential(1.0 / p.stall_rate_per_s); t < t_end_s; t += rng.exponential(1.0 / p.stall_rate_per_s)) {
+    for (double t = rng.exponential(1.0 / p.stall_rate_per_s); t < t_end_s;
+         t += rng.exponential(1.0 / p.stall_rate_per_s)) {
       const double d = rng.uniform(p.stall_s[0], p.stall_s[1]);
       stalls[s].push_back({t, d, 0.0});
       t += d;
@@ -99,12 +101,14 @@ void write_units_json(const std::filesystem::path& path, const Hardware& hw, con
     ju["wave_mount_damping_ratio"] = crane.waves.mount_damping_ratio[static_cast<size_t>(u.unit - 1)];
     if (thermal != nullptr) {
       const auto& t = (*thermal)[static_cast<size_t>(u.unit - 1)];
-      ju["thermal"] = {{"start_degC", t.start_degC}, {"settle_degC", t.settle_degC}, {"time_constant_s", t.time_constant_s}};
+      ju["thermal"] = {
+          {"start_degC", t.start_degC}, {"settle_degC", t.settle_degC}, {"time_constant_s", t.time_constant_s}};
     }
     j["units"].push_back(ju);
   }
   for (size_t s = 0; s < hw.servers.size(); ++s) {
-    j["servers"].push_back({{"server", s}, {"offset_s", hw.servers[s].offset_s}, {"drift_ppm", hw.servers[s].drift_ppm}});
+    j["servers"].push_back(
+        {{"server", s}, {"offset_s", hw.servers[s].offset_s}, {"drift_ppm", hw.servers[s].drift_ppm}});
   }
   const auto& b = crane.boom;
   j["boom"] = {{"enabled", b.enabled},
@@ -133,7 +137,6 @@ void write_units_json(const std::filesystem::path& path, const Hardware& hw, con
   put(f.get(), j.dump(2) + "\n");
   finish(f, path);
 }
-
 
 }  // namespace
 
@@ -205,8 +208,8 @@ struct RecordingGenerator::Stream {
   const std::vector<Burst>* stalls = nullptr;
   size_t burst_cursor = 0, stall_cursor = 0;
   double t0_s = 0, t_end_s = 0, rate_hz = 1000;
-  double t_local_s = 0.0;   // true time of sample k since t0_s
-  double device0_s = 0.0;   // device time of sample 0 since power-on
+  double t_local_s = 0.0;  // true time of sample k since t0_s
+  double device0_s = 0.0;  // device time of sample 0 since power-on
   int64_t epoch_us = 0;
   uint64_t k = 0;  // next sample index
   double t_server_s = -1e9, t_client_s = -1e9;
@@ -215,12 +218,17 @@ struct RecordingGenerator::Stream {
   uint64_t sent = 0, lost = 0;
 
   Stream(const TimingParams& t, const UnitDevice& d, const ServerClock& c, UnitMotionSource& s, uint64_t seed)
-      : tp(&t), dev(d), clock(c), source(&s), mpu(d.errors, stream_seed(seed, kStreamFrames + 2u * static_cast<uint64_t>(d.unit))),
+      : tp(&t),
+        dev(d),
+        clock(c),
+        source(&s),
+        mpu(d.errors, stream_seed(seed, kStreamFrames + 2u * static_cast<uint64_t>(d.unit))),
         rng(stream_seed(seed, kStreamFrames + 2u * static_cast<uint64_t>(d.unit) + 1u)) {}
 
   double burst_extra(double t) {
     if (bursts == nullptr) return 0.0;
-    while (burst_cursor < bursts->size() && (*bursts)[burst_cursor].start_s + (*bursts)[burst_cursor].duration_s < t) ++burst_cursor;
+    while (burst_cursor < bursts->size() && (*bursts)[burst_cursor].start_s + (*bursts)[burst_cursor].duration_s < t)
+      ++burst_cursor;
     if (burst_cursor >= bursts->size()) return 0.0;
     const Burst& b = (*bursts)[burst_cursor];
     if (t < b.start_s) return 0.0;
@@ -229,7 +237,8 @@ struct RecordingGenerator::Stream {
   // A stalled server reads the frame when the stall ends.
   double after_stall(double t) {
     if (stalls == nullptr) return t;
-    while (stall_cursor < stalls->size() && (*stalls)[stall_cursor].start_s + (*stalls)[stall_cursor].duration_s < t) ++stall_cursor;
+    while (stall_cursor < stalls->size() && (*stalls)[stall_cursor].start_s + (*stalls)[stall_cursor].duration_s < t)
+      ++stall_cursor;
     if (stall_cursor >= stalls->size()) return t;
     const Burst& s = (*stalls)[stall_cursor];
     return t >= s.start_s ? s.start_s + s.duration_s : t;
@@ -245,17 +254,19 @@ struct RecordingGenerator::Stream {
       // Counter: power-on offset + elapsed device microseconds + poll latency, mod 2^32.
       const double device_s = device0_s + static_cast<double>(k) / rate_hz;
       const auto jitter_us = static_cast<uint64_t>(rng.uniform(0.0, tp->poll_jitter_us));
-      const uint64_t counter = static_cast<uint64_t>(dev.counter0_us) + static_cast<uint64_t>(std::llround(device_s * 1e6)) + jitter_us;
+      const uint64_t counter =
+          static_cast<uint64_t>(dev.counter0_us) + static_cast<uint64_t>(std::llround(device_s * 1e6)) + jitter_us;
       // The next sample comes one device period later: 1 / (rate (1 + ppm(T))) in true time.
       const double dT = truth.die_temp_degC - 25.0;
-      const double ppm = dev.crystal_ppm + dev.crystal_tempco_ppm_per_degC * dT + dev.crystal_cubic_ppm_per_degC3 * dT * dT * dT;
+      const double ppm =
+          dev.crystal_ppm + dev.crystal_tempco_ppm_per_degC * dT + dev.crystal_cubic_ppm_per_degC3 * dT * dT * dT;
       t_local_s += 1.0 / (rate_hz * (1.0 + ppm * 1e-6));
       // USB to the server, which reads in order; then UDP to the client, in order.
-      t_server_s = after_stall(std::max(t_server_s, t_true + rng.uniform(tp->usb_latency_min_s, tp->usb_latency_max_s)));
+      t_server_s =
+          after_stall(std::max(t_server_s, t_true + rng.uniform(tp->usb_latency_min_s, tp->usb_latency_max_s)));
       const double burst = dev.server == 0 ? 0.0 : burst_extra(t_server_s);
-      const double net = dev.server == 0
-                             ? tp->loopback_delay_s + rng.exponential(tp->loopback_delay_s / 2.0)
-                             : tp->ethernet_delay_s + rng.exponential(tp->ethernet_jitter_mean_s) + burst;
+      const double net = dev.server == 0 ? tp->loopback_delay_s + rng.exponential(tp->loopback_delay_s / 2.0)
+                                         : tp->ethernet_delay_s + rng.exponential(tp->ethernet_jitter_mean_s) + burst;
       t_client_s = std::max(t_client_s, t_server_s + net);
       const bool is_lost = rng.chance(tp->loss_probability) || (burst > 0.0 && rng.chance(tp->burst_loss_probability));
       ++k;
@@ -284,7 +295,8 @@ RecordingGenerator::RecordingGenerator(const SimParams& params, const Hardware& 
   const auto session_seed = stream_seed(seed, static_cast<uint64_t>(std::llround(t0_s * 1000.0)));
   // Congestion bursts on the boom's switch delay every Ethernet unit alike.
   bursts_ = std::make_shared<std::vector<Burst>>(draw_bursts(params.timing, session_seed, t0_s + duration_s));
-  stalls_ = std::make_shared<std::array<std::vector<Burst>, 3>>(draw_stalls(params.timing, session_seed, t0_s + duration_s));
+  stalls_ =
+      std::make_shared<std::array<std::vector<Burst>, 3>>(draw_stalls(params.timing, session_seed, t0_s + duration_s));
   std::vector<UnitDevice> devices(hw.units.begin(), hw.units.end());
   devices.insert(devices.end(), hw.spares.begin(), hw.spares.end());
   for (const auto& dev : devices) {
@@ -361,7 +373,8 @@ LiveFrames::Item LiveFrames::next() {
   item.frame.temp_raw = raw.temp_raw;
   const auto jitter_us = static_cast<uint64_t>(u.rng.uniform(0.0, timing_->poll_jitter_us));
   const uint64_t counter = static_cast<uint64_t>(u.dev.counter0_us) +
-                           static_cast<uint64_t>(std::llround(best_t * 1e6 * (1.0 + u.dev.crystal_ppm * 1e-6))) + jitter_us;
+                           static_cast<uint64_t>(std::llround(best_t * 1e6 * (1.0 + u.dev.crystal_ppm * 1e-6))) +
+                           jitter_us;
   item.frame.device_us = static_cast<uint32_t>(counter & 0xFFFFFFFFu);
   ++u.k;
   return item;
@@ -370,7 +383,6 @@ LiveFrames::Item LiveFrames::next() {
 std::string format_ecu_candump(int64_t t_us, double q1_rad, double q2_rad, double q3_rad, double q4_m) {
   return fmt::format("({}) can0 {}\n", epoch_text(t_us), ecu_frame_text(q1_rad, q2_rad, q3_rad, q4_m));
 }
-
 
 SessionSummary run_session(const SimParams& params, const crane::CraneConfig& crane, const SessionOptions& o) {
   prepare_dir(o.out_dir);
@@ -412,7 +424,9 @@ SessionSummary run_session(const SimParams& params, const crane::CraneConfig& cr
   {
     const auto path = o.out_dir / "impacts_truth.csv";
     File f = create_new(path, sum.files);
-    put(f.get(), "time_s,kind,span,position,arc_m,peak_mps2,dir_x,dir_y,dir_z,arrival1_s,arrival2_s,arrival3_s,arrival4_s,arrival5_s,arrival6_s,moving,q4_m,contact_s\n");
+    put(f.get(),
+        "time_s,kind,span,position,arc_m,peak_mps2,dir_x,dir_y,dir_z,arrival1_s,arrival2_s,arrival3_s,arrival4_s,"
+        "arrival5_s,arrival6_s,moving,q4_m,contact_s\n");
     for (const auto& it : scene.impacts()) {
       std::string arrivals;
       for (const auto& a : it.arrival) arrivals += "," + epoch_text(epoch_us + std::llround(a.arrival_s * 1e6));
@@ -441,7 +455,8 @@ SessionSummary run_session(const SimParams& params, const crane::CraneConfig& cr
       const auto arcs = scene.true_unit_arcs(scene.joint_tracks(it.impact.t_s));
       const double s0 = arcs[static_cast<size_t>(it.span - 1)], s1 = arcs[static_cast<size_t>(it.span)];
       const double pos = s1 > s0 ? std::clamp(it.position + noise_m / (s1 - s0), 0.0, 1.0) : it.position;
-      put(f.get(), fmt::format("{},{},{:.3f}\n", epoch_text(epoch_us + std::llround((t_scan + jitter) * 1e6)), it.span, pos));
+      put(f.get(),
+          fmt::format("{},{},{:.3f}\n", epoch_text(epoch_us + std::llround((t_scan + jitter) * 1e6)), it.span, pos));
     }
     finish(f, path);
     sum.impacts = scene.impacts().size();
@@ -468,14 +483,15 @@ Eigen::Matrix3d pose_rotation(int k, Rng& rng) {
   using Eigen::AngleAxisd;
   using Eigen::Vector3d;
   switch (k) {
-    case 0: return Eigen::Matrix3d::Identity();                                              // z up
-    case 1: return AngleAxisd(kPi, Vector3d::UnitX()).toRotationMatrix();                     // z down
-    case 2: return AngleAxisd(-kPi / 2, Vector3d::UnitY()).toRotationMatrix();                // x up
-    case 3: return AngleAxisd(kPi / 2, Vector3d::UnitY()).toRotationMatrix();                 // x down
-    case 4: return AngleAxisd(kPi / 2, Vector3d::UnitX()).toRotationMatrix();                 // y up
-    case 5: return AngleAxisd(-kPi / 2, Vector3d::UnitX()).toRotationMatrix();                // y down
+    case 0: return Eigen::Matrix3d::Identity();                                 // z up
+    case 1: return AngleAxisd(kPi, Vector3d::UnitX()).toRotationMatrix();       // z down
+    case 2: return AngleAxisd(-kPi / 2, Vector3d::UnitY()).toRotationMatrix();  // x up
+    case 3: return AngleAxisd(kPi / 2, Vector3d::UnitY()).toRotationMatrix();   // x down
+    case 4: return AngleAxisd(kPi / 2, Vector3d::UnitX()).toRotationMatrix();   // y up
+    case 5: return AngleAxisd(-kPi / 2, Vector3d::UnitX()).toRotationMatrix();  // y down
     case 6: return (AngleAxisd(kPi / 4, Vector3d::UnitX()) * AngleAxisd(kPi / 5, Vector3d::UnitY())).toRotationMatrix();
-    case 7: return (AngleAxisd(-3 * kPi / 4, Vector3d::UnitY()) * AngleAxisd(kPi / 3, Vector3d::UnitX())).toRotationMatrix();
+    case 7:
+      return (AngleAxisd(-3 * kPi / 4, Vector3d::UnitY()) * AngleAxisd(kPi / 3, Vector3d::UnitX())).toRotationMatrix();
     default: {
       Eigen::Quaterniond q(rng.normal(), rng.normal(), rng.normal(), rng.normal());
       return q.normalized().toRotationMatrix();

@@ -56,10 +56,9 @@ inline void prepare_dir(const std::filesystem::path& dir) {
   }
 }
 
-
 // The recording: header comment lines, the column comment, the rows.
 inline uint64_t write_recording(const std::filesystem::path& path, RecordingGenerator& gen, const std::string& header,
-                         std::vector<std::filesystem::path>& files) {
+                                std::vector<std::filesystem::path>& files) {
   File f = create_new(path, files);
   put(f.get(), header);
   put(f.get(), "# ax\tay\taz\tgx\tgy\tgz\ttemp\tserial\tsend_s\tsend_us\trecv_s\trecv_us\tusec\n");
@@ -74,14 +73,15 @@ inline uint64_t write_recording(const std::filesystem::path& path, RecordingGene
 }
 // The CAN log of a session: candump -l lines of every frame stamped before `duration_s`.
 inline void write_can_log(const std::filesystem::path& path, Scene& scene, const SimParams& params, uint64_t seed,
-                   double duration_s, int64_t epoch_us, std::vector<std::filesystem::path>& files) {
+                          double duration_s, int64_t epoch_us, std::vector<std::filesystem::path>& files) {
   File f = create_new(path, files);
-  CanTraffic bus(params.can, scene.instance().ecu,
-                 [&scene](double t) {
-                   const auto q = scene.joint_tracks(t);
-                   return std::array<double, 4>{q.q1_rad, q.q2_rad, q.q3_rad, q.q4_m};
-                 },
-                 seed);
+  CanTraffic bus(
+      params.can, scene.instance().ecu,
+      [&scene](double t) {
+        const auto q = scene.joint_tracks(t);
+        return std::array<double, 4>{q.q1_rad, q.q2_rad, q.q3_rad, q.q4_m};
+      },
+      seed);
   for (CanFrame c = bus.next(); c.t_s < duration_s; c = bus.next()) {
     put(f.get(), fmt::format("({}) can0 {}\n", epoch_text(epoch_us + std::llround(c.t_s * 1e6)), c.frame));
   }

@@ -27,7 +27,8 @@ ImpactWaves::ImpactWaves(const WaveSource& src, const WavePath& path, const Wave
   std::vector<double> f(n), weight(n);
   double sum = 0.0;
   for (size_t j = 0; j < n; ++j) {
-    f[j] = p.band_hz[0] * std::pow(p.band_hz[1] / p.band_hz[0], (static_cast<double>(j) + 0.5) / static_cast<double>(n));
+    f[j] =
+        p.band_hz[0] * std::pow(p.band_hz[1] / p.band_hz[0], (static_cast<double>(j) + 0.5) / static_cast<double>(n));
     weight[j] = half_sine_spectrum(f[j], src.contact_s) * std::pow(f[j] / f[0], p.source_spectrum_exponent);
     sum += weight[j];
   }

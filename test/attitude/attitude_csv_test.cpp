@@ -28,7 +28,8 @@ std::string parse_error(const std::string& text) {
 }
 
 TEST(AttitudeCsv, ReadsColumnsByNameInAnyOrderWithSpacesAndCrlf) {
-  std::istringstream in("ax, t ,gx,gy,gz,ay,az,extra\r\n1.5,0.01,0.1,0.2,0.3,2.5,9.8,x\r\n\n1.5,0.02,0,0,0,2.5,9.8,y\n");
+  std::istringstream in(
+      "ax, t ,gx,gy,gz,ay,az,extra\r\n1.5,0.01,0.1,0.2,0.3,2.5,9.8,x\r\n\n1.5,0.02,0,0,0,2.5,9.8,y\n");
   const ImuCsv csv = read_imu_csv(in, "in.csv");
   ASSERT_EQ(csv.samples.size(), 2u);
   EXPECT_EQ(csv.t_text[0], "0.01");

@@ -61,9 +61,9 @@ std::vector<Vector3> sphere_directions(int n) {
 
 TEST_P(EachVariant, StillUnitConvergesToTrueUpFromAnyStart) {
   // GIVEN a still unit tilted 30 deg about x and 20 deg about y
-  const Eigen::Matrix3d R = (Eigen::AngleAxisd(30 * kDegToRad, Vector3::UnitX()) *
-                             Eigen::AngleAxisd(20 * kDegToRad, Vector3::UnitY()))
-                                .toRotationMatrix();
+  const Eigen::Matrix3d R =
+      (Eigen::AngleAxisd(30 * kDegToRad, Vector3::UnitX()) * Eigen::AngleAxisd(20 * kDegToRad, Vector3::UnitY()))
+          .toRotationMatrix();
   for (const Vector3& start : sphere_directions(12)) {
     ImuSim sim(R);
     DcmEkf filter(params_for(GetParam()));
@@ -257,11 +257,11 @@ TEST(AttitudeImproved, StrikeTooShortToResolveCostsNoMoreThanItsLowerBound) {
 // A slew about x (horizontal) whose rate is a raised cosine peaking at
 // peak_dps over 0.4 s from t0 (it turns the unit by 0.2 s * peak), gyro biased.
 struct SlewRun {
-  double hidden_deg = 0.0;           // rotation the 500 deg/s clip hides
-  double error_after_deg = 0.0;      // error 50 ms after the slew
-  double max_error_deg = 0.0;        // largest error from the slew on
-  double error_late_deg = 0.0;       // error 10 s later
-  double max_up_sd_deg = 0.0;        // largest sqrt(trace P_cc) from the slew on
+  double hidden_deg = 0.0;       // rotation the 500 deg/s clip hides
+  double error_after_deg = 0.0;  // error 50 ms after the slew
+  double max_error_deg = 0.0;    // largest error from the slew on
+  double error_late_deg = 0.0;   // error 10 s later
+  double max_up_sd_deg = 0.0;    // largest sqrt(trace P_cc) from the slew on
 };
 SlewRun run_clipped_slew(const Params& params, double peak_dps) {
   ImuSim sim;

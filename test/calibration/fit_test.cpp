@@ -29,13 +29,14 @@ cal::PreprocessParams small_pre() {
 }
 
 // Poses of each unit, reduced, for `count` standard poses.
-std::vector<std::vector<cal::PoseData>> make_poses(const synth::SessionSpec& spec, const std::vector<synth::UnitTruth>& units,
-                                                   size_t count,
+std::vector<std::vector<cal::PoseData>> make_poses(const synth::SessionSpec& spec,
+                                                   const std::vector<synth::UnitTruth>& units, size_t count,
                                                    const std::vector<std::vector<synth::PoseDisturbance>>& dist = {}) {
   std::vector<std::vector<cal::PoseData>> out(units.size());
   const auto dirs = synth::standard_poses(count);
   for (size_t p = 0; p < count; ++p) {
-    const auto rows = synth::generate_pose(spec, units, dirs[p], p, p < dist.size() ? dist[p] : std::vector<synth::PoseDisturbance>{});
+    const auto rows = synth::generate_pose(spec, units, dirs[p], p,
+                                           p < dist.size() ? dist[p] : std::vector<synth::PoseDisturbance>{});
     const auto split = cal::split_by_serial(rows);
     for (size_t u = 0; u < units.size(); ++u) {
       const auto series = cal::preprocess_unit(units[u].serial, split.at(units[u].serial), small_pre());
@@ -81,7 +82,7 @@ TEST(RegressionPoints, GivenLinearDriftWithTemperature_ThenPointEqualsLineAtCali
   const auto pts = cal::regression_points(s);
   ASSERT_FALSE(pts.empty());
   EXPECT_NEAR(pts.front().temp_degC, 11.0, 1e-9);  // half-degree margin, then the 1-degree grid
-  EXPECT_NEAR(pts.back().temp_degC, 29.0, 1e-9);  // data end just below 30
+  EXPECT_NEAR(pts.back().temp_degC, 29.0, 1e-9);   // data end just below 30
   for (const auto& p : pts) {
     EXPECT_NEAR(p.accel_mps2[0], 0.5 + 0.02 * (p.temp_degC - 20.0), 1e-9);
     EXPECT_NEAR(p.gyro_radps[0], 0.001 * p.temp_degC, 1e-12);
@@ -130,7 +131,8 @@ TEST(Fit, GivenOneBadPose_WhenRobustAndPlainPerTemperatureFit_ThenRobustStaysClo
   dist[4] = {bad};
   const auto poses = make_poses(spec, {truth}, 12, dist);
   const auto plain = max_errors(cal::fit_calibration(13, poses[0], cal::FitMethod::kDesignDocument, 2.0, 28.0), truth);
-  const auto robust = max_errors(cal::fit_calibration(13, poses[0], cal::FitMethod::kPerTemperatureRobust, 2.0, 28.0), truth);
+  const auto robust =
+      max_errors(cal::fit_calibration(13, poses[0], cal::FitMethod::kPerTemperatureRobust, 2.0, 28.0), truth);
   EXPECT_LT(robust.bias_mps2, 0.5 * plain.bias_mps2) << plain.bias_mps2 << " " << robust.bias_mps2;
 }
 

@@ -30,7 +30,8 @@ cal::ImuCalibration two_knot_calibration(uint32_t serial) {
 }
 
 fs::path temp_dir(const char* name) {
-  const fs::path d = fs::temp_directory_path() / (std::string("boomsense_cal_") + name + "_" + std::to_string(::getpid()));
+  const fs::path d =
+      fs::temp_directory_path() / (std::string("boomsense_cal_") + name + "_" + std::to_string(::getpid()));
   fs::remove_all(d);
   fs::create_directories(d);
   return d;
@@ -140,9 +141,7 @@ TEST(CalibrationFile, GivenWrittenCalibration_WhenRead_ThenIdentical) {
 TEST(CalibrationFile, GivenBadFiles_WhenRead_ThenErrorNamesThePath) {
   const auto dir = temp_dir("bad");
   const auto p = dir / "imu-5.json";
-  {
-    std::ofstream(p) << "{\"format\": \"boomsense-imu-calibration\", \"version\": 99}";
-  }
+  { std::ofstream(p) << "{\"format\": \"boomsense-imu-calibration\", \"version\": 99}"; }
   try {
     cal::read_calibration(p);
     FAIL();
@@ -150,9 +149,7 @@ TEST(CalibrationFile, GivenBadFiles_WhenRead_ThenErrorNamesThePath) {
     EXPECT_NE(std::string(e.what()).find(p.string()), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("version"), std::string::npos) << e.what();
   }
-  {
-    std::ofstream(p) << "{ not json";
-  }
+  { std::ofstream(p) << "{ not json"; }
   EXPECT_THROW(cal::read_calibration(p), std::runtime_error);
   EXPECT_THROW(cal::CalibrationSet::load_directory(dir), std::runtime_error);
   EXPECT_THROW(cal::CalibrationSet::load_directory(dir / "missing"), std::runtime_error);

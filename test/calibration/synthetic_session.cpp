@@ -10,9 +10,7 @@ namespace boomsense::calibration::synth {
 namespace {
 constexpr double kDegToRad = 3.14159265358979323846 / 180.0;
 
-int16_t to_int16(double v) {
-  return static_cast<int16_t>(std::clamp(std::lround(v), -32768L, 32767L));
-}
+int16_t to_int16(double v) { return static_cast<int16_t>(std::clamp(std::lround(v), -32768L, 32767L)); }
 }  // namespace
 
 Vec3 UnitTruth::bias_mps2(double t) const {
@@ -54,7 +52,7 @@ UnitTruth make_truth(uint32_t serial, uint64_t seed, bool with_cross_axis) {
 
 std::vector<Vec3> standard_poses(size_t count) {
   const double s = 1.0 / std::sqrt(3.0);
-  const std::vector<Vec3> all = {{1, 0, 0},  {-1, 0, 0}, {0, 1, 0},   {0, -1, 0},  {0, 0, 1},  {0, 0, -1},
+  const std::vector<Vec3> all = {{1, 0, 0}, {-1, 0, 0},  {0, 1, 0},   {0, -1, 0},  {0, 0, 1},  {0, 0, -1},
                                  {s, s, s}, {-s, s, -s}, {s, -s, -s}, {-s, -s, s}, {s, s, -s}, {-s, -s, -s}};
   if (count > all.size()) throw std::invalid_argument("at most 12 standard poses");
   return {all.begin(), all.begin() + static_cast<std::ptrdiff_t>(count)};
@@ -73,7 +71,8 @@ std::vector<protocol::RecordingRow> generate_pose(const SessionSpec& spec, const
   for (size_t i = 0; i < n; ++i) {
     const double t_s = static_cast<double>(i) / spec.rate_hz;
     // Heating curve: fast at first, slowing down (monotone).
-    const double temp_base = spec.start_degC + (spec.end_degC - spec.start_degC) * (1.0 - std::exp(-t_s / tau_s)) / norm_f;
+    const double temp_base =
+        spec.start_degC + (spec.end_degC - spec.start_degC) * (1.0 - std::exp(-t_s / tau_s)) / norm_f;
     for (size_t u = 0; u < units.size(); ++u) {
       const UnitTruth& tr = units[u];
       const PoseDisturbance dist = u < disturbance.size() ? disturbance[u] : PoseDisturbance{};
@@ -98,7 +97,8 @@ std::vector<protocol::RecordingRow> generate_pose(const SessionSpec& spec, const
       const double temp_meas = temp + spec.temp_noise_degC * normal(rng);
       row.frame.temp_raw = to_int16((temp_meas - protocol::kTempOffsetDegC) * protocol::kTempLsbPerDegC);
       const auto t_us = static_cast<int64_t>(std::llround(t_s * 1e6));
-      row.frame.device_us = static_cast<uint32_t>(spec.counter_start_us + static_cast<uint32_t>(t_us) + 1000u * static_cast<uint32_t>(u));
+      row.frame.device_us =
+          static_cast<uint32_t>(spec.counter_start_us + static_cast<uint32_t>(t_us) + 1000u * static_cast<uint32_t>(u));
       row.send_time_us = spec.epoch_us + static_cast<int64_t>(pose_index) * 3600000000LL + t_us + 200;
       row.recv_time_us = row.send_time_us + 350;
       rows.push_back(row);

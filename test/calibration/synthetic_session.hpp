@@ -18,10 +18,10 @@ namespace boomsense::calibration::synth {
 // with quadratic b, b_g and linear g around 20 degC.
 struct UnitTruth {
   uint32_t serial = 0;
-  Vec3 b0{}, b1{}, b2{};      // m/s^2, m/s^2/degC, m/s^2/degC^2
-  Vec3 g0{1, 1, 1}, g1{};     // -, 1/degC
-  Vec3 cross{};               // cxy, cxz, cyz
-  Vec3 gb0{}, gb1{}, gb2{};   // rad/s, rad/s/degC, rad/s/degC^2
+  Vec3 b0{}, b1{}, b2{};          // m/s^2, m/s^2/degC, m/s^2/degC^2
+  Vec3 g0{1, 1, 1}, g1{};         // -, 1/degC
+  Vec3 cross{};                   // cxy, cxz, cyz
+  Vec3 gb0{}, gb1{}, gb2{};       // rad/s, rad/s/degC, rad/s/degC^2
   double temp_offset_degC = 0.0;  // this unit runs a little warmer or cooler
 
   Vec3 bias_mps2(double t_degC) const;
@@ -49,9 +49,9 @@ struct SessionSpec {
 std::vector<Vec3> standard_poses(size_t count);
 
 struct PoseDisturbance {
-  double move_at_s = -1.0;       // >= 0: the unit is turned by move_deg about x at this time
+  double move_at_s = -1.0;  // >= 0: the unit is turned by move_deg about x at this time
   double move_deg = 0.0;
-  Vec3 accel_offset_mps2{};      // a bad pose: something pressed on the unit
+  Vec3 accel_offset_mps2{};  // a bad pose: something pressed on the unit
 };
 
 // Rows of one pose for all units, interleaved by sample time.

@@ -119,16 +119,21 @@ TEST(Candump, RandomlyMutatedLinesNeverCrashAndAcceptedOnesRoundTrip) {
       const size_t pos = s.empty() ? 0 : rng() % s.size();
       const char c = alphabet[rng() % alphabet.size()];
       switch (rng() % 3) {
-        case 0: if (!s.empty()) s[pos] = c; break;
+        case 0:
+          if (!s.empty()) s[pos] = c;
+          break;
         case 1: s.insert(s.begin() + static_cast<std::ptrdiff_t>(pos), c); break;
-        default: if (!s.empty()) s.erase(pos, 1 + rng() % 3); break;
+        default:
+          if (!s.empty()) s.erase(pos, 1 + rng() % 3);
+          break;
       }
     }
     bc::CandumpRecord r;
     if (bc::parse_candump_line(s, r) == bc::CandumpError::kOk) {
       ++accepted;
       bc::CandumpRecord again;
-      ASSERT_EQ(bc::parse_candump_line(bc::format_candump_line(r.frame, r.interface), again), bc::CandumpError::kOk) << s;
+      ASSERT_EQ(bc::parse_candump_line(bc::format_candump_line(r.frame, r.interface), again), bc::CandumpError::kOk)
+          << s;
       EXPECT_EQ(again.frame, r.frame) << s;
     }
   }
@@ -136,7 +141,8 @@ TEST(Candump, RandomlyMutatedLinesNeverCrashAndAcceptedOnesRoundTrip) {
 }
 
 TEST(CandumpReader, SkipsAndCountsBadLinesNamingFileAndLine) {
-  const auto path = std::filesystem::temp_directory_path() / ("boomsense_candump_" + std::to_string(::getpid()) + ".log");
+  const auto path =
+      std::filesystem::temp_directory_path() / ("boomsense_candump_" + std::to_string(::getpid()) + ".log");
   {
     std::ofstream out(path);
     out << "(1.000000) can0 123#00\n";

@@ -26,9 +26,7 @@ fs::path write_temp(const std::string& name, const std::string& text) {
 }
 }  // namespace
 
-TEST(Reference, DefaultIdentifierIsTheInterfaceOne) {
-  EXPECT_EQ(bc::ReferenceLayout{}.identifier(), 0x0CFF1080u);
-}
+TEST(Reference, DefaultIdentifierIsTheInterfaceOne) { EXPECT_EQ(bc::ReferenceLayout{}.identifier(), 0x0CFF1080u); }
 
 TEST(Reference, DecodesSignedAnglesAndUnsignedExtensionLittleEndian) {
   // q1 = 0x2211 = 8721 -> 0.8721 rad; q2 = 0xFF38 = -200 -> -0.02 rad;
@@ -157,7 +155,8 @@ TEST(ReferenceLog, LogWithoutReferenceMessagesIsAOneLineErrorNamingFileAndIdenti
     bc::load_reference_log(path);
     FAIL();
   } catch (const std::runtime_error& e) {
-    EXPECT_EQ(std::string(e.what()), path.string() + ": no reference messages (identifier 0x0CFF1080) among 2 CAN frames");
+    EXPECT_EQ(std::string(e.what()),
+              path.string() + ": no reference messages (identifier 0x0CFF1080) among 2 CAN frames");
   }
   fs::remove(path);
 }
@@ -204,15 +203,16 @@ TEST(Reference, MutatedTomlLayoutsFailOnlyWithRuntimeError) {
     std::string s = seed;
     for (int e = 0; e < 1 + static_cast<int>(rng() % 3); ++e) {
       const size_t pos = rng() % s.size();
-      if (rng() % 2) s[pos] = alphabet[rng() % alphabet.size()];
-      else s.erase(pos, 1 + rng() % 4);
+      if (rng() % 2)
+        s[pos] = alphabet[rng() % alphabet.size()];
+      else
+        s.erase(pos, 1 + rng() % 4);
     }
     try {
       const bc::ReferenceLayout layout = bc::parse_reference_layout_toml(s, "fuzz.toml");
       bc::validate(layout);  // whatever parses is usable
       ++parsed;
-    } catch (const std::runtime_error&) {
-    }
+    } catch (const std::runtime_error&) {}
   }
   EXPECT_GT(parsed, 100);
 }

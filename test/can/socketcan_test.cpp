@@ -14,8 +14,8 @@
 #include <cstring>
 
 #include "boomsense/can/filter.hpp"
-#include "boomsense/can/socketcan.hpp"
 #include "boomsense/can/j1939.hpp"
+#include "boomsense/can/socketcan.hpp"
 
 namespace bc = boomsense::can;
 
@@ -108,7 +108,8 @@ TEST(SocketCan, ReferenceFiltersPassTheReferenceAndItsTransportOnly) {
   EXPECT_TRUE(bc::passes(filters, frame(0x0CFF1080, true, 0)));
   EXPECT_FALSE(bc::passes(filters, frame(0x0CFF1081, true, 0)));
   EXPECT_FALSE(bc::passes(filters, frame(0x080, false, 0)));
-  EXPECT_FALSE(bc::passes(filters, frame(bc::encode_j1939_id({7, 0xEC00, 0x80, 0xFF}), true, 0)));  // 8-byte layout: no TP
+  EXPECT_FALSE(
+      bc::passes(filters, frame(bc::encode_j1939_id({7, 0xEC00, 0x80, 0xFF}), true, 0)));  // 8-byte layout: no TP
   layout.length_bytes = 16;
   filters = bc::reference_filters(layout);
   EXPECT_TRUE(bc::passes(filters, frame(bc::encode_j1939_id({7, 0xEC00, 0x80, 0xFF}), true, 0)));

@@ -270,7 +270,8 @@ TEST(Transport, RandomTransportTrafficNeverCrashesAndRespectsTheSessionLimit) {
     bc::CanFrame f;
     f.extended = true;
     const uint32_t pgn = (rng() & 1) ? bc::kPgnTpCm : bc::kPgnTpDt;
-    f.id = bc::encode_j1939_id({7, pgn, static_cast<uint8_t>(rng() % 12), static_cast<uint8_t>((rng() & 1) ? kCabin : rng() % 256)});
+    f.id = bc::encode_j1939_id(
+        {7, pgn, static_cast<uint8_t>(rng() % 12), static_cast<uint8_t>((rng() & 1) ? kCabin : rng() % 256)});
     f.len = static_cast<uint8_t>(rng() % 9);
     for (auto& b : f.data) b = static_cast<uint8_t>(rng());
     if (pgn == bc::kPgnTpCm && (rng() & 1)) f.data[0] = std::array<uint8_t, 5>{16, 17, 19, 32, 255}[rng() % 5];

@@ -56,7 +56,8 @@ void send_from(const char* source, uint16_t port, const std::vector<uint8_t>& by
 
 struct Rig {
   Rig() : port(free_udp_port()) {
-    path = std::filesystem::temp_directory_path() / ("bs_client_" + std::to_string(getpid()) + "_" + std::to_string(port));
+    path =
+        std::filesystem::temp_directory_path() / ("bs_client_" + std::to_string(getpid()) + "_" + std::to_string(port));
     int fd = -1;
     file = bp::create_new_file(path.string(), ".tsv", fd);
     output = std::make_unique<bc::RecordingOutput>(fd, file.string(), 200'000);
@@ -64,7 +65,8 @@ struct Rig {
     s.servers.push_back(bc::make_server("127.0.0.1", std::to_string(port)));
     s.command_channels = false;
     s.status_interval_us = 0;
-    client = std::make_unique<bc::Client>(s, *output, [this](std::string_view l) { messages.emplace_back(l); }, clock);
+    client = std::make_unique<bc::Client>(
+        s, *output, [this](std::string_view l) { messages.emplace_back(l); }, clock);
   }
   ~Rig() { std::filesystem::remove(file); }
   std::vector<bp::RecordingRow> rows() {

@@ -70,10 +70,9 @@ TEST(ClientPathDelay, GivenAServerAnsweringPingsThenThePathLineIsWrittenBeforeTh
   const uint16_t port = free_port_pair();
   ASSERT_NE(port, 0);
   // GIVEN the server's real command channel on PORT+1
-  boomsense::server::CommandChannel channel(bd::listen_tcp(*bd::parse_ipv4("127.0.0.1"), static_cast<uint16_t>(port + 1), 4),
-                                            4, [](std::string_view line) {
-                                              return line == "ping" ? std::string("pong") : std::string("error: no");
-                                            });
+  boomsense::server::CommandChannel channel(
+      bd::listen_tcp(*bd::parse_ipv4("127.0.0.1"), static_cast<uint16_t>(port + 1), 4), 4,
+      [](std::string_view line) { return line == "ping" ? std::string("pong") : std::string("error: no"); });
   const auto base = std::filesystem::temp_directory_path() / ("bs_path_" + std::to_string(::getpid()));
   int fd = -1;
   const auto file = bp::create_new_file(base.string(), ".tsv", fd);
@@ -86,7 +85,8 @@ TEST(ClientPathDelay, GivenAServerAnsweringPingsThenThePathLineIsWrittenBeforeTh
   std::vector<std::string> messages;
   std::vector<bp::PathDelayComment> sunk;
   bd::SystemClock clock;
-  bc::Client client(s, output, [&](std::string_view l) { messages.emplace_back(l); }, clock);
+  bc::Client client(
+      s, output, [&](std::string_view l) { messages.emplace_back(l); }, clock);
   client.set_path_sink([&](const bp::PathDelayComment& c) { sunk.push_back(c); });
   const auto turn = [&](int n) {
     for (int i = 0; i < n; ++i) {

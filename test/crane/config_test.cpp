@@ -43,7 +43,8 @@ a_m = 3.10
 [geometry.unit3.link4]
 d_m = 0.5
 theta_deg = -80
-)", "crane.toml");
+)",
+                                             "crane.toml");
   EXPECT_EQ(config.serial_by_unit.at(2), 77u);
   EXPECT_DOUBLE_EQ(config.geometry.unit1_below_pivot_m, 0.75);
   EXPECT_DOUBLE_EQ(config.geometry.unit6_position_m.x(), -2.0);

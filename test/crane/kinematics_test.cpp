@@ -32,8 +32,7 @@ bc::JointState zero_pose(double q4_m = 2.0) {
 TEST(DhTransform, GivenOneLinkWhenComposedThenEqualsRxTxRzTz) {
   const bc::DhLink link{0.3, 1.2, 0.7, -0.4, bc::LinkVariable::kNone};
   const Eigen::Isometry3d expected = Eigen::Isometry3d(Eigen::AngleAxisd(0.3, Vector3d::UnitX())) *
-                                     Eigen::Translation3d(1.2, 0, 0) *
-                                     Eigen::AngleAxisd(-0.4, Vector3d::UnitZ()) *
+                                     Eigen::Translation3d(1.2, 0, 0) * Eigen::AngleAxisd(-0.4, Vector3d::UnitZ()) *
                                      Eigen::Translation3d(0, 0, 0.7);
   const Eigen::Isometry3d t = bc::dh_transform(link, bc::JointState{});
   EXPECT_TRUE(t.matrix().isApprox(expected.matrix(), 1e-14));
@@ -127,12 +126,10 @@ TEST(Kinematics, GivenToolSwayWhenUnit1ThenHangsBelowPivotAlongTiltedPole) {
   auto q = zero_pose(2.0);
   expect_near(k.unit_frame(1, q).translation(), Vector3d(2.66, 0, 3.59 - 0.8));
   q.sway_y_rad = 0.1;  // + sway_y moves unit 1 to -x
-  expect_near(k.unit_frame(1, q).translation(),
-              Vector3d(2.66 - 0.8 * std::sin(0.1), 0, 3.59 - 0.8 * std::cos(0.1)));
+  expect_near(k.unit_frame(1, q).translation(), Vector3d(2.66 - 0.8 * std::sin(0.1), 0, 3.59 - 0.8 * std::cos(0.1)));
   q.sway_y_rad = 0;
   q.sway_x_rad = 0.1;  // + sway_x moves unit 1 to +y
-  expect_near(k.unit_frame(1, q).translation(),
-              Vector3d(2.66, 0.8 * std::sin(0.1), 3.59 - 0.8 * std::cos(0.1)));
+  expect_near(k.unit_frame(1, q).translation(), Vector3d(2.66, 0.8 * std::sin(0.1), 3.59 - 0.8 * std::cos(0.1)));
   q.q5_rad = 0.5;  // rotator turns the frame about the pole, not its position
   const auto u1 = k.unit_frame(1, q);
   expect_near(u1.linear().col(2), rx(0.1) * Vector3d::UnitZ());

@@ -63,10 +63,14 @@ int main(int argc, char** argv) {
   double seconds = 2.0;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string key = argv[i];
-    if (key == "--tty" || key == "--file") tty = argv[i + 1];
-    else if (key == "--udp") udp_port = std::atoi(argv[i + 1]);
-    else if (key == "--seconds") seconds = std::atof(argv[i + 1]);
-    else return usage();
+    if (key == "--tty" || key == "--file")
+      tty = argv[i + 1];
+    else if (key == "--udp")
+      udp_port = std::atoi(argv[i + 1]);
+    else if (key == "--seconds")
+      seconds = std::atof(argv[i + 1]);
+    else
+      return usage();
   }
   if (tty.empty() == (udp_port == 0)) return usage();
 
@@ -106,12 +110,14 @@ int main(int argc, char** argv) {
     if (n <= 0) continue;
     const size_t size = static_cast<size_t>(n);
     if (!tty.empty()) {
-      for (size_t i = 0; i < size; ++i) if (buf[i] == '\n') ++summary.text_lines;  // approximate
+      for (size_t i = 0; i < size; ++i)
+        if (buf[i] == '\n') ++summary.text_lines;  // approximate
       decoder.feed(buf.data(), size, [&](const boomsense::protocol::ImuFrame& f, size_t) { summary.add(f); });
       continue;
     }
     boomsense::protocol::DatagramHeader header;
-    if (boomsense::protocol::parse_datagram_header(buf.data(), size, header) != boomsense::protocol::DatagramError::kOk) {
+    if (boomsense::protocol::parse_datagram_header(buf.data(), size, header) !=
+        boomsense::protocol::DatagramError::kOk) {
       ++summary.bad;
       continue;
     }

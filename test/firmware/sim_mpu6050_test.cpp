@@ -13,7 +13,7 @@ class TiltedSpin final : public MotionSource {
  public:
   MotionSample sample(uint64_t) noexcept override {
     MotionSample s;
-    s.specific_force_mps2[0] = 9.81f;   // 1 g on x
+    s.specific_force_mps2[0] = 9.81f;    // 1 g on x
     s.specific_force_mps2[2] = -19.62f;  // -2 g on z
     s.angular_rate_radps[1] = 1.0f;      // 57.3 deg/s about y
     s.temperature_degC = 36.53f + 10.0f;
@@ -55,7 +55,7 @@ TEST(SimMpu6050, GivenRangeSettingsThenScalesMeasurementsAccordingly) {
   EXPECT_EQ(read_word(bus, mpu6050::kAccelXoutH), 4096);
   EXPECT_EQ(read_word(bus, mpu6050::kAccelXoutH + 4), -8192);
   EXPECT_NEAR(read_word(bus, mpu6050::kAccelXoutH + 10), 3753, 1);  // 57.2958 * 65.5
-  EXPECT_EQ(read_word(bus, mpu6050::kAccelXoutH + 6), 3400);         // 10 degC * 340
+  EXPECT_EQ(read_word(bus, mpu6050::kAccelXoutH + 6), 3400);        // 10 degC * 340
   // +-2 g saturates -2 g at full scale... just below: -2 g * 16384 = -32768.
   write_reg(bus, mpu6050::kAccelConfig, 0x00);
   clock.advance_us(2'000);

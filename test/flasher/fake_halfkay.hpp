@@ -83,7 +83,7 @@ class FakeHalfKay final : public HalfKayLink {
 
   int erase_busy_calls = 20;  // block 0 refused 20 times (0.4 s) while the flash is erased
   int block_busy_calls = 1;
-  int vanish_after = -1;      // accepted reports before it disappears; -1 never
+  int vanish_after = -1;  // accepted reports before it disappears; -1 never
   int accepted = 0;
   int calls = 0;
   int busy_calls_left = 0;

@@ -90,8 +90,8 @@ class FakeBus final : public UsbBus, public UnitSerialLine {
 };
 
 FlashImage image() {
-  return make_flash_image(
-      parse_intel_hex(testing::to_intel_hex({{0, testing::teensy_program(5000)}}), "fw.hex"), kMk20dx256, "fw.hex");
+  return make_flash_image(parse_intel_hex(testing::to_intel_hex({{0, testing::teensy_program(5000)}}), "fw.hex"),
+                          kMk20dx256, "fw.hex");
 }
 
 TEST(Flasher, GivenStreamingUnitThenRebootsWritesAndVerifiesFrames) {
@@ -101,11 +101,12 @@ TEST(Flasher, GivenStreamingUnitThenRebootsWritesAndVerifiesFrames) {
   Flasher flasher(bus, bus, clock);
   const FlashImage img = image();
   size_t last_done = 0, last_total = 0;
-  const UnitResult r = flasher.flash_unit(bus.list()[0], img, kMk20dx256, [&](const std::string& port, size_t d, size_t t) {
-    EXPECT_EQ(port, "1-1.2");
-    last_done = d;
-    last_total = t;
-  });
+  const UnitResult r =
+      flasher.flash_unit(bus.list()[0], img, kMk20dx256, [&](const std::string& port, size_t d, size_t t) {
+        EXPECT_EQ(port, "1-1.2");
+        last_done = d;
+        last_total = t;
+      });
   EXPECT_TRUE(r.ok) << r.message;
   EXPECT_EQ(r.message, "wrote 5 blocks, back on /dev/ttyACM0, 2000 valid frames in 2.0 s");
   EXPECT_EQ(last_done, 5u);

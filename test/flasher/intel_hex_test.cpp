@@ -48,7 +48,8 @@ TEST(IntelHex, GivenSegmentAddressRecordThenBaseIsSegmentTimesSixteen) {
 TEST(IntelHex, GivenBadInputThenOneLineErrorNamesFileAndLine) {
   EXPECT_EQ(error_of(":0400000001020304F3\n:00000001FF\n"), "fw.hex:1: bad checksum");
   EXPECT_EQ(error_of(":0400000001020304F2\n"), "fw.hex: no end-of-file record (truncated file?)");
-  EXPECT_EQ(error_of(":0400000001020304F2\n0400000001020304F2\n:00000001FF\n"), "fw.hex:2: record does not start with ':'");
+  EXPECT_EQ(error_of(":0400000001020304F2\n0400000001020304F2\n:00000001FF\n"),
+            "fw.hex:2: record does not start with ':'");
   EXPECT_EQ(error_of(":04000000010203G4F2\n:00000001FF\n"), "fw.hex:1: not a hex digit in column 16");
   EXPECT_EQ(error_of(":0500000001020304F1\n:00000001FF\n"), "fw.hex:1: byte count 5 does not match the record length");
   EXPECT_EQ(error_of(":00000001FF\n:0400000001020304F2\n"), "fw.hex:2: data after the end-of-file record");
@@ -90,8 +91,7 @@ TEST(IntelHex, GivenRandomlyCorruptedFilesThenOnlyHexErrorsNeverACrash) {
       ++parsed;
       try {
         make_flash_image(hex, kMk20dx256, "fuzz.hex");
-      } catch (const FlashError&) {
-      }
+      } catch (const FlashError&) {}
     } catch (const HexError& e) {
       EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos);  // one line
     }
@@ -99,9 +99,7 @@ TEST(IntelHex, GivenRandomlyCorruptedFilesThenOnlyHexErrorsNeverACrash) {
   EXPECT_GT(parsed, 0);  // some edits (e.g. in whitespace) keep the file valid
 }
 
-TEST(IntelHex, GivenMissingFileThenErrorNamesIt) {
-  EXPECT_THROW(read_intel_hex_file("/nonexistent/fw.hex"), HexError);
-}
+TEST(IntelHex, GivenMissingFileThenErrorNamesIt) { EXPECT_THROW(read_intel_hex_file("/nonexistent/fw.hex"), HexError); }
 
 FlashImage image_of(const std::vector<Chunk>& chunks) {
   return make_flash_image(parse_intel_hex(to_intel_hex(chunks), "fw.hex"), kMk20dx256, "fw.hex");
@@ -128,7 +126,8 @@ TEST(FlashImage, GivenImageForAnotherChipThenSaysSo) {
   // Teensy 4.x: FlexSPI flash at 0x60000000.
   EXPECT_NE(image_error({{0x60000000u, teensy_program(64)}}).find("i.MX RT"), std::string::npos);
   // Reset vector not Thumb.
-  EXPECT_NE(image_error({{0, teensy_program(64, 0x20008000u, 0x1BC)}}).find("reset vector 0x000001BC"), std::string::npos);
+  EXPECT_NE(image_error({{0, teensy_program(64, 0x20008000u, 0x1BC)}}).find("reset vector 0x000001BC"),
+            std::string::npos);
   // No vector table.
   EXPECT_NE(image_error({{0x400, teensy_program(64)}}).find("no vector table"), std::string::npos);
 }

@@ -108,7 +108,8 @@ TEST(GoldenReplay, GivenTheCommittedRecordingWhenReplayedThenAnglesAndImpactsMat
     fs::copy_file(out / "A.csv", kDir / "expected_angles.csv", fs::copy_options::overwrite_existing);
     fs::copy_file(out / "E.csv", kDir / "expected_impacts.csv", fs::copy_options::overwrite_existing);
     fs::remove_all(out);
-    GTEST_SKIP() << "regenerated " << kDir / "expected_angles.csv" << " and expected_impacts.csv: review the diff";
+    GTEST_SKIP() << "regenerated " << kDir / "expected_angles.csv"
+                 << " and expected_impacts.csv: review the diff";
   }
   compare(out / "A.csv", kDir / "expected_angles.csv", {0.5e-6, 0.002, 0.002});
   compare(out / "E.csv", kDir / "expected_impacts.csv", {1.5e-6, 0, 0, 0.002, 0.01});

@@ -1,6 +1,6 @@
 // The two detectors: ours (BandDetector) and the design document's.
-#include "boomsense/impacts/band_detector.hpp"
 #include "boomsense/impacts/detector.hpp"
+#include "boomsense/impacts/band_detector.hpp"
 
 #include <gtest/gtest.h>
 
@@ -17,8 +17,8 @@ namespace {
 template <typename Detector>
 std::vector<bi::ImpactEvent> run(Detector& detector, const SyntheticBoom& boom, const std::vector<Strike>& strikes,
                                  double duration_s, uint32_t seed, double motion_mps2 = 0.0, double motion_hz = 1.5) {
-  bi::testing::run_samples(boom, strikes, duration_s, seed, [&](const bi::UnitSample& s) { detector.push(s); },
-                           motion_mps2, motion_hz);
+  bi::testing::run_samples(
+      boom, strikes, duration_s, seed, [&](const bi::UnitSample& s) { detector.push(s); }, motion_mps2, motion_hz);
   detector.flush();
   return detector.events();
 }
@@ -116,9 +116,9 @@ TEST(BandDetector, NeverTriggersDuringItsWarmUp) {
 TEST(BandDetector, RejectsNaNUnknownUnitsAndOutOfOrderSamplesAndCountsThem) {
   bi::BandDetector detector;
   detector.push({1, 0.0, {0, 0, 9.81}, 0});
-  detector.push({1, 0.0, {0, 0, 9.81}, 0});          // same time
+  detector.push({1, 0.0, {0, 0, 9.81}, 0});  // same time
   detector.push({1, 0.001, {std::nan(""), 0, 9.81}, 0});
-  detector.push({7, 0.002, {0, 0, 9.81}, 0});        // no such unit
+  detector.push({7, 0.002, {0, 0, 9.81}, 0});  // no such unit
   EXPECT_EQ(detector.stats().samples_rejected, 3u);
 }
 

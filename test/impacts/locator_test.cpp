@@ -63,7 +63,8 @@ TEST(WaveModel, GivenNoiselessStrikesWhenFittedThenTravelTimesAndLatenciesAreRec
   // Spans 1..4 are crossed whole by some strike and pinned; the pick noise
   // model's 1/snr term is nearly 0 here.
   for (size_t j = 0; j < 4; ++j) EXPECT_NEAR(f.travel_s[j], boom.travel_s[j], 0.0004) << "span " << j + 1;
-  for (size_t u = 1; u < 5; ++u) EXPECT_NEAR(f.delay_s[u] - f.delay_s[0], boom.delay_s[u] - boom.delay_s[0], 0.0004) << "unit " << u + 1;
+  for (size_t u = 1; u < 5; ++u)
+    EXPECT_NEAR(f.delay_s[u] - f.delay_s[0], boom.delay_s[u] - boom.delay_s[0], 0.0004) << "unit " << u + 1;
   // Attenuation of the inner spans within 15 %.
   for (size_t j = 1; j < 4; ++j) EXPECT_NEAR(f.attenuation[j], boom.attenuation[j], 0.15 * boom.attenuation[j]) << j;
 }

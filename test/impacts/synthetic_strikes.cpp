@@ -26,7 +26,8 @@ ImpactEvent model_event(const SyntheticBoom& boom, const Strike& strike, std::mt
   for (int u = 1; u <= kUnitCount; ++u) {
     const auto k = static_cast<size_t>(u - 1);
     if (!boom.hears[k]) continue;
-    const double peak = boom.amplitude(strike.span, strike.position, u, strike.strength_mps2) * std::exp(0.15 * unit_normal(rng));
+    const double peak =
+        boom.amplitude(strike.span, strike.position, u, strike.strength_mps2) * std::exp(0.15 * unit_normal(rng));
     const double snr = peak / boom.noise_mps2[k];
     if (snr < 3.5) continue;
     UnitOnset& o = e.units[k];
@@ -49,8 +50,8 @@ ImpactEvent model_event(const SyntheticBoom& boom, const Strike& strike, std::mt
   return e;
 }
 
-std::vector<CalibrationStrike> calibration_row(const SyntheticBoom& boom, const std::vector<double>& positions, int series,
-                                               uint32_t seed) {
+std::vector<CalibrationStrike> calibration_row(const SyntheticBoom& boom, const std::vector<double>& positions,
+                                               int series, uint32_t seed) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> strength(12.0, 50.0);
   std::vector<CalibrationStrike> out;

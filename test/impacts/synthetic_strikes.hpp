@@ -19,7 +19,7 @@ namespace boomsense::impacts::testing {
 struct SyntheticBoom {
   PerSpan travel_s{0.0030, 0.0050, 0.0030, 0.0050, 0.0030};
   PerUnit delay_s{0, 0.0004, -0.0003, 0.0002, 0.0005, 0};
-  PerSpan attenuation{1.2, 1.5, 1.0, 1.5, 1.0};   // log units per span
+  PerSpan attenuation{1.2, 1.5, 1.0, 1.5, 1.0};  // log units per span
   PerUnit coupling{0, 0.1, -0.2, 0.0, -0.8, -0.5};
   PerUnit ring_hz{110, 65, 150, 95, 80, 60};
   PerUnit noise_mps2{0.05, 0.05, 0.05, 0.05, 0.07, 0.12};
@@ -48,7 +48,8 @@ void run_samples(const SyntheticBoom& boom, const std::vector<Strike>& strikes, 
 
 // An event as a perfect detector with Gaussian pick noise (sigma0 + c/snr)
 // would report it; units below snr 3.5 do not detect.
-ImpactEvent model_event(const SyntheticBoom& boom, const Strike& strike, std::mt19937& rng, double pick_sigma_s = 0.0004);
+ImpactEvent model_event(const SyntheticBoom& boom, const Strike& strike, std::mt19937& rng,
+                        double pick_sigma_s = 0.0004);
 
 // A calibration row: strikes along every span at the given positions,
 // `series` rows, events from model_event.

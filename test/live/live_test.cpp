@@ -142,7 +142,8 @@ TEST(HttpServer, GivenABrowserThatNeverReadsWhenManySnapshotsArePublishedThenPub
   for (int i = 0; i < 400; ++i) {
     const auto a = std::chrono::steady_clock::now();
     server.publish("{\"pad\":\"" + big + "\",\"i\":" + std::to_string(i) + "}");
-    worst_ms = std::max(worst_ms, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - a).count());
+    worst_ms =
+        std::max(worst_ms, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - a).count());
     std::this_thread::sleep_for(std::chrono::microseconds(500));
     if (i % 20 == 0) read_until(healthy, "\"i\":" + std::to_string(i) + "}", 1000);  // the healthy page keeps up
   }
@@ -224,7 +225,8 @@ TEST(TerminalView, GivenATerminalThatNeverReadsWhenFramesAreShownThenShowNeverWa
   for (int i = 0; i < 200; ++i) {  // 200 x 2 KB: far more than the pipe holds, nobody reads
     const auto a = std::chrono::steady_clock::now();
     view->show({wide, "frame " + std::to_string(i)});
-    worst_ms = std::max(worst_ms, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - a).count());
+    worst_ms =
+        std::max(worst_ms, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - a).count());
   }
   EXPECT_LT(worst_ms, 5.0) << "show() must never wait for the terminal";
   // Now read, so the view thread can finish and the destructor returns.

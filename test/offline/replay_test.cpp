@@ -28,9 +28,8 @@ namespace {
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
 fs::path temp_dir() {
-  const fs::path d = fs::temp_directory_path() /
-                     ("boomsense-offline-test-" + std::to_string(::getpid()) + "-" +
-                      ::testing::UnitTest::GetInstance()->current_test_info()->name());
+  const fs::path d = fs::temp_directory_path() / ("boomsense-offline-test-" + std::to_string(::getpid()) + "-" +
+                                                  ::testing::UnitTest::GetInstance()->current_test_info()->name());
   fs::remove_all(d);
   fs::create_directories(d);
   return d;
@@ -234,7 +233,8 @@ TEST(ReplayRecording, GivenPathLinesInTheRecordingThenEachUnitsClockSubtractsIts
   EXPECT_EQ(bo::replay_recording(with_path, dir / "path.tsv", nullptr).path_delays, 6u);
   // THEN every unit's samples are 412 us earlier on the cabin clock
   for (int unit = 1; unit <= 6; ++unit) {
-    EXPECT_NEAR(plain.unit(unit).last_t_s - with_path.unit(unit).last_t_s, 412e-6, 0.5e-6) << unit;  // us in epoch doubles
+    EXPECT_NEAR(plain.unit(unit).last_t_s - with_path.unit(unit).last_t_s, 412e-6, 0.5e-6)
+        << unit;  // us in epoch doubles
     EXPECT_DOUBLE_EQ(with_path.unit(unit).path_delay_s, 412e-6);
   }
   fs::remove_all(dir);

@@ -8,9 +8,9 @@
 #include <random>
 #include <vector>
 
+#include "boomsense/pipeline/joint_rate.hpp"
 #include "boomsense/pipeline/output_grid.hpp"
 #include "boomsense/pipeline/pipeline.hpp"
-#include "boomsense/pipeline/joint_rate.hpp"
 #include "boomsense/pipeline/stillness.hpp"
 
 namespace bp = boomsense::pipeline;

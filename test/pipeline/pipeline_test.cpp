@@ -89,7 +89,8 @@ TEST(Pipeline, GivenUnitsOnASlowerPathWhenTheirRowsArriveLateThenTheGridWaitsFor
   for (auto& r : rows)
     if (r.frame.serial == crane.config.serial_by_unit.at(3) || r.frame.serial == crane.config.serial_by_unit.at(4))
       r.recv_time_us += 80'000;
-  std::stable_sort(rows.begin(), rows.end(), [](const auto& a, const auto& b) { return a.recv_time_us < b.recv_time_us; });
+  std::stable_sort(rows.begin(), rows.end(),
+                   [](const auto& a, const auto& b) { return a.recv_time_us < b.recv_time_us; });
   bp::Pipeline pipe(crane.config, {}, cal, std::nullopt);
   const Collected c = run(pipe, rows);
   ASSERT_GT(c.angles.size(), 200u);

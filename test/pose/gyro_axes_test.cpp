@@ -35,7 +35,9 @@ struct Drive {
     for (int i = 0; i < 120000; ++i) {
       const double t = i * 0.001;
       const double phase = std::fmod(t, 12.0);
-      const auto pulse = [](double x, double len) { return x > 0 && x < len ? 0.5 * (1 - std::cos(2 * M_PI * x / len)) : 0.0; };
+      const auto pulse = [](double x, double len) {
+        return x > 0 && x < len ? 0.5 * (1 - std::cos(2 * M_PI * x / len)) : 0.0;
+      };
       const double rj = joint_moves ? 0.25 * (pulse(phase, 3.0) - pulse(phase - 6.0, 3.0)) : 0.0;
       const double rs = slews ? 0.4 * (pulse(phase - 3.0, 3.0) - pulse(phase - 9.0, 3.0)) : 0.0;
       const Eigen::Vector3d w = g * (rj * a + rs * zz) + bias + Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
@@ -102,7 +104,8 @@ TEST(PlaneAxes, AboutAMeasuredAxisKeepTheNominalSenseAndZero) {
   nominal.axis = Eigen::Vector3d::UnitX();
   nominal.e1 = Eigen::Vector3d::UnitY();
   nominal.e2 = Eigen::Vector3d::UnitZ();
-  const Eigen::Vector3d measured = -Eigen::AngleAxisd(2 * kDeg, Eigen::Vector3d::UnitZ()).toRotationMatrix() * Eigen::Vector3d::UnitX();
+  const Eigen::Vector3d measured =
+      -Eigen::AngleAxisd(2 * kDeg, Eigen::Vector3d::UnitZ()).toRotationMatrix() * Eigen::Vector3d::UnitX();
   const bp::PlaneAxes p = bp::plane_axes_about(measured, nominal);
   EXPECT_GT(p.axis.dot(nominal.axis), 0.99);  // flipped back to the joint's sense
   EXPECT_NEAR(p.e1.dot(p.axis), 0.0, 1e-12);

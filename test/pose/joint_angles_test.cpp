@@ -188,6 +188,7 @@ TEST(JointAngles, TheRobustFitGivesEachRestOneVoteWhateverItsLength) {
   rest(50, 0.0);
   const bp::PoseCalibration cal = bp::fit_pose_calibration(drive, bp::PoseFitMethod::kRobust);
   EXPECT_EQ(cal.rests, 4u);
-  const bp::PoseCalibration truth = bp::fit_pose_calibration({drive[0], drive[460], drive[520]}, bp::PoseFitMethod::kRobust);
+  const bp::PoseCalibration truth =
+      bp::fit_pose_calibration({drive[0], drive[460], drive[520]}, bp::PoseFitMethod::kRobust);
   EXPECT_NEAR(cal.beta2_rad, truth.beta2_rad, 0.01 * kDeg);
 }

@@ -19,7 +19,8 @@ TEST(Datagram, RoundTripsHeaderTimesAndVerbatimFrames) {
   bp::DatagramRecord records[3];
   for (int r = 0; r < 3; ++r) {
     records[r].send_time_us = 1700000000123456LL + r;
-    for (size_t i = 0; i < bp::kFrameSize; ++i) records[r].frame_bytes[i] = static_cast<uint8_t>(static_cast<size_t>(r) * 31 + i);
+    for (size_t i = 0; i < bp::kFrameSize; ++i)
+      records[r].frame_bytes[i] = static_cast<uint8_t>(static_cast<size_t>(r) * 31 + i);
   }
   bp::DatagramHeader header{0xDEADBEEF, 0xFFFFFFFE, 3};
   std::vector<uint8_t> buf(200);

@@ -127,8 +127,7 @@ TEST(FrameDecoder, GarbageYieldsNoFrameAndIsCounted) {
   // ~6000 delimiters a handful at most may pass. What matters is the count.
   EXPECT_LE(frames, 3u);
   EXPECT_GT(decoder.stats().checksum_failures, 1000u);
-  EXPECT_EQ(decoder.stats().bytes_skipped + frames * bp::kFrameSize + decoder.pending_bytes(),
-            garbage.size());
+  EXPECT_EQ(decoder.stats().bytes_skipped + frames * bp::kFrameSize + decoder.pending_bytes(), garbage.size());
 }
 
 TEST(FrameDecoder, RecoversAfterGarbageBurstsBetweenFrames) {

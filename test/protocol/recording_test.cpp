@@ -56,7 +56,9 @@ TEST(Recording, FormatsThirteenTabSeparatedColumnsWithoutTrailingBlanks) {
   EXPECT_EQ(line.back(), '\n');
   EXPECT_NE(line[line.size() - 2], ' ');
   EXPECT_EQ(std::count(line.begin(), line.end(), '\t'), 12);
-  EXPECT_EQ(line, "-32768\t    12\t  4096\t 32767\t    -1\t     0\t -2500\t 1193046\t1700000000\t     1\t1700000000\t999999\t4294967295\n");
+  EXPECT_EQ(line,
+            "-32768\t    12\t  4096\t 32767\t    -1\t     0\t -2500\t 1193046\t1700000000\t     "
+            "1\t1700000000\t999999\t4294967295\n");
 }
 
 TEST(Recording, FieldsLineUpOnEightColumnTabStops) {
@@ -148,7 +150,8 @@ TEST(Recording, ReaderNamesFileAndLineOfABadLine) {
   const fs::path path = temp_dir() / "bad.tsv";
   {
     std::ofstream out(path);
-    out << "# header\n" << bp::format_recording_row(sample_row()) << "garbage line\n"
+    out << "# header\n"
+        << bp::format_recording_row(sample_row()) << "garbage line\n"
         << bp::format_recording_row(sample_row());
   }
   bp::RecordingReader strict(path);
@@ -199,9 +202,9 @@ TEST(PathComment, GivenTheContractFormThenItParsesAndFormatsBack) {
   EXPECT_EQ(bp::format_path_comment(c), "# path 1193046 min_delay_us 412");
   EXPECT_EQ(bp::parse_path_comment("# path 1193046 min_delay_us 412"), c);
   EXPECT_EQ(bp::parse_path_comment("  #\tpath  1193046\tmin_delay_us  412 \r\n"), c) << "any blanks between words";
-  for (const char* other : {"# path 1193046 min_delay_us", "# path x min_delay_us 412", "# path 1193046 delay_us 412",
-                            "# path 16777216 min_delay_us 1", "# path 1 min_delay_us 1.5", "# note", "",
-                            "# path 1 min_delay_us 2 extra"})
+  for (const char* other :
+       {"# path 1193046 min_delay_us", "# path x min_delay_us 412", "# path 1193046 delay_us 412",
+        "# path 16777216 min_delay_us 1", "# path 1 min_delay_us 1.5", "# note", "", "# path 1 min_delay_us 2 extra"})
     EXPECT_FALSE(bp::parse_path_comment(other).has_value()) << other;
 }
 
@@ -211,8 +214,10 @@ TEST(PathComment, GivenARecordingWithPathLinesThenTheReaderHandsEachOnBeforeTheR
   const bp::RecordingRow row = sample_row();
   {
     std::ofstream out(p);
-    out << "# path 1193046 min_delay_us 150\n" << bp::format_recording_row(row) << "# something else\n"
-        << "# path 1193047 min_delay_us 500\n" << bp::format_recording_row(row);
+    out << "# path 1193046 min_delay_us 150\n"
+        << bp::format_recording_row(row) << "# something else\n"
+        << "# path 1193047 min_delay_us 500\n"
+        << bp::format_recording_row(row);
   }
   bp::RecordingReader reader(p);
   std::vector<std::pair<uint64_t, bp::PathDelayComment>> seen;  // (rows read before it, comment)

@@ -43,8 +43,7 @@ TEST(PairByTime, GivenUnsortedTimesThenThrows) {
 
 TEST(EvaluateImpacts, GivenHandMadeStrikesThenConfusionMatrixRightSpanAndMaeAreExact) {
   // Strikes (span, position) and events 10 ms later.
-  const std::vector<br::ReferenceStrike> strikes{
-      {1.0, 1, 0.5}, {2.0, 2, 0.2}, {3.0, 2, 0.9}, {4.0, 3, 0.5}};
+  const std::vector<br::ReferenceStrike> strikes{{1.0, 1, 0.5}, {2.0, 2, 0.2}, {3.0, 2, 0.9}, {4.0, 3, 0.5}};
   const std::vector<br::ImpactEvent> events{
       {1.01, 1, 1, 0.7, 50}, {2.01, 1, 1, 0.9, 50}, {3.01, 2, 2, 0.8, 50}, {4.01, 4, 4, 0.1, 50}};
   const Kinematics kin;
@@ -66,7 +65,8 @@ TEST(EvaluateImpacts, GivenHandMadeStrikesThenConfusionMatrixRightSpanAndMaeAreE
   EXPECT_NEAR(r.mae_units, (0.2 + 0.3 + 0.1 + 0.6) / 4, 1e-12);
   EXPECT_NEAR(r.mean_err_units, (0.2 - 0.3 - 0.1 + 0.6) / 4, 1e-12);
   const double m = 0.1;
-  const double var = ((0.2 - m) * (0.2 - m) + (-0.3 - m) * (-0.3 - m) + (-0.1 - m) * (-0.1 - m) + (0.6 - m) * (0.6 - m)) / 4;
+  const double var =
+      ((0.2 - m) * (0.2 - m) + (-0.3 - m) * (-0.3 - m) + (-0.1 - m) * (-0.1 - m) + (0.6 - m) * (0.6 - m)) / 4;
   EXPECT_NEAR(r.var_err_units, var, 1e-12);
 }
 

@@ -13,7 +13,8 @@ namespace bs = boomsense::server;
 
 namespace {
 std::string temp_link(const char* tag) {
-  return (std::filesystem::temp_directory_path() / (std::string("bs_serial_") + tag + std::to_string(getpid()))).string();
+  return (std::filesystem::temp_directory_path() / (std::string("bs_serial_") + tag + std::to_string(getpid())))
+      .string();
 }
 
 bs::ReadResult read_with_wait(bs::SerialLine& line, uint8_t* buf, size_t cap) {

@@ -65,8 +65,8 @@ TEST(Mpu6050Model, GivenDrawnErrorsWhenTemperatureSweptThenBiasesStayWithinIssue
       accel_change = std::max(accel_change, (e.accel_bias_mps2(temp) - e.accel_bias_mps2(25)).cwiseAbs().maxCoeff());
       gyro_change = std::max(gyro_change, (e.gyro_bias_radps(temp) - e.gyro_bias_radps(25)).cwiseAbs().maxCoeff());
     }
-    EXPECT_LT(accel_change, 2.0);          // issue 3: up to about 2 m/s^2
-    EXPECT_LT(gyro_change, 5.0 * kDeg);    // and a few deg/s over -25..+50 degC
+    EXPECT_LT(accel_change, 2.0);        // issue 3: up to about 2 m/s^2
+    EXPECT_LT(gyro_change, 5.0 * kDeg);  // and a few deg/s over -25..+50 degC
     EXPECT_NEAR(e.accel_gain.diagonal().mean(), 1.0, 0.05);
   }
 }
@@ -85,7 +85,8 @@ struct Rows {
 };
 
 Rows generate(const bs::SimParams& p, double duration_s, uint64_t seed) {
-  const auto crane = boomsense::crane::parse_crane_config("[units]\n1 = 11\n2 = 12\n3 = 13\n4 = 14\n5 = 15\n6 = 16\n", "t");
+  const auto crane =
+      boomsense::crane::parse_crane_config("[units]\n1 = 11\n2 = 12\n3 = 13\n4 = 14\n5 = 15\n6 = 16\n", "t");
   const boomsense::crane::Kinematics k;
   bs::Scene scene(k, p, bs::build_programme(bs::ProgrammeKind::kStill, p, k, seed, duration_s), seed);
   const auto hw = bs::draw_hardware(p, crane, seed);
@@ -105,7 +106,8 @@ TEST(UnitTiming, GivenSixUnitsWhenRecordedThenEachRunsAt1kHzOnItsOwnCrystalAndCo
   p.timing.loss_probability = 0;
   const auto rows = generate(p, 20.0, 9);
   ASSERT_EQ(rows.by_serial.size(), 6u);
-  const auto crane = boomsense::crane::parse_crane_config("[units]\n1 = 11\n2 = 12\n3 = 13\n4 = 14\n5 = 15\n6 = 16\n", "t");
+  const auto crane =
+      boomsense::crane::parse_crane_config("[units]\n1 = 11\n2 = 12\n3 = 13\n4 = 14\n5 = 15\n6 = 16\n", "t");
   const auto hw = bs::draw_hardware(p, crane, 9);
   for (const auto& dev : hw.units) {
     const auto& r = rows.by_serial.at(dev.serial);
@@ -173,7 +175,8 @@ TEST(UnitTiming, GivenLossProbabilityWhenRecordingThenAboutThatShareIsMissing) {
 TEST(Hardware, GivenTwoSessionSeedsThenTheUnitsAreTheSameAndOnlyTheirPowerOnDiffers) {
   bs::SimParams p;
   p.timing.random_power_on = 1;
-  const auto crane = boomsense::crane::parse_crane_config("[units]\n1 = 11\n2 = 12\n3 = 13\n4 = 14\n5 = 15\n6 = 16\n", "t");
+  const auto crane =
+      boomsense::crane::parse_crane_config("[units]\n1 = 11\n2 = 12\n3 = 13\n4 = 14\n5 = 15\n6 = 16\n", "t");
   const auto a = bs::draw_hardware(p, crane, 1);
   const auto b = bs::draw_hardware(p, crane, 2);
   for (size_t u = 0; u < a.units.size(); ++u) {

@@ -137,7 +137,8 @@ TEST(ScenePhysics, GivenStrikeWhenWaveTravelsThenUnitKFirstMovesWhenTheFastestCo
   bs::Programme prog = bs::build_programme(bs::ProgrammeKind::kStill, p, k, 1, 4.0);
   bs::Impact strike;
   strike.t_s = 1.0;
-  const auto q = bc::JointState{0, p.motion.initial[1] * kDeg, p.motion.initial[2] * kDeg, p.motion.initial[3], 0, 0, 0};
+  const auto q =
+      bc::JointState{0, p.motion.initial[1] * kDeg, p.motion.initial[2] * kDeg, p.motion.initial[3], 0, 0, 0};
   strike.arc_m = k.span_arc_m(3, 0.3, q);  // between units 3 and 4
   strike.peak_mps2 = 30.0;
   strike.direction_base = {0, 1, 0};
@@ -153,7 +154,8 @@ TEST(ScenePhysics, GivenStrikeWhenWaveTravelsThenUnitKFirstMovesWhenTheFastestCo
     const double expected = strike.t_s + d / c_top;
     double first = -1;
     for (double t = 0.99; t < 1.05; t += 2e-5) {
-      const Vector3d diff = vec(with.sample(unit, t).specific_force_mps2) - vec(without.sample(unit, t).specific_force_mps2);
+      const Vector3d diff =
+          vec(with.sample(unit, t).specific_force_mps2) - vec(without.sample(unit, t).specific_force_mps2);
       if (diff.norm() > 1e-9) {
         first = t;
         break;
@@ -182,8 +184,8 @@ TEST(ScenePhysics, GivenQuickTransferMoveWhenStoppedThenToolSwaysAndDecays) {
     return m;
   };
   const double early = peak(2.0, 6.0), late = peak(40.0, 43.0);
-  EXPECT_GT(early, 0.01);          // a parallel swing was induced
-  EXPECT_LT(late, 0.5 * early);    // and is damped
+  EXPECT_GT(early, 0.01);                                   // a parallel swing was induced
+  EXPECT_LT(late, 0.5 * early);                             // and is damped
   EXPECT_LT(std::abs(scene.joints(3.0).sway_x_rad), 1e-6);  // no perpendicular swing
 }
 

@@ -33,7 +33,9 @@ constexpr double kPi = std::numbers::pi;
 constexpr double kDeg = kPi / 180.0;
 
 Vector3d vec(const std::array<double, 3>& a) { return {a[0], a[1], a[2]}; }
-double angle_between(const Vector3d& a, const Vector3d& b) { return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0)); }
+double angle_between(const Vector3d& a, const Vector3d& b) {
+  return std::acos(std::clamp(a.normalized().dot(b.normalized()), -1.0, 1.0));
+}
 
 bs::Programme still(const bs::SimParams& p, const bc::Kinematics& k, double duration_s) {
   return bs::build_programme(bs::ProgrammeKind::kStill, p, k, 1, duration_s);
@@ -77,7 +79,8 @@ TEST(Mounting, GivenMisalignedUnitsWhenStillThenUpVectorDiffersFromRigidDhByTheD
   p.mounting.enabled = 0;
   bs::Scene square(k, p, still(p, k, 5.0), 1);
   const Vector3d f = vec(square.sample(3, 1.0).specific_force_mps2);
-  EXPECT_NEAR(angle_between(f, square.rigid_world_from_unit(3, 1.0).linear().transpose() * Vector3d(0, 0, 1)), 0.0, 1e-7);
+  EXPECT_NEAR(angle_between(f, square.rigid_world_from_unit(3, 1.0).linear().transpose() * Vector3d(0, 0, 1)), 0.0,
+              1e-7);
 }
 
 TEST(Mounting, GivenTwoHardwareSeedsThenTheCranesDiffer) {
@@ -102,14 +105,16 @@ TEST(Deflection, GivenTextbookCantileversThenSlopesMatchClosedForms) {
   EXPECT_NEAR(bs::cantilever_slope_rad(L, EI, 0, 0, 1200.0, L), 1200.0 * 3.0 / EI, 1e-15);
   EXPECT_EQ(bs::cantilever_slope_rad(L, EI, -500.0, -800.0, 100.0, 0.0), 0.0);  // clamped end
   // Half way along a uniformly loaded cantilever: w/(6EI) (3L^2 x - 3L x^2 + x^3).
-  EXPECT_NEAR(bs::cantilever_slope_rad(L, EI, -500.0, 0, 0, 1.5), -500.0 / (6 * EI) * (3 * 9 * 1.5 - 3 * 3 * 2.25 + 3.375), 1e-15);
+  EXPECT_NEAR(bs::cantilever_slope_rad(L, EI, -500.0, 0, 0, 1.5),
+              -500.0 / (6 * EI) * (3 * 9 * 1.5 - 3 * 3 * 2.25 + 3.375), 1e-15);
 }
 
 TEST(Deflection, GivenHorizontalBoomThenUnitsDroopByTheSummedCantileverSlopes) {
   bs::BoomStructure b;
   b.enabled = true;
   b.inner_mass_kg_per_m = 50, b.outer_mass_kg_per_m = 35, b.inner_ei_nm2 = 6e6, b.outer_ei_nm2 = 2.5e6;
-  b.tool_mass_kg = 60, b.column_stiffness_nm_per_rad = 2e7, b.telescope_play_rad = 0.001, b.telescope_play_moment_nm = 400;
+  b.tool_mass_kg = 60, b.column_stiffness_nm_per_rad = 2e7, b.telescope_play_rad = 0.001,
+  b.telescope_play_moment_nm = 400;
   const double g = 9.81, L1 = 3.0, L2 = 2.5;
   // Boom straight out along +x (slew 0), level.
   const Vector3d o2(0.1, 0, 1.6), o3 = o2 + Vector3d(L1, 0, 0), tip = o3 + Vector3d(L2, 0, 0);
@@ -145,7 +150,9 @@ TEST(Deflection, GivenPosesWhenStillThenUnitTiltAgainstRigidChainChangesWithLift
     const Vector3d f_rigid = scene.rigid_world_from_unit(unit, 1.0).linear().transpose() * Vector3d(0, 0, 9.81);
     const double measured = angle_between(f, f_rigid);
     // Gravity is normal to the bending axis: the angle between the vectors is the bending angle.
-    EXPECT_NEAR(measured, std::abs(scene.bending(1.0).unit_angle_rad(unit, scene.rigid_world_from_unit(unit, 1.0).translation())), 1e-7);
+    EXPECT_NEAR(measured,
+                std::abs(scene.bending(1.0).unit_angle_rad(unit, scene.rigid_world_from_unit(unit, 1.0).translation())),
+                1e-7);
     return measured / kDeg;
   };
   // Outer boom out horizontally (q3 = -90 with the inner boom level) vs raised; extension in vs out.
@@ -203,12 +210,13 @@ TEST(Hydraulics, GivenComplianceThenItSolvesTheSecondOrderEquationDrivenByTheCom
   const bs::JointCompliance c(track, f, zeta);
   const double h = 1e-4;
   for (double t : {0.6, 0.75, 2.45, 2.6, 3.1, 3.3, 4.4, 5.0, 7.0}) {
-    const double e = c.at(t), ed = (c.at(t + h) - c.at(t - h)) / (2 * h), edd = (c.at(t + h) - 2 * e + c.at(t - h)) / (h * h);
+    const double e = c.at(t), ed = (c.at(t + h) - c.at(t - h)) / (2 * h),
+                 edd = (c.at(t + h) - 2 * e + c.at(t - h)) / (h * h);
     const double qdd = track.at(t).qdd;
     EXPECT_NEAR(edd + 2 * zeta * w * ed + w * w * e, -qdd, 1e-3 * (1.0 + std::abs(qdd))) << "t " << t;
   }
   EXPECT_EQ(bs::JointCompliance(track, 0.0, zeta).at(1.0), 0.0);  // rigid
-  EXPECT_EQ(c.at(0.2), 0.0);                                       // before any move
+  EXPECT_EQ(c.at(0.2), 0.0);                                      // before any move
 }
 
 TEST(Hydraulics, GivenSceneWithAbruptStopThenTrueJointRingsAroundTheCommandedOne) {
@@ -219,7 +227,8 @@ TEST(Hydraulics, GivenSceneWithAbruptStopThenTrueJointRingsAroundTheCommandedOne
   prog.joints[1].add(bs::Move{1.0, 2.0, 0.5, q2, q2 + 5 * kDeg, 0.08});
   bs::Scene scene(k, p, prog, 1);
   double dev = 0.0;
-  for (double t = 3.0; t < 4.0; t += 1e-3) dev = std::max(dev, std::abs(scene.joint_tracks(t).q2_rad - scene.commanded(t).q2_rad));
+  for (double t = 3.0; t < 4.0; t += 1e-3)
+    dev = std::max(dev, std::abs(scene.joint_tracks(t).q2_rad - scene.commanded(t).q2_rad));
   EXPECT_GT(dev, 0.05 * kDeg);
   EXPECT_LT(std::abs(scene.joint_tracks(9.9).q2_rad - scene.commanded(9.9).q2_rad), 0.1 * dev);  // and it settles
 }
@@ -239,7 +248,8 @@ Strike strike_at(int span, double position, double peak, double contact_s = 0.00
   s.p.chassis.tilt_per_reach_deg_per_m = 0;
   s.p.engine.enabled = 0;
   auto prog = still(s.p, s.k, 3.0);
-  const auto q = bc::JointState{0, s.p.motion.initial[1] * kDeg, s.p.motion.initial[2] * kDeg, s.p.motion.initial[3], 0, 0, 0};
+  const auto q =
+      bc::JointState{0, s.p.motion.initial[1] * kDeg, s.p.motion.initial[2] * kDeg, s.p.motion.initial[3], 0, 0, 0};
   bs::Impact i;
   i.t_s = s.t;
   i.arc_m = s.k.span_arc_m(span, position, q);
@@ -304,7 +314,8 @@ TEST(Waves, GivenDistantUnitThenHighFrequenciesArriveBeforeLowOnesByTheFlexuralD
   const double near_lo = energy_onset(1, f_lo), near_hi = energy_onset(1, f_hi);
   const double far_lo = energy_onset(2, f_lo), far_hi = energy_onset(2, f_hi);
   const double kappa = path.kappa_m_per_sqrt_s;
-  const double predicted = 6.0 / bs::flexural_group_speed_mps(kappa, f_lo) - 6.0 / bs::flexural_group_speed_mps(kappa, f_hi);
+  const double predicted =
+      6.0 / bs::flexural_group_speed_mps(kappa, f_lo) - 6.0 / bs::flexural_group_speed_mps(kappa, f_hi);
   EXPECT_LT(far_hi, far_lo);  // high frequencies first
   EXPECT_NEAR((far_lo - far_hi) - (near_lo - near_hi), predicted, 0.3 * predicted);
   EXPECT_NEAR(w.arrival_s(2, f_lo) - w.arrival_s(2, f_hi), predicted, 1e-12);
@@ -400,12 +411,14 @@ TEST(Mpu6050Model, GivenDrawnErrorsThenGainFollowsTemperatureAndTheGyroFeelsAcce
   t.die_temp_degC = 25.0 + 40.0;
   bs::Mpu6050Model warm(e, 1);
   const auto raw = warm.measure(t);
-  const double expected = 9.81 * (1 + e.accel_gain_tempco[2] * 40.0) + e.accel_nonlinearity[2] * 78.48 * std::pow(9.81 / 78.48, 3);
+  const double expected =
+      9.81 * (1 + e.accel_gain_tempco[2] * 40.0) + e.accel_nonlinearity[2] * 78.48 * std::pow(9.81 / 78.48, 3);
   EXPECT_NEAR(boomsense::protocol::accel_raw_to_mps2(raw.accel_raw[2]), expected, 0.0025);
   // Still: the gyro reads its g-sensitivity times the specific force (no bias here).
   const Vector3d g_rate = e.gyro_g_sensitivity * Vector3d(0, 0, 9.81);
   for (int i = 0; i < 3; ++i) {
-    EXPECT_NEAR(boomsense::protocol::gyro_raw_to_radps(raw.gyro_raw[static_cast<size_t>(i)]), g_rate[i] * (1 + e.gyro_gain_tempco[static_cast<size_t>(i)] * 40.0), 3e-4);
+    EXPECT_NEAR(boomsense::protocol::gyro_raw_to_radps(raw.gyro_raw[static_cast<size_t>(i)]),
+                g_rate[i] * (1 + e.gyro_gain_tempco[static_cast<size_t>(i)] * 40.0), 3e-4);
   }
   EXPECT_GT(e.gyro_g_sensitivity.cwiseAbs().maxCoeff(), 0.0);
   EXPECT_LE(e.gyro_g_sensitivity.cwiseAbs().maxCoeff(), 0.1 * kDeg / 9.81 + 1e-15);
@@ -497,7 +510,8 @@ TEST(Ecu, GivenStillCraneThenErrorsHaveTheDrawnOffsetAndNoiseAndOtherDevicesShar
   p.can.dropout_rate_per_s = 0;
   const auto e = bs::draw_crane_instance(p, 5).ecu;
   const std::array<double, 4> truth{0.3, 0.25, -1.9, 2.4};
-  bs::CanTraffic bus(p.can, e, [&](double) { return truth; }, 9);
+  bs::CanTraffic bus(
+      p.can, e, [&](double) { return truth; }, 9);
   std::array<double, 4> sum{}, sum2{};
   int n = 0;
   std::map<std::string, int> ids;
@@ -517,7 +531,8 @@ TEST(Ecu, GivenStillCraneThenErrorsHaveTheDrawnOffsetAndNoiseAndOtherDevicesShar
     EXPECT_NEAR(mean, e.offset[j], 0.003 * kDeg) << "joint " << j + 1;
     // Sensor noise plus the ECU's and the encoding's quantisation.
     const double res = p.can.angle_resolution_deg * kDeg;
-    EXPECT_NEAR(sd, std::sqrt(std::pow(p.can.angle_noise_deg * kDeg, 2) + res * res / 12), 0.15 * p.can.angle_noise_deg * kDeg);
+    EXPECT_NEAR(sd, std::sqrt(std::pow(p.can.angle_noise_deg * kDeg, 2) + res * res / 12),
+                0.15 * p.can.angle_noise_deg * kDeg);
   }
   EXPECT_NEAR(sum[3] / n, e.offset[3], 0.0003);
   EXPECT_GT(std::abs(e.offset[1]), 0.0);
@@ -536,7 +551,12 @@ TEST(Ecu, GivenConstantRateSlewThenTheEcuLagsByItsFilterAndDelay) {
   auto e = bs::draw_crane_instance(p, 6).ecu;
   e.offset = {}, e.scale = {};
   const double rate = 10 * kDeg;
-  bs::CanTraffic bus(p.can, e, [&](double t) { return std::array<double, 4>{rate * t, 0.2, -1.8, 2.0}; }, 3);
+  bs::CanTraffic bus(
+      p.can, e,
+      [&](double t) {
+        return std::array<double, 4>{rate * t, 0.2, -1.8, 2.0};
+      },
+      3);
   double lag = 0;
   int n = 0;
   for (bs::CanFrame f = bus.next(); f.t_s < 15.0; f = bus.next()) {  // 150 deg: inside the int16 encoding
@@ -576,8 +596,8 @@ TEST(Engine, GivenRunningTractorThenChassisCarriesEngineOrdersAndThePumpRipplesM
   const double A = std::sqrt(2.0) * e.chassis_rms_mps2 / std::sqrt(w[0] * w[0] + w[1] * w[1] + w[2] * w[2]);
   EXPECT_NEAR(line(6, 50.0, 2.0), A * w[1], 0.02 * A);  // the firing order at unit 6 (the chassis)
   EXPECT_NEAR(line(6, 25.0, 2.0), A * w[0], 0.02 * A);
-  EXPECT_LT(line(6, 37.0, 2.0), 0.02 * A);               // nothing between the lines
-  EXPECT_LT(line(3, 50.0, 2.0), line(6, 50.0, 2.0));     // less on the boom, past the slew bearing
+  EXPECT_LT(line(6, 37.0, 2.0), 0.02 * A);            // nothing between the lines
+  EXPECT_LT(line(3, 50.0, 2.0), line(6, 50.0, 2.0));  // less on the boom, past the slew bearing
   EXPECT_GT(line(3, 50.0, 2.0), 0.0);
   // The pump's ripple (9 x 25 Hz): larger while the slew runs than standing by.
   EXPECT_GT(line(5, 225.0, 12.0), 2.0 * line(5, 225.0, 2.0));
@@ -648,7 +668,8 @@ TEST(Programme, GivenStrikeSessionThenAllFiveSpansAreStruckSomeWhileMovingWithBa
   EXPECT_EQ(kinds["boom-strike"], static_cast<int>(p.impacts.series * p.impacts.strikes_per_span * 5));
   EXPECT_GE(moving, 1);
   EXPECT_GE(kinds["marker"], 2);
-  EXPECT_EQ(kinds["valve-slam"] + kinds["chassis-knock"], static_cast<int>(p.impacts.series * p.impacts.baits_per_series));
+  EXPECT_EQ(kinds["valve-slam"] + kinds["chassis-knock"],
+            static_cast<int>(p.impacts.series * p.impacts.baits_per_series));
   EXPECT_GE(q4s.size(), 2u);  // each series at its own extension
   // Another seed strikes elsewhere.
   const auto other = bs::build_programme(bs::ProgrammeKind::kImpacts, p, k, 22, 0.0);

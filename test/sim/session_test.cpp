@@ -1,11 +1,11 @@
 // Whole sessions written to real files: formats, determinism, parameters.
 #include <cmath>
 #include <filesystem>
-#include <map>
-#include <vector>
 #include <fstream>
+#include <map>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
@@ -57,10 +57,12 @@ TEST(SimParams, GivenBadTomlWhenParsedThenOneLineErrorNamesKeyAndLine) {
     return std::string();
   };
   EXPECT_EQ(err("version = 1\n[timing]\nsample_rate = 5\n"), "sim.toml:3: unknown key 'timing.sample_rate'");
-  EXPECT_EQ(err("version = 1\n[waves]\nunit_gain = [1, 2]\n"), "sim.toml:3: waves.unit_gain must be an array of 6 numbers");
+  EXPECT_EQ(err("version = 1\n[waves]\nunit_gain = [1, 2]\n"),
+            "sim.toml:3: waves.unit_gain must be an array of 6 numbers");
   EXPECT_EQ(err("version = 1\n[hydraulics]\nlift_frequency_hz = [3, 1]\n"),
             "sim.toml:3: hydraulics.lift_frequency_hz must be [min, max] with min <= max");
-  EXPECT_EQ(err("version = 1\n[waves]\nloss_factor = 0.03\n"), "sim.toml:3: waves.loss_factor must be an array [min, max]");
+  EXPECT_EQ(err("version = 1\n[waves]\nloss_factor = 0.03\n"),
+            "sim.toml:3: waves.loss_factor must be an array [min, max]");
   EXPECT_EQ(err("version = 1\n[can]\nrate_hz = \"fast\"\n"), "sim.toml:3: can.rate_hz must be a finite number");
   EXPECT_EQ(err("version = 1\n[can]\nrate_hz = 0\n"), "sim.toml: can.rate_hz must be > 0");
   EXPECT_EQ(err("[can]\nrate_hz = 10\n"), "sim.toml: missing 'version = 1'");

@@ -12,8 +12,8 @@
 #include <cmath>
 #include <cstdint>
 #include <filesystem>
-#include <functional>
 #include <fstream>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -57,7 +57,8 @@ struct SyntheticCrane {
     protocol::RecordingRow r;
     r.frame.serial = config.serial_by_unit.at(unit);
     for (int a = 0; a < 3; ++a) {
-      r.frame.accel_raw[a] = static_cast<int16_t>(std::lround(f[a] / protocol::kGravity_mps2 * protocol::kAccelLsbPerG));
+      r.frame.accel_raw[a] =
+          static_cast<int16_t>(std::lround(f[a] / protocol::kGravity_mps2 * protocol::kAccelLsbPerG));
       r.frame.gyro_raw[a] = static_cast<int16_t>(std::lround(gyro[a] * 180.0 / 3.14159265358979323846 * 65.5));
     }
     r.frame.temp_raw = static_cast<int16_t>(std::lround((25.0 - 36.53) * 340.0));

@@ -15,8 +15,8 @@ TEST(CounterUnwrap, ContinuesPastTheWrapAt2To32) {
 TEST(CounterUnwrap, SlightlyOutOfOrderSampleAcrossTheWrapMapsBeforeTheNewest) {
   bt::CounterUnwrapper u;
   u.unwrap(4294967000u);
-  u.unwrap(100u);                                   // just after the wrap
-  EXPECT_EQ(u.unwrap(4294967100u), 4294967100LL);   // late frame from before it
+  u.unwrap(100u);                                  // just after the wrap
+  EXPECT_EQ(u.unwrap(4294967100u), 4294967100LL);  // late frame from before it
   EXPECT_EQ(u.unwrap(200u), 4294967496LL);
 }
 

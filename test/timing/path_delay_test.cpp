@@ -23,8 +23,8 @@ TEST(PathDelay, GivenJitteredRoundTripsWhenFilteredThenTheFastestGivesTheOneWayD
 TEST(PathDelay, GivenAnOldMinimumWhenItLeavesTheWindowThenTheNextBestTakesOver) {
   bt::PathDelayEstimator est(10.0);
   EXPECT_FALSE(est.one_way_min_delay_s().has_value());
-  est.push(0, 200);              // 200 us round trip at t = 0
-  est.push(5000000, 5000800);    // 800 us
+  est.push(0, 200);            // 200 us round trip at t = 0
+  est.push(5000000, 5000800);  // 800 us
   EXPECT_DOUBLE_EQ(*est.one_way_min_delay_s(), 100e-6);
   est.push(12000000, 12000600);  // 600 us; the first is 12 s old
   EXPECT_DOUBLE_EQ(*est.one_way_min_delay_s(), 300e-6);

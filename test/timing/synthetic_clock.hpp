@@ -16,15 +16,15 @@ namespace boomsense::timing::synthetic {
 struct ClockScenario {
   double rate_hz = 1000.0;
   double duration_s = 600.0;
-  double drift_ppm = 35.0;          // device slow by this: cabin = (1 + s) device
-  double drift_swing_ppm = 3.0;     // temperature-driven wander, amplitude
+  double drift_ppm = 35.0;       // device slow by this: cabin = (1 + s) device
+  double drift_swing_ppm = 3.0;  // temperature-driven wander, amplitude
   double drift_period_s = 1800.0;
   uint32_t power_on_counter_us = 4294967295u - 120000000u;  // wraps after 2 min
-  int64_t t0_us = 1700000000000000;  // cabin time of the first sample
-  double min_delay_s = 0.0008;       // constant path delay
-  double usb_poll_s = 0.001;         // USB polling: uniform 0..poll
-  double jitter_mean_s = 0.0003;     // server + network, exponential
-  double burst_rate_hz = 1.0 / 30.0; // congestion bursts
+  int64_t t0_us = 1700000000000000;                         // cabin time of the first sample
+  double min_delay_s = 0.0008;                              // constant path delay
+  double usb_poll_s = 0.001;                                // USB polling: uniform 0..poll
+  double jitter_mean_s = 0.0003;                            // server + network, exponential
+  double burst_rate_hz = 1.0 / 30.0;                        // congestion bursts
   double burst_max_duration_s = 3.0;
   double burst_max_extra_s = 0.05;
   double outlier_prob = 0.001;
@@ -49,7 +49,9 @@ inline std::vector<ClockSample> generate(const ClockScenario& sc) {
   const auto n = static_cast<size_t>(sc.duration_s * sc.rate_hz);
 
   // Bursts on the true time axis.
-  struct Burst { double start_s, end_s, level_s; };
+  struct Burst {
+    double start_s, end_s, level_s;
+  };
   std::vector<Burst> bursts;
   std::exponential_distribution<double> gap(sc.burst_rate_hz > 0 ? sc.burst_rate_hz : 1e-9);
   for (double t = gap(rng); t < sc.duration_s; t += gap(rng)) {
@@ -72,7 +74,8 @@ inline std::vector<ClockSample> generate(const ClockScenario& sc) {
       device_base = 1234;  // a few us after power-on
       x_base_s = x_s;
     }
-    const auto device = static_cast<uint32_t>((device_base + static_cast<uint64_t>(std::llround((x_s - x_base_s) * 1e6))) & 0xFFFFFFFFu);
+    const auto device = static_cast<uint32_t>(
+        (device_base + static_cast<uint64_t>(std::llround((x_s - x_base_s) * 1e6))) & 0xFFFFFFFFu);
     if (uni(rng) < sc.loss_prob) continue;
     double delay_s = sc.min_delay_s + uni(rng) * sc.usb_poll_s + jitter(rng);
     for (const Burst& b : bursts)
@@ -84,7 +87,8 @@ inline std::vector<ClockSample> generate(const ClockScenario& sc) {
     s.recv_us = sc.t0_us + static_cast<int64_t>(std::llround((true_s + delay_s) * 1e6));
     out.push_back(s);
   }
-  std::stable_sort(out.begin(), out.end(), [](const ClockSample& a, const ClockSample& b) { return a.recv_us < b.recv_us; });
+  std::stable_sort(out.begin(), out.end(),
+                   [](const ClockSample& a, const ClockSample& b) { return a.recv_us < b.recv_us; });
   return out;
 }
 

@@ -57,10 +57,12 @@ void add_attitude_command(CLI::App& app) {
   cmd->add_option("IN.csv", opt->input, "input CSV")->required();
   cmd->add_option("--variant", opt->variant, "paper (Hyyti & Visala 2015 as published) or improved")
       ->capture_default_str();
-  cmd->add_option("--gyro-range-dps", opt->gyro_range_dps, "gyroscope full-scale range (deg/s): readings at it are clipped")
+  cmd->add_option("--gyro-range-dps", opt->gyro_range_dps,
+                  "gyroscope full-scale range (deg/s): readings at it are clipped")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
-  cmd->add_option("--accel-range-g", opt->accel_range_g, "accelerometer full-scale range (g): readings at it are clipped")
+  cmd->add_option("--accel-range-g", opt->accel_range_g,
+                  "accelerometer full-scale range (g): readings at it are clipped")
       ->capture_default_str()
       ->check(CLI::PositiveNumber);
   cmd->callback([opt] { run_attitude(*opt); });

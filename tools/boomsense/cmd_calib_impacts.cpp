@@ -37,7 +37,7 @@ void run(const Args& a) {
   const bo::PipelineChoice choice = boomsense::tool::pipeline_choice(a.pipeline);
   bo::ImpactSessionParams params;
   params.tolerance_s = a.tolerance_s;
-  params.locator = a.method == "wave" ? bo::LocatorChoice::kWave
+  params.locator = a.method == "wave"              ? bo::LocatorChoice::kWave
                    : a.method == "design-document" ? bo::LocatorChoice::kDesignDocument
                                                    : bo::LocatorChoice::kAuto;
   params.detector = a.detector == "design-document" ? boomsense::pipeline::DetectorKind::kDesignDocument
@@ -91,14 +91,18 @@ void run(const Args& a) {
 
 void add_calib_impacts_command(CLI::App& app) {
   auto args = std::make_shared<Args>();
-  auto* cmd = boomsense::tool::subcommand_group(app, "calib", "Calibrations: imu, pose, impacts")
-                  ->add_subcommand("impacts", "Fit the impact locator from strikes along the boom with reference positions");
+  auto* cmd =
+      boomsense::tool::subcommand_group(app, "calib", "Calibrations: imu, pose, impacts")
+          ->add_subcommand("impacts", "Fit the impact locator from strikes along the boom with reference positions");
   cmd->add_option("--config", args->config, "Crane TOML")->required()->check(CLI::ExistingFile);
   cmd->add_option("--calib", args->calib, "Calibration directory (impacts.json is written there)")->required();
-  cmd->add_option("--reference", args->reference, "REF.csv: time_s,span,position")->required()->check(CLI::ExistingFile);
+  cmd->add_option("--reference", args->reference, "REF.csv: time_s,span,position")
+      ->required()
+      ->check(CLI::ExistingFile);
   cmd->add_option("--can", args->can, "ECU reference (candump -l) for the extension length")->check(CLI::ExistingFile);
-  cmd->add_option("--method", args->method,
-                  "Locator: auto (cross-validation picks; default), wave (ours only) or design-document (section 4.4.2)")
+  cmd->add_option(
+         "--method", args->method,
+         "Locator: auto (cross-validation picks; default), wave (ours only) or design-document (section 4.4.2)")
       ->check(CLI::IsMember({"auto", "wave", "design-document"}));
   cmd->add_option("--detector", args->detector,
                   "Detector: band (ours; default) or design-document (section 4.4.1 thresholds)")

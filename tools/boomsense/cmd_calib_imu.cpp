@@ -7,11 +7,11 @@
 #include <cstdio>
 #include <exception>
 #include <filesystem>
-#include <thread>
 #include <map>
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "boomsense/calibration/fit.hpp"
@@ -81,17 +81,19 @@ void run(const CalibImuArgs& args) {
     for (auto m : {cal::FitMethod::kDesignDocument, cal::FitMethod::kPerTemperatureRobust, cal::FitMethod::kJoint,
                    cal::FitMethod::kJointCrossAxis})
       if (method == cal::to_string(m)) options.method = m, found = true;
-    if (!found) throw std::runtime_error("--method " + method + ": unknown (auto, design-document, per-temperature-robust, joint, joint-cross-axis)");
+    if (!found)
+      throw std::runtime_error("--method " + method +
+                               ": unknown (auto, design-document, per-temperature-robust, joint, joint-cross-axis)");
   }
   cal::PreprocessParams pre;
   pre.smoothing.window_samples = design_document ? size_t{20001} : args.window_samples;
 
   const fs::path dir(args.dir);
   for (const auto& f : args.files)
-    if (fs::exists(dir) && fs::equivalent(fs::path(f), dir)) throw std::runtime_error(f + ": is the calibration directory");
+    if (fs::exists(dir) && fs::equivalent(fs::path(f), dir))
+      throw std::runtime_error(f + ": is the calibration directory");
 
-  const unsigned jobs =
-      args.jobs > 0 ? args.jobs : std::max(1u, std::min(4u, std::thread::hardware_concurrency()));
+  const unsigned jobs = args.jobs > 0 ? args.jobs : std::max(1u, std::min(4u, std::thread::hardware_concurrency()));
 
   // Each file is reduced unit by unit right away, so memory holds `jobs` files.
   std::vector<std::map<uint32_t, cal::PoseData>> per_file(args.files.size());
@@ -121,8 +123,8 @@ void run(const CalibImuArgs& args) {
   std::vector<std::string> unit_error(units.size());
   parallel_for(units.size(), jobs, [&](size_t i) {
     try {
-      results[i] = cal::calibrate_unit(units[i].first, std::move(units[i].second), args.files, options,
-                                       cal::warn_to_stderr);
+      results[i] =
+          cal::calibrate_unit(units[i].first, std::move(units[i].second), args.files, options, cal::warn_to_stderr);
     } catch (const std::runtime_error& e) {
       unit_error[i] = e.what();
     }
@@ -139,7 +141,8 @@ void run(const CalibImuArgs& args) {
       if (!fs::is_directory(dir)) throw std::runtime_error(args.dir + ": cannot create calibration directory");
       const fs::path out = cal::calibration_file_name(dir, serial);
       for (const auto& f : args.files)
-        if (fs::exists(out) && fs::equivalent(out, fs::path(f))) throw std::runtime_error(f + ": would be overwritten by the calibration");
+        if (fs::exists(out) && fs::equivalent(out, fs::path(f)))
+          throw std::runtime_error(f + ": would be overwritten by the calibration");
       cal::write_calibration(result, out);
       std::printf("serial %u: %zu poses, %.1f..%.1f degC, method %s -> %s\n", serial, result.pose_files.size(),
                   result.min_degC, result.max_degC, result.method.c_str(), out.string().c_str());
@@ -169,7 +172,8 @@ void add_calib_imu_command(CLI::App& app) {
                   "auto (joint, with cross-axis terms if they help held out), design-document, "
                   "per-temperature-robust, joint, joint-cross-axis")
       ->capture_default_str();
-  cmd->add_option("--smooth-window", args->window_samples, "Temperature smoothing window in samples (sigma = window/8; the design document's is 20001)")
+  cmd->add_option("--smooth-window", args->window_samples,
+                  "Temperature smoothing window in samples (sigma = window/8; the design document's is 20001)")
       ->capture_default_str()
       ->check(CLI::Range(size_t{3}, size_t{10000001}));
   cmd->add_option("--min-range", args->min_range_degC, "Smallest temperature range (degC) 6 poses must cover")

@@ -60,8 +60,9 @@ void run(const Args& a) {
                   g->joint_axis ? std::to_string(g->joint_gain).substr(0, 6).c_str() : "-",
                   g->slew_travel_rad > 0 ? std::to_string(g->slew_gain).substr(0, 6).c_str() : "-");
       if (g->joint_axis)
-        std::printf("; joint axis %.2f deg from Table 2's",
-                    std::acos(std::min(1.0, std::abs(g->joint_axis->dot(pose::plane_axes(kinematics, k).axis)))) / kDeg);
+        std::printf(
+            "; joint axis %.2f deg from Table 2's",
+            std::acos(std::min(1.0, std::abs(g->joint_axis->dot(pose::plane_axes(kinematics, k).axis)))) / kDeg);
       std::printf("; %.3f deg/s rms left\n", g->residual_radps / kDeg);
     }
   }
@@ -69,11 +70,12 @@ void run(const Args& a) {
     std::printf("calib pose: unit 2 %s q3 (the drive's q3 rmse %.3f deg with it, %.3f without)\n",
                 rep.fit.unit2_used ? "joins unit 3 for" : "left out of", rep.fit.q3_rmse_with_unit2_deg,
                 rep.fit.q3_rmse_without_unit2_deg);
-  std::printf("calib pose: %s: beta2 %.4f deg, beta3 %.4f deg%s, from %zu of %zu samples in %zu rests (%s)\n",
-              path.c_str(), cal.beta2_rad / kDeg, cal.beta3_rad / kDeg,
-              cal.beta3_unit2_rad ? (", beta3(unit 2) " + std::to_string(*cal.beta3_unit2_rad / kDeg) + " deg").c_str() : "",
-              cal.samples_used, rep.fit.samples, cal.rests,
-              rep.fit.used == pose::PoseFitMethod::kRobust ? "robust" : "design-document");
+  std::printf(
+      "calib pose: %s: beta2 %.4f deg, beta3 %.4f deg%s, from %zu of %zu samples in %zu rests (%s)\n", path.c_str(),
+      cal.beta2_rad / kDeg, cal.beta3_rad / kDeg,
+      cal.beta3_unit2_rad ? (", beta3(unit 2) " + std::to_string(*cal.beta3_unit2_rad / kDeg) + " deg").c_str() : "",
+      cal.samples_used, rep.fit.samples, cal.rests,
+      rep.fit.used == pose::PoseFitMethod::kRobust ? "robust" : "design-document");
   std::printf("calib pose: in-sample error q2 rmse %.3f max %.3f deg, q3 rmse %.3f max %.3f deg\n",
               rep.fit.q2_error_deg.rmse, rep.fit.q2_error_deg.max_abs, rep.fit.q3_error_deg.rmse,
               rep.fit.q3_error_deg.max_abs);
@@ -92,16 +94,20 @@ void add_calib_pose_command(CLI::App& app) {
   cmd->add_option("--method", args->method,
                   "robust (per-rest medians over the ECU's rests; default) or design-document (eqs. 5-6 means)")
       ->check(CLI::IsMember({"robust", "design-document"}));
-  cmd->add_option("--still-travel", args->still_travel_deg, "A joint moving less than this (deg) over the window is still")
+  cmd->add_option("--still-travel", args->still_travel_deg,
+                  "A joint moving less than this (deg) over the window is still")
       ->check(CLI::Range(0.001, 5.0));
   cmd->add_option("--settle", args->settle_s, "Still this long (s) before a sample counts (the ringing settles)")
       ->check(CLI::Range(0.0, 10.0));
   cmd->add_flag("--no-gyro-fit", args->no_gyro_fit, "Keep the gyros as calibrated and the joint axes as Table 2 says");
-  cmd->add_flag("--no-slew-compensation", args->no_slew_compensation,
-                "Do not subtract the joints' rigid-body acceleration (slew, lift, transfer; the design document's behaviour)");
+  cmd->add_flag(
+      "--no-slew-compensation", args->no_slew_compensation,
+      "Do not subtract the joints' rigid-body acceleration (slew, lift, transfer; the design document's behaviour)");
   boomsense::tool::add_attitude_option(*cmd, args->attitude);
   boomsense::tool::add_pipeline_option(*cmd, args->pipeline);
-  cmd->add_option("recording", args->recording, "REC.tsv of the calibration drive")->required()->check(CLI::ExistingFile);
+  cmd->add_option("recording", args->recording, "REC.tsv of the calibration drive")
+      ->required()
+      ->check(CLI::ExistingFile);
   cmd->callback([args] { run(*args); });
 }
 

@@ -41,7 +41,8 @@ void run_flash(const FlashArgs& args) {
   }
   if (args.hex.empty()) throw std::runtime_error("flash: give IMAGE.hex, or --list");
   const int selectors = (args.all ? 1 : 0) + (args.ports.empty() ? 0 : 1) + (args.serials.empty() ? 0 : 1);
-  if (selectors != 1) throw std::runtime_error("flash: choose the units with exactly one of --all, --port, --usb-serial");
+  if (selectors != 1)
+    throw std::runtime_error("flash: choose the units with exactly one of --all, --port, --usb-serial");
 
   // The image is checked completely before any unit is touched.
   const FlashImage image = make_flash_image(read_intel_hex_file(args.hex), kMk20dx256, args.hex);
@@ -54,8 +55,10 @@ void run_flash(const FlashArgs& args) {
   for (const auto& port : args.ports) {
     bool found = false;
     for (const auto& u : attached) found = found || u.port_path == port;
-    if (!found) throw std::runtime_error("--port " + port + ": no IMU package at that USB port (see boomsense flash --list)");
-    for (const auto& u : attached) if (u.port_path == port) chosen.push_back(u);
+    if (!found)
+      throw std::runtime_error("--port " + port + ": no IMU package at that USB port (see boomsense flash --list)");
+    for (const auto& u : attached)
+      if (u.port_path == port) chosen.push_back(u);
   }
   for (const auto& serial : args.serials) {
     bool found = false;
@@ -86,8 +89,8 @@ void run_flash(const FlashArgs& args) {
     };
     const UnitResult r = flasher.flash_unit(unit, image, kMk20dx256, progress);
     if (tty) std::fprintf(stderr, "\n");
-    std::fprintf(r.ok ? stdout : stderr, "%s: %s%s\n", unit.port_path.c_str(), r.ok ? "ok: " : "error: ",
-                 r.message.c_str());
+    std::fprintf(r.ok ? stdout : stderr, "%s: %s%s\n", unit.port_path.c_str(),
+                 r.ok ? "ok: " : "error: ", r.message.c_str());
     if (!r.ok) ++failed;
   }
   if (failed > 0) {

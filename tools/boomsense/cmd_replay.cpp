@@ -65,12 +65,14 @@ void add_replay_command(CLI::App& app) {
                   "Write impacts to E.csv (time_s,primary_unit,span,position,magnitude_ms2)");
   cmd->add_option("--can", args->can, "ECU reference (candump -l): extension for impact location, error statistics")
       ->check(CLI::ExistingFile);
-  cmd->add_flag("--no-slew-compensation", args->no_slew_compensation,
-                "Do not subtract the joints' rigid-body acceleration (slew, lift, transfer; the design document's behaviour)");
+  cmd->add_flag(
+      "--no-slew-compensation", args->no_slew_compensation,
+      "Do not subtract the joints' rigid-body acceleration (slew, lift, transfer; the design document's behaviour)");
   boomsense::tool::add_attitude_option(*cmd, args->attitude);
   boomsense::tool::add_pipeline_option(*cmd, args->pipeline);
   cmd->add_option("recording", args->recording, "REC.tsv")->required()->check(CLI::ExistingFile);
-  cmd->footer("Example:\n  boomsense replay --config config/crane.toml --calib calib --angles a.csv --impacts e.csv run.tsv");
+  cmd->footer(
+      "Example:\n  boomsense replay --config config/crane.toml --calib calib --angles a.csv --impacts e.csv run.tsv");
   cmd->callback([args] { run(*args); });
 }
 

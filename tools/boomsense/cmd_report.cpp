@@ -41,10 +41,10 @@ void progress(const std::string& what) {
 
 void run(const ReportArgs& a) {
   if (a.angles.empty() && a.impacts.empty())
-    throw std::runtime_error("report: nothing to report: give --angles with --can, or --impacts with --impact-reference");
+    throw std::runtime_error(
+        "report: nothing to report: give --angles with --can, or --impacts with --impact-reference");
   if (!a.angles.empty() && a.can.empty()) throw std::runtime_error("report: --angles needs --can (the reference)");
-  if (!a.impacts.empty() && a.reference.empty())
-    throw std::runtime_error("report: --impacts needs --impact-reference");
+  if (!a.impacts.empty() && a.reference.empty()) throw std::runtime_error("report: --impacts needs --impact-reference");
   if (a.tolerance_ms <= 0) throw std::runtime_error("report: --tolerance-ms must be positive");
   std::vector<fs::path> inputs;
   for (const auto* p : {&a.config, &a.angles, &a.can, &a.impacts, &a.reference, &a.truth, &a.labels})

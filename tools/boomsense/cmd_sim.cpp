@@ -90,7 +90,8 @@ void run_live(const SimArgs& a, const boomsense::sim::SimParams& params, const b
   try {
     kind = bs::parse_programme_kind(a.programme);
   } catch (const std::invalid_argument&) {
-    throw std::runtime_error("sim --live: --programme '" + a.programme + "' is not one of " + bs::programme_kind_names());
+    throw std::runtime_error("sim --live: --programme '" + a.programme + "' is not one of " +
+                             bs::programme_kind_names());
   }
   // Until stopped (--duration 0): eight hours of the programme, repeated and
   // reshuffled, so a demo keeps moving; a pose then holds.
@@ -117,12 +118,13 @@ void run_live(const SimArgs& a, const boomsense::sim::SimParams& params, const b
   std::signal(SIGPIPE, SIG_IGN);
   // The ECU and the other devices on the bus (sim/can_bus.hpp), stamped with
   // the real UTC clock when written.
-  bs::CanTraffic bus(params.can, scene.instance().ecu,
-                     [&scene](double t) {
-                       const auto q = scene.joint_tracks(t);
-                       return std::array<double, 4>{q.q1_rad, q.q2_rad, q.q3_rad, q.q4_m};
-                     },
-                     bs::stream_seed(a.seed, 501));
+  bs::CanTraffic bus(
+      params.can, scene.instance().ecu,
+      [&scene](double t) {
+        const auto q = scene.joint_tracks(t);
+        return std::array<double, 4>{q.q1_rad, q.q2_rad, q.q3_rad, q.q4_m};
+      },
+      bs::stream_seed(a.seed, 501));
   bs::CanFrame can = bus.next();
   const auto start = std::chrono::steady_clock::now();
   auto item = frames.next();
@@ -141,7 +143,8 @@ void run_live(const SimArgs& a, const boomsense::sim::SimParams& params, const b
     uint8_t bytes[boomsense::protocol::kFrameSize];
     boomsense::protocol::encode_frame(item.frame, bytes);
     Pty& p = ptys[static_cast<size_t>(item.unit - 1)];
-    if (::write(p.master, bytes, sizeof bytes) != static_cast<ssize_t>(sizeof bytes)) ++p.dropped;  // full: as a USB stall
+    if (::write(p.master, bytes, sizeof bytes) != static_cast<ssize_t>(sizeof bytes))
+      ++p.dropped;  // full: as a USB stall
     item = frames.next();
   }
   for (size_t i = 0; i < ptys.size(); ++i) {
@@ -194,8 +197,8 @@ void run(const SimArgs& a, const std::string& command_line) {
     try {
       o.kind = bs::parse_programme_kind(a.programme);
     } catch (const std::invalid_argument&) {
-      throw std::runtime_error("sim: --programme '" + a.programme + "' is not one of " +
-                               bs::programme_kind_names() + ", calibration, dataset");
+      throw std::runtime_error("sim: --programme '" + a.programme + "' is not one of " + bs::programme_kind_names() +
+                               ", calibration, dataset");
     }
     sum = bs::run_session(params, crane, o);
   }
@@ -210,7 +213,8 @@ void add_sim_command(CLI::App& app) {
   cmd->add_option("--config", args->config, "simulator parameters (TOML)")->capture_default_str();
   cmd->add_option("--crane", args->crane, "crane TOML (default: crane_config of --config)");
   cmd->add_option("--out", args->out, "output directory (created; existing files are never overwritten)");
-  cmd->add_option("--seed", args->seed, "random seed; the same seed gives byte-identical output")->capture_default_str();
+  cmd->add_option("--seed", args->seed, "random seed; the same seed gives byte-identical output")
+      ->capture_default_str();
   cmd->add_option("--hardware-seed", args->hardware_seed,
                   "the crane instance's seed (units, mounting, boom, hydraulics, waves, ECU); default: "
                   "session.hardware_seed of --config")

@@ -1,8 +1,8 @@
 // boomsense-replay-bytes: plays a raw byte file, or a generated IMU frame
 // stream, into a pseudo-terminal at a given rate; boomsense-server reads the
 // pty through the --link path. See docs/acquisition.md.
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <CLI/CLI.hpp>
 
 #include <csignal>
 #include <cstdio>
@@ -32,8 +32,7 @@ void sleep_until_us(int64_t deadline_us) {
   timespec ts{};
   ts.tv_sec = static_cast<time_t>(deadline_us / 1'000'000);
   ts.tv_nsec = static_cast<long>((deadline_us % 1'000'000) * 1000);
-  while (!g_stop && clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {
-  }
+  while (!g_stop && clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &ts, nullptr) == EINTR) {}
 }
 
 void sleep_s(double seconds) { sleep_until_us(now_us(CLOCK_MONOTONIC) + static_cast<int64_t>(seconds * 1e6)); }
@@ -153,8 +152,8 @@ int run(const Options& o) {
           const auto f = replay::generated_frame(serial, i, o.rate_hz > 0 ? o.rate_hz : 1000.0);
           uint8_t frame[protocol::kFrameSize];
           protocol::encode_frame(f, frame);
-          std::fprintf(log.get(), "%llu\t%u\t%u\t%lld\t%s\n", static_cast<unsigned long long>(i), f.serial,
-                       f.device_us, static_cast<long long>(write_us), hex(frame, protocol::kFrameSize).c_str());
+          std::fprintf(log.get(), "%llu\t%u\t%u\t%lld\t%s\n", static_cast<unsigned long long>(i), f.serial, f.device_us,
+                       static_cast<long long>(write_us), hex(frame, protocol::kFrameSize).c_str());
         }
       }
       ++tick;
@@ -197,7 +196,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   }
-  struct sigaction sa{};
+  struct sigaction sa {};
   sa.sa_handler = on_signal;
   sigemptyset(&sa.sa_mask);
   sigaction(SIGINT, &sa, nullptr);

@@ -13,9 +13,7 @@
 
 namespace boomsense::replay {
 namespace {
-[[noreturn]] void fail(const std::string& what) {
-  throw std::runtime_error(what + ": " + std::strerror(errno));
-}
+[[noreturn]] void fail(const std::string& what) { throw std::runtime_error(what + ": " + std::strerror(errno)); }
 }  // namespace
 
 Pty::Pty(std::string link) : link_(std::move(link)) { open_master(); }

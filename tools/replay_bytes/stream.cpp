@@ -27,8 +27,7 @@ protocol::ImuFrame generated_frame(uint32_t serial, uint64_t index, double rate_
   return f;
 }
 
-bool FaultInjector::inject(uint64_t index, const uint8_t* next_frame, std::vector<uint8_t>& out,
-                           bool* corrupt_frame) {
+bool FaultInjector::inject(uint64_t index, const uint8_t* next_frame, std::vector<uint8_t>& out, bool* corrupt_frame) {
   *corrupt_frame = false;
   if (settings_.every_n_frames == 0 || index == 0 || index % settings_.every_n_frames != 0) return false;
   if (count_++ % 2 == 0) {

@@ -189,9 +189,14 @@ nlohmann::json angles_json(const AngleView& v) {
   if (!v.valid) return nullptr;
   nlohmann::json boom = nlohmann::json::array();
   for (const auto& p : v.boom) boom.push_back({fin(p[0]), fin(p[1])});
-  return {{"t_s", v.t_s},          {"q1_deg", fin(v.q1_deg)}, {"q2_deg", fin(v.q2_deg)},
-          {"q3_deg", fin(v.q3_deg)}, {"q4_m", fin(v.q4_m)},   {"q1_rate_degps", fin(v.q1_rate_degps)},
-          {"still", v.still},      {"boom", boom}};
+  return {{"t_s", v.t_s},
+          {"q1_deg", fin(v.q1_deg)},
+          {"q2_deg", fin(v.q2_deg)},
+          {"q3_deg", fin(v.q3_deg)},
+          {"q4_m", fin(v.q4_m)},
+          {"q1_rate_degps", fin(v.q1_rate_degps)},
+          {"still", v.still},
+          {"boom", boom}};
 }
 
 }  // namespace
@@ -236,11 +241,12 @@ std::string to_json(const Snapshot& s) {
                             {"unknown_serial", s.unknown_serial},
                             {"pose_calibrated", s.pose_calibrated},
                             {"impacts_calibrated", s.impacts_calibrated},
-                            {"latency", {{"count", s.latency_count},
-                                         {"p50_ms", s.latency_p50_ms},
-                                         {"p99_ms", s.latency_p99_ms},
-                                         {"max_ms", s.latency_max_ms},
-                                         {"processing_p99_ms", s.processing_p99_ms}}}};
+                            {"latency",
+                             {{"count", s.latency_count},
+                              {"p50_ms", s.latency_p50_ms},
+                              {"p99_ms", s.latency_p99_ms},
+                              {"max_ms", s.latency_max_ms},
+                              {"processing_p99_ms", s.processing_p99_ms}}}};
   return j.dump();
 }
 
@@ -249,9 +255,9 @@ std::vector<std::string> render_terminal(const Snapshot& s) {
   const time_t t = static_cast<time_t>(s.now_s);
   std::tm tm{};
   gmtime_r(&t, &tm);
-  out.push_back(fmt::format("boomsense live  {:04}-{:02}-{:02} {:02}:{:02}:{:02} UTC   rows {}   angles {}   impacts {}",
-                            tm.tm_year + 1900, tm.tm_mon + 1, tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec, s.rows,
-                            s.angle_outputs, s.impacts_total));
+  out.push_back(fmt::format(
+      "boomsense live  {:04}-{:02}-{:02} {:02}:{:02}:{:02} UTC   rows {}   angles {}   impacts {}", tm.tm_year + 1900,
+      tm.tm_mon + 1, tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec, s.rows, s.angle_outputs, s.impacts_total));
   out.emplace_back();
   out.push_back("              slew q1    lift q2  transfer q3   slew rate   ext q4");
   auto angle_line = [](const char* name, const AngleView& v, bool rate) {
@@ -264,8 +270,8 @@ std::vector<std::string> render_terminal(const Snapshot& s) {
   if (s.reference.valid) {
     out.push_back(angle_line("CAN ref", s.reference, false));
     if (s.estimate.valid)
-      out.push_back(fmt::format("{:<12}            {:>8.2f} deg{:>9.2f} deg", "error", s.estimate.q2_deg - s.reference.q2_deg,
-                                s.estimate.q3_deg - s.reference.q3_deg));
+      out.push_back(fmt::format("{:<12}            {:>8.2f} deg{:>9.2f} deg", "error",
+                                s.estimate.q2_deg - s.reference.q2_deg, s.estimate.q3_deg - s.reference.q3_deg));
   } else {
     out.push_back("CAN ref       (no reference)");
   }
@@ -283,15 +289,17 @@ std::vector<std::string> render_terminal(const Snapshot& s) {
   }
   out.emplace_back();
   if (s.impacts.empty()) {
-    out.push_back(s.impacts_calibrated ? "impacts: none in the last 30 s" : "impacts: not calibrated (no impacts.json)");
+    out.push_back(s.impacts_calibrated ? "impacts: none in the last 30 s"
+                                       : "impacts: not calibrated (no impacts.json)");
   } else {
     out.push_back("impacts (newest first)   age      span  position  primary  magnitude");
     for (const auto& i : s.impacts)
-      out.push_back(fmt::format("                       {:>5.1f} s   {:>4}  {:>8.2f}  {:>7}  {:>6.1f} m/s^2", i.age_s, i.span,
-                                i.position, i.primary_unit, i.magnitude_mps2));
+      out.push_back(fmt::format("                       {:>5.1f} s   {:>4}  {:>8.2f}  {:>7}  {:>6.1f} m/s^2", i.age_s,
+                                i.span, i.position, i.primary_unit, i.magnitude_mps2));
   }
-  out.push_back(fmt::format("latency frame->angle p50 {:.3f} p99 {:.3f} max {:.3f} ms ({} outputs; estimator p99 {:.3f} ms)",
-                            s.latency_p50_ms, s.latency_p99_ms, s.latency_max_ms, s.latency_count, s.processing_p99_ms));
+  out.push_back(
+      fmt::format("latency frame->angle p50 {:.3f} p99 {:.3f} max {:.3f} ms ({} outputs; estimator p99 {:.3f} ms)",
+                  s.latency_p50_ms, s.latency_p99_ms, s.latency_max_ms, s.latency_count, s.processing_p99_ms));
   return out;
 }
 

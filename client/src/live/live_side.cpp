@@ -25,7 +25,8 @@ LiveSide::LiveSide(const LiveOptions& o, const daemon::Clock& clock)
       follower_(decoder_.layout()) {
   if (!o.can_log.empty()) {
     can_fd_ = ::open(o.can_log.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC);
-    if (can_fd_ < 0) throw std::runtime_error(fmt::format("--can-log {}: {}", o.can_log.string(), std::strerror(errno)));
+    if (can_fd_ < 0)
+      throw std::runtime_error(fmt::format("--can-log {}: {}", o.can_log.string(), std::strerror(errno)));
   }
   if (!o.can_interface.empty()) {
     // Kernel filters for the reference and its transport frames. Fails at

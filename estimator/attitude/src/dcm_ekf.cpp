@@ -121,10 +121,8 @@ ClipLoss track_clip(ClipTrack& c, double t_s, double dt_s, double x, double x_pr
 
 std::string_view to_string(Variant variant) {
   switch (variant) {
-    case Variant::kPaper:
-      return "paper";
-    case Variant::kImproved:
-      return "improved";
+    case Variant::kPaper: return "paper";
+    case Variant::kImproved: return "improved";
   }
   return "unknown";
 }
@@ -143,20 +141,13 @@ bool parse_variant(std::string_view text, Variant& variant) {
 
 std::string_view to_string(Status status) {
   switch (status) {
-    case Status::kOk:
-      return "ok";
-    case Status::kInitialised:
-      return "initialised";
-    case Status::kRestarted:
-      return "restarted";
-    case Status::kAccelSaturated:
-      return "accelerometer saturated";
-    case Status::kGyroSaturated:
-      return "gyroscope saturated";
-    case Status::kRejectedNonFinite:
-      return "rejected: non-finite input";
-    case Status::kRejectedTime:
-      return "rejected: time not increasing";
+    case Status::kOk: return "ok";
+    case Status::kInitialised: return "initialised";
+    case Status::kRestarted: return "restarted";
+    case Status::kAccelSaturated: return "accelerometer saturated";
+    case Status::kGyroSaturated: return "gyroscope saturated";
+    case Status::kRejectedNonFinite: return "rejected: non-finite input";
+    case Status::kRejectedTime: return "rejected: time not increasing";
   }
   return "unknown";
 }
@@ -314,10 +305,10 @@ void DcmEkf::update_rest(double dt_s, const Vector3& gyro_radps, const Vector3& 
   state_.rest_gyro_lp_radps += k * (gyro_radps - state_.rest_gyro_lp_radps);
   state_.rest_accel_lp_mps2 += k * (accel_mps2 - state_.rest_accel_lp_mps2);
   const double gyro_th2 = params_.rest_gyro_radps * params_.rest_gyro_radps;
-  const bool still = !clipped && (gyro_radps - state_.rest_gyro_lp_radps).squaredNorm() < gyro_th2 &&
-                     state_.rest_gyro_lp_radps.squaredNorm() < gyro_th2 &&
-                     (accel_mps2 - state_.rest_accel_lp_mps2).squaredNorm() <
-                         params_.rest_accel_mps2 * params_.rest_accel_mps2;
+  const bool still =
+      !clipped && (gyro_radps - state_.rest_gyro_lp_radps).squaredNorm() < gyro_th2 &&
+      state_.rest_gyro_lp_radps.squaredNorm() < gyro_th2 &&
+      (accel_mps2 - state_.rest_accel_lp_mps2).squaredNorm() < params_.rest_accel_mps2 * params_.rest_accel_mps2;
   state_.rest_time_s = still ? state_.rest_time_s + dt_s : 0.0;
   if (state_.rest_time_s < params_.rest_min_s) return;
 
@@ -484,7 +475,8 @@ Output DcmEkf::update(double t_s, const Vector3& gyro_radps, const Vector3& acce
       state_.lp_error_rate_var += (w2 * w2) * (R * accel_lost_var.asDiagonal() * R.transpose());
       state_.lp_error = true;
     }
-    state_.accel_lp_rate_mps3 += dt_s * (w2 * (a_lp - state_.accel_lp_mps2) - 2.0 * zeta * w * state_.accel_lp_rate_mps3);
+    state_.accel_lp_rate_mps3 +=
+        dt_s * (w2 * (a_lp - state_.accel_lp_mps2) - 2.0 * zeta * w * state_.accel_lp_rate_mps3);
     state_.accel_lp_mps2 += dt_s * state_.accel_lp_rate_mps3;
     if (state_.lp_error) {
       // The error the clips left evolves as the filter's homogeneous part,

@@ -38,7 +38,8 @@ struct StillPoseResidual {
 // on k+1): b = (1-w) b_k + w b_k+1, g likewise, u = (c - b) / g (eq 2),
 // a = C u with C upper triangular (cross-axis terms), r = (|a| - g_earth) / sigma.
 struct JointAccelResidual {
-  JointAccelResidual(const Vec3& c, double w, double gravity, double sigma) : c_(c), w_(w), gravity_(gravity), sigma_(sigma) {}
+  JointAccelResidual(const Vec3& c, double w, double gravity, double sigma)
+      : c_(c), w_(w), gravity_(gravity), sigma_(sigma) {}
   template <typename T>
   bool operator()(const T* b0, const T* b1, const T* g0, const T* g1, const T* cross, T* r) const {
     T u[3];
@@ -117,7 +118,7 @@ long grid_index(double temp_degC, double step) { return std::lround(temp_degC / 
 
 // Points of all poses at each grid temperature, within [lo, hi].
 std::map<long, std::vector<const PosePoint*>> points_by_temperature(std::span<const PoseData> poses, double step,
-                                                                     double lo, double hi) {
+                                                                    double lo, double hi) {
   std::map<long, std::vector<const PosePoint*>> out;
   for (const auto& pose : poses)
     for (const auto& p : pose.points)
@@ -176,7 +177,8 @@ ImuCalibration fit_per_temperature(uint32_t serial, std::span<const PoseData> po
   }
   if (cal.knots.empty())
     throw std::runtime_error("serial " + std::to_string(serial) + ": no even degree in [" + std::to_string(lo) + ", " +
-                             std::to_string(hi) + "] degC is covered by " + std::to_string(params.min_poses) + " poses");
+                             std::to_string(hi) + "] degC is covered by " + std::to_string(params.min_poses) +
+                             " poses");
   return cal;
 }
 
@@ -218,8 +220,8 @@ ImuCalibration fit_joint(uint32_t serial, std::span<const PoseData> poses, bool 
       const double w = x - static_cast<double>(k);
       auto* acost = new ceres::AutoDiffCostFunction<JointAccelResidual, 1, 3, 3, 3, 3, 3>(
           new JointAccelResidual(p.accel_mps2, w, params.gravity_mps2, params.point_sigma_mps2));
-      problem.AddResidualBlock(acost, &accel_loss,
-                               b[k].data(), b[k + 1].data(), g[k].data(), g[k + 1].data(), cross.data());
+      problem.AddResidualBlock(acost, &accel_loss, b[k].data(), b[k + 1].data(), g[k].data(), g[k + 1].data(),
+                               cross.data());
       auto* gcost = new ceres::AutoDiffCostFunction<JointGyroResidual, 3, 3, 3>(
           new JointGyroResidual(p.gyro_radps, w, params.gyro_point_sigma_radps));
       problem.AddResidualBlock(gcost, &gyro_loss, bg[k].data(), bg[k + 1].data());
@@ -229,12 +231,12 @@ ImuCalibration fit_joint(uint32_t serial, std::span<const PoseData> poses, bool 
   if (npoints == 0)
     throw std::runtime_error("serial " + std::to_string(serial) + ": no regression points in the calibrated range");
   for (size_t k = 0; k + 2 < nk; ++k) {
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<SecondDifference, 3, 3, 3, 3>(
-                                 new SecondDifference(params.bias_curvature_mps2)),
-                             nullptr, b[k].data(), b[k + 1].data(), b[k + 2].data());
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<SecondDifference, 3, 3, 3, 3>(
-                                 new SecondDifference(params.gain_curvature)),
-                             nullptr, g[k].data(), g[k + 1].data(), g[k + 2].data());
+    problem.AddResidualBlock(
+        new ceres::AutoDiffCostFunction<SecondDifference, 3, 3, 3, 3>(new SecondDifference(params.bias_curvature_mps2)),
+        nullptr, b[k].data(), b[k + 1].data(), b[k + 2].data());
+    problem.AddResidualBlock(
+        new ceres::AutoDiffCostFunction<SecondDifference, 3, 3, 3, 3>(new SecondDifference(params.gain_curvature)),
+        nullptr, g[k].data(), g[k + 1].data(), g[k + 2].data());
     problem.AddResidualBlock(new ceres::AutoDiffCostFunction<SecondDifference, 3, 3, 3, 3>(
                                  new SecondDifference(params.gyro_curvature_radps)),
                              nullptr, bg[k].data(), bg[k + 1].data(), bg[k + 2].data());
@@ -249,8 +251,8 @@ ImuCalibration fit_joint(uint32_t serial, std::span<const PoseData> poses, bool 
     if (!problem.HasParameterBlock(bg[k].data())) problem.AddParameterBlock(bg[k].data(), 3);
   }
   if (cross_axis) {
-    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<ZeroPrior, 3, 3>(new ZeroPrior(params.cross_prior)), nullptr,
-                             cross.data());
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<ZeroPrior, 3, 3>(new ZeroPrior(params.cross_prior)),
+                             nullptr, cross.data());
   } else {
     problem.SetParameterBlockConstant(cross.data());
   }
@@ -369,7 +371,8 @@ PoseData reduce_pose(const UnitSeries& s, const std::string& file, const ReduceP
   double chunk_start = s.size() > 0 ? s.t_s[0] : 0.0;
   for (size_t i = 0; i < s.size(); ++i) {
     if (s.t_s[i] - chunk_start >= params.chunk_s && cnt > 0) {
-      chunk_mean.push_back({acc[0] / static_cast<double>(cnt), acc[1] / static_cast<double>(cnt), acc[2] / static_cast<double>(cnt)});
+      chunk_mean.push_back(
+          {acc[0] / static_cast<double>(cnt), acc[1] / static_cast<double>(cnt), acc[2] / static_cast<double>(cnt)});
       chunk_t.push_back(chunk_start);
       acc = {};
       cnt = 0;
@@ -396,8 +399,10 @@ ImuCalibration fit_calibration(uint32_t serial, std::span<const PoseData> poses,
                                double max_degC, const FitParams& params, const ImuCalibration* start) {
   const ReduceParams rp;
   switch (method) {
-    case FitMethod::kDesignDocument: return fit_per_temperature(serial, poses, false, min_degC, max_degC, params, rp.step_degC);
-    case FitMethod::kPerTemperatureRobust: return fit_per_temperature(serial, poses, true, min_degC, max_degC, params, rp.step_degC);
+    case FitMethod::kDesignDocument:
+      return fit_per_temperature(serial, poses, false, min_degC, max_degC, params, rp.step_degC);
+    case FitMethod::kPerTemperatureRobust:
+      return fit_per_temperature(serial, poses, true, min_degC, max_degC, params, rp.step_degC);
     case FitMethod::kJoint: return fit_joint(serial, poses, false, min_degC, max_degC, params, start);
     case FitMethod::kJointCrossAxis: return fit_joint(serial, poses, true, min_degC, max_degC, params, start);
   }

@@ -132,7 +132,8 @@ ImuCalibration read_calibration(const std::filesystem::path& path) {
       k.accel_gain = vec_from(kj.at("accel_gain"), "accel_gain");
       k.gyro_bias_radps = vec_from(kj.at("gyro_bias_radps"), "gyro_bias_radps");
       for (double g : k.accel_gain)
-        if (!(g > 0.5 && g < 2.0)) throw std::runtime_error("implausible accel_gain at " + std::to_string(k.temp_degC) + " degC");
+        if (!(g > 0.5 && g < 2.0))
+          throw std::runtime_error("implausible accel_gain at " + std::to_string(k.temp_degC) + " degC");
       cal.knots.push_back(k);
     }
     if (cal.knots.empty()) throw std::runtime_error("no knots");
@@ -217,9 +218,10 @@ CalibratedSample CalibrationSet::apply(const protocol::RecordingRow& row, double
     unit.warned_range = true;
     if (warn_) {
       char buf[200];
-      std::snprintf(buf, sizeof buf,
-                    "serial %u: temperature %.1f degC outside the calibrated range [%.1f, %.1f] degC; using the nearest end",
-                    serial, temp_degC, unit.cal.min_degC, unit.cal.max_degC);
+      std::snprintf(
+          buf, sizeof buf,
+          "serial %u: temperature %.1f degC outside the calibrated range [%.1f, %.1f] degC; using the nearest end",
+          serial, temp_degC, unit.cal.min_degC, unit.cal.max_degC);
       warn_(buf);
     }
   }

@@ -10,8 +10,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 constexpr int64_t kCounterPeriod_us = int64_t{1} << 32;
 }  // namespace
 
-std::map<uint32_t, std::vector<protocol::RecordingRow>> split_by_serial(
-    std::span<const protocol::RecordingRow> rows) {
+std::map<uint32_t, std::vector<protocol::RecordingRow>> split_by_serial(std::span<const protocol::RecordingRow> rows) {
   std::map<uint32_t, std::vector<protocol::RecordingRow>> out;
   for (const auto& row : rows) out[row.frame.serial].push_back(row);
   return out;
@@ -25,8 +24,7 @@ double corrected_temperature_degC(int32_t temp_raw, double min_degC, double max_
   return t;
 }
 
-std::vector<int64_t> unwrap_device_us(std::span<const uint32_t> counter_us,
-                                      std::span<const int64_t> host_time_us) {
+std::vector<int64_t> unwrap_device_us(std::span<const uint32_t> counter_us, std::span<const int64_t> host_time_us) {
   std::vector<int64_t> out(counter_us.size());
   if (counter_us.empty()) return out;
   const bool have_host = host_time_us.size() == counter_us.size();
@@ -39,8 +37,8 @@ std::vector<int64_t> unwrap_device_us(std::span<const uint32_t> counter_us,
       const int64_t host_step = host_time_us[i] - host_time_us[i - 1];
       // Whole periods the host clock saw beyond the modular step.
       if (host_step > kCounterPeriod_us / 2) {
-        const double periods = std::round(static_cast<double>(host_step - step) /
-                                          static_cast<double>(kCounterPeriod_us));
+        const double periods =
+            std::round(static_cast<double>(host_step - step) / static_cast<double>(kCounterPeriod_us));
         if (periods > 0) step += static_cast<int64_t>(periods) * kCounterPeriod_us;
       }
     }
@@ -148,8 +146,7 @@ std::vector<double> gaussian_smooth_zero_delay(std::span<const double> x, const 
       // Linear interpolation between block centres; samples whose full window
       // does not fit stay NaN (design document: "assigned a value of NaN").
       for (size_t i = half; i + half < n; ++i) {
-        const double pos = (static_cast<double>(i) - 0.5 * static_cast<double>(block - 1)) /
-                           static_cast<double>(block);
+        const double pos = (static_cast<double>(i) - 0.5 * static_cast<double>(block - 1)) / static_cast<double>(block);
         const auto b0 = static_cast<ptrdiff_t>(std::floor(pos));
         const double f = pos - static_cast<double>(b0);
         const auto at = [&](ptrdiff_t b) {

@@ -35,14 +35,15 @@ ImuCalibration calibrate_unit(uint32_t serial, std::vector<PoseData> poses, std:
   std::vector<std::string> missing;
   for (const auto& f : all_files)
     if (std::none_of(poses.begin(), poses.end(), [&](const PoseData& p) { return p.file == f; })) missing.push_back(f);
-  if (!missing.empty()) say("missing from " + std::to_string(missing.size()) + " of " + std::to_string(all_files.size()) +
-                            " recordings: " + join_files(missing));
+  if (!missing.empty())
+    say("missing from " + std::to_string(missing.size()) + " of " + std::to_string(all_files.size()) +
+        " recordings: " + join_files(missing));
 
   std::vector<PoseData> kept;
   for (auto& p : poses) {
     if (p.max_move_deg > options.move_threshold_deg) {
-      say(p.file + ": moved during the pose (" + fmt_double(1, p.max_move_deg) + " deg near t = " +
-          fmt_double(0, p.move_t_s) + " s); pose dropped");
+      say(p.file + ": moved during the pose (" + fmt_double(1, p.max_move_deg) +
+          " deg near t = " + fmt_double(0, p.move_t_s) + " s); pose dropped");
       continue;
     }
     if (p.points.empty()) {
@@ -69,7 +70,8 @@ ImuCalibration calibrate_unit(uint32_t serial, std::vector<PoseData> poses, std:
   const size_t need = options.fit.min_poses;
   if (centres.size() < need)
     throw std::runtime_error(unit + ": only " + std::to_string(centres.size()) + " distinct still poses (need " +
-                             std::to_string(need) + ") in " + (kept_files.empty() ? "no file" : join_files(kept_files)));
+                             std::to_string(need) + ") in " +
+                             (kept_files.empty() ? "no file" : join_files(kept_files)));
 
   // Covered range: grid temperatures where at least min_poses distinct
   // poses have a point (a pose recorded twice counts once).

@@ -208,7 +208,8 @@ UnitOnset BandDetector::analyse_unit(const Unit& u, double trigger_s) const {
 void BandDetector::close_event(double trigger_s) {
   ImpactEvent event;
   event.trigger_s = trigger_s;
-  for (int k = 0; k < kUnitCount; ++k) event.units[static_cast<size_t>(k)] = analyse_unit(units_[static_cast<size_t>(k)], trigger_s);
+  for (int k = 0; k < kUnitCount; ++k)
+    event.units[static_cast<size_t>(k)] = analyse_unit(units_[static_cast<size_t>(k)], trigger_s);
   if (event.detected_count() < params_.min_units) {
     ++stats_.single_unit_discarded;
     return;
@@ -252,7 +253,8 @@ void BandDetector::close_event(double trigger_s) {
     event.magnitude_mps2 = std::max(event.magnitude_mps2, s.transient_mps2);
   }
   last_event_onset_s_ = event.time_s;
-  for (size_t k = 0; k < kUnitCount; ++k) last_event_peak_mps2_[k] = event.units[k].detected ? event.units[k].peak_mps2 : 0.0;
+  for (size_t k = 0; k < kUnitCount; ++k)
+    last_event_peak_mps2_[k] = event.units[k].detected ? event.units[k].peak_mps2 : 0.0;
   ++stats_.events;
   events_.push_back(event);
 }

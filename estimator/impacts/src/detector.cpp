@@ -105,9 +105,9 @@ UnitOnset DesignDocumentDetector::analyse_unit(int index, double trigger_s) cons
   }
   if (search_first == ring.size) return onset;
   const double mean = n_pre ? sum / static_cast<double>(n_pre) : 0.0;
-  const double var = n_pre > 1 ? std::max(0.0, (sum_sq - static_cast<double>(n_pre) * mean * mean) /
-                                                   static_cast<double>(n_pre - 1))
-                               : 0.0;
+  const double var =
+      n_pre > 1 ? std::max(0.0, (sum_sq - static_cast<double>(n_pre) * mean * mean) / static_cast<double>(n_pre - 1))
+                : 0.0;
   const double tau = std::max(mean + params_.tau_sigma_factor * std::sqrt(var) + params_.tau_margin_mps2,
                               params_.tau_min_mps2[static_cast<size_t>(index)]);
   onset.noise_mps2 = tau;

@@ -119,8 +119,10 @@ DesignDocumentLocator DesignDocumentLocator::fit(const std::vector<CalibrationSt
     if (p < 1 || p > kUnitCount) continue;
     // Primary unit not at either end of the span: discarded (section 4.4.2).
     int side = -1;
-    if (s.span == p) side = 1;
-    else if (s.span == p - 1) side = 0;
+    if (s.span == p)
+      side = 1;
+    else if (s.span == p - 1)
+      side = 0;
     if (side < 0) continue;
     const int neighbour = side == 0 ? p - 1 : p + 1;
     if (neighbour < 1 || neighbour > kUnitCount || !s.event.units[ui(neighbour)].detected) continue;
@@ -156,7 +158,8 @@ DesignDocumentLocator DesignDocumentLocator::fit(const std::vector<CalibrationSt
     }
   }
   if (fitted == 0)
-    throw std::runtime_error("design-document locator: no (primary unit, side) has 2 or more strikes with a detecting neighbour");
+    throw std::runtime_error(
+        "design-document locator: no (primary unit, side) has 2 or more strikes with a detecting neighbour");
   return loc;
 }
 
@@ -184,8 +187,12 @@ void DesignDocumentLocator::to_json(nlohmann::json& out) const {
   for (size_t u = 0; u < lines_.size(); ++u)
     for (size_t side = 0; side < 2; ++side) {
       const Line& l = lines_[u][side];
-      out.push_back({{"primary_unit", u + 1}, {"side", side == 0 ? "tip" : "base"}, {"fitted", l.fitted},
-                     {"offset", l.offset}, {"slope_per_s", l.slope_per_s}, {"max_dt_s", l.max_dt_s},
+      out.push_back({{"primary_unit", u + 1},
+                     {"side", side == 0 ? "tip" : "base"},
+                     {"fitted", l.fitted},
+                     {"offset", l.offset},
+                     {"slope_per_s", l.slope_per_s},
+                     {"max_dt_s", l.max_dt_s},
                      {"strikes", l.count}});
     }
 }
@@ -265,8 +272,8 @@ WaveModel WaveModel::fit(const std::vector<CalibrationStrike>& strikes, const Pa
     for (int u = 1; u <= kUnitCount; ++u) {
       const UnitOnset& o = used[i]->event.units[ui(u)];
       if (o.detected)
-        rows.push_back({static_cast<double>(i), static_cast<double>(u), o.onset_s - used[i]->event.time_s,
-                        std::max(o.snr, 1.0)});
+        rows.push_back(
+            {static_cast<double>(i), static_cast<double>(u), o.onset_s - used[i]->event.time_s, std::max(o.snr, 1.0)});
     }
   const int n_fixed = 4 + n_t2, n_d = kUnitCount - 1;
   const int n_x = n_fixed + n_d + 1 + static_cast<int>(used.size());
@@ -306,8 +313,7 @@ WaveModel WaveModel::fit(const std::vector<CalibrationStrike>& strikes, const Pa
   Eigen::VectorXd x;
   for (int outer = 0; outer < 4; ++outer) {
     Eigen::VectorXd sigma(m);
-    for (Eigen::Index r = 0; r < m; ++r)
-      sigma(r) = std::hypot(fit.timing_sigma0_s, fit.timing_sigma_snr_s / snr(r));
+    for (Eigen::Index r = 0; r < m; ++r) sigma(r) = std::hypot(fit.timing_sigma0_s, fit.timing_sigma_snr_s / snr(r));
     x = irls(a, b, sigma, n_fixed, 1e-6, params.huber_k, 8);
     const Eigen::VectorXd res = a * x - b;
     std::vector<double> abs_res(static_cast<size_t>(m));
@@ -472,8 +478,8 @@ ImpactLocation WaveModel::locate(const ImpactEvent& e, const LocatorContext& con
       const UnitOnset& o = e.units[ui(end)];
       if (!o.detected) continue;
       const double sigma = std::hypot(fit_.timing_sigma0_s, fit_.timing_sigma_snr_s / std::max(o.snr, 1.0));
-      lead = std::min(lead, (o.onset_s - fit_.delay_s[ui(end)]) - (e.units[ui(primary)].onset_s - fit_.delay_s[ui(primary)]) -
-                                2.0 * sigma);
+      lead = std::min(lead, (o.onset_s - fit_.delay_s[ui(end)]) -
+                                (e.units[ui(primary)].onset_s - fit_.delay_s[ui(primary)]) - 2.0 * sigma);
     }
     if (lead > 0) out.located = false;
   }
@@ -570,10 +576,14 @@ WaveModel WaveModel::from_json(const nlohmann::json& in) {
       m.fit_.mean_fitted[k] = true;
     }
     const std::string md = mode[k].get<std::string>();
-    if (md == "model") m.fit_.position_mode[k] = PositionMode::kModel;
-    else if (md == "regression") m.fit_.position_mode[k] = PositionMode::kRegression;
-    else if (md == "mean") m.fit_.position_mode[k] = PositionMode::kMean;
-    else throw std::runtime_error("wave: position_mode must be model, regression or mean, not \"" + md + "\"");
+    if (md == "model")
+      m.fit_.position_mode[k] = PositionMode::kModel;
+    else if (md == "regression")
+      m.fit_.position_mode[k] = PositionMode::kRegression;
+    else if (md == "mean")
+      m.fit_.position_mode[k] = PositionMode::kMean;
+    else
+      throw std::runtime_error("wave: position_mode must be model, regression or mean, not \"" + md + "\"");
   }
   m.fit_.max_cost = in.at("max_cost").get<double>();
   m.fit_.strikes = in.value("strikes", 0);

@@ -38,7 +38,8 @@ ImpactLocation ImpactLocator::locate(const ImpactEvent& event, const LocatorCont
   return wave_->locate(event, context);
 }
 
-std::optional<double> ImpactLocator::span2_travel_observed(const ImpactEvent& event, const ImpactLocation& location) const {
+std::optional<double> ImpactLocator::span2_travel_observed(const ImpactEvent& event,
+                                                           const ImpactLocation& location) const {
   if (!wave_) return std::nullopt;
   return wave_->span2_travel_observed(event, location);
 }
@@ -66,7 +67,8 @@ struct Fitted {
   std::optional<WaveModel> wave;
 };
 
-Fitted fit_candidate(const LocatorCandidate& c, const std::vector<CalibrationStrike>& train, const SelectionParams& params) {
+Fitted fit_candidate(const LocatorCandidate& c, const std::vector<CalibrationStrike>& train,
+                     const SelectionParams& params) {
   Fitted f;
   if (c.kind == LocatorKind::kDesignDocument) {
     f.dd = DesignDocumentLocator::fit(train);
@@ -86,8 +88,8 @@ struct ModeErrors {
   std::array<int, kSpanCount> count{};
 };
 
-void score_fold(const LocatorCandidate& c, const Fitted& f, std::vector<const CalibrationStrike*> test, CandidateScore& score,
-                std::vector<double>& costs, ModeErrors& modes) {
+void score_fold(const LocatorCandidate& c, const Fitted& f, std::vector<const CalibrationStrike*> test,
+                CandidateScore& score, std::vector<double>& costs, ModeErrors& modes) {
   std::sort(test.begin(), test.end(),
             [](const CalibrationStrike* a, const CalibrationStrike* b) { return a->event.time_s < b->event.time_s; });
   Span2Tracker tracker(f.wave ? f.wave->fit_result().travel_s[1] : 0.0);
@@ -145,8 +147,10 @@ LocatorSelection select_locator(const std::vector<CalibrationStrike>& strikes, c
       std::vector<CalibrationStrike> train;
       std::vector<const CalibrationStrike*> test;
       for (const auto& s : strikes) {
-        if (s.series == left_out) test.push_back(&s);
-        else train.push_back(s);
+        if (s.series == left_out)
+          test.push_back(&s);
+        else
+          train.push_back(s);
       }
       try {
         const Fitted f = fit_candidate(c, train, params);
@@ -174,7 +178,8 @@ LocatorSelection select_locator(const std::vector<CalibrationStrike>& strikes, c
     if (s.right_span > b.right_span || (s.right_span == b.right_span && s.mae_span < b.mae_span - 1e-12))
       best = static_cast<int>(ci);
   }
-  if (best < 0) throw std::runtime_error("impact calibration: no locator could be fitted: " + sel.scores.front().failure);
+  if (best < 0)
+    throw std::runtime_error("impact calibration: no locator could be fitted: " + sel.scores.front().failure);
   const CandidateScore& win = sel.scores[static_cast<size_t>(best)];
   sel.chosen = win.candidate;
   // Refit the winner (and the design document's, kept for comparison) on all strikes.
@@ -183,13 +188,15 @@ LocatorSelection select_locator(const std::vector<CalibrationStrike>& strikes, c
   if (!dd) {
     try {
       dd = DesignDocumentLocator::fit(strikes);
-    } catch (const std::runtime_error&) {
-    }
+    } catch (const std::runtime_error&) {}
   }
   if (all.wave) {
     std::vector<double> costs = held_out_costs[static_cast<size_t>(best)];
     std::sort(costs.begin(), costs.end());
-    const double p95 = costs.empty() ? 0.0 : costs[std::min(costs.size() - 1, static_cast<size_t>(0.95 * static_cast<double>(costs.size())))];
+    const double p95 =
+        costs.empty()
+            ? 0.0
+            : costs[std::min(costs.size() - 1, static_cast<size_t>(0.95 * static_cast<double>(costs.size())))];
     sel.max_cost = std::max(params.max_cost_factor * p95, params.min_max_cost);
     all.wave->set_max_cost(sel.max_cost);
     // The position within each span: the mode with the least held-out error

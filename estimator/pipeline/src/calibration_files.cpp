@@ -34,8 +34,9 @@ nlohmann::json read_json(const std::filesystem::path& path) {
 void check_version(const nlohmann::json& j, int supported, const std::filesystem::path& path) {
   const int v = j.value("version", 0);
   if (v < 1 || v > supported)
-    throw protocol::ParseError(path, 0, "unsupported version " + std::to_string(v) + " (this build reads 1.." +
-                                            std::to_string(supported) + ")");
+    throw protocol::ParseError(
+        path, 0,
+        "unsupported version " + std::to_string(v) + " (this build reads 1.." + std::to_string(supported) + ")");
 }
 
 }  // namespace
@@ -100,7 +101,8 @@ pose::PoseCalibration read_pose_calibration(const std::filesystem::path& path) {
         pose::UnitGyroCalibration g;
         const auto& c = u.at("gyro_correction");
         if (!c.is_array() || c.size() != 3) throw std::runtime_error("units." + key + ".gyro_correction must be 3x3");
-        for (int r = 0; r < 3; ++r) g.correction.row(r) = vec3(c[static_cast<size_t>(r)], "a gyro_correction row").transpose();
+        for (int r = 0; r < 3; ++r)
+          g.correction.row(r) = vec3(c[static_cast<size_t>(r)], "a gyro_correction row").transpose();
         if (std::abs(g.correction.determinant() - 1.0) > 0.2)
           throw std::runtime_error("units." + key + ".gyro_correction is not near a rotation (determinant " +
                                    std::to_string(g.correction.determinant()) + ")");
@@ -169,7 +171,8 @@ ImpactCalibration read_impact_calibration(const std::filesystem::path& path) {
     cal.band.floor_tau_s = b.at("floor_tau_s").get<double>();
     if (!(cal.band.highpass_hz > 0 && cal.band.highpass_hz < 0.5 * cal.band.sample_rate_hz))
       throw std::runtime_error("detector.band.highpass_hz must lie between 0 and half the sample rate");
-    if (!(cal.band.trigger_snr > 0 && cal.band.participate_snr > 0 && cal.band.rise_ratio > 0 && cal.band.floor_tau_s > 0))
+    if (!(cal.band.trigger_snr > 0 && cal.band.participate_snr > 0 && cal.band.rise_ratio > 0 &&
+          cal.band.floor_tau_s > 0))
       throw std::runtime_error("detector.band: trigger_snr, participate_snr, rise_ratio and floor_tau_s must be > 0");
     const auto& d = det.at("design_document");
     cal.design_document_detector.trigger_threshold_mps2 = d.at("trigger_threshold_mps2").get<impacts::PerUnit>();

@@ -69,8 +69,9 @@ Pipeline::Pipeline(crane::CraneConfig crane, calibration::CalibrationSet imu_cal
       lift_({params_.joint_rate_tau_s, params_.attitude.max_gap_s}),
       transfer_({params_.joint_rate_tau_s, params_.attitude.max_gap_s}),
       grid_(params_.grid),
-      detector_(impact_cal_ ? make_detector(impact_cal_->detector, impact_cal_->band, impact_cal_->design_document_detector)
-                            : make_detector(params_.detector, params_.band_detector, params_.design_document_detector)),
+      detector_(impact_cal_
+                    ? make_detector(impact_cal_->detector, impact_cal_->band, impact_cal_->design_document_detector)
+                    : make_detector(params_.detector, params_.band_detector, params_.design_document_detector)),
       span2_(impact_cal_ ? impact_cal_->locator.span2_reference_s() : 0.0) {
   const crane::CraneTopology& topo = crane_.topology;
   check_topology(topo);
@@ -139,8 +140,10 @@ void Pipeline::push(const protocol::RecordingRow& row) {
   const int64_t device_us = u.unwrap.unwrap(row.frame.device_us, row.recv_time_us);
   if (u.last_device_us != INT64_MIN && device_us <= u.last_device_us) {
     // A frame received twice, or out of order: the filters need time order.
-    if (device_us == u.last_device_us) ++stats_.duplicates;
-    else ++stats_.out_of_order;
+    if (device_us == u.last_device_us)
+      ++stats_.duplicates;
+    else
+      ++stats_.out_of_order;
     return;
   }
   u.last_device_us = device_us;
@@ -280,9 +283,9 @@ void Pipeline::emit_angles(double t_s) {
   out.q1_rad = slew_.angle_rad();
   if (angles_calibrated_ && complete) {
     // eqs. 8 and 9; unit 2, where it streams, averaged with unit 3 for q3.
-    const pose::JointAngles q = pose::estimate_joint_angles(
-        *pose_cal_, out.gamma_rad[3], out.gamma_rad[4], out.gamma_rad[5],
-        have[2] ? std::optional<double>(out.gamma_rad[2]) : std::nullopt);
+    const pose::JointAngles q =
+        pose::estimate_joint_angles(*pose_cal_, out.gamma_rad[3], out.gamma_rad[4], out.gamma_rad[5],
+                                    have[2] ? std::optional<double>(out.gamma_rad[2]) : std::nullopt);
     out.q2_rad = q.q2_rad;
     out.q3_rad = q.q3_rad;
     q_current_.q2_rad = q.q2_rad;

@@ -58,8 +58,8 @@ std::optional<UnitGyroCalibration> GyroAxisFit::fit(const Params& params, std::s
   const double sse = btb_.sum() - 2.0 * (u.transpose() * atb_).trace() + (u.transpose() * ata_ * u).trace();
   // As a rate: the windows' RMS residual turn over their mean length.
   const double mean_window_s = window_s_ / static_cast<double>(std::max<size_t>(n_, 1));
-  cal.residual_radps =
-      std::sqrt(std::max(0.0, sse) / (3.0 * static_cast<double>(std::max<size_t>(n_, 1)))) / std::max(mean_window_s, 1e-9);
+  cal.residual_radps = std::sqrt(std::max(0.0, sse) / (3.0 * static_cast<double>(std::max<size_t>(n_, 1)))) /
+                       std::max(mean_window_s, 1e-9);
   const auto gain_ok = [&](double g) { return g >= params.min_gain && g <= params.max_gain; };
   if (joint_ok && !gain_ok(u_joint.norm())) {
     why_not = "its gain about the joint came out " + std::to_string(u_joint.norm()) + ", outside " +
@@ -73,7 +73,8 @@ std::optional<UnitGyroCalibration> GyroAxisFit::fit(const Params& params, std::s
     return std::nullopt;
   }
   if (joint_ok && slew_ok) {
-    const double skew_deg = std::abs(90.0 - std::acos(std::clamp(u_joint.normalized().dot(u_slew.normalized()), -1.0, 1.0)) * 57.29577951308232);
+    const double skew_deg = std::abs(
+        90.0 - std::acos(std::clamp(u_joint.normalized().dot(u_slew.normalized()), -1.0, 1.0)) * 57.29577951308232);
     if (skew_deg > params.max_axis_skew_deg) {
       why_not = "its joint and slew axes came out " + std::to_string(90.0 - skew_deg) + " deg apart, not ~90";
       return std::nullopt;

@@ -45,7 +45,8 @@ double wrap_angle(double rad) {
 }
 
 PlaneAxes plane_axes(const crane::Kinematics& kinematics, int unit) {
-  if (unit < 2 || unit > 5) throw std::out_of_range("pose: in-plane axes exist for units 2..5, not " + std::to_string(unit));
+  if (unit < 2 || unit > 5)
+    throw std::out_of_range("pose: in-plane axes exist for units 2..5, not " + std::to_string(unit));
   const crane::JointState q{};  // any joint state gives the same axis (see header)
   // Lift joint axis: z of frame 2 of Table 1.
   Eigen::Isometry3d t2 = Eigen::Isometry3d::Identity();
@@ -150,18 +151,18 @@ PoseCalibration fit_pose_calibration(const std::vector<PoseSample>& samples, Pos
 JointAngles estimate_joint_angles(const PoseCalibration& cal, double gamma3, double gamma4, double gamma5,
                                   std::optional<double> gamma2) {
   JointAngles q;
-  q.q2_rad = wrap_angle(cal.beta2_rad - gamma4 + gamma5);                    // eq. 8
-  double outer = wrap_angle(cal.beta3_rad - gamma3 + gamma5);                 // q2 + q3 seen by unit 3
+  q.q2_rad = wrap_angle(cal.beta2_rad - gamma4 + gamma5);      // eq. 8
+  double outer = wrap_angle(cal.beta3_rad - gamma3 + gamma5);  // q2 + q3 seen by unit 3
   if (cal.beta3_unit2_rad && gamma2) {
     const double outer2 = wrap_angle(*cal.beta3_unit2_rad - *gamma2 + gamma5);
     outer = wrap_angle(outer + 0.5 * wrap_angle(outer2 - outer));
   }
-  q.q3_rad = wrap_angle(outer - q.q2_rad);                                    // eq. 9
+  q.q3_rad = wrap_angle(outer - q.q2_rad);  // eq. 9
   return q;
 }
 
-Eigen::Vector3d rigid_body_acceleration_in_unit(const crane::Kinematics& kinematics, int unit, const crane::JointState& q,
-                                                const JointMotion& m) {
+Eigen::Vector3d rigid_body_acceleration_in_unit(const crane::Kinematics& kinematics, int unit,
+                                                const crane::JointState& q, const JointMotion& m) {
   constexpr double h = 0.01;
   // (Returns a Vector3d: translation() of the temporary frame is a view of it.)
   const auto at = [&](double t) -> Eigen::Vector3d {

@@ -144,9 +144,7 @@ int64_t ClockAligner::push(uint32_t device_us, int64_t recv_us) {
   return to_cabin(ext);
 }
 
-int64_t ClockAligner::map(uint32_t device_us) const {
-  return to_cabin(unwrap_.peek(device_us));
-}
+int64_t ClockAligner::map(uint32_t device_us) const { return to_cabin(unwrap_.peek(device_us)); }
 
 ClockEstimate ClockAligner::estimate() const {
   ClockEstimate e;

@@ -30,13 +30,12 @@ std::string format_time_s(int64_t t_us) {
   const uint64_t magnitude = negative ? static_cast<uint64_t>(-(t_us + 1)) + 1 : static_cast<uint64_t>(t_us);
   char buf[40];
   std::snprintf(buf, sizeof buf, "%s%llu.%06llu", negative ? "-" : "",
-                static_cast<unsigned long long>(magnitude / 1000000), static_cast<unsigned long long>(magnitude % 1000000));
+                static_cast<unsigned long long>(magnitude / 1000000),
+                static_cast<unsigned long long>(magnitude % 1000000));
   return buf;
 }
 
-int64_t nearest_us(double t_s) {
-  return static_cast<int64_t>(std::llroundl(static_cast<long double>(t_s) * 1e6L));
-}
+int64_t nearest_us(double t_s) { return static_cast<int64_t>(std::llroundl(static_cast<long double>(t_s) * 1e6L)); }
 
 std::string format_angles_row(int64_t t_us, double q2_rad, double q3_rad) {
   std::string row = format_time_s(t_us);
@@ -68,8 +67,7 @@ CsvOutputFile::CsvOutputFile(const std::filesystem::path& path, std::string_view
   temp_ = path_;
   temp_ += ".tmp-" + std::to_string(::getpid());
   file_ = std::fopen(temp_.c_str(), "wx");
-  if (file_ == nullptr)
-    throw std::runtime_error(path_.string() + ": cannot create: " + std::strerror(errno));
+  if (file_ == nullptr) throw std::runtime_error(path_.string() + ": cannot create: " + std::strerror(errno));
   write_row(header);
   rows_ = 0;
 }

@@ -79,17 +79,13 @@ void ImuApp::step() noexcept {
   ++stats_.steps;
   const uint32_t now_us = clock_.now_us();
   switch (state_) {
-    case AppState::kStarting:
-      attempt_init(now_us);
-      break;
+    case AppState::kStarting: attempt_init(now_us); break;
     case AppState::kFault:
-      if (static_cast<int32_t>(now_us - next_retry_us_) >= 0) {  // wrap-safe "now >= next" 
+      if (static_cast<int32_t>(now_us - next_retry_us_) >= 0) {  // wrap-safe "now >= next"
         attempt_init(now_us);
       }
       break;
-    case AppState::kRunning:
-      run(now_us);
-      break;
+    case AppState::kRunning: run(now_us); break;
   }
   update_led(clock_.now_us());
 }

@@ -80,9 +80,8 @@ SensorError Mpu6050::verify_config() noexcept {
   if (const SensorError e = read_registers(mpu6050::kPwrMgmt1, &pwr, 1); e != SensorError::kOk) return e;
   uint8_t cfg[4] = {};  // SMPLRT_DIV, CONFIG, GYRO_CONFIG, ACCEL_CONFIG
   if (const SensorError e = read_registers(mpu6050::kSmplrtDiv, cfg, 4); e != SensorError::kOk) return e;
-  const bool ok = pwr == mpu6050::kClkPllXGyro && cfg[0] == settings_.smplrt_div &&
-                  cfg[1] == expected_config() && (cfg[2] & 0x18u) == mpu6050::kGyroFs500 &&
-                  (cfg[3] & 0x18u) == mpu6050::kAccelFs8g;
+  const bool ok = pwr == mpu6050::kClkPllXGyro && cfg[0] == settings_.smplrt_div && cfg[1] == expected_config() &&
+                  (cfg[2] & 0x18u) == mpu6050::kGyroFs500 && (cfg[3] & 0x18u) == mpu6050::kAccelFs8g;
   return ok ? SensorError::kOk : SensorError::kConfigLost;
 }
 
@@ -97,8 +96,7 @@ SensorError Mpu6050::read_accel_offsets(int16_t out[3]) noexcept {
 
 SensorError Mpu6050::read_sample(RawSample& out) noexcept {
   uint8_t raw[mpu6050::kBurstSize] = {};
-  if (const SensorError e = read_registers(mpu6050::kAccelXoutH, raw, mpu6050::kBurstSize);
-      e != SensorError::kOk) {
+  if (const SensorError e = read_registers(mpu6050::kAccelXoutH, raw, mpu6050::kBurstSize); e != SensorError::kOk) {
     return e;
   }
   auto word = [&raw](int index) {

@@ -31,7 +31,8 @@ UnitResult Flasher::flash_unit(const UsbUnit& unit, const FlashImage& image, con
       line_.request_bootloader(unit.tty);
       if (!wait_for(unit.port_path, true, options_.bootloader_wait_s, nullptr)) {
         char buf[128];
-        std::snprintf(buf, sizeof(buf), "did not enter the HalfKay bootloader within %.0f s of the 134-baud request on %s",
+        std::snprintf(buf, sizeof(buf),
+                      "did not enter the HalfKay bootloader within %.0f s of the 134-baud request on %s",
                       options_.bootloader_wait_s, unit.tty.c_str());
         return fail(buf);
       }

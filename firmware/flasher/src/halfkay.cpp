@@ -13,7 +13,8 @@ std::string hex32(uint32_t value) {
 
 uint32_t word_at(const FlashImage& image, uint32_t address) {
   return static_cast<uint32_t>(image.bytes[address]) | (static_cast<uint32_t>(image.bytes[address + 1]) << 8) |
-         (static_cast<uint32_t>(image.bytes[address + 2]) << 16) | (static_cast<uint32_t>(image.bytes[address + 3]) << 24);
+         (static_cast<uint32_t>(image.bytes[address + 2]) << 16) |
+         (static_cast<uint32_t>(image.bytes[address + 3]) << 24);
 }
 
 }  // namespace
@@ -38,7 +39,8 @@ FlashImage make_flash_image(const HexFile& hex, const ChipSpec& chip, const std:
     }
   }
   for (uint32_t i = 0; i < 8; ++i) {
-    if (!image.present[i]) throw FlashError(name + ": no vector table at address 0: not a Cortex-M program for " + chip.name);
+    if (!image.present[i])
+      throw FlashError(name + ": no vector table at address 0: not a Cortex-M program for " + chip.name);
   }
   // ARMv7-M vector table: word 0 initial SP, word 1 reset handler (Thumb bit set).
   const uint32_t sp = word_at(image, 0);

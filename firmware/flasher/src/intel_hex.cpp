@@ -39,7 +39,8 @@ HexFile parse_intel_hex(std::string_view text, std::string_view name) {
     if (line.empty()) continue;
     if (eof) fail(name, line_no, "data after the end-of-file record");
     if (line[0] != ':') fail(name, line_no, "record does not start with ':'");
-    if (line.size() < 11 || (line.size() - 1) % 2 != 0) fail(name, line_no, "record too short or odd number of hex digits");
+    if (line.size() < 11 || (line.size() - 1) % 2 != 0)
+      fail(name, line_no, "record too short or odd number of hex digits");
     std::vector<uint8_t> bytes;
     bytes.reserve((line.size() - 1) / 2);
     for (size_t i = 1; i + 1 < line.size(); i += 2) {
@@ -64,16 +65,17 @@ HexFile parse_intel_hex(std::string_view text, std::string_view name) {
         HexSegment segment;
         // Segment addressing wraps inside its 64 KiB segment; linear does not.
         for (size_t i = 0; i < count; ++i) {
-          const uint32_t address = extend_segment ? base + ((offset + i) & 0xFFFFu)
-                                                  : base + offset + static_cast<uint32_t>(i);
+          const uint32_t address =
+              extend_segment ? base + ((offset + i) & 0xFFFFu) : base + offset + static_cast<uint32_t>(i);
           if (address < base && !extend_segment) fail(name, line_no, "address beyond 4 GiB");
           auto [it, inserted] = seen.emplace(address, data[i]);
           if (!inserted && it->second != data[i]) {
-            fail(name, line_no, "address 0x" + [&] {
-              std::ostringstream s;
-              s << std::hex << address;
-              return s.str();
-            }() + " given twice with different values");
+            fail(
+                name, line_no, "address 0x" + [&] {
+                  std::ostringstream s;
+                  s << std::hex << address;
+                  return s.str();
+                }() + " given twice with different values");
           }
           if (segment.bytes.empty() || address != segment.address + segment.bytes.size()) {
             if (!segment.bytes.empty()) file.segments.push_back(std::move(segment));
@@ -102,8 +104,7 @@ HexFile parse_intel_hex(std::string_view text, std::string_view name) {
       case 0x05:
         if (count != 4) fail(name, line_no, "start address record needs 4 data bytes");
         break;  // the entry point is in the vector table on a Cortex-M
-      default:
-        fail(name, line_no, "unknown record type " + std::to_string(type));
+      default: fail(name, line_no, "unknown record type " + std::to_string(type));
     }
   }
   if (!eof) throw HexError(std::string(name), 0, "no end-of-file record (truncated file?)");

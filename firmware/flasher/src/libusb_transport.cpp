@@ -1,10 +1,10 @@
 #include "boomsense/flasher/libusb_transport.hpp"
 
 #include <fcntl.h>
+#include <libusb.h>
 #include <poll.h>
 #include <termios.h>
 #include <unistd.h>
-#include <libusb.h>
 
 #include <cerrno>
 #include <chrono>

@@ -37,16 +37,25 @@ MotionSample SimUnitMotion::sample(uint64_t t_us) noexcept {
 
 FaultEvent parse_fault(const std::string& text) {
   const size_t at = text.find('@');
-  if (at == std::string::npos) throw std::invalid_argument("--fault '" + text + "': expected KIND@START_S[+DURATION_S]");
+  if (at == std::string::npos)
+    throw std::invalid_argument("--fault '" + text + "': expected KIND@START_S[+DURATION_S]");
   const std::string kind = text.substr(0, at);
   FaultEvent event{FaultEvent::Kind::kMissing, 0.0, 0.0};
-  if (kind == "missing") event.kind = FaultEvent::Kind::kMissing;
-  else if (kind == "stuck") event.kind = FaultEvent::Kind::kStuck;
-  else if (kind == "short") event.kind = FaultEvent::Kind::kShort;
-  else if (kind == "hang") event.kind = FaultEvent::Kind::kHang;
-  else if (kind == "nack") event.kind = FaultEvent::Kind::kNack;
-  else if (kind == "reset") event.kind = FaultEvent::Kind::kReset;
-  else throw std::invalid_argument("--fault '" + text + "': unknown kind '" + kind + "' (missing|stuck|short|hang|nack|reset)");
+  if (kind == "missing")
+    event.kind = FaultEvent::Kind::kMissing;
+  else if (kind == "stuck")
+    event.kind = FaultEvent::Kind::kStuck;
+  else if (kind == "short")
+    event.kind = FaultEvent::Kind::kShort;
+  else if (kind == "hang")
+    event.kind = FaultEvent::Kind::kHang;
+  else if (kind == "nack")
+    event.kind = FaultEvent::Kind::kNack;
+  else if (kind == "reset")
+    event.kind = FaultEvent::Kind::kReset;
+  else
+    throw std::invalid_argument("--fault '" + text + "': unknown kind '" + kind +
+                                "' (missing|stuck|short|hang|nack|reset)");
   const std::string times = text.substr(at + 1);
   const size_t plus = times.find('+');
   try {

@@ -77,8 +77,10 @@ void SimMpu6050::generate(uint64_t t_us) noexcept {
   const float accel_lsb_per_mps2 = static_cast<float>(16384 >> afs) / kGravity_mps2;
   const float gyro_lsb_per_radps = 131.0f / static_cast<float>(1 << fs) * kRadToDeg;
   for (int axis = 0; axis < 3; ++axis) {
-    store_word(static_cast<uint8_t>(mpu6050::kAccelXoutH + 2 * axis), to_raw(m.specific_force_mps2[axis] * accel_lsb_per_mps2));
-    store_word(static_cast<uint8_t>(mpu6050::kAccelXoutH + 8 + 2 * axis), to_raw(m.angular_rate_radps[axis] * gyro_lsb_per_radps));
+    store_word(static_cast<uint8_t>(mpu6050::kAccelXoutH + 2 * axis),
+               to_raw(m.specific_force_mps2[axis] * accel_lsb_per_mps2));
+    store_word(static_cast<uint8_t>(mpu6050::kAccelXoutH + 8 + 2 * axis),
+               to_raw(m.angular_rate_radps[axis] * gyro_lsb_per_radps));
   }
   // Register map section 4.18: T_degC = TEMP_OUT / 340 + 36.53.
   store_word(mpu6050::kAccelXoutH + 6, to_raw((m.temperature_degC - 36.53f) * 340.0f));
@@ -122,7 +124,8 @@ void SimMpu6050::read(uint8_t* out, size_t size) noexcept {
 }
 
 uint32_t SimI2cBus::bits_to_us(uint32_t bits) const noexcept {
-  return static_cast<uint32_t>((static_cast<uint64_t>(bits) * 1'000'000u + settings_.clock_hz - 1) / settings_.clock_hz);
+  return static_cast<uint32_t>((static_cast<uint64_t>(bits) * 1'000'000u + settings_.clock_hz - 1) /
+                               settings_.clock_hz);
 }
 
 I2cStatus SimI2cBus::write_read(uint8_t address, const uint8_t* tx, size_t tx_size, uint8_t* rx, size_t rx_size,

@@ -52,8 +52,7 @@ enum class CandumpBadLine { kFail, kSkipAndCount };
 class CandumpReader {
  public:
   // Throws protocol::ParseError ("PATH: cannot open CAN log: reason").
-  explicit CandumpReader(const std::filesystem::path& path,
-                         CandumpBadLine policy = CandumpBadLine::kSkipAndCount);
+  explicit CandumpReader(const std::filesystem::path& path, CandumpBadLine policy = CandumpBadLine::kSkipAndCount);
 
   // Next frame or nullopt at end of file. kFail: a bad line throws
   // protocol::ParseError "PATH:LINE: reason"; kSkipAndCount: it is counted

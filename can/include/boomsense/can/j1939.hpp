@@ -13,10 +13,10 @@ inline constexpr uint8_t kGlobalAddress = 0xFF;
 inline constexpr uint32_t kPgnMask = 0x3FFFFu;  // 18 bits
 
 struct J1939Id {
-  uint8_t priority = 6;                 // 0 (highest) .. 7
-  uint32_t pgn = 0;                     // 18 bits; PS byte zero for PDU1
-  uint8_t source = 0;                   // source address
-  uint8_t destination = kGlobalAddress; // PDU1 only; kGlobalAddress for PDU2
+  uint8_t priority = 6;                  // 0 (highest) .. 7
+  uint32_t pgn = 0;                      // 18 bits; PS byte zero for PDU1
+  uint8_t source = 0;                    // source address
+  uint8_t destination = kGlobalAddress;  // PDU1 only; kGlobalAddress for PDU2
 
   friend bool operator==(const J1939Id&, const J1939Id&) = default;
 };

@@ -35,19 +35,19 @@ struct SignalLayout {
   uint16_t start_byte = 0;  // offset in the message
   uint8_t width_bytes = 2;  // 1, 2 or 4, little-endian
   bool is_signed = true;
-  double scale = 1e-4;      // SI units per bit (rad or m)
-  double offset = 0.0;      // SI units added after scaling
+  double scale = 1e-4;  // SI units per bit (rad or m)
+  double offset = 0.0;  // SI units added after scaling
 };
 
 struct ReferenceLayout {
   uint8_t priority = 3;
   uint32_t pgn = 0xFF10;
   uint8_t source = 0x80;
-  uint16_t length_bytes = 8;  // > 8: sent with the transport protocol
-  SignalLayout q1_rad{true, 0, 2, true, 1e-4, 0.0};   // slew, DH theta1
-  SignalLayout q2_rad{true, 2, 2, true, 1e-4, 0.0};   // lift, DH theta2
-  SignalLayout q3_rad{true, 4, 2, true, 1e-4, 0.0};   // transfer, DH theta3
-  SignalLayout q4_m{true, 6, 2, false, 1e-3, 0.0};    // extension, DH d4 (whole distance)
+  uint16_t length_bytes = 8;                         // > 8: sent with the transport protocol
+  SignalLayout q1_rad{true, 0, 2, true, 1e-4, 0.0};  // slew, DH theta1
+  SignalLayout q2_rad{true, 2, 2, true, 1e-4, 0.0};  // lift, DH theta2
+  SignalLayout q3_rad{true, 4, 2, true, 1e-4, 0.0};  // transfer, DH theta3
+  SignalLayout q4_m{true, 6, 2, false, 1e-3, 0.0};   // extension, DH d4 (whole distance)
 
   // The 29-bit identifier a single-frame reference carries.
   uint32_t identifier() const noexcept;
@@ -87,10 +87,10 @@ std::optional<crane::JointReference> decode_reference_payload(const ReferenceLay
 std::vector<uint8_t> encode_reference_payload(const ReferenceLayout& layout, const crane::JointState& q);
 
 struct ReferenceStats {
-  uint64_t frames = 0;         // frames pushed
-  uint64_t matched = 0;        // reference messages decoded
-  uint64_t ignored = 0;        // other identifiers (incl. same PGN from another source)
-  uint64_t wrong_length = 0;   // the reference identifier with too few bytes
+  uint64_t frames = 0;        // frames pushed
+  uint64_t matched = 0;       // reference messages decoded
+  uint64_t ignored = 0;       // other identifiers (incl. same PGN from another source)
+  uint64_t wrong_length = 0;  // the reference identifier with too few bytes
   uint64_t transport_issues = 0;
 };
 

@@ -47,21 +47,21 @@ inline constexpr uint8_t kAbortTimeout = 3;
 inline constexpr uint8_t kAbortBadSequence = 7;
 
 struct TransportParams {
-  int64_t t1_us = 750000;   // between data packets
-  int64_t t2_us = 1250000;  // after a CTS until the first data packet
-  int64_t t3_us = 1250000;  // after the RTS or a window's last packet until CTS/EndOfMsgAck
-  int64_t t4_us = 1050000;  // after a hold CTS (0 packets) until the next CTS
-  int own_address = -1;     // 0..253: answer RTS sessions to this address; -1: listen only
+  int64_t t1_us = 750000;        // between data packets
+  int64_t t2_us = 1250000;       // after a CTS until the first data packet
+  int64_t t3_us = 1250000;       // after the RTS or a window's last packet until CTS/EndOfMsgAck
+  int64_t t4_us = 1050000;       // after a hold CTS (0 packets) until the next CTS
+  int own_address = -1;          // 0..253: answer RTS sessions to this address; -1: listen only
   uint8_t packets_per_cts = 16;  // window size this node asks for as responder (1..255)
   size_t max_sessions = 64;      // concurrent sessions kept; more are refused
   uint8_t cm_priority = 7;       // priority of the TP.CM frames this node sends
 };
 
 struct TransportMessage {
-  int64_t t_us = 0;        // time of the frame that completed it
-  uint32_t pgn = 0;        // the PGN carried (from the announcement)
+  int64_t t_us = 0;  // time of the frame that completed it
+  uint32_t pgn = 0;  // the PGN carried (from the announcement)
   uint8_t source = 0;
-  uint8_t destination = 0; // 0xFF for BAM
+  uint8_t destination = 0;  // 0xFF for BAM
   std::vector<uint8_t> data;
 };
 
@@ -116,7 +116,7 @@ class TransportReassembler {
     uint8_t destination = 0;
     uint32_t pgn = 0;
     bool bam = false;
-    bool responder = false;  // this node answers with CTS/EndOfMsgAck
+    bool responder = false;              // this node answers with CTS/EndOfMsgAck
     uint8_t sender_window_limit = 0xFF;  // RTS byte 5: packets per CTS the sender allows
     size_t total_bytes = 0;
     uint8_t total_packets = 0;
@@ -130,8 +130,7 @@ class TransportReassembler {
   void erase(const Session* s);
   void on_cm(const CanFrame& frame, uint8_t source, uint8_t destination, TransportOutput& out);
   void on_dt(const CanFrame& frame, uint8_t source, uint8_t destination, TransportOutput& out);
-  void open_session(const CanFrame& frame, uint8_t source, uint8_t destination, bool bam,
-                    TransportOutput& out);
+  void open_session(const CanFrame& frame, uint8_t source, uint8_t destination, bool bam, TransportOutput& out);
   void send_cts(Session& s, int64_t t_us, TransportOutput& out);
   void send_cm(uint8_t destination, const uint8_t (&bytes)[8], int64_t t_us, TransportOutput& out) const;
 
@@ -141,19 +140,19 @@ class TransportReassembler {
 
 // Sender side, for tests and the simulator: the frames of one message.
 // BAM: the TP.CM_BAM then every data packet, gap_us apart (J1939-21: 50..200 ms).
-std::vector<CanFrame> make_bam_frames(uint32_t pgn, uint8_t source, const std::vector<uint8_t>& data,
-                                      int64_t t0_us, int64_t gap_us, uint8_t priority = 7);
+std::vector<CanFrame> make_bam_frames(uint32_t pgn, uint8_t source, const std::vector<uint8_t>& data, int64_t t0_us,
+                                      int64_t gap_us, uint8_t priority = 7);
 // TP.CM_RTS from source to destination announcing data (max_per_cts = 0xFF: no limit).
-CanFrame make_rts_frame(uint32_t pgn, uint8_t source, uint8_t destination, size_t size_bytes,
-                        uint8_t max_per_cts, int64_t t_us, uint8_t priority = 7);
+CanFrame make_rts_frame(uint32_t pgn, uint8_t source, uint8_t destination, size_t size_bytes, uint8_t max_per_cts,
+                        int64_t t_us, uint8_t priority = 7);
 // TP.CM_CTS from `source` (the receiver) to `destination` (the sender).
-CanFrame make_cts_frame(uint32_t pgn, uint8_t source, uint8_t destination, uint8_t packets,
-                        uint8_t next_seq, int64_t t_us, uint8_t priority = 7);
+CanFrame make_cts_frame(uint32_t pgn, uint8_t source, uint8_t destination, uint8_t packets, uint8_t next_seq,
+                        int64_t t_us, uint8_t priority = 7);
 // TP.CM_Abort from source to destination.
-CanFrame make_abort_frame(uint32_t pgn, uint8_t source, uint8_t destination, uint8_t reason,
-                          int64_t t_us, uint8_t priority = 7);
+CanFrame make_abort_frame(uint32_t pgn, uint8_t source, uint8_t destination, uint8_t reason, int64_t t_us,
+                          uint8_t priority = 7);
 // Data packet `seq` (1-based) of `data`, the last one padded with 0xFF.
-CanFrame make_dt_frame(uint8_t source, uint8_t destination, const std::vector<uint8_t>& data,
-                       uint8_t seq, int64_t t_us, uint8_t priority = 7);
+CanFrame make_dt_frame(uint8_t source, uint8_t destination, const std::vector<uint8_t>& data, uint8_t seq, int64_t t_us,
+                       uint8_t priority = 7);
 
 }  // namespace boomsense::can

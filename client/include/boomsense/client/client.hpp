@@ -105,8 +105,8 @@ class Client {
   StatusBoard board_;
   RowSink row_sink_;
   PathSink path_sink_;
-  std::vector<std::optional<int64_t>> path_us_;     // per server: N as last written
-  std::vector<std::vector<uint32_t>> serials_;      // per server: the units seen from it
+  std::vector<std::optional<int64_t>> path_us_;  // per server: N as last written
+  std::vector<std::vector<uint32_t>> serials_;   // per server: the units seen from it
   int input_fd_ = -1;
   int wake_fd_ = -1;
   std::string input_;

@@ -43,8 +43,8 @@ class CommandClient {
     double path_window_s = 600.0;          // round trips older than this are forgotten
   };
 
-  CommandClient(const std::vector<ServerEndpoint>& servers, Params params, const daemon::Clock& clock,
-                LineSink on_line, PathDelaySink on_path_delay = {});
+  CommandClient(const std::vector<ServerEndpoint>& servers, Params params, const daemon::Clock& clock, LineSink on_line,
+                PathDelaySink on_path_delay = {});
   ~CommandClient();
   CommandClient(const CommandClient&) = delete;
   CommandClient& operator=(const CommandClient&) = delete;

@@ -24,7 +24,7 @@ class RecordingOutput {
   static RecordingOutput create_file(const std::string& name, std::time_t now, int64_t flush_interval_us);
 
   void append(const protocol::RecordingRow& row);
-  void append_line(std::string_view line);       // a whole line (e.g. a `# path` comment), LF added
+  void append_line(std::string_view line);  // a whole line (e.g. a `# path` comment), LF added
   void flush_if_due(int64_t now_mono_us);
   // Writes everything buffered; returns false after a write error.
   bool flush();

@@ -15,13 +15,11 @@
 namespace boomsense::client {
 
 struct ServerEndpoint {
-  std::string ip;      // as written, dot-decimal
-  in_addr address{};   // datagrams from any other source address are dropped
-  uint16_t port = 0;   // UDP port the client binds; command channel on port+1
+  std::string ip;     // as written, dot-decimal
+  in_addr address{};  // datagrams from any other source address are dropped
+  uint16_t port = 0;  // UDP port the client binds; command channel on port+1
 
-  friend bool operator==(const ServerEndpoint& a, const ServerEndpoint& b) {
-    return a.ip == b.ip && a.port == b.port;
-  }
+  friend bool operator==(const ServerEndpoint& a, const ServerEndpoint& b) { return a.ip == b.ip && a.port == b.port; }
 };
 
 // Throws std::invalid_argument ("IP 'x' is not ...") for a bad address or a

@@ -34,8 +34,8 @@ class StatusBoard {
   struct ServerCounts {
     uint64_t lost = 0;
     uint64_t duplicates = 0;
-    uint64_t foreign = 0;   // datagrams from another source address
-    uint64_t malformed = 0; // bad envelope or bad frame checksum
+    uint64_t foreign = 0;    // datagrams from another source address
+    uint64_t malformed = 0;  // bad envelope or bad frame checksum
   };
   // e.g. "1: 25.12 C  2: --Error--  3: 24.98 C  | lost 0 0 0 | dup 0 | foreign 0 | bad 0"
   std::string line(int64_t now_mono_us, const std::vector<ServerCounts>& counts) const;

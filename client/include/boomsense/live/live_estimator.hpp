@@ -57,15 +57,15 @@ struct UnitView {
   int unit = 0;
   uint32_t serial = 0;
   bool seen = false;
-  bool stale = true;          // no frame in the last second
+  bool stale = true;  // no frame in the last second
   uint64_t frames = 0;
-  double rate_hz = 0;         // frames in the last second
-  uint64_t lost = 0;          // sequence gaps of the unit's server
+  double rate_hz = 0;  // frames in the last second
+  uint64_t lost = 0;   // sequence gaps of the unit's server
   double temp_degC = 0;
-  double clock_offset_s = 0;  // cabin - device (the device's power-on time on the cabin clock)
+  double clock_offset_s = 0;          // cabin - device (the device's power-on time on the cabin clock)
   double clock_offset_change_ms = 0;  // since the unit's first estimate
   double drift_ppm = 0;
-  double path_delay_ms = 0;   // the path's measured minimum delay (0: unknown)
+  double path_delay_ms = 0;  // the path's measured minimum delay (0: unknown)
   bool at_rest = false;
 };
 
@@ -76,14 +76,14 @@ struct ImpactView {
   int span = 0;
   double position = 0;
   double magnitude_mps2 = 0;
-  Point2 at{};                // on the estimated boom's side view
+  Point2 at{};  // on the estimated boom's side view
 };
 
 struct Snapshot {
-  double now_s = 0;           // cabin clock (UTC epoch seconds)
-  uint64_t sequence = 0;      // snapshots taken so far
+  double now_s = 0;       // cabin clock (UTC epoch seconds)
+  uint64_t sequence = 0;  // snapshots taken so far
   AngleView estimate;
-  AngleView reference;        // valid when a CAN reference is present
+  AngleView reference;  // valid when a CAN reference is present
   std::vector<UnitView> units;
   std::vector<ImpactView> impacts;  // newest first
   uint64_t rows = 0, angle_outputs = 0, impacts_total = 0, reference_samples = 0;

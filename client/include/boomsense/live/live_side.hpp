@@ -27,14 +27,14 @@ class SocketCanSource;
 namespace boomsense::live {
 
 struct LiveOptions {
-  std::filesystem::path config;  // crane TOML: [units], geometry, [can.reference]
-  std::filesystem::path calib;   // calibration directory
+  std::filesystem::path config;   // crane TOML: [units], geometry, [can.reference]
+  std::filesystem::path calib;    // calibration directory
   std::filesystem::path can_log;  // follow this growing candump -l file (empty: none)
   std::string can_interface;      // or read this SocketCAN interface (empty: none)
   int http_port = -1;             // < 0: no page; 0: any free port
   std::string http_bind = "127.0.0.1";
-  double publish_hz = 20.0;       // page updates per second [Hz]
-  int terminal_fd = -1;           // >= 0: the --live terminal view on this descriptor
+  double publish_hz = 20.0;  // page updates per second [Hz]
+  int terminal_fd = -1;      // >= 0: the --live terminal view on this descriptor
 };
 
 class LiveSide {

@@ -41,10 +41,10 @@ namespace boomsense::crane {
 // has no keys for them; the pipeline takes them from here, not from literals.
 struct CraneTopology {
   int slew_unit = 5;
-  std::vector<int> boom_units{2, 3, 4};        // compensated for the slew's acceleration
-  std::vector<int> angle_units{2, 3, 4, 5};    // gravity angles on the output grid (the grid waits for these)
+  std::vector<int> boom_units{2, 3, 4};            // compensated for the slew's acceleration
+  std::vector<int> angle_units{2, 3, 4, 5};        // gravity angles on the output grid (the grid waits for these)
   std::vector<int> required_angle_units{3, 4, 5};  // no joint angles without these
-  std::vector<int> still_units{3, 4, 5};       // the boom is still when these rest
+  std::vector<int> still_units{3, 4, 5};           // the boom is still when these rest
 };
 
 struct CraneConfig {

@@ -10,13 +10,13 @@ namespace boomsense::crane {
 // hangs from the tip on a two-axis free pivot (sway) and turns about its pole
 // (rotator, measured relative to the slew).
 struct JointState {
-  double q1_rad = 0.0;       // slew (theta1)
-  double q2_rad = 0.0;       // lift (theta2)
-  double q3_rad = 0.0;       // transfer (theta3)
-  double q4_m = 2.0;         // extension (d4)
-  double q5_rad = 0.0;       // tool rotator, about the pole, relative to q1
-  double sway_x_rad = 0.0;   // tool pole about the base x axis (+ moves unit 1 to +y)
-  double sway_y_rad = 0.0;   // tool pole about the base y axis (+ moves unit 1 to -x)
+  double q1_rad = 0.0;      // slew (theta1)
+  double q2_rad = 0.0;      // lift (theta2)
+  double q3_rad = 0.0;      // transfer (theta3)
+  double q4_m = 2.0;        // extension (d4)
+  double q5_rad = 0.0;      // tool rotator, about the pole, relative to q1
+  double sway_x_rad = 0.0;  // tool pole about the base x axis (+ moves unit 1 to +y)
+  double sway_y_rad = 0.0;  // tool pole about the base y axis (+ moves unit 1 to -x)
 };
 
 }  // namespace boomsense::crane

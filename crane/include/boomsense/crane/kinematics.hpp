@@ -24,15 +24,15 @@ enum class LinkVariable { kNone, kQ1, kQ2, kQ3, kQ4 };
 struct DhLink {
   double alpha_rad = 0.0;
   double a_m = 0.0;
-  double d_m = 0.0;  // constant part of d
+  double d_m = 0.0;        // constant part of d
   double theta_rad = 0.0;  // constant part of theta
   LinkVariable variable = LinkVariable::kNone;
 };
 
 // Table 2: a unit's chain takes Table 1's links 1..first_link-1, then these.
 struct UnitChain {
-  int first_link = 1;          // DH index i of links.front()
-  std::vector<DhLink> links;   // Table 2 rows for this unit, in order
+  int first_link = 1;         // DH index i of links.front()
+  std::vector<DhLink> links;  // Table 2 rows for this unit, in order
 };
 
 struct Geometry {

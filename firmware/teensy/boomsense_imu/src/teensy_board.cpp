@@ -14,8 +14,8 @@
 #include <Arduino.h>
 #include <i2c_t3.h>
 
-#include "teensy_board.hpp"
 #include "boomsense/firmware/imu_app.hpp"
+#include "teensy_board.hpp"
 
 #ifndef BOOMSENSE_I2C_HZ
 #define BOOMSENSE_I2C_HZ 400000
@@ -28,9 +28,7 @@ using namespace boomsense::firmware;
 
 class TeensyI2c final : public I2cBus {
  public:
-  void begin() {
-    Wire.begin(I2C_MASTER, 0x00, I2C_PINS_18_19, I2C_PULLUP_EXT, BOOMSENSE_I2C_HZ);
-  }
+  void begin() { Wire.begin(I2C_MASTER, 0x00, I2C_PINS_18_19, I2C_PULLUP_EXT, BOOMSENSE_I2C_HZ); }
   I2cStatus write_read(uint8_t address, const uint8_t* tx, size_t tx_size, uint8_t* rx, size_t rx_size,
                        uint32_t timeout_us) noexcept override {
     Wire.beginTransmission(address);

@@ -49,10 +49,10 @@ struct DetectedEvents {
 struct ImpactSessionReport {
   pipeline::ImpactCalibration calibration;
   impacts::LocatorSelection selection;
-  size_t events = 0;   // detected in the session
-  size_t paired = 0;   // strikes with an event
-  int missed = 0;      // strikes without one
-  std::vector<int> missed_lines;        // their REF.csv lines (the first few)
+  size_t events = 0;              // detected in the session
+  size_t paired = 0;              // strikes with an event
+  int missed = 0;                 // strikes without one
+  std::vector<int> missed_lines;  // their REF.csv lines (the first few)
   std::vector<int> spans_without_strikes;
   int unpaired_events = 0, unpaired_reported = 0;  // events away from every strike; those the locator would report
 };

@@ -49,11 +49,11 @@ struct PoseDriveParams {
   // the design document's means over all samples (with a warning). 0.5 s at
   // the 100 Hz output grid. [samples]
   size_t min_still_samples = 50;
-  bool fit_gyros = true;          // pass 1 (false: the design document's pipeline)
-  double gyro_window_s = 0.25;    // pass 1's integration windows [s]
+  bool fit_gyros = true;                                        // pass 1 (false: the design document's pipeline)
+  double gyro_window_s = 0.25;                                  // pass 1's integration windows [s]
   std::vector<double> ecu_latencies_s{0.0, 0.005, 0.01, 0.02};  // candidates [s]
   pose::GyroAxisFit::Params gyro_fit;
-  double unit2_gain = 0.95;       // unit 2 joins q3 if the drive's q3 RMSE falls below this share
+  double unit2_gain = 0.95;  // unit 2 joins q3 if the drive's q3 RMSE falls below this share
 };
 
 // Turns the pipeline's angle outputs into pose samples (attach before the run).

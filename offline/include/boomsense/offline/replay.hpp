@@ -44,8 +44,8 @@ pipeline::PipelineParams offline_pipeline_params(AttitudeVariant attitude, bool 
 
 struct ReplaySummary {
   uint64_t rows = 0;
-  uint64_t references = 0;          // reference samples pushed
-  uint64_t path_delays = 0;         // `# path` comments applied
+  uint64_t references = 0;   // reference samples pushed
+  uint64_t path_delays = 0;  // `# path` comments applied
   double first_recv_s = 0, last_recv_s = 0;
 };
 

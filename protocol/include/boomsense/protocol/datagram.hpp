@@ -42,8 +42,8 @@ constexpr size_t records_per_datagram(size_t packet_size) noexcept {
 
 // Writes the header and `count` records; returns the bytes written, or 0 if
 // `capacity` is too small or count is 0 or too large.
-size_t encode_datagram(const DatagramHeader& header, const DatagramRecord* records, size_t count,
-                       uint8_t* out, size_t capacity) noexcept;
+size_t encode_datagram(const DatagramHeader& header, const DatagramRecord* records, size_t count, uint8_t* out,
+                       size_t capacity) noexcept;
 
 enum class DatagramError : uint8_t { kOk, kTooShort, kBadMagic, kBadVersion, kBadLength, kZeroRecords };
 const char* to_string(DatagramError error) noexcept;

@@ -15,18 +15,18 @@ inline constexpr uint32_t kSerialMask = 0x00FFFFFFu;  // the frame carries 24 bi
 
 // Scales of the MPU-6050 as the firmware configures it (section 1).
 inline constexpr double kGravity_mps2 = 9.81;
-inline constexpr double kAccelLsbPerG = 4096.0;       // +-8 g
-inline constexpr double kGyroLsbPerDegps = 65.5;      // +-500 deg/s
+inline constexpr double kAccelLsbPerG = 4096.0;   // +-8 g
+inline constexpr double kGyroLsbPerDegps = 65.5;  // +-500 deg/s
 inline constexpr double kTempLsbPerDegC = 340.0;
 inline constexpr double kTempOffsetDegC = 36.53;
 
 // One sample as the firmware reads it: raw integers, unscaled.
 struct ImuFrame {
-  uint32_t serial = 0;          // 24 significant bits
-  int16_t accel_raw[3] = {};    // ax, ay, az
-  int16_t gyro_raw[3] = {};     // gx, gy, gz
+  uint32_t serial = 0;        // 24 significant bits
+  int16_t accel_raw[3] = {};  // ax, ay, az
+  int16_t gyro_raw[3] = {};   // gx, gy, gz
   int16_t temp_raw = 0;
-  uint32_t device_us = 0;       // microseconds since power-on, wraps at 2^32
+  uint32_t device_us = 0;  // microseconds since power-on, wraps at 2^32
 
   friend bool operator==(const ImuFrame&, const ImuFrame&) = default;
 };

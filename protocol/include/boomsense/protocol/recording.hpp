@@ -39,14 +39,14 @@ std::string format_recording_row(const RecordingRow& row);
 // Why a line is not a row. Typed: the parser never throws.
 enum class RowError : uint8_t {
   kOk,
-  kNoRow,            // blank or `#` comment line: not an error, no row
-  kColumnCount,      // not 13 tab-separated columns
-  kNotInt16,         // ax..gz outside int16 or not an integer
-  kBadTemperature,   // temp not a 16-bit integer
-  kBadSerial,        // serial not a 24-bit decimal
-  kBadTime,          // send_s, send_us, recv_s, recv_us not a non-negative integer
+  kNoRow,              // blank or `#` comment line: not an error, no row
+  kColumnCount,        // not 13 tab-separated columns
+  kNotInt16,           // ax..gz outside int16 or not an integer
+  kBadTemperature,     // temp not a 16-bit integer
+  kBadSerial,          // serial not a 24-bit decimal
+  kBadTime,            // send_s, send_us, recv_s, recv_us not a non-negative integer
   kMicrosecondsRange,  // send_us or recv_us above 999999
-  kBadCounter,       // usec not a uint32
+  kBadCounter,         // usec not a uint32
 };
 
 // Where in the line: the column (0-based, -1 for the line) and its text.
@@ -87,8 +87,7 @@ enum class BadLinePolicy { kFail, kSkipAndCount };
 class RecordingReader {
  public:
   // Throws RecordingError if the file cannot be opened.
-  explicit RecordingReader(const std::filesystem::path& path,
-                           BadLinePolicy policy = BadLinePolicy::kFail);
+  explicit RecordingReader(const std::filesystem::path& path, BadLinePolicy policy = BadLinePolicy::kFail);
   ~RecordingReader();
   RecordingReader(const RecordingReader&) = delete;
   RecordingReader& operator=(const RecordingReader&) = delete;
@@ -130,8 +129,7 @@ class RecordingReader {
 // (O_EXCL: an existing file is never opened for writing). Returns the path
 // created. Throws std::runtime_error if the directory is missing or not
 // writable.
-std::filesystem::path create_new_file(const std::string& base, const std::string& extension,
-                                      int& fd_out);
+std::filesystem::path create_new_file(const std::string& base, const std::string& extension, int& fd_out);
 
 // NAME_<local time YYYYmmdd-HHMMSS> (section 5).
 std::string timestamped_name(const std::string& name, std::time_t now);

@@ -62,8 +62,8 @@ std::vector<LabelGroup> group_by_label(const AngleEvaluation& eval, std::vector<
 struct ImpactEvent {  // one row of E.csv
   double t_s = 0;
   int primary_unit = 0;
-  int span = 0;        // 1..5
-  double position = 0; // 0 at unit `span`, 1 at unit span+1
+  int span = 0;         // 1..5
+  double position = 0;  // 0 at unit `span`, 1 at unit span+1
   double magnitude_mps2 = 0;
 };
 
@@ -93,10 +93,10 @@ std::vector<int> pair_by_time(const std::vector<double>& reference_s, const std:
 
 struct ImpactEvaluation {
   size_t strikes = 0, events = 0;
-  size_t paired = 0;        // strikes with an event within tolerance
-  size_t misses = 0;        // strikes without one
-  size_t right_span = 0;    // paired with the estimated span equal to the reference's
-  size_t other_true = 0;    // unpaired events within tolerance of a true non-reference impact
+  size_t paired = 0;      // strikes with an event within tolerance
+  size_t misses = 0;      // strikes without one
+  size_t right_span = 0;  // paired with the estimated span equal to the reference's
+  size_t other_true = 0;  // unpaired events within tolerance of a true non-reference impact
   size_t false_detections = 0;
   double duration_s = 0;
   double false_per_min = 0;
@@ -117,7 +117,7 @@ struct ImpactEvaluation {
 // for the false-detection rate.
 ImpactEvaluation evaluate_impacts(const std::vector<ReferenceStrike>& strikes, const std::vector<ImpactEvent>& events,
                                   const std::vector<TrueImpact>& truth, const crane::Kinematics& kinematics,
-                                  const std::function<crane::JointState(double t_s)>& joints_at,
-                                  double duration_s, double tolerance_s = 0.05);
+                                  const std::function<crane::JointState(double t_s)>& joints_at, double duration_s,
+                                  double tolerance_s = 0.05);
 
 }  // namespace boomsense::report

@@ -44,8 +44,8 @@ class UdpSink final : public DatagramSink {
 };
 
 struct ForwarderStats {
-  uint64_t frames_sent = 0;      // frames in datagrams the socket accepted
-  uint64_t frames_dropped = 0;   // frames in datagrams the socket refused
+  uint64_t frames_sent = 0;     // frames in datagrams the socket accepted
+  uint64_t frames_dropped = 0;  // frames in datagrams the socket refused
   uint64_t datagrams_sent = 0;
 };
 

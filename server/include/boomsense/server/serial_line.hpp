@@ -15,8 +15,8 @@ namespace boomsense::server {
 struct ReadResult {
   enum class Status { kData, kWouldBlock, kLost };
   Status status = Status::kWouldBlock;
-  size_t size = 0;     // bytes read when kData
-  int error = 0;       // errno when kLost (0: end of file / hangup)
+  size_t size = 0;  // bytes read when kData
+  int error = 0;    // errno when kLost (0: end of file / hangup)
 };
 
 class SerialLine {

@@ -48,8 +48,8 @@ class EcuModel {
 };
 
 struct CanFrame {
-  double t_s = 0.0;       // true time of the adapter's stamp
-  std::string frame;      // "0CFF1080#0100FFFF1027C409" (candump -l without stamp and interface)
+  double t_s = 0.0;   // true time of the adapter's stamp
+  std::string frame;  // "0CFF1080#0100FFFF1027C409" (candump -l without stamp and interface)
 };
 
 class CanTraffic {

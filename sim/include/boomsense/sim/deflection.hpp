@@ -55,7 +55,7 @@ class BoomBending {
 };
 
 // Cantilever slope at x (see the header comment).
-double cantilever_slope_rad(double length_m, double ei_nm2, double w_n_per_m, double tip_force_n,
-                            double tip_moment_nm, double x_m);
+double cantilever_slope_rad(double length_m, double ei_nm2, double w_n_per_m, double tip_force_n, double tip_moment_nm,
+                            double x_m);
 
 }  // namespace boomsense::sim

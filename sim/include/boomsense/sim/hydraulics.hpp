@@ -35,8 +35,8 @@ class JointCompliance {
  private:
   struct Bump {
     double t0_s = 0.0, ramp_s = 0.0, accel = 0.0;  // q_c'' = accel sin(pi (t - t0) / ramp) on the ramp
-    std::complex<double> w, a0, a1, a2;           // i pi / ramp, residues of the response to sin(W tau) u(tau)
-    std::complex<double> free1, free2;            // sum of the free responses of bumps 0..k, at t0_k
+    std::complex<double> w, a0, a1, a2;            // i pi / ramp, residues of the response to sin(W tau) u(tau)
+    std::complex<double> free1, free2;             // sum of the free responses of bumps 0..k, at t0_k
   };
   double response(const Bump& b, double tau) const;  // to sin(W tau) u(tau)
 

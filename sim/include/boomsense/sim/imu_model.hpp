@@ -33,14 +33,14 @@ struct ThermalModel {
 struct ImuErrors {
   Eigen::Matrix3d accel_gain = Eigen::Matrix3d::Identity();  // diagonal: scale, off: cross-axis
   Eigen::Matrix3d gyro_gain = Eigen::Matrix3d::Identity();
-  std::array<std::array<double, 3>, 3> accel_bias_coef{};  // [axis][c0 m/s^2, c1 /degC, c2 /degC^2]
-  std::array<std::array<double, 3>, 3> gyro_bias_coef{};   // [axis][c0 rad/s, ...]
-  std::array<double, 3> accel_bias_cubic{};                // c3, m/s^2/degC^3
-  std::array<double, 3> gyro_bias_cubic{};                 // c3, rad/s/degC^3
-  std::array<double, 3> accel_gain_tempco{};               // 1/degC
-  std::array<double, 3> gyro_gain_tempco{};                // 1/degC
+  std::array<std::array<double, 3>, 3> accel_bias_coef{};        // [axis][c0 m/s^2, c1 /degC, c2 /degC^2]
+  std::array<std::array<double, 3>, 3> gyro_bias_coef{};         // [axis][c0 rad/s, ...]
+  std::array<double, 3> accel_bias_cubic{};                      // c3, m/s^2/degC^3
+  std::array<double, 3> gyro_bias_cubic{};                       // c3, rad/s/degC^3
+  std::array<double, 3> accel_gain_tempco{};                     // 1/degC
+  std::array<double, 3> gyro_gain_tempco{};                      // 1/degC
   Eigen::Matrix3d gyro_g_sensitivity = Eigen::Matrix3d::Zero();  // rad/s per m/s^2
-  std::array<double, 3> accel_nonlinearity{};              // share of full scale at full scale
+  std::array<double, 3> accel_nonlinearity{};                    // share of full scale at full scale
   std::array<double, 3> gyro_nonlinearity{};
   double reference_temp_degC = 25.0;
   double accel_noise_mps2 = 0.0;

@@ -151,7 +151,7 @@ struct WaveParams {
   Range band_hz{20.0, 400.0};                     // synthesis band (log-spaced components)
   double components = 16;
   Range attenuation_length_m{3.0, 6.0};
-  Range joint_transmission{0.4, 0.8};             // amplitude passed per joint crossed
+  Range joint_transmission{0.4, 0.8};  // amplitude passed per joint crossed
   double telescope_housing_m = 1.0;
   Range loss_factor{0.02, 0.05};
   double max_ring_s = 0.3;

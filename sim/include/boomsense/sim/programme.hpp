@@ -74,9 +74,9 @@ struct Jolt {
 struct Programme {
   std::string name;
   double duration_s = 0.0;
-  std::array<JointTrack, 5> joints;  // q1..q5 (rad, rad, rad, m, rad)
-  std::vector<Impact> impacts;       // sorted by t_s
-  std::vector<Jolt> jolts;           // sorted by t0_s
+  std::array<JointTrack, 5> joints;                    // q1..q5 (rad, rad, rad, m, rad)
+  std::vector<Impact> impacts;                         // sorted by t_s
+  std::vector<Jolt> jolts;                             // sorted by t0_s
   std::vector<std::pair<double, std::string>> labels;  // (t_s, elemental motion)
 };
 
@@ -100,6 +100,6 @@ Programme build_programme(ProgrammeKind kind, const SimParams& params, const cra
                           uint64_t seed, double duration_s);
 
 ProgrammeKind parse_programme_kind(const std::string& name);  // throws std::invalid_argument
-const char* programme_kind_names();  // "motion, impacts, random, still, drive"
+const char* programme_kind_names();                           // "motion, impacts, random, still, drive"
 
 }  // namespace boomsense::sim

@@ -25,17 +25,17 @@ namespace boomsense::sim {
 
 // An impact as each unit sees it (computed once, at the strike's pose).
 struct ImpactArrival {
-  double arrival_s = 0.0;      // first arrival: t_strike + d / c_g(highest component)
-  double amplitude_mps2 = 0.0; // peak e^{-d/attenuation} prod(joints crossed) gain_unit, before the mount
-  double distance_m = 0.0;     // along the centre line
+  double arrival_s = 0.0;       // first arrival: t_strike + d / c_g(highest component)
+  double amplitude_mps2 = 0.0;  // peak e^{-d/attenuation} prod(joints crossed) gain_unit, before the mount
+  double distance_m = 0.0;      // along the centre line
 };
 
 struct ImpactTruth {
   Impact impact;
-  int span = 1;          // 1..5 (INTERFACES section 4), between the TRUE unit positions
-  double position = 0.0; // 0 at unit span, 1 at unit span+1
-  double q4_m = 0.0;     // extension at the strike
-  bool moving = false;   // a joint was moving (commanded rate above 0.2 deg/s or 2 mm/s)
+  int span = 1;           // 1..5 (INTERFACES section 4), between the TRUE unit positions
+  double position = 0.0;  // 0 at unit span, 1 at unit span+1
+  double q4_m = 0.0;      // extension at the strike
+  bool moving = false;    // a joint was moving (commanded rate above 0.2 deg/s or 2 mm/s)
   std::array<ImpactArrival, 6> arrival;
 };
 
@@ -101,14 +101,14 @@ class Scene final : public UnitMotionSource {
   std::array<Eigen::Isometry3d, 6> mount_;  // instance_.mounting[u].transform(), once
   std::array<JointCompliance, 4> compliance_;
   std::vector<ImpactTruth> impacts_;
-  std::vector<ImpactWaves> waves_;  // one per impact
+  std::vector<ImpactWaves> waves_;                     // one per impact
   std::array<double, 6> engine_gain_{}, pump_gain_{};  // chassis and pump vibration reaching each unit
   bool vibration_ = true;
   double max_ring_s_ = 0.0;
   double max_jolt_s_ = 0.0;
   // Pendulum on a 1 ms grid: [sx, sx', sx'', sy, sy', sy''] per point.
   std::deque<std::array<double, 6>> sway_;  // window from grid index sway_base_
-  std::deque<Eigen::Vector3d> tip_grid_;     // window from index tip_base_
+  std::deque<Eigen::Vector3d> tip_grid_;    // window from index tip_base_
   size_t sway_base_ = 0;
   size_t tip_base_ = 0;
   size_t next_kick_ = 0;

@@ -28,9 +28,9 @@ struct UnitDevice {
   double crystal_ppm = 0.0;
   double crystal_tempco_ppm_per_degC = 0.0;
   double crystal_cubic_ppm_per_degC3 = 0.0;
-  uint32_t counter0_us = 0;     // microsecond counter at true time 0
-  double phase_s = 0.0;         // first sample's true time, in [0, 1 / rate)
-  int server = 0;               // 0: cabin computer (USB); 1, 2: mini PCs (Ethernet)
+  uint32_t counter0_us = 0;  // microsecond counter at true time 0
+  double phase_s = 0.0;      // first sample's true time, in [0, 1 / rate)
+  int server = 0;            // 0: cabin computer (USB); 1, 2: mini PCs (Ethernet)
   ImuErrors errors;
 };
 
@@ -62,8 +62,8 @@ class RecordingGenerator {
  public:
   // t0_s: true time of the session start on the units' counters (a later
   // calibration pose continues the same power-on); the source sees t - t0_s.
-  RecordingGenerator(const SimParams& params, const Hardware& hw, UnitMotionSource& source, uint64_t seed,
-                     double t0_s, double duration_s, int64_t epoch_us);
+  RecordingGenerator(const SimParams& params, const Hardware& hw, UnitMotionSource& source, uint64_t seed, double t0_s,
+                     double duration_s, int64_t epoch_us);
   ~RecordingGenerator();
   RecordingGenerator(const RecordingGenerator&) = delete;
   RecordingGenerator& operator=(const RecordingGenerator&) = delete;
@@ -76,7 +76,7 @@ class RecordingGenerator {
  private:
   struct Stream;
   std::vector<Stream*> streams_;
-  std::shared_ptr<std::vector<Burst>> bursts_;  // the boom switch's, shared by Ethernet units
+  std::shared_ptr<std::vector<Burst>> bursts_;                 // the boom switch's, shared by Ethernet units
   std::shared_ptr<std::array<std::vector<Burst>, 3>> stalls_;  // per server: it reads no USB for a while
 };
 

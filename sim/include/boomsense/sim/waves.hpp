@@ -43,9 +43,9 @@ double half_sine_spectrum(double frequency_hz, double contact_s);
 
 struct WaveSource {
   double t_s = 0.0;
-  double arc_m = 0.0;           // along the centre line from unit 1 (may lie beyond unit 6: the chassis)
-  double peak_mps2 = 10.0;      // strength at the source
-  double contact_s = 0.002;     // contact (or rise) time of the force
+  double arc_m = 0.0;        // along the centre line from unit 1 (may lie beyond unit 6: the chassis)
+  double peak_mps2 = 10.0;   // strength at the source
+  double contact_s = 0.002;  // contact (or rise) time of the force
   Eigen::Vector3d direction_base{0, 1, 0};
 };
 
@@ -77,14 +77,14 @@ class ImpactWaves {
 
  private:
   struct Component {
-    double t_s = 0.0;            // arrival
-    double end_s = 0.0;          // below 1e-4 m/s^2 from here on
-    std::complex<double> s0;     // -a + i w
+    double t_s = 0.0;         // arrival
+    double end_s = 0.0;       // below 1e-4 m/s^2 from here on
+    std::complex<double> s0;  // -a + i w
     // response = Im(c0 e^{s0 tau} + c1 e^{p1 tau} + c2 e^{p2 tau}), tau = t - t_s;
     // the mount's terms are kept relative to the strike (c1 e^{-p1 (t_s - t0)})
     // so that one exponential per unit serves every component.
     std::complex<double> c0, c1, c2;
-    double rate_per_accel = 0.0;      // 1 / c_p
+    double rate_per_accel = 0.0;  // 1 / c_p
   };
   struct Unit {
     std::vector<Component> components;

@@ -132,14 +132,14 @@ using Matrix6 = Eigen::Matrix<double, 6, 6>;
 // variant): the estimated crossing into the clip, and the exit, which waits
 // one sample for its slope.
 struct ClipTrack {
-  std::int8_t sign = 0;          // +1 / -1 while clipped, else 0
-  std::int8_t exit_sign = 0;     // the finished episode's sign while its exit slope is pending, else 0
-  double level = 0.0;            // |reading| while clipped (the clip level)
-  double t_in_s = 0.0;           // estimated time the true signal crossed the level
-  double slope_in = 0.0;         // its slope there, towards the clip (>= 0, units/s)
-  double t_exit_s = 0.0;         // time of the first sample back inside the range
-  double dt_exit_s = 0.0;        // the step that led to it
-  double d_out = 0.0;            // level - |that sample|
+  std::int8_t sign = 0;       // +1 / -1 while clipped, else 0
+  std::int8_t exit_sign = 0;  // the finished episode's sign while its exit slope is pending, else 0
+  double level = 0.0;         // |reading| while clipped (the clip level)
+  double t_in_s = 0.0;        // estimated time the true signal crossed the level
+  double slope_in = 0.0;      // its slope there, towards the clip (>= 0, units/s)
+  double t_exit_s = 0.0;      // time of the first sample back inside the range
+  double dt_exit_s = 0.0;     // the step that led to it
+  double d_out = 0.0;         // level - |that sample|
 };
 
 // A gyroscope axis' clip tracker, with the low-pass frame at the crossing
@@ -154,9 +154,9 @@ struct GyroClipTrack {
 struct State {
   bool initialised = false;
   double t_last_s = 0.0;
-  Vector3 up = Vector3::UnitZ();          // c3, unit vector, sensor frame
+  Vector3 up = Vector3::UnitZ();  // c3, unit vector, sensor frame
   Vector3 gyro_bias_radps = Vector3::Zero();
-  Matrix6 covariance = Matrix6::Zero();   // order: c3 (3), bias (3)
+  Matrix6 covariance = Matrix6::Zero();  // order: c3 (3), bias (3)
 
   // Improved variant: orientation of the gyro-integrated frame relative to
   // the sensor (rotation matrix, sensor -> that frame), the accelerometer
@@ -182,7 +182,7 @@ struct State {
   Vector3 accel_prev_mps2 = Vector3::Zero();
   Vector3 accel_prev2_mps2 = Vector3::Zero();
   double dt_prev_s = 0.0;
-  bool lp_error = false;  // the three below are not zero
+  bool lp_error = false;                                        // the three below are not zero
   Eigen::Matrix3d lp_error_var = Eigen::Matrix3d::Zero();       // (m/s^2)^2, low-pass frame
   Eigen::Matrix3d lp_error_cov = Eigen::Matrix3d::Zero();       // (m/s^2)(m/s^3)
   Eigen::Matrix3d lp_error_rate_var = Eigen::Matrix3d::Zero();  // (m/s^3)^2
@@ -210,7 +210,7 @@ std::string_view to_string(Status status);
 struct Output {
   Status status = Status::kOk;
   bool at_rest = false;
-  Vector3 up = Vector3::UnitZ();                 // unit, sensor frame, away from the Earth
+  Vector3 up = Vector3::UnitZ();  // unit, sensor frame, away from the Earth
   Vector3 gyro_bias_radps = Vector3::Zero();
   // a_meas - g * up (m/s^2), sensor frame; zero for a rejected sample.
   Vector3 transient_accel_mps2 = Vector3::Zero();

@@ -40,7 +40,7 @@ struct PoseData {
   uint32_t serial = 0;
   double min_degC = 0.0;  // smoothed temperature range of the pose
   double max_degC = 0.0;
-  Vec3 gravity_dir{};     // mean accelerometer direction (unit vector)
+  Vec3 gravity_dir{};         // mean accelerometer direction (unit vector)
   double max_move_deg = 0.0;  // largest direction change between 1 s means 2 s apart
   double move_t_s = 0.0;      // where it happened
   size_t samples = 0;
@@ -48,11 +48,11 @@ struct PoseData {
 };
 
 struct ReduceParams {
-  double step_degC = 1.0;     // a point every degree: windows just touch, points independent; even degrees on the grid
-  double window_degC = 1.0;   // design document: one-degree window centred on the point
-  double margin_degC = 0.5;   // design document: half-degree margin at both ends
-  size_t min_samples = 20;    // a point needs this many samples in its window
-  double chunk_s = 1.0;       // movement check: 1 s means compared 2 s apart
+  double step_degC = 1.0;    // a point every degree: windows just touch, points independent; even degrees on the grid
+  double window_degC = 1.0;  // design document: one-degree window centred on the point
+  double margin_degC = 0.5;  // design document: half-degree margin at both ends
+  size_t min_samples = 20;   // a point needs this many samples in its window
+  double chunk_s = 1.0;      // movement check: 1 s means compared 2 s apart
 };
 
 // Regression points of a series at T = k * step within [min + margin, max - margin].
@@ -64,15 +64,16 @@ const char* to_string(FitMethod method);
 
 struct FitParams {
   double gravity_mps2 = protocol::kGravity_mps2;
-  double robust_scale_mps2 = 0.05;     // Cauchy scale on |a| - g (robust methods)
-  double knot_step_degC = 2.0;         // joint model knots (even degrees)
-  double point_sigma_mps2 = 0.005;     // expected noise of a regression point
-  double bias_curvature_mps2 = 0.02;   // prior std of the second difference per knot
+  double robust_scale_mps2 = 0.05;    // Cauchy scale on |a| - g (robust methods)
+  double knot_step_degC = 2.0;        // joint model knots (even degrees)
+  double point_sigma_mps2 = 0.005;    // expected noise of a regression point
+  double bias_curvature_mps2 = 0.02;  // prior std of the second difference per knot
   double gain_curvature = 2e-4;
   double gyro_point_sigma_radps = 5e-4;
   double gyro_curvature_radps = 2e-3;
   double gyro_robust_scale_radps = 5e-3;
-  double cross_prior = 0.01;           // prior std of each cross-axis term: MPU-6050 cross-axis sensitivity +-2 %; holds a term the poses cannot see near 0
+  double cross_prior = 0.01;  // prior std of each cross-axis term: MPU-6050 cross-axis sensitivity +-2 %; holds a term
+                              // the poses cannot see near 0
   size_t min_poses = 6;
 };
 
@@ -80,9 +81,8 @@ struct FitParams {
 // std::runtime_error if no temperature has at least min_poses poses.
 // `start` (optional) is the initial guess of the joint methods, e.g. the fit
 // on all poses when refitting without one.
-ImuCalibration fit_calibration(uint32_t serial, std::span<const PoseData> poses, FitMethod method,
-                               double min_degC, double max_degC, const FitParams& params = {},
-                               const ImuCalibration* start = nullptr);
+ImuCalibration fit_calibration(uint32_t serial, std::span<const PoseData> poses, FitMethod method, double min_degC,
+                               double max_degC, const FitParams& params = {}, const ImuCalibration* start = nullptr);
 
 // RMS over a pose's points (within the calibration's range) of |a| - g and |gyro|.
 struct PoseResidual {
@@ -103,12 +103,12 @@ namespace boomsense::calibration {
 // Checks and fit of one unit over all its poses: the `calib imu` core.
 struct SessionOptions {
   FitParams fit{};
-  bool auto_method = true;                 // joint or joint-cross-axis, whichever scores better held out
-  FitMethod method = FitMethod::kJoint;    // used when auto_method is false
-  bool heldout = true;                     // score every method leave-one-pose-out
-  double move_threshold_deg = 3.0;         // a pose whose direction turns more is dropped
-  double distinct_pose_deg = 10.0;         // poses closer than this count as one
-  double min_range_degC = 4.0;             // covered by min_poses poses, or an error
+  bool auto_method = true;               // joint or joint-cross-axis, whichever scores better held out
+  FitMethod method = FitMethod::kJoint;  // used when auto_method is false
+  bool heldout = true;                   // score every method leave-one-pose-out
+  double move_threshold_deg = 3.0;       // a pose whose direction turns more is dropped
+  double distinct_pose_deg = 10.0;       // poses closer than this count as one
+  double min_range_degC = 4.0;           // covered by min_poses poses, or an error
 };
 
 // Throws std::runtime_error (one line, naming the serial and the files) for:

@@ -40,11 +40,11 @@ struct MethodScore {
 struct ImuCalibration {
   int version = kCalibrationFileVersion;
   uint32_t serial = 0;
-  std::string method;               // "design-document", "per-temperature-robust", "joint", "joint-cross-axis"
-  double min_degC = 0.0;            // temperature range covered by the data
+  std::string method;     // "design-document", "per-temperature-robust", "joint", "joint-cross-axis"
+  double min_degC = 0.0;  // temperature range covered by the data
   double max_degC = 0.0;
   std::vector<CalibrationKnot> knots;  // ascending temperature
-  Vec3 accel_cross{};               // cxy, cxz, cyz of C (0 when not fitted)
+  Vec3 accel_cross{};                  // cxy, cxz, cyz of C (0 when not fitted)
   // Diagnostics written to the file (not used when applying).
   std::vector<std::string> pose_files;
   std::vector<double> pose_rms_mps2;  // per pose, RMS of |a| - g over its points, after the fit

@@ -20,20 +20,19 @@ using Vec3 = std::array<double, 3>;
 // One unit's samples in SI units, in arrival order.
 struct UnitSeries {
   uint32_t serial = 0;
-  std::vector<double> t_s;              // device time (unwrapped counter), s from the first sample
-  std::vector<Vec3> accel_mps2;         // scaled only (not calibrated)
-  std::vector<Vec3> gyro_radps;         // scaled only (not calibrated)
-  std::vector<double> temp_degC;        // overflow-corrected, spikes removed
-  std::vector<double> temp_smooth_degC; // zero-delay Gaussian; NaN where the window does not fit
-  bool timestamps_manufactured = false; // no usable counter: spread over the server times
-  size_t spikes_removed = 0;            // samples replaced, all channels together
+  std::vector<double> t_s;               // device time (unwrapped counter), s from the first sample
+  std::vector<Vec3> accel_mps2;          // scaled only (not calibrated)
+  std::vector<Vec3> gyro_radps;          // scaled only (not calibrated)
+  std::vector<double> temp_degC;         // overflow-corrected, spikes removed
+  std::vector<double> temp_smooth_degC;  // zero-delay Gaussian; NaN where the window does not fit
+  bool timestamps_manufactured = false;  // no usable counter: spread over the server times
+  size_t spikes_removed = 0;             // samples replaced, all channels together
 
   size_t size() const { return t_s.size(); }
 };
 
 // Rows of each serial, arrival order kept (section 3.3.4, "data splitter").
-std::map<uint32_t, std::vector<protocol::RecordingRow>> split_by_serial(
-    std::span<const protocol::RecordingRow> rows);
+std::map<uint32_t, std::vector<protocol::RecordingRow>> split_by_serial(std::span<const protocol::RecordingRow> rows);
 
 // Temperature with integer overflow/underflow of old clients undone: a raw
 // value that maps outside [min_degC, max_degC] is shifted by whole multiples
@@ -44,8 +43,7 @@ double corrected_temperature_degC(int32_t temp_raw, double min_degC = -45.0, dou
 // step adds (counter[i] - counter[i-1]) mod 2^32. When host times (any clock,
 // microseconds) are given, a gap longer than one counter period is resolved
 // by adding the whole periods the host clock says have passed.
-std::vector<int64_t> unwrap_device_us(std::span<const uint32_t> counter_us,
-                                      std::span<const int64_t> host_time_us = {});
+std::vector<int64_t> unwrap_device_us(std::span<const uint32_t> counter_us, std::span<const int64_t> host_time_us = {});
 
 // Timestamps for a recording without a counter (design document 3.3.4): the
 // first and last equal the first and last server times, the rest evenly
@@ -56,10 +54,10 @@ std::vector<double> manufactured_timestamps_s(std::span<const int64_t> send_time
 // 2*half_width+1 neighbours is replaced by that median. Returns the number of
 // samples replaced. Thresholds are in the channel's unit.
 struct SpikeParams {
-  size_t half_width = 2;            // 5-sample median: removes spikes of 1-2 samples
-  double temp_degC = 1.0;           // the die temperature cannot jump 1 degC in 2 ms
-  double accel_mps2 = 4.0 * 9.81;   // implausible even for an impact spike of 2 samples
-  double gyro_radps = 5.0;          // ~290 deg/s in one or two samples
+  size_t half_width = 2;           // 5-sample median: removes spikes of 1-2 samples
+  double temp_degC = 1.0;          // the die temperature cannot jump 1 degC in 2 ms
+  double accel_mps2 = 4.0 * 9.81;  // implausible even for an impact spike of 2 samples
+  double gyro_radps = 5.0;         // ~290 deg/s in one or two samples
 };
 size_t remove_spikes(std::vector<double>& x, double threshold, size_t half_width);
 
@@ -78,7 +76,7 @@ struct SmoothingParams {
   // temperatures fell outside it and the biases were extrapolated. The
   // sensor's temperature noise needs no more than 2 s.
   size_t window_samples = 2001;
-  bool hold_edges = false;        // true: the edges take the nearest defined value instead of NaN
+  bool hold_edges = false;  // true: the edges take the nearest defined value instead of NaN
 };
 std::vector<double> gaussian_smooth_zero_delay(std::span<const double> x, const SmoothingParams& params);
 

@@ -48,32 +48,32 @@
 namespace boomsense::impacts {
 
 struct BandDetectorParams {
-  double sample_rate_hz = 1000.0;    // the units' output rate as the firmware configures the MPU-6050
-  double highpass_hz = 40.0;         // above crane motion and hydraulics (< 20 Hz), below mount resonances
-  double floor_tau_s = 5.0;          // noise-floor time constant
-  double floor_clamp = 3.0;          // a sample counts at most this many floors in the floor's update
-  double trigger_snr = 6.0;          // m over the floor that opens an event
-  double rise_ratio = 3.0;           // ... and over the RMS of the preceding background window
+  double sample_rate_hz = 1000.0;      // the units' output rate as the firmware configures the MPU-6050
+  double highpass_hz = 40.0;           // above crane motion and hydraulics (< 20 Hz), below mount resonances
+  double floor_tau_s = 5.0;            // noise-floor time constant
+  double floor_clamp = 3.0;            // a sample counts at most this many floors in the floor's update
+  double trigger_snr = 6.0;            // m over the floor that opens an event
+  double rise_ratio = 3.0;             // ... and over the RMS of the preceding background window
   double background_window_s = 0.055;  // that window: [t - 0.06 s, t - 0.005 s]
   double background_gap_s = 0.005;
-  double participate_snr = 3.5;      // m over the floor that makes a unit take part
-  double search_before_s = 0.04;     // a unit's crossing is searched from this before the trigger ...
-  double search_after_s = 0.05;      // ... to this after it (wave travel along the boom plus clock error)
-  double aic_window_s = 0.04;        // the AIC pick looks this far back from the crossing
-  double aic_after_s = 0.004;        // ... and this far after it
-  double peak_window_s = 0.025;      // the peak is the largest m this long after the crossing
-  double magnitude_window_s = 0.1;   // the primary unit's largest transient over this after its onset
-  double merge_s = 0.1;              // triggers this close to an open event's trigger belong to it
-  double duplicate_s = 0.005;        // an event whose onset repeats the previous one's within this is merged
-  double aftershock_s = 1.0;         // within this of an event ...
-  double aftershock_ratio = 0.25;    // ... one below this share of its peak at every unit is merged
-  double warmup_s = 1.0;             // a unit's floor settles this long before it may trigger (1000 samples)
-  double gap_s = 0.1;                // a step longer than this restarts the unit's filter ...
-  double settle_s = 0.2;             // ... and the unit does not trigger for this long after
-  double max_wait_s = 0.5;           // how long past the window a lagging unit is awaited
-  double stale_unit_s = 1.0;         // a unit silent this long is not awaited at all
+  double participate_snr = 3.5;     // m over the floor that makes a unit take part
+  double search_before_s = 0.04;    // a unit's crossing is searched from this before the trigger ...
+  double search_after_s = 0.05;     // ... to this after it (wave travel along the boom plus clock error)
+  double aic_window_s = 0.04;       // the AIC pick looks this far back from the crossing
+  double aic_after_s = 0.004;       // ... and this far after it
+  double peak_window_s = 0.025;     // the peak is the largest m this long after the crossing
+  double magnitude_window_s = 0.1;  // the primary unit's largest transient over this after its onset
+  double merge_s = 0.1;             // triggers this close to an open event's trigger belong to it
+  double duplicate_s = 0.005;       // an event whose onset repeats the previous one's within this is merged
+  double aftershock_s = 1.0;        // within this of an event ...
+  double aftershock_ratio = 0.25;   // ... one below this share of its peak at every unit is merged
+  double warmup_s = 1.0;            // a unit's floor settles this long before it may trigger (1000 samples)
+  double gap_s = 0.1;               // a step longer than this restarts the unit's filter ...
+  double settle_s = 0.2;            // ... and the unit does not trigger for this long after
+  double max_wait_s = 0.5;          // how long past the window a lagging unit is awaited
+  double stale_unit_s = 1.0;        // a unit silent this long is not awaited at all
   int min_units = 2;
-  double buffer_s = 1.0;             // history kept per unit
+  double buffer_s = 1.0;  // history kept per unit
 };
 
 class BandDetector final : public EventDetector {
@@ -91,8 +91,8 @@ class BandDetector final : public EventDetector {
   };
   struct Sample {
     double t_s;
-    double e_m2ps4;       // m^2
-    double floor_mps2;    // the floor when this sample arrived
+    double e_m2ps4;     // m^2
+    double floor_mps2;  // the floor when this sample arrived
     double transient_mps2;
   };
   struct Unit {

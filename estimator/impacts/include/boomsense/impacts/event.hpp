@@ -18,10 +18,10 @@ using PerUnit = std::array<double, kUnitCount>;
 // One sample of one unit, as the pipeline has it after the IMU calibration
 // and the attitude filter.
 struct UnitSample {
-  int unit = 0;                                  // 1..6
-  double t_s = 0;                                // aligned cabin time
-  std::array<double, 3> accel_mps2{};            // calibrated specific force, sensor frame
-  double transient_mps2 = 0;                     // |a - g c3| from the attitude filter
+  int unit = 0;                        // 1..6
+  double t_s = 0;                      // aligned cabin time
+  std::array<double, 3> accel_mps2{};  // calibrated specific force, sensor frame
+  double transient_mps2 = 0;           // |a - g c3| from the attitude filter
 };
 
 // What one unit saw of one event.

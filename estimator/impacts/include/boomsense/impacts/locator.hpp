@@ -51,16 +51,16 @@ using PerSpan = std::array<double, kSpanCount>;
 // metres and in the base frame).
 struct BoomArc {
   PerUnit unit_arc_m{};
-  double span_length_m(int span) const;                 // span 1..5
-  double arc_of(int span, double position) const;        // -> arc (m)
+  double span_length_m(int span) const;            // span 1..5
+  double arc_of(int span, double position) const;  // -> arc (m)
   void span_of(double arc_m, int& span, double& position) const;
 };
 
 struct ImpactLocation {
-  bool located = false;   // false: rejected (not an impact) or not locatable
-  int span = 0;           // 1..5
-  double position = 0;    // 0..1 within the span
-  double cost = 0;        // WaveModel: Huber cost per detecting unit at the solution (1 is one sigma)
+  bool located = false;       // false: rejected (not an impact) or not locatable
+  int span = 0;               // 1..5
+  double position = 0;        // 0..1 within the span
+  double cost = 0;            // WaveModel: Huber cost per detecting unit at the solution (1 is one sigma)
   double model_position = 0;  // WaveModel: the position the travel/attenuation model gave, before refinement
 };
 
@@ -121,27 +121,27 @@ class WaveModel {
  public:
   struct Params {
     WaveTerms terms;
-    double huber_k = 2.0;         // residuals beyond this many sigmas count linearly
-    int grid_per_span = 100;      // positions tried per span
-    double ridge = 1.0;           // regression ridge (on the feature scale: ms and log units)
+    double huber_k = 2.0;     // residuals beyond this many sigmas count linearly
+    int grid_per_span = 100;  // positions tried per span
+    double ridge = 1.0;       // regression ridge (on the feature scale: ms and log units)
     int min_regression_strikes = 4;
     int min_strikes = 8;
   };
   struct Fit {
-    PerSpan travel_s{};           // T_j (span 2: at the calibration's extension)
-    double span2_length_m = 0;    // span 2's length that travel_s[1] belongs to (0: not known, no ECU)
-    PerUnit delay_s{};            // d_u (d_1 = 0)
-    double snr_bias_s = 0;        // b
+    PerSpan travel_s{};         // T_j (span 2: at the calibration's extension)
+    double span2_length_m = 0;  // span 2's length that travel_s[1] belongs to (0: not known, no ECU)
+    PerUnit delay_s{};          // d_u (d_1 = 0)
+    double snr_bias_s = 0;      // b
     double timing_sigma0_s = 0.0006, timing_sigma_snr_s = 0.008;  // s0, c
-    PerSpan attenuation{};        // beta_j (log units per span)
-    PerUnit coupling{};           // g_u (g_1 = 0)
+    PerSpan attenuation{};                                        // beta_j (log units per span)
+    PerUnit coupling{};                                           // g_u (g_1 = 0)
     double amplitude_sigma = 0.3;
     std::array<std::array<double, 3>, kSpanCount> regression{};  // per span: w0 + w1 dt_ms + w2 log ratio
     std::array<bool, kSpanCount> regression_fitted{};
-    PerSpan mean_position{};                                     // per span, over its calibration strikes
+    PerSpan mean_position{};  // per span, over its calibration strikes
     std::array<bool, kSpanCount> mean_fitted{};
-    std::array<PositionMode, kSpanCount> position_mode{};        // kModel unless set_position_mode
-    double max_cost = 0;          // events above this cost per unit are rejected (0: none rejected)
+    std::array<PositionMode, kSpanCount> position_mode{};  // kModel unless set_position_mode
+    double max_cost = 0;  // events above this cost per unit are rejected (0: none rejected)
     int strikes = 0;
     double timing_rms_s = 0, amplitude_rms = 0;  // in-sample residuals
   };

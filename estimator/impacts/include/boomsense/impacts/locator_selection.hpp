@@ -48,11 +48,11 @@ class ImpactLocator {
 
 struct CandidateScore {
   LocatorCandidate candidate;
-  int strikes = 0;     // held-out strikes scored
+  int strikes = 0;  // held-out strikes scored
   int right_span = 0;
-  int rejected = 0;    // held out, but not located
-  double mae_span = 0; // mean |(span - 1 + position) error| over the located
-  bool failed = false; // the candidate could not be fitted on some fold
+  int rejected = 0;     // held out, but not located
+  double mae_span = 0;  // mean |(span - 1 + position) error| over the located
+  bool failed = false;  // the candidate could not be fitted on some fold
   std::string failure;
 };
 
@@ -64,14 +64,14 @@ struct LocatorSelection {
   double max_cost = 0;
   std::array<PositionMode, kSpanCount> position_mode{};
   std::array<std::array<double, 3>, kSpanCount> position_error{};  // held-out MAE per span: model, regression, mean
-  std::string reason;  // one line: why this candidate
+  std::string reason;                                              // one line: why this candidate
 };
 
 struct SelectionParams {
   std::vector<LocatorCandidate> candidates = default_candidates();
-  WaveModel::Params wave;           // terms are overridden per candidate
-  double max_cost_factor = 3.0;     // rejection limit: this times the held-out 95th percentile cost ...
-  double min_max_cost = 2.0;        // ... and never below this (per unit, 1 = one sigma)
+  WaveModel::Params wave;        // terms are overridden per candidate
+  double max_cost_factor = 3.0;  // rejection limit: this times the held-out 95th percentile cost ...
+  double min_max_cost = 2.0;     // ... and never below this (per unit, 1 = one sigma)
   static std::vector<LocatorCandidate> default_candidates();
 };
 

@@ -19,8 +19,8 @@
 namespace boomsense::pipeline {
 
 struct JointRateParams {
-  double tau_s = 0.02;      // low-pass of the rate and of its derivative [s]
-  double max_gap_s = 0.5;   // a longer step is a gap (attitude::Params::max_gap_s) [s]
+  double tau_s = 0.02;     // low-pass of the rate and of its derivative [s]
+  double max_gap_s = 0.5;  // a longer step is a gap (attitude::Params::max_gap_s) [s]
 };
 
 struct JointRateState {
@@ -28,7 +28,7 @@ struct JointRateState {
   double rate_radps = 0;     // the latest input
   double rate_lp_radps = 0;  // low-passed
   double accel_radps2 = 0;
-  double angle_rad = 0;      // integrated since the first sample
+  double angle_rad = 0;  // integrated since the first sample
   double last_t_s = 0;
 };
 

@@ -80,14 +80,14 @@ attitude::Params crane_attitude_params();
 
 struct PipelineParams {
   attitude::Params attitude = crane_attitude_params();
-  bool compensate_slew = true;        // subtract the slew's rigid-body acceleration (ours)
-  bool compensate_boom_motion = true; // ... and the lift's and transfer's (ours)
-  OutputGridParams grid;              // joint-angle grid: 10 ms, units lagging 0.25 s not waited for
-  double joint_rate_tau_s = 0.02;     // JointRateParams::tau_s; its gap is attitude.max_gap_s [s]
-  StillnessParams still;              // "still": 0.5 deg/s, 0.15 m/s^2, low-passed over 0.5 s
-  double gamma_history_s = 1.0;       // gammas kept for the grid's interpolation (> grid.max_unit_lag_s) [s]
-  double default_extension_m = 2.0;   // q4 when no reference gives it [m]
-  bool detect_impacts = true;         // run the detector (located only with an impact calibration)
+  bool compensate_slew = true;         // subtract the slew's rigid-body acceleration (ours)
+  bool compensate_boom_motion = true;  // ... and the lift's and transfer's (ours)
+  OutputGridParams grid;               // joint-angle grid: 10 ms, units lagging 0.25 s not waited for
+  double joint_rate_tau_s = 0.02;      // JointRateParams::tau_s; its gap is attitude.max_gap_s [s]
+  StillnessParams still;               // "still": 0.5 deg/s, 0.15 m/s^2, low-passed over 0.5 s
+  double gamma_history_s = 1.0;        // gammas kept for the grid's interpolation (> grid.max_unit_lag_s) [s]
+  double default_extension_m = 2.0;    // q4 when no reference gives it [m]
+  bool detect_impacts = true;          // run the detector (located only with an impact calibration)
   // Each unit's attitude filter starts from the mean of its first samples
   // over this long, if its gyro stays below filter_start_rate_radps
   // meanwhile (else from the first sample, as the filter would): one sample
@@ -103,12 +103,12 @@ struct PipelineParams {
 struct UnitState {
   uint32_t serial = 0;
   uint64_t frames = 0;
-  double last_t_s = 0;         // aligned cabin time of the latest sample
+  double last_t_s = 0;  // aligned cabin time of the latest sample
   int64_t last_recv_us = 0;
-  double temp_degC = 0;        // smoothed
-  double clock_offset_s = 0;   // cabin - device
+  double temp_degC = 0;       // smoothed
+  double clock_offset_s = 0;  // cabin - device
   double clock_drift_ppm = 0;
-  double path_delay_s = 0;     // minimum delay of its path, as the client measured it (0: unknown)
+  double path_delay_s = 0;  // minimum delay of its path, as the client measured it (0: unknown)
   Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
   Eigen::Vector3d transient_mps2 = Eigen::Vector3d::Zero();
   bool at_rest = false;
@@ -118,11 +118,11 @@ struct UnitState {
 struct AngleOutput {
   double t_s = 0;
   double q2_rad = 0, q3_rad = 0;
-  double q1_rate_radps = 0;   // slew rate from the slew unit's gyro
-  double q1_rad = 0;          // integrated slew (relative to the start; drifts slowly)
+  double q1_rate_radps = 0;           // slew rate from the slew unit's gyro
+  double q1_rad = 0;                  // integrated slew (relative to the start; drifts slowly)
   std::array<double, 7> gamma_rad{};  // by unit number, the angle units' (pose::PoseSample's layout)
   std::array<bool, 7> gamma_valid{};  // the unit's filter had an estimate at t_s (not before its start)
-  bool still = false;         // the topology's still units at rest
+  bool still = false;                 // the topology's still units at rest
 };
 
 struct ImpactOutput {
@@ -134,8 +134,8 @@ struct ImpactOutput {
 struct PipelineStats {
   uint64_t rows = 0;
   uint64_t unknown_serial = 0;
-  uint64_t duplicates = 0;   // same unit, same device time again
-  uint64_t out_of_order = 0; // device time before the latest
+  uint64_t duplicates = 0;    // same unit, same device time again
+  uint64_t out_of_order = 0;  // device time before the latest
   uint64_t angles = 0;
   uint64_t impacts = 0;
   uint64_t rejected_impacts = 0;
@@ -145,9 +145,8 @@ class Pipeline {
  public:
   // `pose_cal` may be absent (calibration drive: gammas only, angles as
   // NaN); `impact_cal` absent: no impact output.
-  Pipeline(crane::CraneConfig crane, calibration::CalibrationSet imu_cal,
-           std::optional<pose::PoseCalibration> pose_cal, std::optional<ImpactCalibration> impact_cal,
-           PipelineParams params = {});
+  Pipeline(crane::CraneConfig crane, calibration::CalibrationSet imu_cal, std::optional<pose::PoseCalibration> pose_cal,
+           std::optional<ImpactCalibration> impact_cal, PipelineParams params = {});
 
   void push(const protocol::RecordingRow& row);
   // A joint reference sample (the ECU's CAN), optional, in time order. The
@@ -198,7 +197,7 @@ class Pipeline {
     int64_t last_device_us = INT64_MIN;
     // Its roles (crane::CraneTopology).
     bool slew = false, boom = false, angle = false, still = false, required = false;
-    pose::PlaneAxes axes;  // angle units
+    pose::PlaneAxes axes;                                           // angle units
     Eigen::Matrix3d gyro_correction = Eigen::Matrix3d::Identity();  // from the pose calibration
     // The filter's start: the mean of the first filter_start_s of samples.
     bool filter_started = false;

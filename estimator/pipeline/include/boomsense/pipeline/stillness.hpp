@@ -10,8 +10,8 @@ namespace boomsense::pipeline {
 
 struct StillnessParams {
   double rate_radps = 0.5 * 3.14159265358979323846 / 180.0;  // 0.5 deg/s [rad/s]
-  double transient_mps2 = 0.15;                               // [m/s^2]
-  double tau_s = 0.5;                                         // low-pass [s]
+  double transient_mps2 = 0.15;                              // [m/s^2]
+  double tau_s = 0.5;                                        // low-pass [s]
 };
 
 struct StillnessState {

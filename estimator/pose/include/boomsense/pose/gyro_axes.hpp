@@ -41,11 +41,11 @@ namespace boomsense::pose {
 
 struct UnitGyroCalibration {
   Eigen::Matrix3d correction = Eigen::Matrix3d::Identity();  // w_true = C w_measured
-  std::optional<Eigen::Vector3d> joint_axis;  // unit vector, sensor frame (units 2-4)
-  Eigen::Vector3d slew_axis = Eigen::Vector3d::UnitZ();       // unit vector, sensor frame
-  double joint_gain = 1.0, slew_gain = 1.0;  // |u_joint|, |u_slew|
-  double residual_radps = 0;                 // RMS of the fit
-  double joint_travel_rad = 0, slew_travel_rad = 0;  // how much each rate moved in the drive (excitation)
+  std::optional<Eigen::Vector3d> joint_axis;                 // unit vector, sensor frame (units 2-4)
+  Eigen::Vector3d slew_axis = Eigen::Vector3d::UnitZ();      // unit vector, sensor frame
+  double joint_gain = 1.0, slew_gain = 1.0;                  // |u_joint|, |u_slew|
+  double residual_radps = 0;                                 // RMS of the fit
+  double joint_travel_rad = 0, slew_travel_rad = 0;          // how much each rate moved in the drive (excitation)
   size_t samples = 0;
 };
 
@@ -54,7 +54,7 @@ struct UnitGyroCalibration {
 class GyroAxisFit {
  public:
   struct Params {
-    double min_travel_rad = 0.35;  // ~20 deg of a joint's motion to fit its axis
+    double min_travel_rad = 0.35;           // ~20 deg of a joint's motion to fit its axis
     double min_gain = 0.9, max_gain = 1.1;  // the MPU-6050's +-3 % sensitivity with room: beyond, the fit is wrong
     double max_axis_skew_deg = 10.0;        // the joint and slew axes are perpendicular on the crane
   };
@@ -67,8 +67,8 @@ class GyroAxisFit {
 
  private:
   bool rides_joint_;
-  Eigen::Matrix3d ata_ = Eigen::Matrix3d::Zero();   // regressors [r_joint, r_slew, 1]
-  Eigen::Matrix3d atb_ = Eigen::Matrix3d::Zero();   // columns: x, y, z of w
+  Eigen::Matrix3d ata_ = Eigen::Matrix3d::Zero();  // regressors [r_joint, r_slew, 1]
+  Eigen::Matrix3d atb_ = Eigen::Matrix3d::Zero();  // columns: x, y, z of w
   Eigen::Vector3d btb_ = Eigen::Vector3d::Zero();
   double joint_travel_ = 0, slew_travel_ = 0, window_s_ = 0;
   size_t n_ = 0;

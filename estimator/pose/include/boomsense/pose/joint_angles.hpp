@@ -54,7 +54,7 @@ struct PoseSample {
   std::array<double, 7> gamma_rad{};  // [2..5] used
   std::array<bool, 7> valid{};
   double q2_ref_rad = 0, q3_ref_rad = 0;
-  bool still = false;                 // no joint moving, no transient (for the robust fit)
+  bool still = false;  // no joint moving, no transient (for the robust fit)
 };
 
 enum class PoseFitMethod { kDesignDocument, kRobust };
@@ -63,11 +63,11 @@ struct PoseCalibration {
   int version = 1;
   PoseFitMethod method = PoseFitMethod::kRobust;
   double beta2_rad = 0;
-  double beta3_rad = 0;          // from unit 3
+  double beta3_rad = 0;                   // from unit 3
   std::optional<double> beta3_unit2_rad;  // unit 2 sees the same angle as unit 3 (ours)
   size_t samples_used = 0;
-  size_t rests = 0;              // robust fit: rests the still samples formed
-  double fit_spread_deg = 0;     // robust spread (1.4826 MAD) of the beta2 differences
+  size_t rests = 0;           // robust fit: rests the still samples formed
+  double fit_spread_deg = 0;  // robust spread (1.4826 MAD) of the beta2 differences
   // Each unit's gyro against its joints (index = unit, 2..5), when the drive
   // showed them; the pipeline corrects the gyro and takes the joint axis.
   std::array<std::optional<UnitGyroCalibration>, 7> gyro{};
@@ -117,6 +117,5 @@ Eigen::Vector3d rigid_body_acceleration_in_unit(const crane::Kinematics& kinemat
 // The slew axis in unit 5's frame (constant): unit 5's gyro projected on it
 // is the slew rate plus the tractor's own yaw rate.
 Eigen::Vector3d slew_axis_in_unit5(const crane::Kinematics& kinematics);
-
 
 }  // namespace boomsense::pose

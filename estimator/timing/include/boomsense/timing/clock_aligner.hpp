@@ -35,20 +35,20 @@
 namespace boomsense::timing {
 
 struct ClockAlignerParams {
-  double bin_s = 0.5;             // device-time bin holding one minimum-delay point [s]
-  double window_s = 60.0;         // span of bins the envelope is fitted on [s]
-  double min_delay_s = 0.0;       // constant path delay to subtract [s]
-  double reset_threshold_s = 1.0; // a sample this far below the envelope, or all samples this far
-                                  // above it for reset_after_s, restarts the estimate (unit
-                                  // power-cycled, host clock stepped) [s]
-  double reset_after_s = 0.5;     // [s] (longer than any plausible delay burst: frames are dropped, not queued, upstream)
+  double bin_s = 0.5;              // device-time bin holding one minimum-delay point [s]
+  double window_s = 60.0;          // span of bins the envelope is fitted on [s]
+  double min_delay_s = 0.0;        // constant path delay to subtract [s]
+  double reset_threshold_s = 1.0;  // a sample this far below the envelope, or all samples this far
+                                   // above it for reset_after_s, restarts the estimate (unit
+                                   // power-cycled, host clock stepped) [s]
+  double reset_after_s = 0.5;  // [s] (longer than any plausible delay burst: frames are dropped, not queued, upstream)
   double max_drift_ppm = 1000.0;  // slopes beyond this are clamped [ppm]
 };
 
 // r = a + b x: residual (host - device) against device time.
 struct EnvelopeLine {
-  double a_us = 0.0;     // residual at x = 0 [us]
-  double b_ppm = 0.0;    // drift: us of residual per s of device time [ppm]
+  double a_us = 0.0;   // residual at x = 0 [us]
+  double b_ppm = 0.0;  // drift: us of residual per s of device time [ppm]
 };
 
 struct EnvelopePoint {
@@ -61,8 +61,8 @@ struct EnvelopePoint {
 // heights above it). Points must be sorted by x_s and non-empty. With one
 // point (or all at one abscissa) the slope is `fallback_b_ppm`. A slope beyond
 // +-max_b_ppm is clamped and the line lowered to stay below every point.
-EnvelopeLine fit_lower_envelope(std::span<const EnvelopePoint> points, double x_anchor_s,
-                                double fallback_b_ppm, double max_b_ppm);
+EnvelopeLine fit_lower_envelope(std::span<const EnvelopePoint> points, double x_anchor_s, double fallback_b_ppm,
+                                double max_b_ppm);
 
 struct ClockEstimate {
   double drift_ppm = 0.0;  // device clock runs slow by this (cabin = (1 + drift) device)

@@ -11,8 +11,8 @@
 namespace boomsense::timing {
 
 struct ErrorStats {
-  size_t count = 0;      // finite errors used
-  size_t non_finite = 0; // NaN/inf errors skipped
+  size_t count = 0;       // finite errors used
+  size_t non_finite = 0;  // NaN/inf errors skipped
   double mean = 0.0;
   double rmse = 0.0;     // sqrt(mean(e^2))
   double std_dev = 0.0;  // population standard deviation

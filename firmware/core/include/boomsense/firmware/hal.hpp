@@ -25,8 +25,8 @@ class I2cBus {
   // Writes tx[0, tx_size), then (repeated start) reads rx_size bytes into rx
   // when rx_size > 0. Must return within about timeout_us whatever the bus
   // does: this is what keeps a missing or stuck sensor from hanging the loop.
-  virtual I2cStatus write_read(uint8_t address, const uint8_t* tx, size_t tx_size, uint8_t* rx,
-                               size_t rx_size, uint32_t timeout_us) noexcept = 0;
+  virtual I2cStatus write_read(uint8_t address, const uint8_t* tx, size_t tx_size, uint8_t* rx, size_t rx_size,
+                               uint32_t timeout_us) noexcept = 0;
 
   // Bus recovery (I2C specification UM10204 section 3.1.16): clock SCL up to
   // nine times until the slave releases SDA, then a STOP. True if the bus is

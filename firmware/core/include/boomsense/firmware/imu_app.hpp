@@ -34,16 +34,16 @@ enum class AppState : uint8_t { kStarting, kRunning, kFault };
 struct ImuAppSettings {
   Mpu6050Settings sensor;
   SampleTrigger trigger = SampleTrigger::kPollCompare;
-  uint32_t retry_initial_us = 50'000;      // first retry 50 ms after a fault
-  uint32_t retry_max_us = 2'000'000;       // doubling back-off capped at 2 s
-  uint32_t stale_timeout_us = 20'000;      // no new sample for 20 periods: check the sensor
+  uint32_t retry_initial_us = 50'000;  // first retry 50 ms after a fault
+  uint32_t retry_max_us = 2'000'000;   // doubling back-off capped at 2 s
+  uint32_t stale_timeout_us = 20'000;  // no new sample for 20 periods: check the sensor
   uint32_t config_check_period_us = 1'000'000;
 };
 
 struct ImuAppStats {
   uint32_t steps = 0;
-  uint32_t sample_reads = 0;    // 14-byte burst reads
-  uint32_t duplicates = 0;      // unchanged readings discarded
+  uint32_t sample_reads = 0;  // 14-byte burst reads
+  uint32_t duplicates = 0;    // unchanged readings discarded
   uint32_t frames_sent = 0;
   uint32_t frames_dropped = 0;  // serial line had no room
   uint32_t faults = 0;

@@ -12,11 +12,11 @@ namespace boomsense::firmware {
 
 enum class SensorError : uint8_t {
   kOk,
-  kNack,          // no acknowledge (sensor missing, unpowered, wrong address)
-  kTimeout,       // a transaction exceeded its timeout
-  kBusStuck,      // SDA held low
-  kWrongWhoAmI,   // something answers, but not an MPU-6050
-  kConfigLost,    // configuration read back differs (sensor reset or brown-out)
+  kNack,         // no acknowledge (sensor missing, unpowered, wrong address)
+  kTimeout,      // a transaction exceeded its timeout
+  kBusStuck,     // SDA held low
+  kWrongWhoAmI,  // something answers, but not an MPU-6050
+  kConfigLost,   // configuration read back differs (sensor reset or brown-out)
 };
 const char* to_string(SensorError error) noexcept;
 SensorError to_sensor_error(I2cStatus status) noexcept;
@@ -40,8 +40,7 @@ struct RawSample {
 
   friend bool operator==(const RawSample&, const RawSample&) = default;
   bool all_zero() const noexcept {
-    return accel[0] == 0 && accel[1] == 0 && accel[2] == 0 && temp == 0 && gyro[0] == 0 &&
-           gyro[1] == 0 && gyro[2] == 0;
+    return accel[0] == 0 && accel[1] == 0 && accel[2] == 0 && temp == 0 && gyro[0] == 0 && gyro[1] == 0 && gyro[2] == 0;
   }
 };
 

@@ -20,7 +20,7 @@ inline constexpr uint16_t kTeensySerialProductId = 0x0483;  // Teensyduino USB s
 inline constexpr uint16_t kHalfKayProductId = 0x0478;       // HalfKay bootloader
 
 struct UsbUnit {
-  std::string port_path;      // "BUS-PORT.PORT...": the same before and after a reboot
+  std::string port_path;  // "BUS-PORT.PORT...": the same before and after a reboot
   uint16_t product_id = 0;
   std::string serial_number;  // USB iSerialNumber (may be empty without permission)
   std::string tty;            // /dev/ttyACMn for a serial unit
@@ -47,10 +47,10 @@ class UnitSerialLine {
 };
 
 struct FlashOptions {
-  double bootloader_wait_s = 5.0;   // after the 134-baud request
-  double come_back_wait_s = 10.0;   // after the boot report
+  double bootloader_wait_s = 5.0;  // after the 134-baud request
+  double come_back_wait_s = 10.0;  // after the boot report
   double verify_s = 2.0;
-  size_t min_frames = 500;          // of the 2000 a 1 kHz unit sends in 2 s
+  size_t min_frames = 500;  // of the 2000 a 1 kHz unit sends in 2 s
   bool verify = true;
 };
 

@@ -77,8 +77,8 @@ std::vector<uint8_t> block_report(const FlashImage& image, const ChipSpec& chip,
 std::vector<uint8_t> boot_report(const ChipSpec& chip);
 
 struct WriteTimeouts {
-  double erase_s = 5.0;   // the first block: HalfKay erases 256 KiB first
-  double block_s = 0.5;   // each later block (teensy_loader_cli uses the same)
+  double erase_s = 5.0;  // the first block: HalfKay erases 256 KiB first
+  double block_s = 0.5;  // each later block (teensy_loader_cli uses the same)
   double retry_pause_s = 0.01;
 };
 

@@ -29,7 +29,7 @@ struct HexSegment {
 struct HexFile {
   std::vector<HexSegment> segments;  // in file order, one per data record run
   uint32_t min_address = 0;
-  uint32_t end_address = 0;          // one past the highest data byte
+  uint32_t end_address = 0;  // one past the highest data byte
   size_t data_bytes = 0;
 };
 

@@ -86,15 +86,15 @@ class SimMpu6050 {
   uint8_t regs_[128] = {};
   uint8_t pointer_ = 0;
   uint8_t who_am_i_ = 0x68;
-  bool running_ = false;        // awake and producing
-  bool needs_phase_ = false;    // just woken: sample phase starts at the next advance
+  bool running_ = false;      // awake and producing
+  bool needs_phase_ = false;  // just woken: sample phase starts at the next advance
   uint64_t next_sample_us_ = 0;
   uint32_t samples_generated_ = 0;
 };
 
 struct SimBusSettings {
-  uint32_t clock_hz = 400'000;     // Fast-mode I2C
-  uint32_t overhead_us = 0;        // software cost per transaction
+  uint32_t clock_hz = 400'000;  // Fast-mode I2C
+  uint32_t overhead_us = 0;     // software cost per transaction
 };
 
 // One simulated MPU-6050 on a simulated bus. Time per transaction is the
@@ -109,9 +109,9 @@ class SimI2cBus final : public I2cBus {
   bool recover() noexcept override;
 
   // Fault injection.
-  void set_missing(bool missing) noexcept { missing_ = missing; }           // no ACK on the address
-  void nack_next(uint32_t count) noexcept { nacks_pending_ = count; }       // NACK the next transactions
-  void set_sda_stuck(bool stuck, bool released_by_recovery) noexcept {      // SDA held low
+  void set_missing(bool missing) noexcept { missing_ = missing; }       // no ACK on the address
+  void nack_next(uint32_t count) noexcept { nacks_pending_ = count; }   // NACK the next transactions
+  void set_sda_stuck(bool stuck, bool released_by_recovery) noexcept {  // SDA held low
     sda_stuck_ = stuck;
     stuck_released_by_recovery_ = released_by_recovery;
   }
