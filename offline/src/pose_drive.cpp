@@ -2,12 +2,38 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <limits>
 #include <stdexcept>
 
 namespace boomsense::offline {
 namespace {
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+// RMSE of the estimated q2 against the reference read `shift_s` later (linear
+// between the samples' own reference values; points without a neighbour
+// within 0.05 s on both sides are skipped) [deg]. NaN with too few points.
+double q2_rmse_with_shift(const std::vector<pose::PoseSample>& samples, const std::vector<double>& q2_est_rad,
+                          const std::vector<size_t>& index, double shift_s) {
+  double sum = 0;
+  size_t n = 0;
+  for (size_t k = 0; k < index.size(); ++k) {
+    const double t = samples[index[k]].t_s + shift_s;
+    const auto it = std::lower_bound(samples.begin(), samples.end(), t,
+                                     [](const pose::PoseSample& s, double v) { return s.t_s < v; });
+    if (it == samples.begin() || it == samples.end()) continue;
+    const auto& b = *it;
+    const auto& a = *(it - 1);
+    if (b.t_s - t > 0.05 || t - a.t_s > 0.05) continue;
+    const double w = b.t_s > a.t_s ? (t - a.t_s) / (b.t_s - a.t_s) : 0.0;
+    const double ref = a.q2_ref_rad + w * (b.q2_ref_rad - a.q2_ref_rad);
+    const double e = pose::wrap_angle(q2_est_rad[k] - ref) / kDeg;
+    sum += e * e;
+    ++n;
+  }
+  return n >= 10 ? std::sqrt(sum / static_cast<double>(n)) : std::numeric_limits<double>::quiet_NaN();
+}
+
 }  // namespace
 
 PoseSampleCollector::PoseSampleCollector(pipeline::Pipeline& pipeline, const crane::JointReferenceSeries& reference,
@@ -159,6 +185,58 @@ PoseFitReport fit_pose_samples(const std::vector<pose::PoseSample>& samples, con
   errors(rep.calibration, e2, e3);
   rep.q2_error_deg = timing::compute_error_stats(e2);
   rep.q3_error_deg = timing::compute_error_stats(e3);
+
+  // Does the reference run on another clock? The fitted q2 against the
+  // reference read earlier or later: a shift that halves the error is one.
+  std::vector<double> q2_est;
+  std::vector<size_t> index;
+  for (size_t i = 0; i < samples.size(); ++i) {
+    const auto& s = samples[i];
+    if (!(s.valid[3] && s.valid[4] && s.valid[5])) continue;
+    q2_est.push_back(pose::estimate_joint_angles(rep.calibration, s.gamma_rad[3], s.gamma_rad[4], s.gamma_rad[5],
+                                                 std::nullopt)
+                         .q2_rad);
+    index.push_back(i);
+  }
+  const bool chronological = std::is_sorted(samples.begin(), samples.end(),
+                                            [](const pose::PoseSample& a, const pose::PoseSample& b) {
+                                              return a.t_s < b.t_s;
+                                            });
+  if (chronological && params.reference_shift_step_s > 0) {
+    const double at_zero = q2_rmse_with_shift(samples, q2_est, index, 0.0);
+    double best = at_zero, best_shift = 0.0;
+    const int steps = static_cast<int>(std::floor(params.max_reference_shift_s / params.reference_shift_step_s));
+    for (int k = -steps; k <= steps; ++k) {
+      const double r = q2_rmse_with_shift(samples, q2_est, index, k * params.reference_shift_step_s);
+      if (r < best) {
+        best = r;
+        best_shift = k * params.reference_shift_step_s;
+      }
+    }
+    if (std::isfinite(at_zero) && std::abs(best_shift) >= 0.1 && best < 0.5 * at_zero) {
+      rep.reference_shift_s = best_shift;
+      rep.q2_rmse_at_shift_deg = best;
+    }
+  }
+
+  const double worst = std::max(rep.q2_error_deg.rmse, rep.q3_error_deg.rmse);
+  if (!(worst <= params.max_in_sample_rmse_deg)) {
+    char msg[400];
+    std::snprintf(msg, sizeof msg,
+                  "the fitted angles miss the reference by %.2f deg (q2) and %.2f deg (q3) RMSE on the drive itself "
+                  "(more than %.2f): the reference and the recording disagree",
+                  rep.q2_error_deg.rmse, rep.q3_error_deg.rmse, params.max_in_sample_rmse_deg);
+    std::string why = msg;
+    if (rep.reference_shift_s) {
+      std::snprintf(msg, sizeof msg, "; read %.2f s %s, the reference fits with %.2f deg: check the clocks",
+                    std::abs(*rep.reference_shift_s), *rep.reference_shift_s > 0 ? "later" : "earlier",
+                    rep.q2_rmse_at_shift_deg);
+      why += msg;
+    } else {
+      why += " (another drive's log? a joint's sign or unit?)";
+    }
+    throw std::runtime_error(why + "; nothing written");
+  }
   return rep;
 }
 
@@ -209,6 +287,15 @@ PoseDriveReport fit_pose_drive(const pipeline::PipelineInputs& in, const std::fi
     rep.fit = fit_pose_samples(collector.samples(), params);
   } catch (const std::runtime_error& e) {
     throw std::runtime_error(recording.string() + " + " + reference_name + ": " + e.what());
+  }
+  if (rep.fit.reference_shift_s && warn) {
+    char msg[300];
+    std::snprintf(msg, sizeof msg,
+                  "the reference fits the drive better read %.2f s %s (q2 %.2f deg RMSE against %.2f): its clock and "
+                  "the recording's disagree; the calibration was fitted as the times stand",
+                  std::abs(*rep.fit.reference_shift_s), *rep.fit.reference_shift_s > 0 ? "later" : "earlier",
+                  rep.fit.q2_rmse_at_shift_deg, rep.fit.q2_error_deg.rmse);
+    warn(reference_name + ": " + msg);
   }
   rep.fit.calibration.gyro = gyro_only.gyro;
   return rep;

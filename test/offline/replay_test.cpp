@@ -186,6 +186,57 @@ TEST(FitPoseSamples, GivenSamplesOfKnownOffsetsWhenFittedThenTheBetasComeBackAnd
   EXPECT_NEAR(fallback.calibration.beta2_rad, beta2, 1e-9);
 }
 
+namespace {
+// A drive whose q2 swings 20 deg (period 20 s) with rests; the units see
+// q2 at t, the reference reports q2 at t - ref_delay_s, times ref_sign.
+std::vector<boomsense::pose::PoseSample> swinging_drive(double ref_delay_s, double ref_sign) {
+  const double beta2 = 0.3, beta3 = -0.2;
+  const auto q2_at = [](double t) { return (10.0 + 20.0 * std::sin(2 * 3.14159265358979 * t / 20.0)) * kDeg; };
+  std::vector<boomsense::pose::PoseSample> samples;
+  for (int i = 0; i < 6000; ++i) {
+    boomsense::pose::PoseSample s;
+    s.t_s = i * 0.01;
+    const double q2 = q2_at(s.t_s), q3 = -30 * kDeg;
+    s.q2_ref_rad = ref_sign * q2_at(s.t_s - ref_delay_s);
+    s.q3_ref_rad = q3;
+    s.gamma_rad[5] = 0.01;
+    s.gamma_rad[4] = beta2 + s.gamma_rad[5] - q2;
+    s.gamma_rad[3] = beta3 + s.gamma_rad[5] - q2 - q3;
+    s.valid = {false, false, false, true, true, true, false};
+    s.still = i % 10 == 0;
+    samples.push_back(s);
+  }
+  return samples;
+}
+}  // namespace
+
+TEST(FitPoseSamples, GivenAReferenceOnALateClockThenTheShiftIsFoundAndReported) {
+  const bo::PoseFitReport rep = bo::fit_pose_samples(swinging_drive(0.4, 1.0), bo::PoseDriveParams{});
+  ASSERT_TRUE(rep.reference_shift_s.has_value());
+  EXPECT_NEAR(*rep.reference_shift_s, 0.4, 0.021);
+  EXPECT_LT(rep.q2_rmse_at_shift_deg, 0.05);
+  // An honest reference reports no shift.
+  EXPECT_FALSE(bo::fit_pose_samples(swinging_drive(0.0, 1.0), bo::PoseDriveParams{}).reference_shift_s);
+}
+
+TEST(FitPoseSamples, GivenAReferenceThatDisagreesWithTheDriveThenTheFitIsRefusedWithTheReason) {
+  try {
+    (void)bo::fit_pose_samples(swinging_drive(0.0, -1.0), bo::PoseDriveParams{});
+    FAIL() << "a reference with q2's sign flipped was fitted";
+  } catch (const std::runtime_error& e) {
+    const std::string what = e.what();
+    EXPECT_NE(what.find("disagree"), std::string::npos) << what;
+    EXPECT_NE(what.find("nothing written"), std::string::npos) << what;
+  }
+  // A clock 1.5 s off: refused, and the message names the shift.
+  try {
+    (void)bo::fit_pose_samples(swinging_drive(1.5, 1.0), bo::PoseDriveParams{});
+    FAIL() << "a reference 1.5 s late was fitted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("1.50 s later"), std::string::npos) << e.what();
+  }
+}
+
 TEST(PairEvents, GivenStrikesInFileOrderThenEachTakesTheNearestFreeEventWithinTolerance) {
   const std::vector<boomsense::report::ReferenceStrike> strikes{{10.0, 1, 0.5}, {10.03, 2, 0.5}, {20.0, 3, 0.1}};
   const std::vector<int> pairs = bo::pair_events(strikes, {10.02, 10.01, 19.9, 30.0}, 0.05);

@@ -54,6 +54,15 @@ struct PoseDriveParams {
   std::vector<double> ecu_latencies_s{0.0, 0.005, 0.01, 0.02};  // candidates [s]
   pose::GyroAxisFit::Params gyro_fit;
   double unit2_gain = 0.95;  // unit 2 joins q3 if the drive's q3 RMSE falls below this share
+  // A fit whose own drive it misses by more than this (q2 or q3 RMSE) is
+  // refused: the reference and the recording disagree (another drive, a
+  // clock offset, a joint's sign), and no calibration can fix that. Real
+  // cranes land at 0.1-0.6 deg; 2 deg leaves room for a poor mounting. [deg]
+  double max_in_sample_rmse_deg = 2.0;
+  // The reference is tried shifted by up to this much against the recording;
+  // a shift that explains the drive far better is reported. [s]
+  double max_reference_shift_s = 2.0;
+  double reference_shift_step_s = 0.02;  // [s]
 };
 
 // Turns the pipeline's angle outputs into pose samples (attach before the run).
@@ -117,11 +126,19 @@ struct PoseFitReport {
   bool unit2_used = false;
   // The fitted calibration applied to the same samples (in-sample check), deg.
   timing::ErrorStats q2_error_deg, q3_error_deg;
+  // The shift of the reference's time that fits the drive best (positive:
+  // the reference runs late), and the q2 RMSE there [s, deg]; set when that
+  // shift is at least 0.1 s and halves the RMSE, i.e. the clocks disagree.
+  std::optional<double> reference_shift_s;
+  double q2_rmse_at_shift_deg = 0;
 };
 
 // Fits the samples (pose::fit_pose_calibration), decides unit 2's part, and
 // scores it in sample. Throws std::runtime_error (from the fit) when the
 // samples cannot give a calibration.
+// Throws std::runtime_error when the fit misses its own drive by more than
+// params.max_in_sample_rmse_deg (the message names a clock shift if one
+// explains the drive).
 PoseFitReport fit_pose_samples(const std::vector<pose::PoseSample>& samples, const PoseDriveParams& params);
 
 struct PoseDriveReport {
