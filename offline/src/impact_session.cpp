@@ -7,24 +7,6 @@
 
 namespace boomsense::offline {
 
-std::vector<int> pair_events(const std::vector<report::ReferenceStrike>& strikes,
-                             const std::vector<double>& event_times_s, double tolerance_s) {
-  std::vector<int> pairs(strikes.size(), -1);
-  std::vector<bool> used(event_times_s.size(), false);
-  for (size_t i = 0; i < strikes.size(); ++i) {
-    double best = tolerance_s;
-    for (size_t e = 0; e < event_times_s.size(); ++e) {
-      const double d = std::abs(event_times_s[e] - strikes[i].t_s);
-      if (!used[e] && d <= best) {
-        best = d;
-        pairs[i] = static_cast<int>(e);
-      }
-    }
-    if (pairs[i] >= 0) used[static_cast<size_t>(pairs[i])] = true;
-  }
-  return pairs;
-}
-
 ImpactSessionReport fit_impacts(const DetectedEvents& detected, const std::vector<report::ReferenceStrike>& strikes_in,
                                 const ImpactSessionParams& params, const pipeline::PipelineParams& pipeline_params) {
   std::vector<report::ReferenceStrike> strikes = strikes_in;
@@ -35,7 +17,16 @@ ImpactSessionReport fit_impacts(const DetectedEvents& detected, const std::vecto
   std::vector<double> times, strike_times;
   for (const auto& e : detected.events) times.push_back(e.time_s);
   for (const auto& s : strikes) strike_times.push_back(s.t_s);
-  const std::vector<int> pairs = pair_events(strikes, times, params.tolerance_s);
+  // Pairing as the report scores it (report::pair_by_time: most pairs, then
+  // least total |dt|), on the events in time order.
+  std::vector<size_t> by_time(times.size());
+  std::iota(by_time.begin(), by_time.end(), size_t{0});
+  std::stable_sort(by_time.begin(), by_time.end(), [&](size_t x, size_t y) { return times[x] < times[y]; });
+  std::vector<double> sorted_times;
+  for (size_t k : by_time) sorted_times.push_back(times[k]);
+  std::vector<int> pairs = report::pair_by_time(strike_times, sorted_times, params.tolerance_s);
+  for (int& p : pairs)
+    if (p >= 0) p = static_cast<int>(by_time[static_cast<size_t>(p)]);
   const std::vector<int> series = impacts::series_from_times(strike_times);
   std::vector<impacts::CalibrationStrike> cal_strikes;
   std::vector<bool> paired_event(detected.events.size(), false);

@@ -237,15 +237,6 @@ TEST(FitPoseSamples, GivenAReferenceThatDisagreesWithTheDriveThenTheFitIsRefused
   }
 }
 
-TEST(PairEvents, GivenStrikesInFileOrderThenEachTakesTheNearestFreeEventWithinTolerance) {
-  const std::vector<boomsense::report::ReferenceStrike> strikes{{10.0, 1, 0.5}, {10.03, 2, 0.5}, {20.0, 3, 0.1}};
-  const std::vector<int> pairs = bo::pair_events(strikes, {10.02, 10.01, 19.9, 30.0}, 0.05);
-  ASSERT_EQ(pairs.size(), 3u);
-  EXPECT_EQ(pairs[0], 1);   // 10.01 is nearer than 10.02
-  EXPECT_EQ(pairs[1], 0);   // 10.01 taken: 10.02
-  EXPECT_EQ(pairs[2], -1);  // 19.9 is 0.1 s away
-}
-
 TEST(ReadStrikesCsv, GivenABadSpanOrPositionThenTheErrorNamesFileLineAndColumn) {
   const fs::path dir = temp_dir();
   { std::ofstream(dir / "ref.csv") << "time_s,span,position\n1.0,2,0.5\n# note\n2.0,7,0.5\n"; }

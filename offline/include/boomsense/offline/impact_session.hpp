@@ -23,12 +23,6 @@
 
 namespace boomsense::offline {
 
-// For each strike, the index of the event whose time lies within
-// tolerance_s of it (nearest; -1 if none). Strikes are taken in their
-// order; an event pairs at most one strike.
-std::vector<int> pair_events(const std::vector<report::ReferenceStrike>& strikes,
-                             const std::vector<double>& event_times_s, double tolerance_s);
-
 enum class LocatorChoice { kAuto, kWave, kDesignDocument };
 
 struct ImpactSessionParams {
