@@ -10,6 +10,8 @@
 #include <fmt/format.h>
 #include <toml++/toml.h>
 
+#include "boomsense/protocol/files.hpp"
+
 namespace boomsense::sim {
 namespace {
 
@@ -458,9 +460,7 @@ std::string format_default(const Target& t) {
 }
 
 [[noreturn]] void fail(std::string_view source, const toml::source_region& where, const std::string& what) {
-  std::string msg(source);
-  if (where.begin.line > 0) msg += ":" + std::to_string(where.begin.line);
-  throw std::runtime_error(msg + ": " + what);
+  throw protocol::ParseError(std::string(source), where.begin.line, what);
 }
 
 double as_number(std::string_view source, const toml::node& n, const std::string& name) {
@@ -493,7 +493,7 @@ void assign(std::string_view source, const toml::node& n, const std::string& nam
 
 void validate(std::string_view source, const SimParams& p) {
   auto positive = [&](double v, const char* name) {
-    if (!(v > 0.0)) throw std::runtime_error(fmt::format("{}: {} must be > 0", source, name));
+    if (!(v > 0.0)) throw protocol::ParseError(std::string(source), 0, fmt::format("{} must be > 0", name));
   };
   positive(p.timing.sample_rate_hz, "timing.sample_rate_hz");
   positive(p.can.rate_hz, "can.rate_hz");
@@ -518,28 +518,29 @@ void validate(std::string_view source, const SimParams& p) {
   positive(p.dataset.eval_drive_s, "dataset.eval_drive_s");
   positive(p.impacts.interval_s[0], "impacts.interval_s");
   auto ratio = [&](const Range& r, const char* name) {
-    if (!(r[0] > 0.0 && r[1] < 1.0)) throw std::runtime_error(fmt::format("{}: {} must lie in (0, 1)", source, name));
+    if (!(r[0] > 0.0 && r[1] < 1.0))
+      throw protocol::ParseError(std::string(source), 0, fmt::format("{} must lie in (0, 1)", name));
   };
   ratio(p.hydraulics.damping_ratio, "hydraulics.damping_ratio");
   ratio(p.waves.mount_damping_ratio, "waves.mount_damping_ratio");
   if (p.waves.components < 1 || p.waves.components > 64) {
-    throw std::runtime_error(fmt::format("{}: waves.components must be in 1..64", source));
+    throw protocol::ParseError(std::string(source), 0, "waves.components must be in 1..64");
   }
   if (p.waves.band_hz[1] >= p.timing.sample_rate_hz / 2.0) {
-    throw std::runtime_error(fmt::format("{}: waves.band_hz must stay below half of timing.sample_rate_hz", source));
+    throw protocol::ParseError(std::string(source), 0, "waves.band_hz must stay below half of timing.sample_rate_hz");
   }
   if (p.impacts.strikes_per_span < 1 || p.impacts.series < 1) {
-    throw std::runtime_error(fmt::format("{}: impacts.series and impacts.strikes_per_span must be >= 1", source));
+    throw protocol::ParseError(std::string(source), 0, "impacts.series and impacts.strikes_per_span must be >= 1");
   }
   positive(p.tool.pendulum_length_m, "tool.pendulum_length_m");
   positive(p.reference.scan_rate_hz, "reference.scan_rate_hz");
   positive(p.calibration.pose_duration_s, "calibration.pose_duration_s");
   positive(p.thermal.time_constant_min_s, "thermal.time_constant_min_s");
   if (p.calibration.poses < 1 || p.calibration.poses > 99) {
-    throw std::runtime_error(fmt::format("{}: calibration.poses must be in 1..99", source));
+    throw protocol::ParseError(std::string(source), 0, "calibration.poses must be in 1..99");
   }
   if (p.timing.loss_probability < 0 || p.timing.loss_probability >= 1) {
-    throw std::runtime_error(fmt::format("{}: timing.loss_probability must be in [0, 1)", source));
+    throw protocol::ParseError(std::string(source), 0, "timing.loss_probability must be in [0, 1)");
   }
 }
 
@@ -590,14 +591,14 @@ SimParams parse_sim_params(std::string_view text, std::string_view source) {
     if (b == nullptr) fail(source, v.source(), "unknown key '" + key + "'");
     assign(source, v, key, b->target);
   }
-  if (!have_version) throw std::runtime_error(std::string(source) + ": missing 'version = 1'");
+  if (!have_version) throw protocol::ParseError(std::string(source), 0, "missing 'version = 1'");
   validate(source, p);
   return p;
 }
 
 SimParams load_sim_params(const std::filesystem::path& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path.string() + ": cannot open simulator config");
+  if (!in) throw protocol::ParseError(path, 0, "cannot open simulator config");
   std::ostringstream ss;
   ss << in.rdbuf();
   return parse_sim_params(ss.str(), path.string());

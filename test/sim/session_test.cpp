@@ -9,6 +9,8 @@
 
 #include <gtest/gtest.h>
 
+#include "boomsense/protocol/files.hpp"
+
 #include "boomsense/crane/config.hpp"
 #include "boomsense/protocol/recording.hpp"
 #include "boomsense/sim/params.hpp"
@@ -51,7 +53,11 @@ TEST(SimParams, GivenBadTomlWhenParsedThenOneLineErrorNamesKeyAndLine) {
   auto err = [](const std::string& text) {
     try {
       bs::parse_sim_params(text, "sim.toml");
-    } catch (const std::runtime_error& e) {
+    } catch (const boomsense::protocol::ParseError& e) {
+      // Typed: the file and line come apart from the reason.
+      EXPECT_EQ(e.file(), "sim.toml");
+      EXPECT_EQ(std::string(e.what()),
+                "sim.toml" + (e.line() > 0 ? ":" + std::to_string(e.line()) : std::string()) + ": " + e.reason());
       return std::string(e.what());
     }
     return std::string();

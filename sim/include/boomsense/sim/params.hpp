@@ -281,7 +281,8 @@ struct ParamInfo {
 std::vector<ParamInfo> describe_params();
 
 // Strict: unknown sections/keys, wrong types, version != 1 are one-line errors
-// "FILE:LINE: what". Missing keys keep their defaults.
+// "FILE:LINE: what", thrown as protocol::ParseError (line 0: the file as a
+// whole, e.g. a range check across keys). Missing keys keep their defaults.
 SimParams parse_sim_params(std::string_view toml_text, std::string_view source_name);
 SimParams load_sim_params(const std::filesystem::path& path);
 
