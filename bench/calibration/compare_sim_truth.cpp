@@ -3,10 +3,14 @@
 //
 //   bench_calibration_sim_truth UNITS.json CALIB_DIR
 //
-// The simulator's model is s = M a + b(T) with a full 3x3 M and quadratic
-// b(T); only |a| is observable from still poses, so the comparable gain is
-// the diagonal of the upper-triangular R of M^-1 = Q R (QR, R_ii > 0):
-// g_i = 1 / R_ii, and the cross-axis terms are C = R diag(g).
+// The simulator's model (units.json "bias_model", docs/simulator.md) is
+// s = diag(1 + tempco dT) M a + n FS (a/FS)^3 + b(T) with a full 3x3 M, a
+// per-axis gain temperature coefficient and a cubic b(T) (older files: no
+// tempco, quadratic b, read as zero). Only |a| is observable from still
+// poses, so the comparable gain at T is the diagonal of the upper-triangular
+// R of M(T)^-1 = Q R (QR, R_ii > 0): g_i = 1 / R_ii, and the cross-axis terms
+// are C = R diag(g) (at T_ref). The cubic nonlinearity is not compared: at
+// |a| = 1 g and +-8 g full scale it is n/64 of a gain, below 0.01 %.
 #include <Eigen/Dense>
 #include <nlohmann/json.hpp>
 
@@ -40,12 +44,24 @@ int main(int argc, char** argv) {
     for (int r = 0; r < 3; ++r)
       for (int k = 0; k < 3; ++k)
         M(r, k) = u.at("accel_gain").at(static_cast<size_t>(r)).at(static_cast<size_t>(k)).get<double>();
-    Eigen::HouseholderQR<Eigen::Matrix3d> qr(M.inverse());
-    Eigen::Matrix3d R = qr.matrixQR().triangularView<Eigen::Upper>();
-    for (int r = 0; r < 3; ++r)
-      if (R(r, r) < 0) R.row(r) *= -1.0;  // Q absorbs the sign
-    const Eigen::Vector3d g(1.0 / R(0, 0), 1.0 / R(1, 1), 1.0 / R(2, 2));
-    const Eigen::Matrix3d C = R * g.asDiagonal();
+    const auto value_or_zero = [&](const char* key, size_t a) {
+      return u.contains(key) ? u.at(key).at(a).get<double>() : 0.0;
+    };
+    // g_i and C of M(dT) (see the header).
+    const auto comparable = [&](double d, Eigen::Vector3d& g, Eigen::Matrix3d& C) {
+      Eigen::Matrix3d Mt = M;
+      for (size_t a = 0; a < 3; ++a)
+        Mt.row(static_cast<Eigen::Index>(a)) *= 1.0 + value_or_zero("accel_gain_tempco_per_degC", a) * d;
+      Eigen::HouseholderQR<Eigen::Matrix3d> qr(Mt.inverse());
+      Eigen::Matrix3d R = qr.matrixQR().triangularView<Eigen::Upper>();
+      for (int r = 0; r < 3; ++r)
+        if (R(r, r) < 0) R.row(r) *= -1.0;  // Q absorbs the sign
+      g = Eigen::Vector3d(1.0 / R(0, 0), 1.0 / R(1, 1), 1.0 / R(2, 2));
+      C = R * g.asDiagonal();
+    };
+    Eigen::Vector3d g;
+    Eigen::Matrix3d C;
+    comparable(0.0, g, C);
     const double cross_err = std::max({std::abs(C(0, 1) - c.accel_cross[0]), std::abs(C(0, 2) - c.accel_cross[1]),
                                        std::abs(C(1, 2) - c.accel_cross[2])});
     const double tref = u.at("reference_temp_degC").get<double>();
@@ -53,11 +69,14 @@ int main(int argc, char** argv) {
     for (double t = c.min_degC; t <= c.max_degC + 1e-9; t += 0.25) {
       const auto k = c.at(t);
       const double d = t - tref;
+      comparable(d, g, C);
       for (size_t a = 0; a < 3; ++a) {
         const auto& ab = u.at("accel_bias_coef_mps2").at(a);
         const auto& gb = u.at("gyro_bias_coef_radps").at(a);
-        const double b = ab.at(0).get<double>() + ab.at(1).get<double>() * d + ab.at(2).get<double>() * d * d;
-        const double w = gb.at(0).get<double>() + gb.at(1).get<double>() * d + gb.at(2).get<double>() * d * d;
+        const double b = ab.at(0).get<double>() + ab.at(1).get<double>() * d + ab.at(2).get<double>() * d * d +
+                         value_or_zero("accel_bias_cubic_mps2_per_degC3", a) * d * d * d;
+        const double w = gb.at(0).get<double>() + gb.at(1).get<double>() * d + gb.at(2).get<double>() * d * d +
+                         value_or_zero("gyro_bias_cubic_radps_per_degC3", a) * d * d * d;
         eb = std::max(eb, std::abs(k.accel_bias_mps2[a] - b));
         eg = std::max(eg, std::abs(k.accel_gain[a] / g(static_cast<Eigen::Index>(a)) - 1.0));
         ew = std::max(ew, std::abs(k.gyro_bias_radps[a] - w));
