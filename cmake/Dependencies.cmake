@@ -11,4 +11,6 @@ find_package(tomlplusplus REQUIRED)
 if(BOOMSENSE_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)
+  # The USB test bed of test/flasher/umockdev (Debian umockdev, libumockdev-dev).
+  pkg_check_modules(UMOCKDEV REQUIRED IMPORTED_TARGET umockdev-1.0)
 endif()

@@ -6,3 +6,18 @@ target_include_directories(test_flasher PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 boomsense_add_test(test_flasher_serial_line
   SOURCES serial_line_test.cpp
   LIBS boomsense::flasher_usb boomsense::virtual_imu)
+
+# `boomsense flash` end to end on a umockdev test bed: the real executable,
+# libusb, sysfs and ptys, emulated Teensy devices answering the usbdevfs
+# ioctls. Its own main() re-executes it under libumockdev-preload.so.
+add_executable(test_flasher_umockdev
+  umockdev/flash_cli_test.cpp umockdev/bench.cpp umockdev/usb_testbed.cpp umockdev/usbdevfs_device.cpp
+  umockdev/teensy_devices.cpp)
+target_include_directories(test_flasher_umockdev PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(test_flasher_umockdev PRIVATE PkgConfig::UMOCKDEV boomsense::protocol GTest::gtest
+  boomsense_warnings)
+target_compile_definitions(test_flasher_umockdev PRIVATE
+  BOOMSENSE_CLI="$<TARGET_FILE:boomsense>" BOOMSENSE_VIRTUAL_IMU="$<TARGET_FILE:boomsense-virtual-imu>")
+add_dependencies(test_flasher_umockdev boomsense boomsense-virtual-imu)
+gtest_discover_tests(test_flasher_umockdev DISCOVERY_TIMEOUT 60
+  PROPERTIES LABELS integration TIMEOUT 120)

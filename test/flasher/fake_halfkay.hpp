@@ -1,6 +1,7 @@
 // A fake HalfKay device that checks every report like the MK20DX256's
 // bootloader would need it, busy while erasing and programming, and able to
-// vanish mid-write.
+// vanish or stall mid-write. For the protocol's unit tests only: the libusb
+// path runs against the umockdev test bed (test/flasher/umockdev/).
 #pragma once
 
 #include <string>
@@ -26,6 +27,10 @@ class FakeHalfKay final : public HalfKayLink {
     if (vanished || (vanish_after >= 0 && accepted >= vanish_after)) {
       vanished = true;
       return ReportStatus::kGone;
+    }
+    if (stall_after >= 0 && accepted >= stall_after) {
+      clock_.t_s += 0.001;
+      return ReportStatus::kStall;
     }
     if (busy_calls_left > 0) {
       --busy_calls_left;
@@ -84,6 +89,7 @@ class FakeHalfKay final : public HalfKayLink {
   int erase_busy_calls = 20;  // block 0 refused 20 times (0.4 s) while the flash is erased
   int block_busy_calls = 1;
   int vanish_after = -1;  // accepted reports before it disappears; -1 never
+  int stall_after = -1;   // accepted reports before every transfer stalls; -1 never
   int accepted = 0;
   int calls = 0;
   int busy_calls_left = 0;

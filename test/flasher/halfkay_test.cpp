@@ -50,7 +50,7 @@ TEST(HalfKay, GivenDeviceNeverReadyThenTimeoutErrorNamesTheBlock) {
     write_image(device, image, kMk20dx256, clock, nullptr);
     FAIL() << "no error";
   } catch (const FlashError& e) {
-    EXPECT_STREQ(e.what(), "timeout writing block at 0x00000000");
+    EXPECT_STREQ(e.what(), "timeout writing block at 0x00000000 (5 s)");
   }
   EXPECT_NEAR(clock.now_s() - start_s, 5.0, 0.1);
 }
@@ -66,6 +66,23 @@ TEST(HalfKay, GivenDeviceVanishesMidWriteThenErrorNamesTheBlock) {
   } catch (const FlashError& e) {
     EXPECT_STREQ(e.what(), "device vanished while writing block at 0x00001400");
   }
+  EXPECT_FALSE(device.booted);
+}
+
+TEST(HalfKay, GivenDeviceStallsEveryTransferThenErrorSaysStalledAfterTheBlockTimeout) {
+  FakeClock clock;
+  FakeHalfKay device(clock);
+  device.erase_busy_calls = 0;
+  device.stall_after = 2;  // blocks 0 and 1 accepted
+  const FlashImage image = program_image(20'000);
+  const double start_s = clock.now_s();
+  try {
+    write_image(device, image, kMk20dx256, clock, nullptr);
+    FAIL() << "no error";
+  } catch (const FlashError& e) {
+    EXPECT_STREQ(e.what(), "control transfer stalled writing block at 0x00000800 (0.5 s)");
+  }
+  EXPECT_NEAR(clock.now_s() - start_s, 0.5, 0.1);
   EXPECT_FALSE(device.booted);
 }
 

@@ -21,7 +21,17 @@ struct FlashArgs {
   std::vector<std::string> ports;
   std::vector<std::string> serials;
   bool no_verify = false;
+  FlashOptions options;
 };
+
+void warn_shared_serials(const std::vector<UsbUnit>& units) {
+  for (const auto& [port, others] : shared_serial_numbers(units)) {
+    std::string list;
+    for (const auto& o : others) list += (list.empty() ? "" : ", ") + o;
+    std::fprintf(stderr, "boomsense: warning: %s: USB serial number also reported by %s\n", port.c_str(),
+                 list.c_str());
+  }
+}
 
 void print_units(const std::vector<UsbUnit>& units) {
   std::printf("%-12s %-10s %-16s %s\n", "port", "mode", "usb-serial", "tty");
@@ -37,6 +47,7 @@ void run_flash(const FlashArgs& args) {
     const auto units = bus.list();
     if (units.empty()) throw std::runtime_error("no IMU package on USB (16C0:0483 serial or 16C0:0478 HalfKay)");
     print_units(units);
+    warn_shared_serials(units);
     return;
   }
   if (args.hex.empty()) throw std::runtime_error("flash: give IMAGE.hex, or --list");
@@ -73,12 +84,23 @@ void run_flash(const FlashArgs& args) {
 
   PosixUnitSerialLine line;
   SteadyFlashClock clock;
-  FlashOptions options;
+  FlashOptions options = args.options;
   options.verify = !args.no_verify;
   Flasher flasher(bus, line, clock, options);
   const bool tty = ::isatty(2) != 0;
+  const auto shared = shared_serial_numbers(attached);
   size_t failed = 0;
   for (const UsbUnit& unit : chosen) {
+    if (const auto it = shared.find(unit.port_path); it != shared.end()) {
+      std::string others;
+      for (const auto& o : it->second) others += (others.empty() ? "" : ", ") + o;
+      std::fprintf(stderr,
+                   "%s: error: USB serial number %s is also reported by %s: the udev rule cannot tell them apart, "
+                   "not flashed\n",
+                   unit.port_path.c_str(), unit.serial_number.c_str(), others.c_str());
+      ++failed;
+      continue;
+    }
     const auto progress = [&](const std::string& port, size_t done, size_t total) {
       if (!tty) return;
       const size_t width = 30;
@@ -107,6 +129,18 @@ void add_flash_command(CLI::App& app) {
   cmd->add_option("--port", args->ports, "flash the package at this USB port path (as --list prints)");
   cmd->add_option("--usb-serial", args->serials, "flash the package with this USB serial number");
   cmd->add_flag("--no-verify", args->no_verify, "do not wait for the unit to come back streaming frames");
+  cmd->add_option("--bootloader-timeout", args->options.bootloader_wait_s,
+                  "seconds a unit may take to appear as HalfKay after the 134-baud request")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--return-timeout", args->options.come_back_wait_s,
+                  "seconds a unit may take to come back as a serial port after the boot report")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  cmd->add_option("--verify-seconds", args->options.verify_s,
+                  "seconds of frames read back (at least 250 valid frames a second)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd->callback([args] { run_flash(*args); });
 }
 BOOMSENSE_REGISTER_COMMAND("flash", add_flash_command);

@@ -96,7 +96,12 @@ void send_with_retry(HalfKayLink& link, const std::vector<uint8_t>& report, doub
     const ReportStatus status = link.write_report(report.data(), report.size(), attempt_ms);
     if (status == ReportStatus::kOk) return;
     if (status == ReportStatus::kGone) throw FlashError("device vanished while writing " + what);
-    if (clock.now_s() >= deadline) throw FlashError("timeout writing " + what);
+    if (clock.now_s() >= deadline) {
+      char buf[32];
+      std::snprintf(buf, sizeof(buf), " (%g s)", timeout_s);
+      throw FlashError(status == ReportStatus::kStall ? "control transfer stalled writing " + what + buf
+                                                      : "timeout writing " + what + buf);
+    }
     clock.sleep_s(timeouts.retry_pause_s);
   }
 }
@@ -115,8 +120,12 @@ void write_image(HalfKayLink& link, const FlashImage& image, const ChipSpec& chi
   // device may reset before acknowledging, so a vanished device is success.
   const std::vector<uint8_t> boot = boot_report(chip);
   const double deadline = clock.now_s() + timeouts.block_s;
-  while (link.write_report(boot.data(), boot.size(), 100) == ReportStatus::kTimeout) {
-    if (clock.now_s() >= deadline) throw FlashError("timeout sending the boot report");
+  for (ReportStatus status; (status = link.write_report(boot.data(), boot.size(), 100)) != ReportStatus::kOk &&
+                            status != ReportStatus::kGone;) {
+    if (clock.now_s() >= deadline) {
+      throw FlashError(status == ReportStatus::kStall ? "control transfer stalled sending the boot report"
+                                                      : "timeout sending the boot report");
+    }
     clock.sleep_s(timeouts.retry_pause_s);
   }
 }

@@ -8,6 +8,7 @@
 
 #include <cerrno>
 #include <chrono>
+#include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <thread>
@@ -52,7 +53,8 @@ class LibusbHalfKayLink final : public HalfKayLink {
                                           static_cast<uint16_t>(size), timeout_ms);
     if (r == static_cast<int>(size)) return ReportStatus::kOk;
     if (r == LIBUSB_ERROR_NO_DEVICE || r == LIBUSB_ERROR_IO) return ReportStatus::kGone;
-    return ReportStatus::kTimeout;  // timeout or pipe (busy): retried by the caller
+    if (r == LIBUSB_ERROR_PIPE) return ReportStatus::kStall;
+    return ReportStatus::kTimeout;  // retried by the caller
   }
 
  private:
@@ -103,12 +105,25 @@ std::unique_ptr<HalfKayLink> LibusbBus::open_halfkay(const std::string& port_pat
     if (libusb_get_device_descriptor(devices[i], &desc) != 0) continue;
     if (desc.idVendor != kPjrcVendorId || desc.idProduct != kHalfKayProductId) continue;
     if (port_path_of(devices[i]) != port_path) continue;
+    char node[32];
+    std::snprintf(node, sizeof(node), "/dev/bus/usb/%03u/%03u", libusb_get_bus_number(devices[i]),
+                  libusb_get_device_address(devices[i]));
     libusb_device_handle* handle = nullptr;
-    if (libusb_open(devices[i], &handle) != 0) break;
+    if (const int r = libusb_open(devices[i], &handle); r != 0) {
+      libusb_free_device_list(devices, 1);
+      if (r == LIBUSB_ERROR_ACCESS) {
+        throw FlashError(std::string("no permission to open the HalfKay device ") + node +
+                         ": install deploy/99-boomsense.rules in /etc/udev/rules.d (docs/firmware.md)");
+      }
+      if (r == LIBUSB_ERROR_NO_DEVICE) return nullptr;
+      throw FlashError(std::string("cannot open the HalfKay device ") + node + ": " + libusb_error_name(r));
+    }
     libusb_set_auto_detach_kernel_driver(handle, 1);  // usbhid owns it otherwise
-    if (libusb_claim_interface(handle, 0) != 0) {
+    if (const int r = libusb_claim_interface(handle, 0); r != 0) {
       libusb_close(handle);
-      break;
+      libusb_free_device_list(devices, 1);
+      if (r == LIBUSB_ERROR_NO_DEVICE) return nullptr;
+      throw FlashError(std::string("cannot claim the HalfKay interface of ") + node + ": " + libusb_error_name(r));
     }
     link = std::make_unique<LibusbHalfKayLink>(handle);
   }
@@ -118,6 +133,10 @@ std::unique_ptr<HalfKayLink> LibusbBus::open_halfkay(const std::string& port_pat
 
 void PosixUnitSerialLine::request_bootloader(const std::string& tty) {
   const int fd = ::open(tty.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK);
+  if (fd < 0 && errno == EACCES) {
+    throw FlashError(tty + ": " + std::strerror(errno) +
+                     ": install deploy/99-boomsense.rules in /etc/udev/rules.d (docs/firmware.md)");
+  }
   if (fd < 0) throw FlashError(tty + ": " + std::strerror(errno));
   termios tio{};
   const bool ok = tcgetattr(fd, &tio) == 0 && cfsetspeed(&tio, B134) == 0 && tcsetattr(fd, TCSANOW, &tio) == 0;

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <map>
 #include <memory>
 #include <string>
 #include <vector>
@@ -50,7 +51,7 @@ struct FlashOptions {
   double bootloader_wait_s = 5.0;  // after the 134-baud request
   double come_back_wait_s = 10.0;  // after the boot report
   double verify_s = 2.0;
-  size_t min_frames = 500;  // of the 2000 a 1 kHz unit sends in 2 s
+  double min_frame_rate_hz = 250.0;  // a quarter of the 1 kHz a unit sends
   bool verify = true;
 };
 
@@ -59,6 +60,12 @@ struct UnitResult {
   bool ok = false;
   std::string message;  // one line
 };
+
+// Units that report the same USB serial number as another attached unit:
+// port path -> the other port paths. Such units cannot be told apart by the
+// udev rule that names them (deploy/99-boomsense.rules), so they are not
+// flashed. Units whose serial could not be read are not compared.
+std::map<std::string, std::vector<std::string>> shared_serial_numbers(const std::vector<UsbUnit>& units);
 
 class Flasher {
  public:

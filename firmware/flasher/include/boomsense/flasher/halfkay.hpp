@@ -54,14 +54,17 @@ FlashImage make_flash_image(const HexFile& hex, const ChipSpec& chip, const std:
 // erase), then every block with a data byte that is not 0xFF.
 std::vector<uint32_t> plan_blocks(const FlashImage& image, const ChipSpec& chip);
 
-enum class ReportStatus { kOk, kTimeout, kGone };
+// kStall: the device answered with a STALL handshake (libusb's
+// LIBUSB_ERROR_PIPE); retried like a timeout, but named in the error.
+enum class ReportStatus { kOk, kTimeout, kStall, kGone };
 
 // One opened HalfKay device.
 class HalfKayLink {
  public:
   virtual ~HalfKayLink() = default;
   // Sends one HID output report; kTimeout if the device did not take it in
-  // time (it refuses while erasing or writing), kGone if it disappeared.
+  // time (it refuses while erasing or writing), kStall if it stalled the
+  // transfer, kGone if it disappeared.
   virtual ReportStatus write_report(const uint8_t* data, size_t size, uint32_t timeout_ms) = 0;
 };
 

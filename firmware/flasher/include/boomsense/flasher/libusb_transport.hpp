@@ -1,6 +1,7 @@
 // The real transports, kept thin: libusb-1.0 for enumeration and HalfKay's
 // HID reports, sysfs for a unit's tty, termios for the 134-baud request and
-// for reading frames back. Untested here: this machine has no USB bus.
+// for reading frames back. Tested against a umockdev test bed (emulated
+// sysfs, usbdevfs ioctls and ptys: test/flasher/umockdev/), not a real bus.
 #pragma once
 
 #include "boomsense/flasher/flash_session.hpp"
@@ -17,6 +18,9 @@ class LibusbBus final : public UsbBus {
   LibusbBus& operator=(const LibusbBus&) = delete;
 
   std::vector<UsbUnit> list() override;
+  // nullptr if no HalfKay device is at port_path; throws FlashError (naming
+  // the device node, and the udev rule when permission is denied) if it is
+  // there but cannot be opened or claimed.
   std::unique_ptr<HalfKayLink> open_halfkay(const std::string& port_path) override;
 
  private:

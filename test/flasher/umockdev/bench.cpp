@@ -1,0 +1,272 @@
+#include "bench.hpp"
+
+#include <fcntl.h>
+#include <poll.h>
+#include <pty.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/stat.h>
+#include <sys/wait.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <stdexcept>
+
+extern char** environ;
+
+namespace boomsense::flasher::testbed {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+Clock::duration seconds(double s) {
+  return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
+}
+
+// A real Teensy takes a moment to reboot and enumerate again.
+constexpr double kRebootS = 0.1;
+
+pid_t spawn(const std::vector<std::string>& argv, int stdout_fd, int stderr_fd) {
+  std::vector<char*> args;
+  for (const auto& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, 0, "/dev/null", O_RDONLY, 0);
+  if (stdout_fd >= 0) posix_spawn_file_actions_adddup2(&actions, stdout_fd, 1);
+  if (stderr_fd >= 0) {
+    posix_spawn_file_actions_adddup2(&actions, stderr_fd, 2);
+  } else {
+    posix_spawn_file_actions_addopen(&actions, 2, "/dev/null", O_WRONLY, 0);
+  }
+  pid_t pid = -1;
+  const int r = posix_spawn(&pid, args[0], &actions, nullptr, args.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (r != 0) throw std::runtime_error("posix_spawn " + argv[0] + ": " + std::strerror(r));
+  return pid;
+}
+
+void drain(int fd, std::string& into) {
+  char buf[4096];
+  for (;;) {
+    const ssize_t n = ::read(fd, buf, sizeof(buf));
+    if (n <= 0) return;
+    into.append(buf, static_cast<size_t>(n));
+  }
+}
+
+}  // namespace
+
+std::string Package::usb_serial_halfkay() const {
+  char buf[24];
+  std::snprintf(buf, sizeof(buf), "%08lX", std::stoul(spec.usb_serial) / 10u);
+  return buf;
+}
+
+Bench::Bench(const std::vector<PackageSpec>& packages) {
+  for (const PackageSpec& spec : packages) {
+    auto p = std::make_unique<Package>();
+    p->spec = spec;
+    packages_.push_back(std::move(p));
+  }
+  for (auto& p : packages_) plug(*p, p->spec.in_bootloader ? Package::Mode::kHalfKay : Package::Mode::kSerial);
+}
+
+Bench::~Bench() {
+  for (auto& p : packages_) stop_frames(*p);
+}
+
+Package& Bench::package(int hub_port) {
+  for (auto& p : packages_) {
+    if (p->spec.hub_port == hub_port) return *p;
+  }
+  throw std::out_of_range("no package at hub port " + std::to_string(hub_port));
+}
+
+void Bench::plug(Package& p, Package::Mode mode) {
+  if (mode == Package::Mode::kSerial) {
+    auto device = std::make_unique<TeensySerialDevice>(p.spec.usb_serial);
+    p.plugged = testbed_.plug_serial(p.spec.hub_port, p.spec.usb_serial, *device);
+    devices_.push_back(std::move(device));
+    ++p.serial_enumerations;
+    p.mode = mode;
+    start_frames(p);
+  } else {
+    const HalfKayFaults faults = p.halfkay_enumerations == 0 ? p.spec.faults : HalfKayFaults{};
+    Package* package = &p;
+    auto device = std::make_unique<HalfKayDevice>(p.flash, p.usb_serial_halfkay(), faults,
+                                                  [this, package](HalfKayDevice::Event e) {
+                                                    std::lock_guard<std::mutex> lock(events_mutex_);
+                                                    events_.emplace_back(package, e);
+                                                  });
+    p.plugged = testbed_.plug_halfkay(p.spec.hub_port, p.usb_serial_halfkay(), *device);
+    devices_.push_back(std::move(device));
+    ++p.halfkay_enumerations;
+    p.mode = mode;
+    if (p.spec.node_without_permission) {
+      // Without the udev rule the node is root's alone; as the nobody user
+      // (or any user when the mode is 0) the open fails with EACCES.
+      ::chmod((testbed_.root_dir() + p.plugged.devnode).c_str(), geteuid() == 0 ? 0600 : 0);
+    }
+  }
+  if (unprivileged_) open_to_all();
+}
+
+void Bench::unplug(Package& p) {
+  if (p.mode == Package::Mode::kUnplugged) return;
+  stop_frames(p);
+  testbed_.unplug(p.plugged);
+  p.plugged = {};
+  p.mode = Package::Mode::kUnplugged;
+}
+
+void Bench::start_frames(Package& p) {
+  // The virtual package writes frames to the tty's master, blocking while
+  // nobody reads (as a Teensy's USB serial does when the host does not poll).
+  const pid_t pid = spawn({BOOMSENSE_VIRTUAL_IMU, "--stdout", "--motion", "still", "--serial",
+                           std::to_string(p.spec.frame_serial)},
+                          p.plugged.pty_master, -1);
+  frame_pids_.emplace_back(&p, pid);
+}
+
+void Bench::stop_frames(Package& p) {
+  for (auto it = frame_pids_.begin(); it != frame_pids_.end();) {
+    if (it->first == &p) {
+      ::kill(it->second, SIGKILL);  // may be blocked in write()
+      ::waitpid(it->second, nullptr, 0);
+      it = frame_pids_.erase(it);
+    } else {
+      ++it;
+    }
+  }
+}
+
+void Bench::open_to_all() {
+  namespace fs = std::filesystem;
+  const std::string root = testbed_.root_dir();
+  ::chmod(root.c_str(), 0777);  // the preload makes its uevent sockets here
+  std::error_code ec;
+  for (auto it = fs::recursive_directory_iterator(root, ec); it != fs::recursive_directory_iterator(); ++it) {
+    const fs::path& path = it->path();
+    const auto status = fs::symlink_status(path, ec);
+    if (fs::is_symlink(status)) {
+      const fs::path target = fs::read_symlink(path, ec);
+      if (target.string().rfind("/dev/pts/", 0) == 0) ::chmod(target.c_str(), 0666);
+      continue;
+    }
+    ::chmod(path.c_str(), fs::is_directory(status) ? 0777 : 0666);
+  }
+  for (auto& p : packages_) {
+    if (p->spec.node_without_permission && p->mode == Package::Mode::kHalfKay)
+      ::chmod((root + p->plugged.devnode).c_str(), 0600);
+  }
+}
+
+void Bench::step() {
+  const auto now = Clock::now();
+  for (auto& p : packages_) {
+    if (p->mode != Package::Mode::kSerial) continue;
+    termios tio{};
+    if (tcgetattr(p->plugged.pty_master, &tio) != 0 || cfgetospeed(&tio) != B134) continue;
+    ++p->bootloader_requests;
+    if (p->spec.enters_bootloader) {
+      unplug(*p);
+      pending_.push_back({p.get(), Pending::What::kToHalfKay, now + seconds(kRebootS)});
+    } else {
+      cfsetspeed(&tio, B115200);  // ignored; seen once
+      tcsetattr(p->plugged.pty_master, TCSANOW, &tio);
+    }
+  }
+  std::vector<std::pair<Package*, HalfKayDevice::Event>> events;
+  {
+    std::lock_guard<std::mutex> lock(events_mutex_);
+    events.swap(events_);
+  }
+  for (const auto& [p, e] : events) {
+    if (e == HalfKayDevice::Event::kBooted) {
+      pending_.push_back({p, Pending::What::kToSerial, now + seconds(kRebootS)});
+    } else {
+      pending_.push_back({p, Pending::What::kUnplug, now});
+    }
+  }
+  for (auto it = pending_.begin(); it != pending_.end();) {
+    if (it->at > now) {
+      ++it;
+      continue;
+    }
+    Package& p = *it->package;
+    switch (it->what) {
+      case Pending::What::kToHalfKay: plug(p, Package::Mode::kHalfKay); break;
+      case Pending::What::kToSerial:
+        unplug(p);
+        plug(p, Package::Mode::kSerial);
+        break;
+      case Pending::What::kUnplug: unplug(p); break;
+    }
+    it = pending_.erase(it);
+  }
+}
+
+RunResult Bench::run(const std::vector<std::string>& args, double timeout_s, bool stderr_on_pty,
+                     bool as_unprivileged) {
+  unprivileged_ = as_unprivileged && geteuid() == 0;
+  if (unprivileged_) open_to_all();
+  std::vector<std::string> argv;
+  if (unprivileged_) argv = {"/usr/bin/setpriv", "--reuid=65534", "--regid=65534", "--clear-groups", "--"};
+  argv.emplace_back(BOOMSENSE_CLI);
+  argv.insert(argv.end(), args.begin(), args.end());
+
+  int out[2];
+  if (::pipe2(out, O_CLOEXEC | O_NONBLOCK) != 0) throw std::runtime_error("pipe2");
+  int err_read = -1, err_write = -1;
+  if (stderr_on_pty) {
+    if (::openpty(&err_read, &err_write, nullptr, nullptr, nullptr) != 0) throw std::runtime_error("openpty");
+    termios tio{};
+    tcgetattr(err_write, &tio);
+    cfmakeraw(&tio);  // bytes as written, no \n -> \r\n
+    tcsetattr(err_write, TCSANOW, &tio);
+    ::fcntl(err_read, F_SETFD, FD_CLOEXEC);
+    ::fcntl(err_write, F_SETFD, FD_CLOEXEC);
+    ::fcntl(err_read, F_SETFL, O_NONBLOCK);
+  } else {
+    int err[2];
+    if (::pipe2(err, O_CLOEXEC | O_NONBLOCK) != 0) throw std::runtime_error("pipe2");
+    err_read = err[0];
+    err_write = err[1];
+  }
+  RunResult result;
+  const auto start = Clock::now();
+  const pid_t pid = spawn(argv, out[1], err_write);
+  ::close(out[1]);
+  ::close(err_write);
+  int status = 0;
+  bool exited = false;
+  while (!exited) {
+    pollfd fds[2] = {{out[0], POLLIN, 0}, {err_read, POLLIN, 0}};
+    ::poll(fds, 2, 5);
+    drain(out[0], result.out);
+    drain(err_read, result.err);
+    exited = ::waitpid(pid, &status, WNOHANG) == pid;
+    if (!exited) step();
+    if (!exited && Clock::now() - start > seconds(timeout_s)) {
+      ::kill(pid, SIGKILL);
+      ::waitpid(pid, &status, 0);
+      result.err += "\n[bench: killed after " + std::to_string(timeout_s) + " s]\n";
+      exited = true;
+    }
+  }
+  drain(out[0], result.out);
+  drain(err_read, result.err);
+  ::close(out[0]);
+  ::close(err_read);
+  result.exit_status = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  result.seconds = std::chrono::duration<double>(Clock::now() - start).count();
+  unprivileged_ = false;
+  return result;
+}
+
+}  // namespace boomsense::flasher::testbed
