@@ -181,5 +181,19 @@ TEST(Flasher, GivenUnitDoesNotComeBackThenSaysSoAfterTenSeconds) {
   EXPECT_LT(clock.now_s() - start, 12.0);
 }
 
+TEST(SharedSerialNumbers, GivenTwoUnitsWithOneSerialThenEachNamesTheOtherAndUnreadSerialsAreIgnored) {
+  const std::vector<UsbUnit> units = {
+      {"1-1", kTeensySerialProductId, "1234560", "/dev/ttyACM0"},
+      {"1-2", kTeensySerialProductId, "1234570", "/dev/ttyACM1"},
+      {"1-3", kTeensySerialProductId, "1234560", "/dev/ttyACM2"},
+      {"1-4", kHalfKayProductId, "", ""},
+      {"1-5", kHalfKayProductId, "", ""},
+  };
+  const auto shared = shared_serial_numbers(units);
+  ASSERT_EQ(shared.size(), 2u);
+  EXPECT_EQ(shared.at("1-1"), std::vector<std::string>{"1-3"});
+  EXPECT_EQ(shared.at("1-3"), std::vector<std::string>{"1-1"});
+}
+
 }  // namespace
 }  // namespace boomsense::flasher

@@ -28,8 +28,7 @@ void warn_shared_serials(const std::vector<UsbUnit>& units) {
   for (const auto& [port, others] : shared_serial_numbers(units)) {
     std::string list;
     for (const auto& o : others) list += (list.empty() ? "" : ", ") + o;
-    std::fprintf(stderr, "boomsense: warning: %s: USB serial number also reported by %s\n", port.c_str(),
-                 list.c_str());
+    std::fprintf(stderr, "boomsense: warning: %s: USB serial number also reported by %s\n", port.c_str(), list.c_str());
   }
 }
 

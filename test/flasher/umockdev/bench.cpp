@@ -87,6 +87,18 @@ Package& Bench::package(int hub_port) {
   throw std::out_of_range("no package at hub port " + std::to_string(hub_port));
 }
 
+std::vector<std::string> Bench::unhandled_ioctls() {
+  std::vector<std::string> all;
+  for (auto& d : devices_) {
+    for (unsigned long r : d->unhandled_requests()) {
+      char buf[24];
+      std::snprintf(buf, sizeof(buf), "0x%08lx", r);
+      all.emplace_back(buf);
+    }
+  }
+  return all;
+}
+
 void Bench::plug(Package& p, Package::Mode mode) {
   if (mode == Package::Mode::kSerial) {
     auto device = std::make_unique<TeensySerialDevice>(p.spec.usb_serial);
@@ -127,9 +139,9 @@ void Bench::unplug(Package& p) {
 void Bench::start_frames(Package& p) {
   // The virtual package writes frames to the tty's master, blocking while
   // nobody reads (as a Teensy's USB serial does when the host does not poll).
-  const pid_t pid = spawn({BOOMSENSE_VIRTUAL_IMU, "--stdout", "--motion", "still", "--serial",
-                           std::to_string(p.spec.frame_serial)},
-                          p.plugged.pty_master, -1);
+  const pid_t pid =
+      spawn({BOOMSENSE_VIRTUAL_IMU, "--stdout", "--motion", "still", "--serial", std::to_string(p.spec.frame_serial)},
+            p.plugged.pty_master, -1);
   frame_pids_.emplace_back(&p, pid);
 }
 
@@ -211,8 +223,7 @@ void Bench::step() {
   }
 }
 
-RunResult Bench::run(const std::vector<std::string>& args, double timeout_s, bool stderr_on_pty,
-                     bool as_unprivileged) {
+RunResult Bench::run(const std::vector<std::string>& args, double timeout_s, bool stderr_on_pty, bool as_unprivileged) {
   unprivileged_ = as_unprivileged && geteuid() == 0;
   if (unprivileged_) open_to_all();
   std::vector<std::string> argv;

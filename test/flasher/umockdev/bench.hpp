@@ -24,7 +24,7 @@ struct PackageSpec {
   uint32_t frame_serial = 0;   // what its frames carry (equation 1)
   bool in_bootloader = false;  // plugged in HalfKay mode
   bool enters_bootloader = true;
-  HalfKayFaults faults;        // of its first enumeration as HalfKay
+  HalfKayFaults faults;  // of its first enumeration as HalfKay
   // Its HalfKay device node is root's alone (mode 0600), as without the udev
   // rule; runs as an unprivileged user then fail to open it.
   bool node_without_permission = false;
@@ -64,6 +64,9 @@ class Bench {
                 bool as_unprivileged = false);
 
   Package& package(int hub_port);
+  // Every ioctl request some device did not answer, as "0x%08lx" (none is
+  // expected: the emulation covers what libusb sends).
+  std::vector<std::string> unhandled_ioctls();
 
  private:
   struct Pending {

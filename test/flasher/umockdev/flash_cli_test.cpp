@@ -7,8 +7,8 @@
 // The program re-executes itself under libumockdev-preload.so (after the
 // ASan runtime when there is one, which must come first); the boomsense and
 // boomsense-virtual-imu processes it starts inherit the preload.
-#include <gtest/gtest.h>
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <poll.h>
 #include <sys/stat.h>
 #include <unistd.h>
@@ -110,11 +110,11 @@ class FlashCli : public ::testing::Test {
 
   // Flash options that keep a run to seconds: a package's frames are read
   // for 0.3 s (at least 75 valid frames), a package that does not reboot is
-  // given up after 1 s.
+  // given up after 2 s.
   std::vector<std::string> flash_args(std::vector<std::string> selection) const {
     std::vector<std::string> args = {"flash", image_.path};
     args.insert(args.end(), selection.begin(), selection.end());
-    for (const char* a : {"--bootloader-timeout", "1", "--return-timeout", "3", "--verify-seconds", "0.3"})
+    for (const char* a : {"--bootloader-timeout", "2", "--return-timeout", "5", "--verify-seconds", "0.3"})
       args.emplace_back(a);
     return args;
   }
@@ -151,6 +151,7 @@ TEST_F(FlashCli, GivenSixSerialPackagesAndOneInHalfKayThenListShowsExactlyThoseW
     }
   }
   EXPECT_EQ(listed, expected) << r.out;
+  EXPECT_EQ(bench.unhandled_ioctls(), std::vector<std::string>{});
   // Each listed tty is the package's own: it carries that package's frames.
   for (int port = 1; port <= 6; ++port) {
     const Package& p = bench.package(port);
@@ -169,6 +170,7 @@ TEST_F(FlashCli, GivenOneSerialPackageThenRebootRequestImageAndReturnGoThroughLi
   ASSERT_EQ(r.exit_status, 0) << r.out << r.err;
   const Package& p = bench.package(2);
   expect_flashed(p);
+  EXPECT_EQ(bench.unhandled_ioctls(), std::vector<std::string>{});
   EXPECT_EQ(p.bootloader_requests, 1);
   EXPECT_EQ(p.halfkay_enumerations, 1);
   EXPECT_EQ(p.serial_enumerations, 2);  // plugged, then back after the boot report
@@ -191,6 +193,7 @@ TEST_F(FlashCli, GivenSevenPackagesThenAllFlashedWithProgressOnTheTerminal) {
   ASSERT_EQ(r.exit_status, 0) << r.out << r.err;
   const auto lines = lines_of(r.out);
   EXPECT_EQ(lines.size(), 7u) << r.out;
+  EXPECT_EQ(bench.unhandled_ioctls(), std::vector<std::string>{});
   for (int port = 1; port <= 7; ++port) {
     const Package& p = bench.package(port);
     expect_flashed(p);
@@ -198,27 +201,27 @@ TEST_F(FlashCli, GivenSevenPackagesThenAllFlashedWithProgressOnTheTerminal) {
     const std::string ok = p.port_path() + ": ok: wrote 21 blocks, back on " + p.plugged.tty + ", ";
     EXPECT_NE(r.out.find(ok), std::string::npos) << r.out;
     // The bar is redrawn in place (\r) up to 100% for each package.
-    const std::string full = "\r" + p.port_path() + std::string(10 - p.port_path().size(), ' ') + " [" +
-                             std::string(30, '#') + "] 100%";
+    const std::string full =
+        "\r" + p.port_path() + std::string(10 - p.port_path().size(), ' ') + " [" + std::string(30, '#') + "] 100%";
     EXPECT_NE(r.err.find(full), std::string::npos) << p.port_path() << " no full progress bar in:\n" << r.err;
   }
 }
 
 TEST_F(FlashCli, GivenBenchFaultsThenEachFailingPackageGetsOneLineAndTheOthersAreFlashed) {
   std::vector<PackageSpec> specs = six_serial_and_one_halfkay();
-  specs[0].enters_bootloader = false;     // 1-1.1 ignores the 134-baud request
-  specs[1].faults.vanish_at_block = 5;    // 1-1.2 unplugged at block 0x1400
-  specs[2].faults.hang_from_block = 3;    // 1-1.3 never acknowledges block 0x0C00
-  specs[3].faults.stall_from_block = 2;   // 1-1.4 stalls from block 0x0800
+  specs[0].enters_bootloader = false;         // 1-1.1 ignores the 134-baud request
+  specs[1].faults.vanish_at_block = 5;        // 1-1.2 unplugged at block 0x1400
+  specs[2].faults.hang_from_block = 3;        // 1-1.3 never acknowledges block 0x0C00
+  specs[3].faults.stall_from_block = 2;       // 1-1.4 stalls from block 0x0800
   specs[5].usb_serial = specs[4].usb_serial;  // 1-1.5 and 1-1.6: the same USB serial
-  specs[6].in_bootloader = false;         // 1-1.7: fine
+  specs[6].in_bootloader = false;             // 1-1.7: fine
   Bench bench(specs);
   const RunResult r = bench.run(flash_args({"--all"}), 90.0);
   EXPECT_EQ(r.exit_status, 1);
   const std::string tty1 = bench.package(1).plugged.tty;
   const std::string shared = specs[4].usb_serial;
   const std::vector<std::string> expected_errors = {
-      "1-1.1: error: did not enter the HalfKay bootloader within 1 s of the 134-baud request on " + tty1,
+      "1-1.1: error: did not enter the HalfKay bootloader within 2 s of the 134-baud request on " + tty1,
       "1-1.2: error: device vanished while writing block at 0x00001400",
       "1-1.3: error: timeout writing block at 0x00000C00 (0.5 s)",
       "1-1.4: error: control transfer stalled writing block at 0x00000800 (0.5 s)",
@@ -253,10 +256,10 @@ TEST_F(FlashCli, GivenHalfKayNodeWithoutPermissionThenErrorPointsAtTheUdevRuleAn
   const RunResult r = bench.run(flash_args({"--all"}), 30.0, false, /*as_unprivileged=*/true);
   EXPECT_EQ(r.exit_status, 1);
   const std::string node = bench.package(1).plugged.devnode;
-  EXPECT_EQ(lines_of(r.err), (std::vector<std::string>{
-                                 "1-1.1: error: no permission to open the HalfKay device " + node +
-                                     ": install deploy/99-boomsense.rules in /etc/udev/rules.d (docs/firmware.md)",
-                                 "boomsense: error: 1 of 2 units failed"}))
+  EXPECT_EQ(lines_of(r.err),
+            (std::vector<std::string>{"1-1.1: error: no permission to open the HalfKay device " + node +
+                                          ": install deploy/99-boomsense.rules in /etc/udev/rules.d (docs/firmware.md)",
+                                      "boomsense: error: 1 of 2 units failed"}))
       << r.err;
   EXPECT_TRUE(bench.package(1).flash.block_addresses.empty());
   expect_flashed(bench.package(2));

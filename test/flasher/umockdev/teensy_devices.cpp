@@ -39,8 +39,8 @@ ControlReply HalfKayDevice::control(const SetupPacket& setup, uint8_t* data) {
   // wValue = report type (2, output) << 8 | report ID (0).
   if (setup.request_type != 0x21 || setup.request != 0x09 || setup.value != 0x0200 || setup.index != 0) {
     char buf[96];
-    std::snprintf(buf, sizeof(buf), "unexpected control request %02X %02X %04X %04X", setup.request_type,
-                  setup.request, setup.value, setup.index);
+    std::snprintf(buf, sizeof(buf), "unexpected control request %02X %02X %04X %04X", setup.request_type, setup.request,
+                  setup.value, setup.index);
     flash_.errors.emplace_back(buf);
     reply.kind = ControlReply::Kind::kStall;
     return reply;

@@ -45,7 +45,7 @@ struct HalfKayFaults {
 class HalfKayDevice final : public UsbdevfsDevice {
  public:
   enum class Event { kBooted, kVanished };
-  static constexpr double kEraseS = 0.2;   // block 0: the whole flash is erased first
+  static constexpr double kEraseS = 0.2;    // block 0: the whole flash is erased first
   static constexpr double kBlockS = 0.002;  // programming one 1 KiB block
 
   HalfKayDevice(FlashMemory& flash, const std::string& usb_serial, HalfKayFaults faults,

@@ -16,20 +16,31 @@ const char* const kRootHubDescriptors =
     "12010002090001406B1D020006050302010109021900010100E0000904000001090000000705810304000C";
 const char* const kHubDescriptors =
     "1201000209000140E305100632600001000109021900010100E0000904000001090000000705810301000C";
-// Teensyduino USB serial: CDC ACM, interface 0 (communication, interrupt
-// endpoint 2) and interface 1 (data, bulk endpoints 3 OUT and 4 IN);
-// strings 1 manufacturer, 2 product, 3 serial number.
+// Teensyduino USB serial: CDC ACM (interface 0 communication, interface 1
+// data); strings 1 manufacturer, 2 product, 3 serial number.
+// clang-format off
 const char* const kTeensySerialDescriptors =
-    "12010002020000" "40C01683047502010203" "01"
-    "09024300020100C032"
-    "090400000102020100" "0524001001" "0524010101" "04240206" "0524060001" "07058203100040"
-    "09040100020A000000" "07050302400000" "07058402400000";
-// HalfKay: one HID interface (32-byte report descriptor, interrupt IN
-// endpoint 1); string 1 serial number.
+    "1201" "0002" "020000" "40"        // device: USB 2.0, class CDC, EP0 64 bytes
+    "C016" "8304" "7502" "010203" "01"  // 16c0:0483, bcdDevice 2.75, strings 1 2 3, 1 configuration
+    "0902" "4300" "02" "01" "00" "C0" "32"  // configuration 1: 67 bytes, 2 interfaces, 100 mA
+    "0904" "00" "00" "01" "020201" "00"     // interface 0: CDC ACM, 1 endpoint
+    "0524001001"                            // CDC header
+    "0524010101"                            // call management
+    "04240206"                              // ACM
+    "0524060001"                            // union: 0 controls 1
+    "0705" "82" "03" "1000" "40"            // endpoint 2 IN interrupt, 16 bytes
+    "0904" "01" "00" "02" "0A0000" "00"     // interface 1: CDC data, 2 endpoints
+    "0705" "03" "02" "4000" "00"            // endpoint 3 OUT bulk, 64 bytes
+    "0705" "84" "02" "4000" "00";           // endpoint 4 IN bulk, 64 bytes
+// HalfKay: one HID interface; string 1 serial number.
 const char* const kHalfKayDescriptors =
-    "12010002000000" "40C01678047402000001" "01"
-    "09022200010100C032"
-    "090400000103000000" "09211101000122" "2000" "07058103400001";
+    "1201" "0002" "000000" "40"             // device: USB 2.0, class per interface, EP0 64 bytes
+    "C016" "7804" "7402" "000001" "01"      // 16c0:0478, bcdDevice 2.74, serial string 1
+    "0902" "2200" "01" "01" "00" "C0" "32"  // configuration 1: 34 bytes, 1 interface
+    "0904" "00" "00" "01" "030000" "00"     // interface 0: HID, 1 endpoint
+    "0921" "1101" "00" "01" "22" "2000"     // HID 1.11, one report descriptor of 32 bytes
+    "0705" "81" "03" "4000" "01";           // endpoint 1 IN interrupt, 64 bytes
+// clang-format on
 
 std::string devnode_of(int devnum) {
   char buf[32];

@@ -36,6 +36,11 @@ bool UsbdevfsDevice::gone() {
   return gone_;
 }
 
+std::vector<unsigned long> UsbdevfsDevice::unhandled_requests() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return unhandled_;
+}
+
 size_t UsbdevfsDevice::string_descriptor(const std::vector<std::string>& strings, uint8_t index, uint8_t* out,
                                          size_t capacity) {
   std::vector<uint8_t> d;
@@ -69,8 +74,8 @@ bool UsbdevfsDevice::handle_ioctl(UMockdevIoctlClient* client) {
   }
   if (is(request, USBDEVFS_GET_CAPABILITIES)) {
     UMockdevIoctlData* caps = umockdev_ioctl_data_resolve(arg, 0, sizeof(uint32_t), nullptr);
-    const uint32_t value = USBDEVFS_CAP_BULK_CONTINUATION | USBDEVFS_CAP_NO_PACKET_SIZE_LIM |
-                           USBDEVFS_CAP_REAP_AFTER_DISCONNECT;
+    const uint32_t value =
+        USBDEVFS_CAP_BULK_CONTINUATION | USBDEVFS_CAP_NO_PACKET_SIZE_LIM | USBDEVFS_CAP_REAP_AFTER_DISCONNECT;
     std::memcpy(caps->data, &value, sizeof(value));
     umockdev_ioctl_data_unref(caps);
     umockdev_ioctl_client_complete(client, 0, 0);
@@ -97,6 +102,7 @@ bool UsbdevfsDevice::handle_ioctl(UMockdevIoctlClient* client) {
     discard(client, arg);
     return true;
   }
+  unhandled_.push_back(request);
   return false;  // umockdev answers ENOTTY
 }
 
@@ -134,14 +140,14 @@ void UsbdevfsDevice::submit(UMockdevIoctlClient* client, UMockdevIoctlData* arg)
     return;
   }
   if (setup.is_in()) {
-    urb.in_data.assign(data.begin(), data.begin() + static_cast<std::ptrdiff_t>(std::min<size_t>(urb.reply.in_length, data.size())));
+    urb.in_data.assign(data.begin(),
+                       data.begin() + static_cast<std::ptrdiff_t>(std::min<size_t>(urb.reply.in_length, data.size())));
     urb.actual_length = static_cast<int>(urb.in_data.size());
   } else {
     urb.actual_length = setup.length;
   }
-  urb.ready = std::chrono::steady_clock::now() +
-              std::chrono::duration_cast<std::chrono::steady_clock::duration>(
-                  std::chrono::duration<double>(urb.reply.delay_s));
+  urb.ready = std::chrono::steady_clock::now() + std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+                                                     std::chrono::duration<double>(urb.reply.delay_s));
   urbs_.push_back(std::move(urb));
   umockdev_ioctl_client_complete(client, 0, 0);
 }

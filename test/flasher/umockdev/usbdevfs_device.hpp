@@ -51,6 +51,9 @@ class UsbdevfsDevice {
 
   UMockdevIoctlBase* handler() { return handler_; }
   bool gone();
+  // ioctl requests this device left to umockdev (answered ENOTTY): none is
+  // expected from libusb.
+  std::vector<unsigned long> unhandled_requests();
 
  protected:
   // Called with mutex_ held, on umockdev's thread. `data` holds setup.length
@@ -86,6 +89,7 @@ class UsbdevfsDevice {
   UMockdevIoctlBase* handler_ = nullptr;
   gulong signal_id_ = 0;
   std::deque<Urb> urbs_;
+  std::vector<unsigned long> unhandled_;
   bool gone_ = false;
 };
 
