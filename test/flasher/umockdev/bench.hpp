@@ -64,7 +64,7 @@ class Bench {
                 bool as_unprivileged = false);
 
   Package& package(int hub_port);
-  // Every ioctl request some device did not answer, as "0x%08lx" (none is
+  // Every ioctl request some device did not know, as "0x%08lx" (none is
   // expected: the emulation covers what libusb sends).
   std::vector<std::string> unhandled_ioctls();
 

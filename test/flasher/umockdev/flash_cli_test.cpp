@@ -15,6 +15,7 @@
 
 #include <algorithm>
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -293,6 +294,12 @@ int main(int argc, char** argv) {
     ::setenv("LD_PRELOAD", value.c_str(), 1);
     ::execv("/proc/self/exe", argv);
     std::perror("execv /proc/self/exe");
+    return 1;
+  }
+  if (loaded_library("libumockdev-preload").empty()) {
+    std::fprintf(stderr,
+                 "test_flasher_umockdev: libumockdev-preload.so.0 is not loaded: install the Debian package umockdev "
+                 "(scripts/install-deps.sh)\n");
     return 1;
   }
   ::testing::InitGoogleTest(&argc, argv);

@@ -102,8 +102,11 @@ bool UsbdevfsDevice::handle_ioctl(UMockdevIoctlClient* client) {
     discard(client, arg);
     return true;
   }
+  // Answered here: left to umockdev (return false), an ioctl on a node with
+  // a handler ends the client's connection ("received EOF") in 0.17.16.
   unhandled_.push_back(request);
-  return false;  // umockdev answers ENOTTY
+  umockdev_ioctl_client_complete(client, -1, ENOTTY);
+  return true;
 }
 
 void UsbdevfsDevice::submit(UMockdevIoctlClient* client, UMockdevIoctlData* arg) {

@@ -51,7 +51,7 @@ class UsbdevfsDevice {
 
   UMockdevIoctlBase* handler() { return handler_; }
   bool gone();
-  // ioctl requests this device left to umockdev (answered ENOTTY): none is
+  // ioctl requests this device does not know (answered ENOTTY): none is
   // expected from libusb.
   std::vector<unsigned long> unhandled_requests();
 
