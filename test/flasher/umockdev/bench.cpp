@@ -119,13 +119,25 @@ void Bench::plug(Package& p, Package::Mode mode) {
     devices_.push_back(std::move(device));
     ++p.halfkay_enumerations;
     p.mode = mode;
-    if (p.spec.node_without_permission) {
-      // Without the udev rule the node is root's alone; as the nobody user
-      // (or any user when the mode is 0) the open fails with EACCES.
-      ::chmod((testbed_.root_dir() + p.plugged.devnode).c_str(), geteuid() == 0 ? 0600 : 0);
-    }
   }
   if (unprivileged_) open_to_all();
+  restrict_access();
+}
+
+void Bench::restrict_access() {
+  // Without the udev rule a node is root's alone: as nobody (when this runs
+  // as root) or as its owner with mode 0 (when not), the open fails with
+  // EACCES.
+  const mode_t mode = geteuid() == 0 ? 0600 : 0;
+  for (auto& p : packages_) {
+    if (p->spec.node_without_permission && p->mode == Package::Mode::kHalfKay)
+      ::chmod((testbed_.root_dir() + p->plugged.devnode).c_str(), mode);
+    if (p->spec.tty_without_permission && p->mode == Package::Mode::kSerial) {
+      std::error_code ec;  // the tty node is a symlink to the pty's slave
+      const auto pts = std::filesystem::read_symlink(testbed_.root_dir() + p->plugged.tty, ec);
+      if (!ec) ::chmod(pts.c_str(), mode);
+    }
+  }
 }
 
 void Bench::unplug(Package& p) {
@@ -172,10 +184,7 @@ void Bench::open_to_all() {
     }
     ::chmod(path.c_str(), fs::is_directory(status) ? 0777 : 0666);
   }
-  for (auto& p : packages_) {
-    if (p->spec.node_without_permission && p->mode == Package::Mode::kHalfKay)
-      ::chmod((root + p->plugged.devnode).c_str(), 0600);
-  }
+  restrict_access();
 }
 
 void Bench::step() {

@@ -25,9 +25,10 @@ struct PackageSpec {
   bool in_bootloader = false;  // plugged in HalfKay mode
   bool enters_bootloader = true;
   HalfKayFaults faults;  // of its first enumeration as HalfKay
-  // Its HalfKay device node is root's alone (mode 0600), as without the udev
-  // rule; runs as an unprivileged user then fail to open it.
+  // Its HalfKay device node, or its tty, is root's alone (mode 0600), as
+  // without the udev rule: an unprivileged run cannot open it.
   bool node_without_permission = false;
+  bool tty_without_permission = false;
 };
 
 struct Package {
@@ -81,6 +82,7 @@ class Bench {
   void start_frames(Package& p);
   void stop_frames(Package& p);
   void open_to_all();
+  void restrict_access();
 
   // Destroyed in reverse: the test bed (and its ioctl listeners) first, then
   // the devices (kept until the end: a client may still hold one), then the

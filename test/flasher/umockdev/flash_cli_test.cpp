@@ -247,23 +247,27 @@ TEST_F(FlashCli, GivenBenchFaultsThenEachFailingPackageGetsOneLineAndTheOthersAr
   EXPECT_EQ(bench.package(6).bootloader_requests, 0);
 }
 
-TEST_F(FlashCli, GivenHalfKayNodeWithoutPermissionThenErrorPointsAtTheUdevRuleAndTheOtherIsFlashed) {
+TEST_F(FlashCli, GivenNodesWithoutPermissionThenErrorsPointAtTheUdevRuleAndTheOtherIsFlashed) {
   std::vector<PackageSpec> specs = six_serial_and_one_halfkay();
-  specs.resize(2);
+  specs.resize(3);
   specs[0].in_bootloader = true;
-  specs[0].node_without_permission = true;
-  specs[1].in_bootloader = true;
+  specs[0].node_without_permission = true;  // 1-1.1: HalfKay node
+  specs[1].tty_without_permission = true;   // 1-1.2: the serial port
   Bench bench(specs);
   const RunResult r = bench.run(flash_args({"--all"}), 30.0, false, /*as_unprivileged=*/true);
   EXPECT_EQ(r.exit_status, 1);
-  const std::string node = bench.package(1).plugged.devnode;
-  EXPECT_EQ(lines_of(r.err),
-            (std::vector<std::string>{"1-1.1: error: no permission to open the HalfKay device " + node +
-                                          ": install deploy/99-boomsense.rules in /etc/udev/rules.d (docs/firmware.md)",
-                                      "boomsense: error: 1 of 2 units failed"}))
+  const std::string rule = ": install deploy/99-boomsense.rules in /etc/udev/rules.d (docs/firmware.md)";
+  std::vector<std::string> errors = lines_of(r.err);
+  std::sort(errors.begin(), errors.end());
+  EXPECT_EQ(errors,
+            (std::vector<std::string>{
+                "1-1.1: error: no permission to open the HalfKay device " + bench.package(1).plugged.devnode + rule,
+                "1-1.2: error: " + bench.package(2).plugged.tty + ": Permission denied" + rule,
+                "boomsense: error: 2 of 3 units failed"}))
       << r.err;
   EXPECT_TRUE(bench.package(1).flash.block_addresses.empty());
-  expect_flashed(bench.package(2));
+  EXPECT_EQ(bench.package(2).halfkay_enumerations, 0);
+  expect_flashed(bench.package(3));
 }
 
 }  // namespace
