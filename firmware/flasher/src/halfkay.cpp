@@ -90,17 +90,18 @@ namespace {
 void send_with_retry(HalfKayLink& link, const std::vector<uint8_t>& report, double timeout_s, FlashClock& clock,
                      const WriteTimeouts& timeouts, const std::string& what) {
   const double deadline = clock.now_s() + timeout_s;
+  bool stalled = false;  // named even if a last short attempt merely timed out
   for (;;) {
     const double left_s = deadline - clock.now_s();
     const uint32_t attempt_ms = left_s > 0 ? static_cast<uint32_t>(left_s * 1000.0) + 1 : 1;
     const ReportStatus status = link.write_report(report.data(), report.size(), attempt_ms);
     if (status == ReportStatus::kOk) return;
     if (status == ReportStatus::kGone) throw FlashError("device vanished while writing " + what);
+    stalled = stalled || status == ReportStatus::kStall;
     if (clock.now_s() >= deadline) {
       char buf[32];
       std::snprintf(buf, sizeof(buf), " (%g s)", timeout_s);
-      throw FlashError(status == ReportStatus::kStall ? "control transfer stalled writing " + what + buf
-                                                      : "timeout writing " + what + buf);
+      throw FlashError(stalled ? "control transfer stalled writing " + what + buf : "timeout writing " + what + buf);
     }
     clock.sleep_s(timeouts.retry_pause_s);
   }

@@ -23,6 +23,8 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+int hub_port_of(const PluggedDevice& d) { return std::stoi(d.syspath.substr(d.syspath.rfind('.') + 1)); }
+
 Clock::duration seconds(double s) {
   return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
 }
@@ -68,6 +70,10 @@ std::string Package::usb_serial_halfkay() const {
 }
 
 Bench::Bench(const std::vector<PackageSpec>& packages) {
+  testbed_.set_before_announce([this](const PluggedDevice& d) {
+    if (unprivileged_) open_to_all();
+    restrict_access(&d);
+  });
   for (const PackageSpec& spec : packages) {
     auto p = std::make_unique<Package>();
     p->spec = spec;
@@ -100,6 +106,19 @@ std::vector<std::string> Bench::unhandled_ioctls() {
 }
 
 void Bench::plug(Package& p, Package::Mode mode) {
+  // umockdev_testbed_add_from_string() sends an add uevent per device itself
+  // (0.17.16), before the device node and the binary attributes are written,
+  // so an unprivileged boomsense may open the node before the bench could
+  // change its mode: it is created open to all instead (umask 0; the ioctl
+  // socket too, which connect() needs write permission on).
+  struct UmaskGuard {
+    explicit UmaskGuard(bool open) : active(open), old(open ? ::umask(0) : 0) {}
+    ~UmaskGuard() {
+      if (active) ::umask(old);
+    }
+    bool active;
+    mode_t old;
+  } umask_guard(unprivileged_);
   if (mode == Package::Mode::kSerial) {
     auto device = std::make_unique<TeensySerialDevice>(p.spec.usb_serial);
     p.plugged = testbed_.plug_serial(p.spec.hub_port, p.spec.usb_serial, *device);
@@ -120,21 +139,22 @@ void Bench::plug(Package& p, Package::Mode mode) {
     ++p.halfkay_enumerations;
     p.mode = mode;
   }
-  if (unprivileged_) open_to_all();
-  restrict_access();
 }
 
-void Bench::restrict_access() {
+void Bench::restrict_access(const PluggedDevice* plugging) {
   // Without the udev rule a node is root's alone: as nobody (when this runs
   // as root) or as its owner with mode 0 (when not), the open fails with
   // EACCES.
   const mode_t mode = geteuid() == 0 ? 0600 : 0;
   for (auto& p : packages_) {
-    if (p->spec.node_without_permission && p->mode == Package::Mode::kHalfKay)
-      ::chmod((testbed_.root_dir() + p->plugged.devnode).c_str(), mode);
-    if (p->spec.tty_without_permission && p->mode == Package::Mode::kSerial) {
+    const bool is_plugging = plugging != nullptr && p->spec.hub_port == hub_port_of(*plugging);
+    const PluggedDevice& d = is_plugging ? *plugging : p->plugged;
+    if (!is_plugging && p->mode == Package::Mode::kUnplugged) continue;
+    const bool halfkay = d.tty.empty();
+    if (p->spec.node_without_permission && halfkay) ::chmod((testbed_.root_dir() + d.devnode).c_str(), mode);
+    if (p->spec.tty_without_permission && !halfkay) {
       std::error_code ec;  // the tty node is a symlink to the pty's slave
-      const auto pts = std::filesystem::read_symlink(testbed_.root_dir() + p->plugged.tty, ec);
+      const auto pts = std::filesystem::read_symlink(testbed_.root_dir() + d.tty, ec);
       if (!ec) ::chmod(pts.c_str(), mode);
     }
   }
@@ -184,7 +204,6 @@ void Bench::open_to_all() {
     }
     ::chmod(path.c_str(), fs::is_directory(status) ? 0777 : 0666);
   }
-  restrict_access();
 }
 
 void Bench::step() {
@@ -235,6 +254,7 @@ void Bench::step() {
 RunResult Bench::run(const std::vector<std::string>& args, double timeout_s, bool stderr_on_pty, bool as_unprivileged) {
   unprivileged_ = as_unprivileged && geteuid() == 0;
   if (unprivileged_) open_to_all();
+  restrict_access(nullptr);
   std::vector<std::string> argv;
   if (unprivileged_) argv = {"/usr/bin/setpriv", "--reuid=65534", "--regid=65534", "--clear-groups", "--"};
   argv.emplace_back(BOOMSENSE_CLI);

@@ -82,7 +82,9 @@ class Bench {
   void start_frames(Package& p);
   void stop_frames(Package& p);
   void open_to_all();
-  void restrict_access();
+  // Applies node_without_permission / tty_without_permission to the plugged
+  // devices and to `plugging` (not yet in its package).
+  void restrict_access(const PluggedDevice* plugging);
 
   // Destroyed in reverse: the test bed (and its ioctl listeners) first, then
   // the devices (kept until the end: a client may still hold one), then the

@@ -120,13 +120,15 @@ class FlashCli : public ::testing::Test {
     return args;
   }
 
-  void expect_flashed(const Package& p) const {
+  void expect_flashed(const Package& p, bool back_in_serial_mode = true) const {
     EXPECT_TRUE(p.flash.errors.empty()) << p.port_path() << ": " << p.flash.errors.front();
     EXPECT_EQ(p.flash.block_addresses, image_.blocks) << p.port_path();
     EXPECT_EQ(p.flash.erases, 1) << p.port_path();
     EXPECT_EQ(p.flash.boot_reports, 1) << p.port_path();
     EXPECT_TRUE(p.flash.bytes == image_.flash) << p.port_path() << ": flash differs from the HEX";
-    EXPECT_EQ(p.mode, Package::Mode::kSerial) << p.port_path() << ": not back in serial mode";
+    if (back_in_serial_mode) {
+      EXPECT_EQ(p.mode, Package::Mode::kSerial) << p.port_path() << ": not back in serial mode";
+    }
   }
 
   std::string dir_;
@@ -254,7 +256,10 @@ TEST_F(FlashCli, GivenNodesWithoutPermissionThenErrorsPointAtTheUdevRuleAndTheOt
   specs[0].node_without_permission = true;  // 1-1.1: HalfKay node
   specs[1].tty_without_permission = true;   // 1-1.2: the serial port
   Bench bench(specs);
-  const RunResult r = bench.run(flash_args({"--all"}), 30.0, false, /*as_unprivileged=*/true);
+  // --no-verify: the pty behind a re-enumerated tty is created with mode
+  // 0620 and opened to all only after umockdev has announced it, so an
+  // unprivileged boomsense must not race to open it.
+  const RunResult r = bench.run(flash_args({"--all", "--no-verify"}), 30.0, false, /*as_unprivileged=*/true);
   EXPECT_EQ(r.exit_status, 1);
   const std::string rule = ": install deploy/99-boomsense.rules in /etc/udev/rules.d (docs/firmware.md)";
   std::vector<std::string> errors = lines_of(r.err);
@@ -267,7 +272,7 @@ TEST_F(FlashCli, GivenNodesWithoutPermissionThenErrorsPointAtTheUdevRuleAndTheOt
       << r.err;
   EXPECT_TRUE(bench.package(1).flash.block_addresses.empty());
   EXPECT_EQ(bench.package(2).halfkay_enumerations, 0);
-  expect_flashed(bench.package(3));
+  expect_flashed(bench.package(3), /*back_in_serial_mode=*/false);
 }
 
 }  // namespace

@@ -120,6 +120,7 @@ PluggedDevice UsbTestbed::plug_serial(int hub_port, const std::string& usb_seria
       "\nA: dev=166:" + std::to_string(tty) + "\n");
   d.pty_master = umockdev_testbed_get_dev_fd(testbed_, d.tty.c_str());
   if (d.pty_master < 0) throw std::runtime_error("no pty for " + d.tty);
+  if (before_announce_) before_announce_(d);
   // Parent first, as the kernel announces them.
   umockdev_testbed_uevent(testbed_, d.syspath.c_str(), "add");
   umockdev_testbed_uevent(testbed_, (d.syspath + "/1-1." + std::to_string(hub_port) + ":1.0").c_str(), "add");
@@ -140,6 +141,7 @@ PluggedDevice UsbTestbed::plug_halfkay(int hub_port, const std::string& usb_seri
   add(usb_device_record(hub_port, devnum, 0x0478, usb_serial, kHalfKayDescriptors) + "\n" + "P: " + iface +
       ":1.0\nE: SUBSYSTEM=usb\nE: DEVTYPE=usb_interface\nE: DRIVER=usbhid\n"
       "A: bInterfaceNumber=00\nA: bInterfaceClass=03\n");
+  if (before_announce_) before_announce_(d);
   umockdev_testbed_uevent(testbed_, d.syspath.c_str(), "add");
   umockdev_testbed_uevent(testbed_, (d.syspath + "/1-1." + std::to_string(hub_port) + ":1.0").c_str(), "add");
   return d;

@@ -12,6 +12,7 @@
 
 #include <umockdev.h>
 
+#include <functional>
 #include <string>
 
 #include "usbdevfs_device.hpp"
@@ -38,6 +39,11 @@ class UsbTestbed {
   PluggedDevice plug_serial(int hub_port, const std::string& usb_serial, UsbdevfsDevice& device);
   PluggedDevice plug_halfkay(int hub_port, const std::string& usb_serial, UsbdevfsDevice& device);
   void unplug(const PluggedDevice& device);
+  // Called when a device's entries and nodes exist, before the add uevents
+  // sent here. (add_from_string() in umockdev 0.17.16 has sent one per
+  // device already, while the entries were incomplete: libusb ignores the
+  // duplicates, and may have opened the node in between.)
+  void set_before_announce(std::function<void(const PluggedDevice&)> hook) { before_announce_ = std::move(hook); }
 
  private:
   void add(const std::string& record);
@@ -49,6 +55,7 @@ class UsbTestbed {
   std::string root_dir_;
   int next_devnum_ = 3;  // 1: root hub, 2: hub
   int next_tty_ = 0;
+  std::function<void(const PluggedDevice&)> before_announce_;
 };
 
 }  // namespace boomsense::flasher::testbed
