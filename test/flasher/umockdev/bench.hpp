@@ -26,7 +26,9 @@ struct PackageSpec {
   bool enters_bootloader = true;
   HalfKayFaults faults;  // of its first enumeration as HalfKay
   // Its HalfKay device node, or its tty, is root's alone (mode 0600), as
-  // without the udev rule: an unprivileged run cannot open it.
+  // without the udev rule: an unprivileged run cannot open it. Race-free
+  // for the nodes plugged before run(); a node plugged during the run is
+  // changed only after umockdev has announced it.
   bool node_without_permission = false;
   bool tty_without_permission = false;
 };
