@@ -249,7 +249,22 @@ TEST_F(FlashCli, GivenBenchFaultsThenEachFailingPackageGetsOneLineAndTheOthersAr
   EXPECT_EQ(bench.package(6).bootloader_requests, 0);
 }
 
+// Whether a user with no special rights may run `path` (search permission
+// on every directory above it, execute permission on it).
+bool others_can_execute(const std::string& path) {
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0 || (st.st_mode & S_IXOTH) == 0) return false;
+  for (std::string dir = path.substr(0, path.rfind('/')); !dir.empty(); dir = dir.substr(0, dir.rfind('/'))) {
+    if (::stat(dir.c_str(), &st) != 0 || (st.st_mode & S_IXOTH) == 0) return false;
+  }
+  return true;
+}
+
 TEST_F(FlashCli, GivenNodesWithoutPermissionThenErrorsPointAtTheUdevRuleAndTheOtherIsFlashed) {
+  if (::geteuid() == 0 && !others_can_execute(BOOMSENSE_CLI)) {
+    GTEST_SKIP() << "run as root, and nobody cannot reach " << BOOMSENSE_CLI
+                 << " (a directory above it is not world-searchable): the permission case needs an unprivileged run";
+  }
   std::vector<PackageSpec> specs = six_serial_and_one_halfkay();
   specs.resize(3);
   specs[0].in_bootloader = true;
