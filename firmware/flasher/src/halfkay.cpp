@@ -90,13 +90,19 @@ namespace {
 void send_with_retry(HalfKayLink& link, const std::vector<uint8_t>& report, double timeout_s, FlashClock& clock,
                      const WriteTimeouts& timeouts, const std::string& what) {
   const double deadline = clock.now_s() + timeout_s;
+  bool stalled = false;  // named even if a last short attempt merely timed out
   for (;;) {
     const double left_s = deadline - clock.now_s();
     const uint32_t attempt_ms = left_s > 0 ? static_cast<uint32_t>(left_s * 1000.0) + 1 : 1;
     const ReportStatus status = link.write_report(report.data(), report.size(), attempt_ms);
     if (status == ReportStatus::kOk) return;
     if (status == ReportStatus::kGone) throw FlashError("device vanished while writing " + what);
-    if (clock.now_s() >= deadline) throw FlashError("timeout writing " + what);
+    stalled = stalled || status == ReportStatus::kStall;
+    if (clock.now_s() >= deadline) {
+      char buf[32];
+      std::snprintf(buf, sizeof(buf), " (%g s)", timeout_s);
+      throw FlashError(stalled ? "control transfer stalled writing " + what + buf : "timeout writing " + what + buf);
+    }
     clock.sleep_s(timeouts.retry_pause_s);
   }
 }
@@ -115,8 +121,12 @@ void write_image(HalfKayLink& link, const FlashImage& image, const ChipSpec& chi
   // device may reset before acknowledging, so a vanished device is success.
   const std::vector<uint8_t> boot = boot_report(chip);
   const double deadline = clock.now_s() + timeouts.block_s;
-  while (link.write_report(boot.data(), boot.size(), 100) == ReportStatus::kTimeout) {
-    if (clock.now_s() >= deadline) throw FlashError("timeout sending the boot report");
+  for (ReportStatus status; (status = link.write_report(boot.data(), boot.size(), 100)) != ReportStatus::kOk &&
+                            status != ReportStatus::kGone;) {
+    if (clock.now_s() >= deadline) {
+      throw FlashError(status == ReportStatus::kStall ? "control transfer stalled sending the boot report"
+                                                      : "timeout sending the boot report");
+    }
     clock.sleep_s(timeouts.retry_pause_s);
   }
 }
