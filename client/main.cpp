@@ -145,18 +145,22 @@ int run(const Options& o) {
     live_side->report();
     live_side.reset();
   }
-  uint64_t rows = 0, lost = 0, dup = 0, foreign = 0, bad = 0;
-  for (const auto& s : c.stats()) rows += s.frames_recorded;
+  const bool ok = output->flush();
+  uint64_t lost = 0, dup = 0, foreign = 0, bad = 0, suspect = 0;
   for (const auto& k : c.counts()) {
     lost += k.lost;
     dup += k.duplicates;
     foreign += k.foreign;
     bad += k.malformed;
+    suspect += k.suspect;
   }
   daemon::log(daemon::LogLevel::kNotice,
-              "stopped: {} frames recorded to {}, lost {}, duplicates {}, foreign {}, bad {}", rows, output->name(),
-              lost, dup, foreign, bad);
-  const bool ok = output->flush();
+              "stopped: {} frames recorded to {}, lost {}, duplicates {}, foreign {}, bad {}, suspect {}",
+              output->rows_written(), output->name(), lost, dup, foreign, bad, suspect);
+  // An error state ends in a non-zero exit: the recording is incomplete.
+  if (!ok)
+    daemon::log(daemon::LogLevel::kError, "{}: recording incomplete: {} frames received were not written",
+                output->name(), output->rows() - output->rows_written());
   return ok ? 0 : 1;
 }
 
@@ -223,6 +227,7 @@ int main(int argc, char** argv) {
     return app.exit(e);
   }
   std::signal(SIGPIPE, SIG_IGN);
+  std::signal(SIGXFSZ, SIG_IGN);  // a file size limit is a write error (EFBIG), reported, not a kill
   struct sigaction sa {};
   sa.sa_handler = on_signal;
   sigemptyset(&sa.sa_mask);

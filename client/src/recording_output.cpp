@@ -19,6 +19,9 @@ RecordingOutput::RecordingOutput(RecordingOutput&& other) noexcept
       last_flush_us_(other.last_flush_us_),
       buffer_(std::move(other.buffer_)),
       rows_(other.rows_),
+      row_ends_(std::move(other.row_ends_)),
+      file_bytes_(other.file_bytes_),
+      rows_written_(other.rows_written_),
       failed_(other.failed_) {
   other.fd_ = -1;
 }
@@ -35,11 +38,14 @@ RecordingOutput RecordingOutput::create_file(const std::string& name, std::time_
 }
 
 void RecordingOutput::append(const protocol::RecordingRow& row) {
-  buffer_ += protocol::format_recording_row(row);
   ++rows_;
+  if (failed_) return;  // nothing is buffered after a write error
+  buffer_ += protocol::format_recording_row(row);
+  row_ends_.push_back(buffer_.size());
 }
 
 void RecordingOutput::append_line(std::string_view line) {
+  if (failed_) return;
   buffer_ += line;
   buffer_ += '\n';
 }
@@ -63,6 +69,22 @@ bool RecordingOutput::flush() {
     }
     done += static_cast<size_t>(n);
   }
+  size_t complete_rows = row_ends_.size();
+  if (failed_) {
+    // A partial write left part of a line: cut the file back to the last
+    // whole line (a regular file; a pipe keeps what it got).
+    const size_t last_lf = done == 0 ? std::string::npos : buffer_.rfind('\n', done - 1);
+    const size_t keep = last_lf == std::string::npos ? 0 : last_lf + 1;
+    if (keep < done) {
+      [[maybe_unused]] const int r = ::ftruncate(fd_, static_cast<off_t>(file_bytes_ + keep));
+    }
+    done = keep;
+    complete_rows = 0;
+    while (complete_rows < row_ends_.size() && row_ends_[complete_rows] <= done) ++complete_rows;
+  }
+  file_bytes_ += done;
+  rows_written_ += complete_rows;
+  row_ends_.clear();
   buffer_.clear();
   return !failed_;
 }

@@ -2,7 +2,7 @@
 
 namespace boomsense::client {
 
-RowIngest::RowIngest(size_t server_count) : trackers_(server_count), stats_(server_count) {}
+RowIngest::RowIngest(size_t server_count) : trackers_(server_count), held_(server_count), stats_(server_count) {}
 
 bool RowIngest::decode_record(const uint8_t* datagram, size_t index, protocol::RecordingRow& row) {
   const protocol::DatagramRecord record = protocol::datagram_record(datagram, index);

@@ -43,15 +43,17 @@ std::string StatusBoard::line(int64_t now_mono_us, const std::vector<ServerCount
       out += fmt::format("{}: --Error--", unit);
     }
   }
-  uint64_t dup = 0, foreign = 0, bad = 0;
+  uint64_t dup = 0, foreign = 0, bad = 0, suspect = 0;
   out += "  | lost";
   for (const auto& c : counts) {
     out += fmt::format(" {}", c.lost);
     dup += c.duplicates;
     foreign += c.foreign;
     bad += c.malformed;
+    suspect += c.suspect;
   }
   out += fmt::format(" | dup {} | foreign {} | bad {}", dup, foreign, bad);
+  if (suspect) out += fmt::format(" | suspect {}", suspect);
   if (unknown_serial_frames_) out += fmt::format(" | unknown serial {}", unknown_serial_frames_);
   return out;
 }

@@ -79,6 +79,33 @@ TEST(RowIngest, GivenABadEnvelopeOrABadFrameChecksumThenNothingIsRecordedAndBoth
   EXPECT_EQ(in.counts()[0].foreign, 1u);
 }
 
+TEST(RowIngest, GivenOneForgedDatagramFarAheadInTheLiveSessionThenRecordingGoesOnAndItIsCountedSuspect) {
+  bc::RowIngest in(1);
+  Fed f;
+  for (uint32_t q = 0; q < 10; ++q) f.feed(in, 0, datagram(5, q, 0x111111), q);
+  f.feed(in, 0, datagram(5, 1'000'010, 0x666666), 10);
+  for (uint32_t q = 10; q < 20; ++q) f.feed(in, 0, datagram(5, q, 0x111111), q);
+  ASSERT_EQ(f.rows.size(), 20u);
+  for (const auto& r : f.rows) EXPECT_EQ(r.frame.serial, 0x111111u);
+  EXPECT_EQ(in.counts()[0].lost, 0u);
+  EXPECT_EQ(in.counts()[0].suspect, 1u);
+}
+
+TEST(RowIngest, GivenAServerRestartThenEveryFrameOfTheNewSessionIsRecordedInOrder) {
+  bc::RowIngest in(1);
+  Fed f;
+  for (uint32_t q = 0; q < 10; ++q) f.feed(in, 0, datagram(5, 100 + q, 0x111111), q);
+  f.feed(in, 0, datagram(6, 0, 0x111111, 4), 20);  // a batched datagram: 0..3
+  f.feed(in, 0, datagram(6, 4, 0x111111), 21);
+  EXPECT_EQ(f.rows.size(), 10u) << "held until confirmed";
+  f.feed(in, 0, datagram(6, 5, 0x111111), 22);
+  ASSERT_EQ(f.rows.size(), 16u);
+  for (uint32_t q = 0; q < 6; ++q) EXPECT_EQ(f.rows[10 + q].frame.device_us, q * 1000) << q;
+  EXPECT_EQ(in.counts()[0].lost, 0u);
+  EXPECT_EQ(in.counts()[0].suspect, 0u);
+  EXPECT_EQ(in.stats()[0].frames_recorded, 16u);
+}
+
 TEST(UnitEntries, GivenACraneConfigThenTheUnitsComeSortedByNumber) {
   boomsense::crane::CraneConfig c;
   c.serial_by_unit = {{3, 30}, {1, 10}, {6, 60}};

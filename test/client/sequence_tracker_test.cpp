@@ -39,29 +39,77 @@ TEST(SequenceTracker, GivenSequenceWrapAround_ThenNoLossIsCounted) {
   EXPECT_EQ(t.lost(), 0u);
 }
 
-TEST(SequenceTracker, GivenANewSession_ThenItIsTrackedBesideTheOldOneWithoutFalseLossOrDuplicates) {
+// One frame per datagram, as the server sends by default.
+V feed(SequenceTracker& t, uint32_t session, uint32_t seq) {
+  t.begin_datagram();
+  return t.accept(session, seq);
+}
+
+TEST(SequenceTracker, GivenANewSessionWhileAnotherIsLive_ThenItIsHeldUntilTwoMoreDatagramsConfirmIt) {
   SequenceTracker t;
-  t.accept(7, 500);
-  EXPECT_EQ(t.accept(9, 0), V::kNew);  // the server restarted
+  feed(t, 7, 500);
+  EXPECT_EQ(feed(t, 9, 0), V::kHeld);  // the server restarted, or a stray datagram
+  EXPECT_EQ(feed(t, 9, 1), V::kHeld);
+  EXPECT_EQ(feed(t, 9, 2), V::kResynced);
   EXPECT_EQ(t.sessions(), 2u);
-  EXPECT_EQ(t.accept(7, 501), V::kNew);  // a late frame of the old session
+  // The caller re-submits what it held, then the confirming frame: all new.
+  EXPECT_EQ(t.accept(9, 0), V::kNew);
   EXPECT_EQ(t.accept(9, 1), V::kNew);
-  EXPECT_EQ(t.accept(7, 501), V::kDuplicate);
-  EXPECT_EQ(t.accept(9, 1), V::kDuplicate);
+  EXPECT_EQ(t.accept(9, 2), V::kNew);
+  EXPECT_EQ(feed(t, 7, 501), V::kNew);  // a late frame of the old session
+  EXPECT_EQ(feed(t, 9, 3), V::kNew);
+  EXPECT_EQ(feed(t, 7, 501), V::kDuplicate);
+  EXPECT_EQ(feed(t, 9, 1), V::kDuplicate);
   EXPECT_EQ(t.lost(), 0u);
+  EXPECT_EQ(t.rejected(), 0u);
 }
 
 TEST(SequenceTracker, GivenAStrayDatagramOfAnotherSession_ThenTheLiveSessionIsUndisturbed) {
   SequenceTracker t;
-  for (uint32_t q = 0; q < 10; ++q) t.accept(7, q);
-  EXPECT_EQ(t.accept(0xBAD, 123456), V::kNew);
-  for (uint32_t q = 10; q < 20; ++q) EXPECT_EQ(t.accept(7, q), V::kNew);
+  for (uint32_t q = 0; q < 10; ++q) feed(t, 7, q);
+  EXPECT_EQ(feed(t, 0xBAD, 123456), V::kHeld);
+  for (uint32_t q = 10; q < 20; ++q) EXPECT_EQ(feed(t, 7, q), V::kNew);
   EXPECT_EQ(t.lost(), 0u);
+  EXPECT_EQ(t.sessions(), 1u);
+}
+
+TEST(SequenceTracker, GivenOneDatagramOfTheLiveSessionFarAhead_ThenItIsHeldAndTheLiveRunAbandonsIt) {
+  SequenceTracker t;
+  for (uint32_t q = 0; q < 10; ++q) feed(t, 7, q);
+  EXPECT_EQ(feed(t, 7, 1'000'009), V::kHeld);
+  for (uint32_t q = 10; q < 5000; ++q) ASSERT_EQ(feed(t, 7, q), V::kNew) << q;
+  EXPECT_EQ(t.lost(), 0u);
+  EXPECT_EQ(t.rejected(), 1u);
+  // Frames continuing the forged run now start a new candidate, never a capture.
+  EXPECT_EQ(feed(t, 7, 1'000'010), V::kHeld);
+  EXPECT_EQ(feed(t, 7, 5000), V::kNew);
+}
+
+TEST(SequenceTracker, GivenOneDatagramOfManyFramesFarAhead_ThenItCannotConfirmItself) {
+  SequenceTracker t;
+  feed(t, 7, 0);
+  t.begin_datagram();
+  for (uint32_t q = 0; q < 255; ++q) EXPECT_EQ(t.accept(7, 100'000 + q), V::kHeld);
+  EXPECT_EQ(feed(t, 7, 1), V::kNew);
+}
+
+TEST(SequenceTracker, GivenARealOutageLongerThanTheJumpLimit_ThenThreeDatagramsResyncAndTheGapIsLost) {
+  SequenceTracker t;
+  for (uint32_t q = 0; q < 10; ++q) feed(t, 7, q);
+  EXPECT_EQ(feed(t, 7, 5000), V::kHeld);
+  EXPECT_EQ(feed(t, 7, 5001), V::kHeld);
+  EXPECT_EQ(feed(t, 7, 5002), V::kResynced);
+  EXPECT_EQ(t.lost(), 4990u);  // 10..4999
+  EXPECT_EQ(t.accept(7, 5000), V::kNew);
+  EXPECT_EQ(t.accept(7, 5001), V::kNew);
+  EXPECT_EQ(t.accept(7, 5002), V::kNew);
+  EXPECT_EQ(feed(t, 7, 5003), V::kNew);
+  EXPECT_EQ(feed(t, 7, 9), V::kTooOld);
+  EXPECT_EQ(t.lost(), 4990u);
 }
 
 TEST(SequenceTracker, GivenAFrameOlderThanTheWindow_ThenItIsNotRecordedAgain) {
   SequenceTracker t;
-  t.accept(7, 0);
-  t.accept(7, SequenceTracker::kWindow + 10);
-  EXPECT_EQ(t.accept(7, 0), V::kTooOld);
+  for (uint32_t q = 0; q <= SequenceTracker::kWindow + 10; q += 100) feed(t, 7, q);
+  EXPECT_EQ(feed(t, 7, 0), V::kTooOld);
 }

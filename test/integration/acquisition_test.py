@@ -142,7 +142,7 @@ def case_unplug(rig):
 def case_spoof(rig):
     """GIVEN a client listening for a server at 127.0.0.1, WHEN a datagram
     arrives from 127.0.0.2, THEN it is not recorded (and is counted), while
-    one from the server's address is recorded once even if sent twice."""
+    those from the server's address are recorded once even if sent twice."""
     port = free_port_pair()
     link = rig.path("imu")
     client = rig.client("client", "--server", "127.0.0.1", str(port), "--output", rig.path("rec"))
@@ -157,11 +157,14 @@ def case_spoof(rig):
     s.bind(("127.0.0.2", 0))
     s.sendto(spoof, ("127.0.0.1", port))
     s.close()
-    control = datagram(0x5EED, 0, encode_frame(0xBBBBBB, usec=2), 1_700_000_000_000_000)
+    # From the server's own address: a session other than the live one is
+    # recorded once three datagrams confirm it (docs/acquisition.md), each
+    # frame once even if sent twice.
+    control = [datagram(0x5EED, q, encode_frame(0xBBBBBB, usec=2 + q), 1_700_000_000_000_000) for q in range(3)]
     s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     s.bind(("127.0.0.1", 0))
-    s.sendto(control, ("127.0.0.1", port))
-    s.sendto(control, ("127.0.0.1", port))
+    for d in [control[0], control[0], control[1], control[2], control[1]]:
+        s.sendto(d, ("127.0.0.1", port))
     s.close()
     check(rep.wait(timeout=15) == 0, "replayer failed")
     rc, _ = rig.stop(client)
@@ -169,7 +172,7 @@ def case_spoof(rig):
     rows = read_recording(only_file(rig.dir, "rec_"))
     serials = [f[7] for f, _s, _r in rows]
     check(0xABCDEF not in serials, "the spoofed datagram from 127.0.0.2 was recorded")
-    check(serials.count(0xBBBBBB) == 1, f"control datagram recorded {serials.count(0xBBBBBB)} times, want 1")
+    check(serials.count(0xBBBBBB) == 3, f"control frames recorded {serials.count(0xBBBBBB)} times, want 3")
     frames, _ = read_log(rig.path("log"))
     expect_exactly_once([r for r in rows if r[0][7] != 0xBBBBBB], [frames], [])
     err = rig.stderr_of("client")

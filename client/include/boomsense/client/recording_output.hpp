@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "boomsense/protocol/recording.hpp"
 
@@ -26,11 +27,15 @@ class RecordingOutput {
   void append(const protocol::RecordingRow& row);
   void append_line(std::string_view line);  // a whole line (e.g. a `# path` comment), LF added
   void flush_if_due(int64_t now_mono_us);
-  // Writes everything buffered; returns false after a write error.
+  // Writes everything buffered; returns false after a write error. After an
+  // error nothing more is written (the file ends where the error struck, and
+  // no later row claims to follow it); the rows appended since count as
+  // not written.
   bool flush();
 
   const std::string& name() const { return name_; }
-  uint64_t rows() const { return rows_; }
+  uint64_t rows() const { return rows_; }                  // appended
+  uint64_t rows_written() const { return rows_written_; }  // and written out successfully
   bool failed() const { return failed_; }
 
   RecordingOutput(RecordingOutput&& other) noexcept;
@@ -42,6 +47,9 @@ class RecordingOutput {
   int64_t last_flush_us_ = 0;
   std::string buffer_;
   uint64_t rows_ = 0;
+  std::vector<size_t> row_ends_;  // in buffer_: one past each buffered row's LF
+  uint64_t file_bytes_ = 0;       // written to fd_ so far
+  uint64_t rows_written_ = 0;
   bool failed_ = false;
 };
 

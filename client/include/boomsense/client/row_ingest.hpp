@@ -1,7 +1,8 @@
 // The client's datagram -> recording-row logic, without sockets: each
 // server's datagrams are parsed (protocol/datagram.hpp), each frame is
 // checked (checksum), each sequence number is accepted once per server
-// session (SequenceTracker: duplicates suppressed, gaps counted as lost), and
+// session (SequenceTracker: duplicates suppressed, gaps counted as lost, a
+// jump or a new session held until confirmed), and
 // every new frame becomes a row with the server's send stamp and the
 // client's receive stamp. The caller (Client) owns the sockets, the
 // recording and the status board, and gets the rows by callback.
@@ -42,15 +43,45 @@ class RowIngest {
       return error;
     }
     ++st.datagrams;
+    SequenceTracker& tracker = trackers_[server];
+    tracker.begin_datagram();
     for (size_t r = 0; r < header.record_count; ++r) {
       protocol::RecordingRow row;
       if (!decode_record(data, r, row)) {
         ++st.counts.malformed;  // the recording holds checked frames only
         continue;
       }
-      const uint32_t sequence = header.first_sequence + static_cast<uint32_t>(r);
-      if (trackers_[server].accept(header.session_id, sequence) != SequenceTracker::Verdict::kNew) continue;
       row.recv_time_us = recv_us;
+      const uint32_t sequence = header.first_sequence + static_cast<uint32_t>(r);
+      const uint64_t rejected_before = tracker.rejected();
+      const SequenceTracker::Verdict verdict = tracker.accept(header.session_id, sequence);
+      std::vector<Held>& held = held_[server];
+      if (tracker.rejected() != rejected_before) {  // the candidate they belonged to was given up
+        st.counts.suspect += held.size();
+        held.clear();
+      }
+      if (verdict == SequenceTracker::Verdict::kHeld) {
+        if (held.size() >= kMaxHeldRows) {
+          ++st.counts.suspect;
+          held.erase(held.begin());
+        }
+        held.push_back({header.session_id, sequence, row});
+        continue;
+      }
+      if (verdict == SequenceTracker::Verdict::kResynced) {
+        std::vector<Held> release;
+        release.swap(held);
+        for (const Held& h : release) {
+          if (h.session == header.session_id &&
+              tracker.accept(h.session, h.sequence) == SequenceTracker::Verdict::kNew) {
+            ++st.frames_recorded;
+            on_row(h.row);
+          }
+        }
+        if (tracker.accept(header.session_id, sequence) != SequenceTracker::Verdict::kNew) continue;
+      } else if (verdict != SequenceTracker::Verdict::kNew) {
+        continue;
+      }
       ++st.frames_recorded;
       on_row(row);
     }
@@ -67,7 +98,19 @@ class RowIngest {
  private:
   static bool decode_record(const uint8_t* datagram, size_t index, protocol::RecordingRow& row);
 
+  // Frames of a candidate jump or session (SequenceTracker::kHeld), kept
+  // until it is confirmed (then recorded, in arrival order) or given up
+  // (then counted as suspect). Bounded: kConfirmDatagrams datagrams of at
+  // most 255 frames fit.
+  struct Held {
+    uint32_t session;
+    uint32_t sequence;
+    protocol::RecordingRow row;
+  };
+  static constexpr size_t kMaxHeldRows = 1024;
+
   std::vector<SequenceTracker> trackers_;
+  std::vector<std::vector<Held>> held_;
   std::vector<ServerStats> stats_;
 };
 

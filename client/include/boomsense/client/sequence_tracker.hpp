@@ -2,9 +2,18 @@
 // sequence numbers) and suppresses duplicates (a frame received twice is
 // written once, INTERFACES 5). Reordered frames inside the window are
 // accepted and fill their gap. Each server session (its id is random per
-// start) is tracked on its own, the most recent kSessions of them, so a
-// restart, or a stray datagram of another session from the server's
-// address, never disturbs the bookkeeping of the live one.
+// start) is tracked on its own, the most recent kSessions of them.
+//
+// One datagram must not be able to capture the bookkeeping: a sequence far
+// ahead of the live one (more than kMaxAhead_frames), or a session not seen
+// before while another is live, is only a candidate (kHeld) until
+// kConfirmDatagrams datagrams in all carried it forward. The live run
+// advancing meanwhile abandons a jump candidate (it was not real); a
+// confirmed candidate resyncs (kResynced: the caller re-submits what it held,
+// which is then new). A real server restart (a new session) or a real outage
+// longer than kMaxAhead_frames costs nothing but the confirmation delay.
+// Limit: a sender that can spoof the server's address and outpace it with a
+// stream of forged datagrams can still disturb the count.
 #pragma once
 
 #include <bitset>
@@ -16,18 +25,31 @@ namespace boomsense::client {
 
 class SequenceTracker {
  public:
-  static constexpr uint32_t kWindow = 4096;  // frames remembered behind the newest
-
-  enum class Verdict { kNew, kDuplicate, kTooOld };
-
+  static constexpr uint32_t kWindow = 4096;           // frames remembered behind the newest
+  static constexpr uint32_t kMaxAhead_frames = 1024;  // a larger jump needs confirming (1 s at 1 kHz)
+  static constexpr int kConfirmDatagrams = 3;         // the jump's own datagram and two following
   static constexpr size_t kSessions = 4;
 
+  enum class Verdict {
+    kNew,        // record it
+    kDuplicate,  // seen already
+    kTooOld,     // behind the window
+    kHeld,       // a candidate jump or session: keep it until confirmed or abandoned
+    kResynced,   // this frame confirmed the candidate: re-submit the held frames, then this one
+  };
+
+  // Marks the start of a datagram: confirmation counts datagrams, not frames
+  // (one datagram carries up to 255 consecutive sequence numbers).
+  void begin_datagram() { ++datagram_counter_; }
   Verdict accept(uint32_t session_id, uint32_t sequence);
 
   uint64_t lost() const;  // over all sessions tracked so far
   uint64_t duplicates() const { return duplicates_; }
   uint64_t too_old() const { return too_old_; }
   uint64_t sessions() const { return sessions_; }
+  // Candidates given up (the live run went on, or another candidate came):
+  // their held frames are not credible.
+  uint64_t rejected() const { return rejected_; }
 
  private:
   struct Session {
@@ -37,14 +59,29 @@ class SequenceTracker {
     uint64_t lost = 0;
     std::bitset<kWindow> seen;
   };
-  Session& session_for(uint32_t id, uint32_t sequence, bool& created);
+  struct Candidate {
+    bool active = false;
+    bool new_session = false;
+    uint32_t session = 0;
+    uint32_t first = 0;
+    uint32_t newest = 0;
+    uint64_t last_datagram = 0;
+    int datagrams = 0;
+  };
+  Session* find(uint32_t id);
+  Session& create(uint32_t id, uint32_t newest);
+  Verdict advance(Session& s, uint32_t sequence);
+  Verdict candidate(uint32_t session_id, uint32_t sequence, Session* live);
 
   std::vector<Session> sessions_table_;
+  Candidate candidate_;
+  uint64_t datagram_counter_ = 0;
   uint64_t use_counter_ = 0;
   uint64_t lost_evicted_ = 0;
   uint64_t duplicates_ = 0;
   uint64_t too_old_ = 0;
   uint64_t sessions_ = 0;
+  uint64_t rejected_ = 0;
 };
 
 }  // namespace boomsense::client

@@ -36,6 +36,7 @@ class StatusBoard {
     uint64_t duplicates = 0;
     uint64_t foreign = 0;    // datagrams from another source address
     uint64_t malformed = 0;  // bad envelope or bad frame checksum
+    uint64_t suspect = 0;    // frames of a sequence jump or session never confirmed (not recorded)
   };
   // e.g. "1: 25.12 C  2: --Error--  3: 24.98 C  | lost 0 0 0 | dup 0 | foreign 0 | bad 0"
   std::string line(int64_t now_mono_us, const std::vector<ServerCounts>& counts) const;
