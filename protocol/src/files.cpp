@@ -17,34 +17,111 @@ uint64_t line_of_offset(std::string_view text, size_t offset) noexcept {
   return line;
 }
 
-void write_file_atomically(const std::filesystem::path& path, std::string_view content) {
-  std::filesystem::path temp = path;
-  temp += ".tmp-" + std::to_string(::getpid());
-  const int fd = ::open(temp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
-  if (fd < 0) throw std::runtime_error(path.string() + ": cannot create: " + std::strerror(errno));
+void refuse_input_as_output(const std::filesystem::path& path, const std::vector<std::filesystem::path>& inputs) {
+  std::error_code ec;
+  if (!std::filesystem::exists(path, ec)) return;
+  for (const auto& in : inputs) {
+    if (std::filesystem::equivalent(path, in, ec))
+      throw std::runtime_error(path.string() + ": is an input of this command; refusing to overwrite it");
+  }
+}
+
+namespace {
+constexpr size_t kWriteChunk = 1 << 16;
+
+[[noreturn]] void fail(const std::filesystem::path& path, std::string_view what, int err) {
+  throw std::runtime_error(path.string() + ": " + std::string(what) + ": " + std::strerror(err));
+}
+}  // namespace
+
+OutputFile::OutputFile(std::filesystem::path path, const std::vector<std::filesystem::path>& inputs, Mode mode)
+    : path_(std::move(path)), mode_(mode) {
+  refuse_input_as_output(path_, inputs);
+  std::error_code ec;
+  const auto status = std::filesystem::status(path_, ec);
+  const bool exists = std::filesystem::exists(status);
+  if (exists && mode_ == Mode::kCreateNew) throw std::runtime_error(path_.string() + ": exists; will not overwrite it");
+  if (std::filesystem::is_directory(status)) throw std::runtime_error(path_.string() + ": is a directory");
+  if (exists && !std::filesystem::is_regular_file(status)) {
+    // A device or FIFO: there is nothing to replace, only to write into.
+    fd_ = ::open(path_.c_str(), O_WRONLY | O_CLOEXEC);
+    if (fd_ < 0) fail(path_, "cannot open", errno);
+    return;
+  }
+  temp_ = path_;
+  temp_ += ".tmp-" + std::to_string(::getpid());
+  fd_ = ::open(temp_.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  if (fd_ < 0) fail(path_, "cannot create", errno);
+}
+
+OutputFile::~OutputFile() {
+  if (fd_ < 0) return;
+  ::close(fd_);
+  if (!temp_.empty()) {
+    std::error_code ec;
+    std::filesystem::remove(temp_, ec);
+  }
+}
+
+void OutputFile::write(std::string_view bytes) {
+  if (fd_ < 0) throw std::runtime_error(path_.string() + ": already committed");
+  buffer_ += bytes;
+  if (buffer_.size() >= kWriteChunk) drain();
+}
+
+void OutputFile::drain() {
   size_t done = 0;
-  int err = 0;
-  while (done < content.size()) {
-    const ssize_t n = ::write(fd, content.data() + done, content.size() - done);
+  while (done < buffer_.size()) {
+    const ssize_t n = ::write(fd_, buffer_.data() + done, buffer_.size() - done);
     if (n < 0) {
       if (errno == EINTR) continue;
-      err = errno;
-      break;
+      const int err = errno;
+      buffer_.clear();
+      fail(path_, "write failed", err);
     }
     done += static_cast<size_t>(n);
   }
-  if (err == 0 && ::fsync(fd) != 0) err = errno;
+  buffer_.clear();
+}
+
+void OutputFile::commit() {
+  if (fd_ < 0) return;
+  drain();
+  const int fd = fd_;
+  fd_ = -1;
+  const bool regular = !temp_.empty();
+  int err = 0;
+  if (regular && ::fsync(fd) != 0) err = errno;
   if (::close(fd) != 0 && err == 0) err = errno;
   std::error_code ec;
   if (err != 0) {
-    std::filesystem::remove(temp, ec);
-    throw std::runtime_error(path.string() + ": write failed: " + std::strerror(err));
+    if (regular) std::filesystem::remove(temp_, ec);
+    fail(path_, "write failed", err);
   }
-  std::filesystem::rename(temp, path, ec);
+  if (!regular) return;
+  if (mode_ == Mode::kCreateNew) {
+    // link() fails on an existing name: created new, never over a file made meanwhile.
+    const int linked = ::link(temp_.c_str(), path_.c_str());
+    const int link_err = errno;
+    std::filesystem::remove(temp_, ec);
+    if (linked != 0) {
+      if (link_err == EEXIST) throw std::runtime_error(path_.string() + ": exists; will not overwrite it");
+      fail(path_, "cannot create", link_err);
+    }
+    return;
+  }
+  std::filesystem::rename(temp_, path_, ec);
   if (ec) {
-    std::filesystem::remove(temp, ec);
-    throw std::runtime_error(path.string() + ": cannot replace: " + ec.message());
+    std::filesystem::remove(temp_, ec);
+    throw std::runtime_error(path_.string() + ": cannot replace: " + ec.message());
   }
+}
+
+void write_file_atomically(const std::filesystem::path& path, std::string_view content,
+                           const std::vector<std::filesystem::path>& inputs) {
+  OutputFile out(path, inputs);
+  out.write(content);
+  out.commit();
 }
 
 }  // namespace boomsense::protocol

@@ -13,6 +13,7 @@
 
 #include <fmt/format.h>
 
+#include "boomsense/protocol/files.hpp"
 #include "boomsense/protocol/recording.hpp"
 #include "boomsense/sim/can_bus.hpp"
 #include "boomsense/sim/scene.hpp"
@@ -20,30 +21,21 @@
 
 namespace boomsense::sim::io {
 
-struct FileCloser {
-  void operator()(std::FILE* f) const { std::fclose(f); }
-};
-using File = std::unique_ptr<std::FILE, FileCloser>;
+// Every output of the simulator: created new (an existing name is never
+// overwritten), written to a temporary and linked into place by finish(), so
+// a failed run leaves no truncated file (protocol::OutputFile).
+using File = std::unique_ptr<protocol::OutputFile>;
 
-// Creates `path` new ("wx": an existing file is never opened).
 inline File create_new(const std::filesystem::path& path, std::vector<std::filesystem::path>& files) {
-  std::FILE* f = std::fopen(path.c_str(), "wx");
-  if (f == nullptr) {
-    if (errno == EEXIST) throw std::runtime_error(path.string() + ": exists; will not overwrite it");
-    throw std::runtime_error(path.string() + ": cannot create: " + std::strerror(errno));
-  }
-  std::setvbuf(f, nullptr, _IOFBF, 1 << 20);
+  auto f = std::make_unique<protocol::OutputFile>(path, std::vector<std::filesystem::path>{},
+                                                  protocol::OutputFile::Mode::kCreateNew);
   files.push_back(path);
-  return File(f);
+  return f;
 }
 
-inline void finish(File& f, const std::filesystem::path& path) {
-  if (std::ferror(f.get()) != 0 || std::fclose(f.release()) != 0) {
-    throw std::runtime_error(path.string() + ": write failed");
-  }
-}
+inline void finish(File& f, const std::filesystem::path& /*path: named by the file itself*/) { f->commit(); }
 
-inline void put(std::FILE* f, const std::string& s) { std::fwrite(s.data(), 1, s.size(), f); }
+inline void put(protocol::OutputFile* f, const std::string& s) { f->write(s); }
 
 // Epoch microseconds as "s.uuuuuu" (exact, no floating point).
 inline std::string epoch_text(int64_t us) { return fmt::format("{}.{:06d}", us / 1000000, us % 1000000); }

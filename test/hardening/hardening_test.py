@@ -106,9 +106,100 @@ def case_client_write_error(rig):
     check("recording incomplete" in text, f"no 'recording incomplete' line:\n{text}")
 
 
+
+REPO = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+CRANE = os.path.join(REPO, "config", "crane.toml")
+SIM = os.path.join(REPO, "config", "sim.toml")
+POSE_JSON = '{"version": 2, "method": "robust", "beta2_deg": 0.0, "beta3_deg": 0.0}\n'
+
+
+def tool(rig, *args, fsize=None, timeout=120):
+    """Runs `boomsense ARGS`: (exit status, stdout, stderr)."""
+    def limit():
+        if fsize is not None:
+            resource.setrlimit(resource.RLIMIT_FSIZE, (fsize, fsize))
+    program = os.path.join(os.path.abspath(rig.bindir), "boomsense")
+    p = subprocess.run([program, *args], capture_output=True, timeout=timeout, preexec_fn=limit, cwd=rig.dir)
+    return p.returncode, p.stdout.decode(errors="replace"), p.stderr.decode(errors="replace")
+
+
+def one_error(err, needle, what):
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    check(len(lines) == 1 and needle in lines[0], f"{what}: stderr {err!r}, want one line with {needle!r}")
+    check("json.exception" not in err and "basic_filebuf" not in err, f"{what}: library internals: {err!r}")
+
+
+def errors_only(err):
+    """stderr without the warning lines (a short session warns of what it lacks)."""
+    return "\n".join(ln for ln in err.splitlines() if ": warning: " not in ln)
+
+
+def session(rig):
+    """A short simulated session (recording + CAN log; 30 s: enough motion
+    for calib pose to fit) and a calibration directory with a hand-made
+    pose.json: enough for replay --angles."""
+    rc, _o, err = tool(rig, "sim", "--config", SIM, "--programme", "random", "--seed", "5", "--duration", "30",
+                       "--out", rig.path("s"))
+    check(rc == 0, f"sim: {err}")
+    os.makedirs(rig.path("calib"))
+    with open(rig.path("calib/pose.json"), "w") as f:
+        f.write(POSE_JSON)
+    return rig.path("s/recording.tsv"), rig.path("s/can.log"), rig.path("calib")
+
+
+def leftovers(directory):
+    return [n for n in os.listdir(directory) if ".tmp-" in n]
+
+
+def case_outputs(rig):
+    """Every file output is written to a temporary, checked and renamed: a
+    write error (a full device, a file size limit) is one line and a non-zero
+    exit, and leaves an existing output (a calibration included) intact."""
+    rec, can, calib = session(rig)
+    rc, _o, err = tool(rig, "replay", "--config", CRANE, "--calib", calib, "--angles", "/dev/full", rec)
+    check(rc != 0, "replay --angles /dev/full exited 0")
+    one_error(errors_only(err), "/dev/full: write failed: No space left on device", "replay --angles /dev/full")
+    check(os.path.exists("/dev/full") and not os.path.isfile("/dev/full"), "/dev/full was replaced")
+    old = "time_s,q2_deg,q3_deg\n1.000000,1.0000,2.0000\n"
+    with open(rig.path("a.csv"), "w") as f:
+        f.write(old)
+    rc, _o, err = tool(rig, "replay", "--config", CRANE, "--calib", calib, "--angles", rig.path("a.csv"), rec,
+                       fsize=4096)
+    check(rc != 0, "replay under a 4 KiB file size limit exited 0")
+    one_error(errors_only(err), "a.csv: write failed: File too large",
+              "replay --angles under RLIMIT_FSIZE")
+    check(open(rig.path("a.csv")).read() == old, "the old A.csv was changed by a failed replay")
+    check(not leftovers(rig.dir), f"temporaries left: {leftovers(rig.dir)}")
+    # A calibration whose write fails: the one in place stays, exit non-zero.
+    rc, _o, err = tool(rig, "calib", "pose", "--config", CRANE, "--calib", calib, "--can", can, rec, fsize=64)
+    check(rc != 0, "calib pose whose write failed exited 0")
+    one_error(errors_only(err), "pose.json: write failed: File too large",
+              "calib pose under RLIMIT_FSIZE")
+    check(open(rig.path("calib/pose.json")).read() == POSE_JSON, "calib pose destroyed the existing pose.json")
+    check(not leftovers(calib), f"temporaries left: {leftovers(calib)}")
+    # A report whose files cannot be written.
+    with open(rig.path("e.csv"), "w") as f:
+        f.write("time_s,primary_unit,span,position,magnitude_ms2\n1000.51,2,2,0.6,40\n")
+    with open(rig.path("ref.csv"), "w") as f:
+        f.write("time_s,span,position\n1000.5,2,0.5\n")
+    rc, _o, err = tool(rig, "report", "--out", rig.path("r"), "--impacts", rig.path("e.csv"), "--impact-reference",
+                       rig.path("ref.csv"), fsize=200)
+    check(rc != 0, "report whose files cannot be written exited 0")
+    one_error(err, "write failed: File too large", "report under RLIMIT_FSIZE")
+    check(not leftovers(rig.path("r")), f"temporaries left: {leftovers(rig.path('r'))}")
+    # The simulator: its files are created new, whole or not at all.
+    rc, _o, err = tool(rig, "sim", "--config", SIM, "--programme", "random", "--seed", "5", "--duration", "6",
+                       "--out", rig.path("s2"), fsize=100_000)
+    check(rc != 0, "sim under a file size limit exited 0")
+    one_error(err, "write failed: File too large", "sim under RLIMIT_FSIZE")
+    check(not os.path.exists(rig.path("s2/recording.tsv")), "sim left a truncated recording.tsv")
+    check(not leftovers(rig.path("s2")), f"temporaries left: {leftovers(rig.path('s2'))}")
+
+
 CASES = {
     "capture": case_capture,
     "client_write_error": case_client_write_error,
+    "outputs": case_outputs,
 }
 
 if __name__ == "__main__":

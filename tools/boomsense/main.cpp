@@ -1,6 +1,9 @@
 // boomsense: the offline tool (simulator, calibration, replay, attitude,
 // flashing, reports). See docs/ and `boomsense --help`.
+#include <cerrno>
+#include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <exception>
 
 #include "command_registry.hpp"
@@ -10,12 +13,20 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   app.set_version_flag("--version", "boomsense 0.1.0");
   boomsense::tool::add_registered_commands(app);
+  // A file size limit makes a write fail with EFBIG, reported like any
+  // other write error, instead of killing the process mid-file.
+  std::signal(SIGXFSZ, SIG_IGN);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     return app.exit(e);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "boomsense: error: %s\n", e.what());
+    return 1;
+  }
+  // What went to stdout (summaries, streams) is an output too.
+  if (std::fflush(stdout) != 0 || std::ferror(stdout) != 0) {
+    std::fprintf(stderr, "boomsense: error: stdout: write failed: %s\n", std::strerror(errno));
     return 1;
   }
   return 0;

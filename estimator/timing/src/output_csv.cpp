@@ -1,7 +1,5 @@
 #include "boomsense/timing/output_csv.hpp"
 
-#include <unistd.h>
-
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -57,52 +55,17 @@ std::string format_impact_row(int64_t t_us, int primary_unit, int span, double p
 
 CsvOutputFile::CsvOutputFile(const std::filesystem::path& path, std::string_view header,
                              const std::vector<std::filesystem::path>& inputs)
-    : path_(path) {
-  std::error_code ec;
-  for (const auto& in : inputs) {
-    if (std::filesystem::exists(path_, ec) && std::filesystem::equivalent(path_, in, ec))
-      throw std::runtime_error(path_.string() + ": is an input of this command; refusing to overwrite it");
-  }
-  if (std::filesystem::is_directory(path_, ec)) throw std::runtime_error(path_.string() + ": is a directory");
-  temp_ = path_;
-  temp_ += ".tmp-" + std::to_string(::getpid());
-  file_ = std::fopen(temp_.c_str(), "wx");
-  if (file_ == nullptr) throw std::runtime_error(path_.string() + ": cannot create: " + std::strerror(errno));
+    : file_(path, inputs) {
   write_row(header);
   rows_ = 0;
 }
 
-CsvOutputFile::~CsvOutputFile() {
-  if (file_ != nullptr) {
-    std::fclose(file_);
-    std::error_code ec;
-    std::filesystem::remove(temp_, ec);
-  }
-}
-
 void CsvOutputFile::write_row(std::string_view row) {
-  if (file_ == nullptr) throw std::runtime_error(path_.string() + ": already committed");
-  if (std::fwrite(row.data(), 1, row.size(), file_) != row.size() || std::fputc('\n', file_) == EOF)
-    throw std::runtime_error(path_.string() + ": write failed: " + std::strerror(errno));
+  file_.write(row);
+  file_.write("\n");
   ++rows_;
 }
 
-void CsvOutputFile::commit() {
-  if (file_ == nullptr) return;
-  const bool ok = std::fflush(file_) == 0 && ::fsync(::fileno(file_)) == 0;
-  const int err = errno;
-  std::fclose(file_);
-  file_ = nullptr;
-  std::error_code ec;
-  if (!ok) {
-    std::filesystem::remove(temp_, ec);
-    throw std::runtime_error(path_.string() + ": write failed: " + std::strerror(err));
-  }
-  std::filesystem::rename(temp_, path_, ec);
-  if (ec) {
-    std::filesystem::remove(temp_, ec);
-    throw std::runtime_error(path_.string() + ": cannot replace: " + ec.message());
-  }
-}
+void CsvOutputFile::commit() { file_.commit(); }
 
 }  // namespace boomsense::timing

@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <vector>
 
 namespace boomsense::protocol {
 
@@ -35,10 +36,49 @@ class ParseError : public std::runtime_error {
 // positions, such as JSON's).
 uint64_t line_of_offset(std::string_view text, size_t offset) noexcept;
 
-// Writes `content` to a temporary file beside `path` (PATH.tmp-PID), flushes
-// it to the disk and renames it over `path`: a reader, or a crash, never sees
-// half a file, and a failed write leaves any old `path` as it was. Throws
-// std::runtime_error "PATH: reason".
-void write_file_atomically(const std::filesystem::path& path, std::string_view content);
+// Every file output of the project goes through OutputFile (one mechanism:
+// issue 14). A regular file is written to a temporary beside `path`
+// (PATH.tmp-PID) and, on commit(), flushed to the disk and renamed over
+// `path`: a reader, or a crash, never sees half a file, and a failed run
+// leaves any old `path` as it was. An existing path that is not a regular
+// file (a device such as /dev/null or /dev/full, a FIFO) is written in place,
+// every write checked. Every error is fatal, a std::runtime_error
+// "PATH: reason" (one line): an input given as the output, a directory, a
+// failed write (full disk, file size limit: EFBIG once SIGXFSZ is ignored),
+// a failed rename.
+class OutputFile {
+ public:
+  enum class Mode {
+    kReplace,    // an existing regular file is replaced (calibrations, report files, CSV outputs)
+    kCreateNew,  // an existing path is an error, checked again at commit (recordings of the simulator)
+  };
+  // Refuses `path` if it names one of `inputs` (the same file by any name).
+  explicit OutputFile(std::filesystem::path path, const std::vector<std::filesystem::path>& inputs = {},
+                      Mode mode = Mode::kReplace);
+  ~OutputFile();  // without commit(): the temporary is removed
+  OutputFile(const OutputFile&) = delete;
+  OutputFile& operator=(const OutputFile&) = delete;
+
+  void write(std::string_view bytes);
+  void commit();
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  void drain();
+
+  std::filesystem::path path_;
+  std::filesystem::path temp_;  // empty: written in place
+  Mode mode_;
+  int fd_ = -1;
+  std::string buffer_;
+};
+
+// "PATH: is an input of this command; refusing to overwrite it" when `path`
+// exists and is one of `inputs`; nothing otherwise.
+void refuse_input_as_output(const std::filesystem::path& path, const std::vector<std::filesystem::path>& inputs);
+
+// OutputFile in one call: `content`, committed.
+void write_file_atomically(const std::filesystem::path& path, std::string_view content,
+                           const std::vector<std::filesystem::path>& inputs = {});
 
 }  // namespace boomsense::protocol

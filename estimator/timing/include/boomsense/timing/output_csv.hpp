@@ -12,6 +12,8 @@
 #include <string_view>
 #include <vector>
 
+#include "boomsense/protocol/files.hpp"
+
 namespace boomsense::timing {
 
 inline constexpr std::string_view kAnglesCsvHeader = "time_s,q2_deg,q3_deg";
@@ -31,15 +33,15 @@ std::string format_angles_row(int64_t t_us, double q2_rad, double q3_rad);
 // One E.csv row without line end; position 0..1 with 4 decimals, magnitude with 3.
 std::string format_impact_row(int64_t t_us, int primary_unit, int span, double position, double magnitude_ms2);
 
-// A CSV output written to a temporary file beside `path` and renamed over it
-// by commit(), so a failed run never leaves a truncated file, and refusing a
-// path that is one of the command's inputs (never overwrite an input).
-// Errors: std::runtime_error "PATH: reason".
+// A CSV output: a header line, then rows, through protocol::OutputFile (a
+// temporary renamed over `path` by commit(), so a failed run never leaves a
+// truncated file; a path that is one of the command's inputs is refused;
+// every write error fatal). Errors: std::runtime_error "PATH: reason".
 class CsvOutputFile {
  public:
   CsvOutputFile(const std::filesystem::path& path, std::string_view header,
                 const std::vector<std::filesystem::path>& inputs = {});
-  ~CsvOutputFile();  // without commit(): the temporary is removed
+  // Destroyed without commit(): the temporary is removed.
   CsvOutputFile(const CsvOutputFile&) = delete;
   CsvOutputFile& operator=(const CsvOutputFile&) = delete;
 
@@ -48,9 +50,7 @@ class CsvOutputFile {
   uint64_t rows() const { return rows_; }
 
  private:
-  std::filesystem::path path_;
-  std::filesystem::path temp_;
-  std::FILE* file_ = nullptr;
+  protocol::OutputFile file_;
   uint64_t rows_ = 0;
 };
 
