@@ -13,7 +13,7 @@ void prepare_report_folder(const fs::path& dir, const std::vector<fs::path>& inp
     const std::string name = in.filename().string();
     if (report::is_report_file_name(name) && fs::exists(dir, ec) &&
         fs::equivalent(fs::absolute(in).parent_path(), dir, ec))
-      throw std::runtime_error((dir / name).string() + ": is an input; refusing to overwrite it");
+      throw std::runtime_error((dir / name).string() + ": is an input of this command; refusing to overwrite it");
   }
   fs::create_directories(dir, ec);
   if (!fs::is_directory(dir)) throw std::runtime_error(dir.string() + ": cannot create output directory");
@@ -21,12 +21,7 @@ void prepare_report_folder(const fs::path& dir, const std::vector<fs::path>& inp
 
 void write_report(const report::ReportDocument& document, const fs::path& dir, const std::vector<fs::path>& inputs) {
   for (const auto& [name, content] : document.files()) {
-    const fs::path p = dir / name;
-    std::error_code ec;
-    for (const auto& in : inputs)
-      if (fs::exists(p, ec) && fs::equivalent(p, in, ec))
-        throw std::runtime_error(p.string() + ": is an input; refusing to overwrite it");
-    protocol::write_file_atomically(p, content);
+    protocol::write_file_atomically(dir / name, content, inputs);
   }
 }
 

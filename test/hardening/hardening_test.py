@@ -196,10 +196,31 @@ def case_outputs(rig):
     check(not leftovers(rig.path("s2")), f"temporaries left: {leftovers(rig.path('s2'))}")
 
 
+def case_inputs(rig):
+    """Every output is checked against every input, calibration files
+    included, before anything is written."""
+    rec, _can, calib = session(rig)
+    crane = rig.path("crane.toml")
+    shutil.copy(CRANE, crane)
+    pose = os.path.join(calib, "pose.json")
+    for args, victim in [
+        (["replay", "--config", crane, "--calib", calib, "--angles", pose, rec], pose),
+        (["replay", "--config", crane, "--calib", calib, "--angles", crane, rec], crane),
+        (["calib", "pose", "--config", crane, "--calib", calib, "--can", pose, pose], pose),
+    ]:
+        before = open(victim, "rb").read()
+        rc, _o, err = tool(rig, *args)
+        check(rc != 0, f"{args}: exited 0")
+        one_error(err, f"{victim}: is an input of this command; refusing to overwrite it", " ".join(args[:2]))
+        check(open(victim, "rb").read() == before, f"{victim} was changed")
+        check(not leftovers(calib) and not leftovers(rig.dir), "a temporary was left")
+
+
 CASES = {
     "capture": case_capture,
     "client_write_error": case_client_write_error,
     "outputs": case_outputs,
+    "inputs": case_inputs,
 }
 
 if __name__ == "__main__":

@@ -10,6 +10,7 @@
 #include "boomsense/can/reference.hpp"
 #include "boomsense/offline/csv_files.hpp"
 #include "boomsense/offline/impact_session.hpp"
+#include "boomsense/protocol/files.hpp"
 #include "command_registry.hpp"
 #include "offline.hpp"
 
@@ -31,6 +32,12 @@ void run(const Args& a) {
   // impacts.json is not loaded: this replaces it, and a stale or broken one
   // must never block a new fit.
   const auto in = boomsense::pipeline::load_pipeline_inputs(a.config, a.calib, {true, false});
+  // Every input, refused as the output before the fit runs (and again when written).
+  const auto path = boomsense::pipeline::impact_calibration_path(a.calib);
+  std::vector<std::filesystem::path> inputs = in.files;
+  inputs.insert(inputs.end(), {a.recording, a.reference});
+  if (!a.can.empty()) inputs.emplace_back(a.can);
+  boomsense::protocol::refuse_input_as_output(path, inputs);
   const auto strikes = bo::read_strikes_csv(a.reference);
   std::optional<boomsense::can::ReferenceLog> ref;
   if (!a.can.empty()) ref = boomsense::can::load_reference_log(a.can, boomsense::can::load_reference_layout(a.config));
@@ -52,8 +59,7 @@ void run(const Args& a) {
       [](const std::string& w) { std::fprintf(stderr, "calib impacts: warning: %s\n", w.c_str()); },
       boomsense::tool::progress_line(a.recording));
   std::filesystem::create_directories(a.calib);
-  const auto path = boomsense::pipeline::impact_calibration_path(a.calib);
-  boomsense::pipeline::write_impact_calibration(rep.calibration, path);
+  boomsense::pipeline::write_impact_calibration(rep.calibration, path, inputs);
 
   const bi::LocatorSelection& sel = rep.selection;
   std::printf("calib impacts: %s: %zu strikes paired in %d series, %d missed, %zu events detected (%s detector)\n",

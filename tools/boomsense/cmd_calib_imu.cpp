@@ -140,10 +140,7 @@ void run(const CalibImuArgs& args) {
       fs::create_directories(dir, ec);
       if (!fs::is_directory(dir)) throw std::runtime_error(args.dir + ": cannot create calibration directory");
       const fs::path out = cal::calibration_file_name(dir, serial);
-      for (const auto& f : args.files)
-        if (fs::exists(out) && fs::equivalent(out, fs::path(f)))
-          throw std::runtime_error(f + ": would be overwritten by the calibration");
-      cal::write_calibration(result, out);
+      cal::write_calibration(result, out, std::vector<fs::path>(args.files.begin(), args.files.end()));
       std::printf("serial %u: %zu poses, %.1f..%.1f degC, method %s -> %s\n", serial, result.pose_files.size(),
                   result.min_degC, result.max_degC, result.method.c_str(), out.string().c_str());
       for (const auto& sc : result.scores)

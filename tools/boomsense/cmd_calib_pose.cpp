@@ -10,6 +10,7 @@
 
 #include "boomsense/can/reference.hpp"
 #include "boomsense/offline/pose_drive.hpp"
+#include "boomsense/protocol/files.hpp"
 #include "command_registry.hpp"
 #include "offline.hpp"
 
@@ -31,6 +32,11 @@ void run(const Args& a) {
   // pose.json and impacts.json are not loaded: this replaces the one, and a
   // stale or broken one must never block a new fit.
   const auto in = boomsense::pipeline::load_pipeline_inputs(a.config, a.calib, {false, false});
+  // Every input, refused as the output before the fit runs (and again when written).
+  const auto path = boomsense::pipeline::pose_calibration_path(a.calib);
+  std::vector<std::filesystem::path> inputs = in.files;
+  inputs.insert(inputs.end(), {a.recording, a.can});
+  boomsense::protocol::refuse_input_as_output(path, inputs);
   const boomsense::can::ReferenceLog ref =
       boomsense::can::load_reference_log(a.can, boomsense::can::load_reference_layout(a.config));
   const bo::PipelineChoice choice = boomsense::tool::pipeline_choice(a.pipeline);
@@ -48,8 +54,7 @@ void run(const Args& a) {
       boomsense::tool::progress_line(a.recording));
   const pose::PoseCalibration& cal = rep.fit.calibration;
   std::filesystem::create_directories(a.calib);
-  const auto path = boomsense::pipeline::pose_calibration_path(a.calib);
-  boomsense::pipeline::write_pose_calibration(cal, path);
+  boomsense::pipeline::write_pose_calibration(cal, path, inputs);
   if (rep.gyros_fitted) {
     std::printf("calib pose: ECU latency %.0f ms (the one the gyros fit best)\n", rep.gyros.latency_s * 1e3);
     const boomsense::crane::Kinematics kinematics(in.crane.geometry);

@@ -31,7 +31,10 @@ void run(const ReplayArgs& a) {
   job.angles_csv = a.angles;
   job.impacts_csv = a.impacts;
   job.reference = ref ? &ref->series : nullptr;
-  job.inputs = {a.config, a.recording};
+  // Every input, calibration files included: an output naming one is
+  // refused before anything is written.
+  job.inputs = in.files;
+  job.inputs.emplace_back(a.recording);
   if (!a.can.empty()) job.inputs.emplace_back(a.can);
   job.params = bo::offline_pipeline_params(boomsense::tool::attitude_variant(a.attitude), !a.no_slew_compensation,
                                            boomsense::tool::pipeline_choice(a.pipeline));

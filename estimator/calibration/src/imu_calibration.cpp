@@ -63,7 +63,8 @@ std::filesystem::path calibration_file_name(const std::filesystem::path& dir, ui
   return dir / ("imu-" + std::to_string(serial) + ".json");
 }
 
-void write_calibration(const ImuCalibration& cal, const std::filesystem::path& path) {
+void write_calibration(const ImuCalibration& cal, const std::filesystem::path& path,
+                       const std::vector<std::filesystem::path>& inputs) {
   nlohmann::ordered_json j;
   j["format"] = "boomsense-imu-calibration";
   j["version"] = cal.version;
@@ -103,7 +104,7 @@ void write_calibration(const ImuCalibration& cal, const std::filesystem::path& p
   j["heldout_scores"] = scores;
 
   // Written to a temporary name and renamed: a reader never sees half a file.
-  protocol::write_file_atomically(path, j.dump(2) + "\n");
+  protocol::write_file_atomically(path, j.dump(2) + "\n", inputs);
 }
 
 ImuCalibration read_calibration(const std::filesystem::path& path) {
@@ -181,6 +182,7 @@ CalibrationSet CalibrationSet::load_directory(const std::filesystem::path& dir, 
       throw std::runtime_error(f.string() + ": second calibration for serial " + std::to_string(cal.serial));
     set.add(std::move(cal));
   }
+  set.files_ = std::move(files);
   return set;
 }
 

@@ -15,8 +15,9 @@ constexpr double kDeg = 3.14159265358979323846 / 180.0;
 constexpr int kPoseVersion = 2;
 constexpr int kImpactVersion = 2;
 
-void write_json_atomically(const nlohmann::json& j, const std::filesystem::path& path) {
-  protocol::write_file_atomically(path, j.dump(2) + "\n");
+void write_json_atomically(const nlohmann::json& j, const std::filesystem::path& path,
+                           const std::vector<std::filesystem::path>& inputs) {
+  protocol::write_file_atomically(path, j.dump(2) + "\n", inputs);
 }
 
 nlohmann::json read_json(const std::filesystem::path& path) {
@@ -44,7 +45,8 @@ void check_version(const nlohmann::json& j, int supported, const std::filesystem
 std::filesystem::path pose_calibration_path(const std::filesystem::path& dir) { return dir / "pose.json"; }
 std::filesystem::path impact_calibration_path(const std::filesystem::path& dir) { return dir / "impacts.json"; }
 
-void write_pose_calibration(const pose::PoseCalibration& cal, const std::filesystem::path& path) {
+void write_pose_calibration(const pose::PoseCalibration& cal, const std::filesystem::path& path,
+                            const std::vector<std::filesystem::path>& inputs) {
   nlohmann::json j = {{"version", kPoseVersion},
                       {"kind", "boomsense joint-angle calibration"},
                       {"method", cal.method == pose::PoseFitMethod::kRobust ? "robust" : "design-document"},
@@ -71,7 +73,7 @@ void write_pose_calibration(const pose::PoseCalibration& cal, const std::filesys
     units[std::to_string(k)] = u;
   }
   if (!units.empty()) j["units"] = units;
-  write_json_atomically(j, path);
+  write_json_atomically(j, path, inputs);
 }
 
 pose::PoseCalibration read_pose_calibration(const std::filesystem::path& path) {
@@ -125,7 +127,8 @@ pose::PoseCalibration read_pose_calibration(const std::filesystem::path& path) {
   }
 }
 
-void write_impact_calibration(const ImpactCalibration& cal, const std::filesystem::path& path) {
+void write_impact_calibration(const ImpactCalibration& cal, const std::filesystem::path& path,
+                              const std::vector<std::filesystem::path>& inputs) {
   const auto& b = cal.band;
   const auto& d = cal.design_document_detector;
   nlohmann::json locator;
@@ -147,7 +150,7 @@ void write_impact_calibration(const ImpactCalibration& cal, const std::filesyste
                           {"window_s", d.window_s}}}}},
                       {"locator", locator}};
   if (!cal.selection.is_null()) j["selection"] = cal.selection;
-  write_json_atomically(j, path);
+  write_json_atomically(j, path, inputs);
 }
 
 ImpactCalibration read_impact_calibration(const std::filesystem::path& path) {
@@ -212,6 +215,10 @@ PipelineInputs load_pipeline_inputs(const std::filesystem::path& crane_toml, con
   in.imu = calibration::CalibrationSet::load_directory(calib_dir);
   if (which.pose) in.pose = load_pose_calibration(calib_dir);
   if (which.impacts) in.impacts = load_impact_calibration(calib_dir);
+  in.files.push_back(crane_toml);
+  in.files.insert(in.files.end(), in.imu.files().begin(), in.imu.files().end());
+  if (in.pose) in.files.push_back(pose_calibration_path(calib_dir));
+  if (in.impacts) in.files.push_back(impact_calibration_path(calib_dir));
   return in;
 }
 

@@ -10,7 +10,7 @@ namespace boomsense::offline {
 
 // Refuses, before anything is written, an input that lies in `dir` under a
 // name the report writes (index.html, summary.txt, *.svg); then creates
-// `dir`. Throws std::runtime_error "DIR/NAME: is an input; refusing to
+// `dir`. Throws std::runtime_error "DIR/NAME: is an input of this command; refusing to
 // overwrite it" or "DIR: cannot create output directory".
 void prepare_report_folder(const std::filesystem::path& dir, const std::vector<std::filesystem::path>& inputs);
 

@@ -60,7 +60,9 @@ struct ImuCalibration {
 
 // File: DIR/imu-<serial>.json, human-readable JSON (docs/calibration.md).
 std::filesystem::path calibration_file_name(const std::filesystem::path& dir, uint32_t serial);
-void write_calibration(const ImuCalibration& cal, const std::filesystem::path& path);
+// Refuses a `path` that is one of `inputs` (protocol::OutputFile).
+void write_calibration(const ImuCalibration& cal, const std::filesystem::path& path,
+                       const std::vector<std::filesystem::path>& inputs = {});
 // Throws std::runtime_error "PATH: reason" for a bad or unsupported file.
 ImuCalibration read_calibration(const std::filesystem::path& path);
 
@@ -88,6 +90,8 @@ class CalibrationSet {
   void add(ImuCalibration cal);
   const ImuCalibration* find(uint32_t serial) const;
   size_t size() const { return units_.size(); }
+  // The files load_directory read (inputs a command must never overwrite).
+  const std::vector<std::filesystem::path>& files() const { return files_; }
 
   // SI scaling + calibration at temp_degC. Warns once per serial when the
   // temperature is outside the calibrated range, and once when a serial has
@@ -100,6 +104,7 @@ class CalibrationSet {
     bool warned_range = false;
   };
   std::map<uint32_t, Unit> units_;
+  std::vector<std::filesystem::path> files_;
   std::map<uint32_t, bool> warned_missing_;
   WarningSink warn_ = warn_to_stderr;
 };

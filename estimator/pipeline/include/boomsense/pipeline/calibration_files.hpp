@@ -14,8 +14,11 @@ std::filesystem::path pose_calibration_path(const std::filesystem::path& dir);
 std::filesystem::path impact_calibration_path(const std::filesystem::path& dir);
 
 // Writes via a temporary file and rename, so a crash never leaves half a file.
-void write_pose_calibration(const pose::PoseCalibration& cal, const std::filesystem::path& path);
-void write_impact_calibration(const ImpactCalibration& cal, const std::filesystem::path& path);
+// Both refuse a `path` that is one of `inputs` (protocol::OutputFile).
+void write_pose_calibration(const pose::PoseCalibration& cal, const std::filesystem::path& path,
+                            const std::vector<std::filesystem::path>& inputs = {});
+void write_impact_calibration(const ImpactCalibration& cal, const std::filesystem::path& path,
+                              const std::vector<std::filesystem::path>& inputs = {});
 
 // Throw protocol::ParseError "PATH: what" on unreadable or malformed files
 // ("PATH:LINE: not valid JSON: ..." for a syntax error).
@@ -34,6 +37,9 @@ struct PipelineInputs {
   calibration::CalibrationSet imu;
   std::optional<pose::PoseCalibration> pose;
   std::optional<ImpactCalibration> impacts;
+  // Every file read: the crane TOML and each calibration file loaded. A
+  // command adds its own inputs and never writes over any of them.
+  std::vector<std::filesystem::path> files;
 };
 
 // Throws std::runtime_error naming the file on any problem. A calibration
