@@ -7,6 +7,9 @@ RowIngest::RowIngest(size_t server_count) : trackers_(server_count), held_(serve
 bool RowIngest::decode_record(const uint8_t* datagram, size_t index, protocol::RecordingRow& row) {
   const protocol::DatagramRecord record = protocol::datagram_record(datagram, index);
   if (protocol::decode_frame(record.frame_bytes, row.frame) != protocol::FrameError::kOk) return false;
+  // A stamp the recording cannot hold (e.g. -1 us from a broken server
+  // clock) would make the whole file unreadable to the offline tools.
+  if (!protocol::recording_time_valid(record.send_time_us)) return false;
   row.send_time_us = record.send_time_us;
   return true;
 }

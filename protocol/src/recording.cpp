@@ -94,7 +94,10 @@ std::string describe(const RowErrorDetail& d) {
     case RowError::kNotInt16: return "column " + name + " is not an int16: '" + text + "'";
     case RowError::kBadTemperature: return "column temp is not a 16-bit integer: '" + text + "'";
     case RowError::kBadSerial: return "column serial is not a 24-bit decimal: '" + text + "'";
-    case RowError::kBadTime: return "column " + name + " is not a non-negative integer: '" + text + "'";
+    case RowError::kBadTime:
+      return "column " + name + " is not an integer 0.." +
+             (d.column == 8 || d.column == 10 ? std::to_string(kMaxRecordingTime_s) : std::string("999999")) + ": '" +
+             text + "'";
     case RowError::kMicrosecondsRange: return "microsecond column out of range 0..999999";
     case RowError::kBadCounter: return "column usec is not a uint32: '" + text + "'";
   }
@@ -112,8 +115,10 @@ RowError parse_recording_row(std::string_view line, RecordingRow& out, RowErrorD
   }
   // Each column's limits; the kind of error its failure is.
   static constexpr int64_t kLo[kColumns] = {-32768, -32768, -32768, -32768, -32768, -32768, -32768, 0, 0, 0, 0, 0, 0};
-  static constexpr int64_t kHi[kColumns] = {32767,       32767,     32767,  32767,     32767,  32767,       65535,
-                                            kSerialMask, INT64_MAX, 999999, INT64_MAX, 999999, 0xFFFFFFFFLL};
+  // clang-format off
+  static constexpr int64_t kHi[kColumns] = {32767, 32767, 32767, 32767, 32767, 32767, 65535, kSerialMask,
+                                            kMaxRecordingTime_s, 999999, kMaxRecordingTime_s, 999999, 0xFFFFFFFFLL};
+  // clang-format on
   static constexpr RowError kKind[kColumns] = {
       RowError::kNotInt16, RowError::kNotInt16,       RowError::kNotInt16,  RowError::kNotInt16, RowError::kNotInt16,
       RowError::kNotInt16, RowError::kBadTemperature, RowError::kBadSerial, RowError::kBadTime,  RowError::kBadTime,

@@ -216,11 +216,37 @@ def case_inputs(rig):
         check(not leftovers(calib) and not leftovers(rig.dir), "a temporary was left")
 
 
+def case_send_time(rig):
+    """A frame whose server stamp is -1 us is not written (counted bad): the
+    recording the client writes is one every offline tool reads."""
+    port = free_port_pair()
+    client = rig.client("client", "--server", "127.0.0.1", str(port), "--output", rig.path("rec"),
+                        "--no-command-channel", stdin=subprocess.PIPE)
+    rig.wait_for_text("client", "receiving from 1 server(s)")
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", 0))
+    unit3 = 1193048
+    s.sendto(datagram(9, 0, encode_frame(unit3, usec=1000), 1_700_000_000_000_000), ("127.0.0.1", port))
+    s.sendto(datagram(9, 1, encode_frame(unit3, usec=2000), -1), ("127.0.0.1", port))
+    s.sendto(datagram(9, 2, encode_frame(unit3, usec=3000), 1_700_000_000_002_000), ("127.0.0.1", port))
+    s.close()
+    time.sleep(0.3)
+    check(quit_client(rig, client) == 0, "client exit")
+    path = only_file(rig.dir, "rec_")
+    rows = read_recording(path)
+    check([f[8] for f, _s, _r in rows] == [1000, 3000], f"rows {rows}")
+    check("bad 1" in rig.stderr_of("client"), f"the bad stamp is not counted:\n{rig.stderr_of('client')}")
+    os.makedirs(rig.path("calib"))
+    rc, out, err = tool(rig, "replay", "--config", CRANE, "--calib", rig.path("calib"), path)
+    check(rc == 0 and "replay: 2 frames" in out, f"replay refuses the client's recording: {rc} {out} {err}")
+
+
 CASES = {
     "capture": case_capture,
     "client_write_error": case_client_write_error,
     "outputs": case_outputs,
     "inputs": case_inputs,
+    "send_time": case_send_time,
 }
 
 if __name__ == "__main__":

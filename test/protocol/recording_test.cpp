@@ -115,9 +115,10 @@ TEST(Recording, RejectsMalformedLinesWithATypedErrorAndAReason) {
   EXPECT_EQ(error_of("0\t0\t0\t0\t0\t0\t0\t16777216\t0\t0\t0\t0\t0"),
             "column serial is not a 24-bit decimal: '16777216'");
   EXPECT_EQ(error_of("0\t0\t0\t0\t0\t0\t0\t1\t0\t1000000\t0\t0\t0"), "microsecond column out of range 0..999999");
-  EXPECT_EQ(error_of("0\t0\t0\t0\t0\t0\t0\t1\t0\t0\t-1\t0\t0"), "column recv_s is not a non-negative integer: '-1'");
+  EXPECT_EQ(error_of("0\t0\t0\t0\t0\t0\t0\t1\t0\t0\t-1\t0\t0"),
+            "column recv_s is not an integer 0..9223372036853: '-1'");
   EXPECT_EQ(error_of("0\t0\t0\t0\t0\t0\t0\t1\t0\t0\t0\t0\t4294967296"), "column usec is not a uint32: '4294967296'");
-  EXPECT_EQ(error_of("0\t0\t0\t0\t0\t0\t0\t1\t0\t\t0\t0\t5"), "column send_us is not a non-negative integer: ''");
+  EXPECT_EQ(error_of("0\t0\t0\t0\t0\t0\t0\t1\t0\t\t0\t0\t5"), "column send_us is not an integer 0..999999: ''");
   bp::RecordingRow row;
   EXPECT_EQ(bp::parse_recording_row("0\t0\t0\t0\t0\t0\t70000\t1\t0\t0\t0\t0\t0", row), bp::RowError::kBadTemperature);
 }

@@ -42,13 +42,17 @@ class RowIngest {
       ++st.counts.malformed;
       return error;
     }
+    if (!protocol::recording_time_valid(recv_us)) {  // the client's own clock before 1970: nothing to record
+      ++st.counts.malformed;
+      return protocol::DatagramError::kOk;
+    }
     ++st.datagrams;
     SequenceTracker& tracker = trackers_[server];
     tracker.begin_datagram();
     for (size_t r = 0; r < header.record_count; ++r) {
       protocol::RecordingRow row;
       if (!decode_record(data, r, row)) {
-        ++st.counts.malformed;  // the recording holds checked frames only
+        ++st.counts.malformed;  // the recording holds checked frames with valid stamps only
         continue;
       }
       row.recv_time_us = recv_us;

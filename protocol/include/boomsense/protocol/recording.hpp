@@ -31,9 +31,19 @@ class RecordingError : public ParseError {
   using ParseError::ParseError;
 };
 
+// The times a recording can hold (INTERFACES 2: `send_*` and `recv_*` are
+// UTC seconds and microseconds; its readers take non-negative integers):
+// 0 (the epoch) to kMaxRecordingTime_us, whose seconds times 1e6 still fit
+// an int64. The writer (the client) and every reader use this one range: a
+// frame stamped outside it is never written (the client counts it `bad`),
+// so a recording the project writes is one its tools read.
+inline constexpr int64_t kMaxRecordingTime_s = INT64_MAX / 1'000'000 - 1;
+inline constexpr int64_t kMaxRecordingTime_us = kMaxRecordingTime_s * 1'000'000 + 999'999;
+constexpr bool recording_time_valid(int64_t t_us) { return t_us >= 0 && t_us <= kMaxRecordingTime_us; }
+
 // Formats one row, aligned for 8-column tabs (every field is right-aligned
 // in a width below 8 or exactly 8, so columns line up), LF-terminated, no
-// trailing blanks.
+// trailing blanks. Both times must be recording_time_valid().
 std::string format_recording_row(const RecordingRow& row);
 
 // Why a line is not a row. Typed: the parser never throws.
