@@ -241,12 +241,49 @@ def case_send_time(rig):
     check(rc == 0 and "replay: 2 frames" in out, f"replay refuses the client's recording: {rc} {out} {err}")
 
 
+def case_dropped(rig):
+    """Rows an offline tool cannot use are counted and reported, never
+    dropped without a word: a recording whose second half steps back 1000 s,
+    a CAN log with malformed lines."""
+    rec, can, calib = session(rig)
+    lines = open(rec).read().splitlines(keepends=True)
+    rows = [i for i, ln in enumerate(lines) if not ln.startswith("#")]
+    half = rows[len(rows) // 2]
+    out = []
+    for i, ln in enumerate(lines):
+        if i >= half and not ln.startswith("#"):
+            c = ln.rstrip("\n").split("\t")
+            c[10] = str(int(c[10]) - 1000)
+            ln = "\t".join(c) + "\n"
+        out.append(ln)
+    stepped = rig.path("stepped.tsv")
+    with open(stepped, "w") as f:
+        f.writelines(out)
+    rc, _o, err = tool(rig, "replay", "--config", CRANE, "--calib", calib, "--angles", rig.path("a.csv"), stepped)
+    warn = [ln for ln in err.splitlines() if "warning" in ln and "frames not used" in ln]
+    check(len(warn) == 1 and "receive time went back" in warn[0], f"no warning with counts: rc {rc}, {err!r}")
+    n = int(warn[0].split("frames not used")[0].split("warning: ")[1].split(": ")[1].split(" of ")[0])
+    check(n > len(rows) // 4, f"only {n} of {len(rows)} counted as not used: {warn[0]}")
+    bad_can = rig.path("bad.log")
+    with open(can) as f, open(bad_can, "w") as g:
+        for i, ln in enumerate(f):
+            g.write(ln)
+            if i % 10 == 0:
+                g.write("garbage line\n")
+    rc, _o, err = tool(rig, "replay", "--config", CRANE, "--calib", calib, "--can", bad_can, rec)
+    check(rc == 0, f"replay with a damaged CAN log: {err}")
+    warn = [ln for ln in err.splitlines() if "malformed lines skipped" in ln]
+    check(len(warn) == 1 and bad_can + ":1:" in warn[0] or (len(warn) == 1 and "bad.log:2:" in warn[0]),
+          f"CAN log bad lines not reported: {err!r}")
+
+
 CASES = {
     "capture": case_capture,
     "client_write_error": case_client_write_error,
     "outputs": case_outputs,
     "inputs": case_inputs,
     "send_time": case_send_time,
+    "dropped": case_dropped,
 }
 
 if __name__ == "__main__":

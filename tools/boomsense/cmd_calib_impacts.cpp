@@ -40,7 +40,8 @@ void run(const Args& a) {
   boomsense::protocol::refuse_input_as_output(path, inputs);
   const auto strikes = bo::read_strikes_csv(a.reference);
   std::optional<boomsense::can::ReferenceLog> ref;
-  if (!a.can.empty()) ref = boomsense::can::load_reference_log(a.can, boomsense::can::load_reference_layout(a.config));
+  if (!a.can.empty())
+    ref = boomsense::tool::load_reference(a.can, boomsense::can::load_reference_layout(a.config), "calib impacts");
   const bo::PipelineChoice choice = boomsense::tool::pipeline_choice(a.pipeline);
   bo::ImpactSessionParams params;
   params.tolerance_s = a.tolerance_s;

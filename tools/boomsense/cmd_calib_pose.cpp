@@ -38,7 +38,7 @@ void run(const Args& a) {
   inputs.insert(inputs.end(), {a.recording, a.can});
   boomsense::protocol::refuse_input_as_output(path, inputs);
   const boomsense::can::ReferenceLog ref =
-      boomsense::can::load_reference_log(a.can, boomsense::can::load_reference_layout(a.config));
+      boomsense::tool::load_reference(a.can, boomsense::can::load_reference_layout(a.config), "calib pose");
   const bo::PipelineChoice choice = boomsense::tool::pipeline_choice(a.pipeline);
   bo::PoseDriveParams params;
   params.method = a.method == "design-document" || choice == bo::PipelineChoice::kDesignDocument

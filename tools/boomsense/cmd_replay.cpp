@@ -25,7 +25,8 @@ struct ReplayArgs {
 void run(const ReplayArgs& a) {
   const auto in = boomsense::pipeline::load_pipeline_inputs(a.config, a.calib);
   std::optional<boomsense::can::ReferenceLog> ref;
-  if (!a.can.empty()) ref = boomsense::can::load_reference_log(a.can, boomsense::can::load_reference_layout(a.config));
+  if (!a.can.empty())
+    ref = boomsense::tool::load_reference(a.can, boomsense::can::load_reference_layout(a.config), "replay");
   bo::ReplayJob job;
   job.recording = a.recording;
   job.angles_csv = a.angles;
@@ -41,6 +42,7 @@ void run(const ReplayArgs& a) {
   const bo::ReplayResult r = bo::run_replay(in, a.calib, job, boomsense::tool::progress_line(a.recording));
 
   const auto& st = r.stats;
+  boomsense::tool::warn_dropped(st, a.recording, "replay");
   std::printf("replay: %llu frames, %llu unknown serial, %llu duplicates, %llu out of order\n",
               static_cast<unsigned long long>(r.run.rows), static_cast<unsigned long long>(st.unknown_serial),
               static_cast<unsigned long long>(st.duplicates), static_cast<unsigned long long>(st.out_of_order));

@@ -23,6 +23,7 @@
 #include "boomsense/report/document.hpp"
 #include "boomsense/report/svg.hpp"
 #include "command_registry.hpp"
+#include "offline.hpp"
 
 namespace {
 
@@ -57,8 +58,9 @@ void run(const ReportArgs& a) {
   std::optional<boomsense::can::ReferenceLog> track;
   if (!a.can.empty()) {
     progress("reading " + a.can);
-    track = boomsense::can::load_reference_log(
-        a.can, a.config.empty() ? boomsense::can::ReferenceLayout{} : boomsense::can::load_reference_layout(a.config));
+    track = boomsense::tool::load_reference(
+        a.can, a.config.empty() ? boomsense::can::ReferenceLayout{} : boomsense::can::load_reference_layout(a.config),
+        "report");
   }
   br::ReportDocument doc;
   std::string list = "<p>Inputs:</p><ul>\n";

@@ -47,4 +47,31 @@ offline::ReplayProgress progress_line(const std::filesystem::path& recording) {
   };
 }
 
+can::ReferenceLog load_reference(const std::filesystem::path& can_log, const can::ReferenceLayout& layout,
+                                 const char* command) {
+  can::ReferenceLog log = can::load_reference_log(can_log, layout);
+  if (log.lines_bad > 0)
+    std::fprintf(stderr, "%s: warning: %s: %llu malformed lines skipped (the first: %s)\n", command, can_log.c_str(),
+                 static_cast<unsigned long long>(log.lines_bad), log.first_bad_line.c_str());
+  if (log.out_of_order > 0 || log.duplicates > 0)
+    std::fprintf(stderr,
+                 "%s: warning: %s: %llu reference samples out of time order (sorted), %llu at the time of another "
+                 "(dropped)\n",
+                 command, can_log.c_str(), static_cast<unsigned long long>(log.out_of_order),
+                 static_cast<unsigned long long>(log.duplicates));
+  return log;
+}
+
+void warn_dropped(const pipeline::PipelineStats& stats, const std::filesystem::path& recording, const char* command) {
+  const uint64_t dropped = stats.out_of_order + stats.rejected_time + stats.rejected_non_finite;
+  if (dropped == 0) return;
+  std::fprintf(stderr,
+               "%s: warning: %s: %llu of %llu frames not used: %llu out of order (device counter), %llu whose "
+               "receive time went back (a clock step?), %llu not finite\n",
+               command, recording.c_str(), static_cast<unsigned long long>(dropped),
+               static_cast<unsigned long long>(stats.rows), static_cast<unsigned long long>(stats.out_of_order),
+               static_cast<unsigned long long>(stats.rejected_time),
+               static_cast<unsigned long long>(stats.rejected_non_finite));
+}
+
 }  // namespace boomsense::tool

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <string>
 
+#include "boomsense/can/reference.hpp"
 #include "boomsense/offline/replay.hpp"
 
 namespace boomsense::tool {
@@ -23,5 +24,14 @@ offline::PipelineChoice pipeline_choice(const std::string& value);
 // "\rREC.tsv: 42 % (N frames)" on stderr when it is a terminal, "done" at
 // the end; nothing otherwise.
 offline::ReplayProgress progress_line(const std::filesystem::path& recording);
+
+// Nothing an input held is dropped without a word (issue 14): these print
+// one warning line on stderr, "COMMAND: warning: FILE: ...", with the counts.
+// The ECU reference of a CAN log, warning about bad lines (the first one
+// named), samples out of order and duplicates.
+can::ReferenceLog load_reference(const std::filesystem::path& can_log, const can::ReferenceLayout& layout,
+                                 const char* command);
+// Samples of `recording` the pipeline did not use (time order, finite values).
+void warn_dropped(const pipeline::PipelineStats& stats, const std::filesystem::path& recording, const char* command);
 
 }  // namespace boomsense::tool

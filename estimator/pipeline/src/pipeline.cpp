@@ -208,7 +208,14 @@ void Pipeline::process_unit_sample(int unit, Unit& u, double t_s, const Eigen::V
     u.filter_started = true;
   }
   const attitude::Output out = u.filter.update(t_s, gyro, accel_used);
-  if (out.status == attitude::Status::kRejectedNonFinite || out.status == attitude::Status::kRejectedTime) return;
+  if (out.status == attitude::Status::kRejectedTime) {
+    ++stats_.rejected_time;
+    return;
+  }
+  if (out.status == attitude::Status::kRejectedNonFinite) {
+    ++stats_.rejected_non_finite;
+    return;
+  }
   st.at_rest = u.stillness.update(t_s, (gyro - out.gyro_bias_radps).norm(), out.transient_accel_mps2.norm());
   st.last_t_s = t_s;
   st.up = out.up;

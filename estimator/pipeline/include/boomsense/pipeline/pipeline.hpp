@@ -136,6 +136,11 @@ struct PipelineStats {
   uint64_t unknown_serial = 0;
   uint64_t duplicates = 0;    // same unit, same device time again
   uint64_t out_of_order = 0;  // device time before the latest
+  // Samples the attitude filter refused: their cabin time went back (a
+  // receive clock stepped back), or a value was not finite. Never silent:
+  // the tools report them (offline::describe_dropped).
+  uint64_t rejected_time = 0;
+  uint64_t rejected_non_finite = 0;
   uint64_t angles = 0;
   uint64_t impacts = 0;
   uint64_t rejected_impacts = 0;
