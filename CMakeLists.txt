@@ -45,6 +45,7 @@ set(BOOMSENSE_MODULES
   sim
   report
   offline
+  cli
   daemon
   server
   client

@@ -26,5 +26,5 @@ target_link_libraries(boomsense_live
 add_library(boomsense::live ALIAS boomsense_live)
 
 add_executable(boomsense-client main.cpp)
-target_link_libraries(boomsense-client PRIVATE boomsense::client boomsense::live CLI11::CLI11 boomsense_warnings)
+target_link_libraries(boomsense-client PRIVATE boomsense::client boomsense::live boomsense::cli CLI11::CLI11 boomsense_warnings)
 set_target_properties(boomsense-client PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

@@ -16,6 +16,8 @@
 #include <optional>
 #include <stdexcept>
 
+#include "boomsense/cli/numeric.hpp"
+#include "boomsense/cli/parse_error.hpp"
 #include "boomsense/client/client.hpp"
 #include "boomsense/crane/config.hpp"
 #include "boomsense/daemon/log.hpp"
@@ -184,31 +186,39 @@ int main(int argc, char** argv) {
   app.add_option("--output", o.output, "write NAME_<YYYYmmdd-HHMMSS>.tsv (never overwritten) instead of the terminal");
   app.add_option("--config", o.config, "TOML file whose [units] table numbers the units by serial");
   app.add_option("--address", o.address, "address of --count servers")->capture_default_str();
-  app.add_option("--base-port", o.base_port, "first port of --count servers")->capture_default_str();
+  app.add_option("--base-port", o.base_port, "first port of --count servers")
+      ->capture_default_str()
+      ->check(boomsense::cli::in_range(1, 65534));
   app.add_option("--bind", o.bind_address, "local address of the UDP sockets")->capture_default_str();
-  app.add_option("--duration-s", o.duration_s, "stop after this many seconds (0: until quit/Ctrl-C)");
+  app.add_option("--duration-s", o.duration_s, "stop after this many seconds (0: until quit/Ctrl-C)")
+      ->check(boomsense::cli::in_range(0.0, 31'622'400.0));
   app.add_flag("--no-status", o.no_status, "no status line");
   auto* calib = app.add_option("--calib", o.calib,
                                "calibration directory (imu-<serial>.json, pose.json, impacts.json): run the "
                                "estimator online; needs --config with the crane's [units]");
   app.add_flag("--live", o.live, "terminal view redrawn in place (joint angles, units, impacts); needs --calib");
-  app.add_option("--http", o.http_port, "serve the live page on this TCP port (0: any free port); needs --calib");
+  app.add_option("--http", o.http_port, "serve the live page on this TCP port (0: any free port); needs --calib")
+      ->check(boomsense::cli::in_range(0, 65535));
   app.add_option("--http-bind", o.http_bind, "local address of the page server")->capture_default_str();
   app.add_option("--can-log", o.can_log, "follow this growing candump -l file for the CAN reference pose");
   app.add_option("--can-interface", o.can_interface,
                  "read the ECU's reference from this SocketCAN interface (CAN_RAW, e.g. can0)")
       ->excludes("--can-log");
-  app.add_option("--publish-hz", o.publish_hz, "page updates per second")->capture_default_str();
+  app.add_option("--publish-hz", o.publish_hz, "page updates per second")
+      ->capture_default_str()
+      ->check(boomsense::cli::in_range(1.0, 200.0));
   app.add_flag("--no-command-channel", o.no_commands,
                "do not connect to the servers' TCP PORT+1 (then no path delay is measured)");
   app.add_option("--ping-interval-s", o.ping_interval_s,
                  "time the round trip of a 'ping' on each command channel this often; half the smallest is the "
                  "path delay written as '# path SERIAL min_delay_us N' (0: never)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(boomsense::cli::zero_or_in_range(0.01, 3600.0));
   app.add_option("--usb-delay-us", o.usb_delay_us,
                  "the USB's own minimum delay from a unit's sample to its server, added to N (no round trip "
                  "sees it; a Teensy on full-speed USB: about 100)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(boomsense::cli::in_range(0, 100000));
   try {
     app.parse(argc, argv);
     o.count_given = count->count() > 0;
@@ -217,14 +227,8 @@ int main(int argc, char** argv) {
     if (calib->count() > 0 && o.config.empty()) throw CLI::RequiredError("--config CRANE.toml (with --calib)");
     if (o.calib.empty() && (o.live || o.http_port >= 0 || !o.can_log.empty() || !o.can_interface.empty()))
       throw CLI::RequiredError("--calib DIR (with --live, --http, --can-log or --can-interface)");
-    if (o.http_port > 65535) throw CLI::ValidationError("--http", "port must be 0..65535");
-    if (!(o.publish_hz >= 1.0 && o.publish_hz <= 200.0)) throw CLI::ValidationError("--publish-hz", "must be 1..200");
-    if (!(o.ping_interval_s == 0.0 || (o.ping_interval_s >= 0.01 && o.ping_interval_s <= 3600.0)))
-      throw CLI::ValidationError("--ping-interval-s", "must be 0 or 0.01..3600");
-    if (o.usb_delay_us < 0 || o.usb_delay_us > 100'000)
-      throw CLI::ValidationError("--usb-delay-us", "must be 0..100000");
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    return boomsense::cli::exit_for(app, e, "boomsense-client");
   }
   std::signal(SIGPIPE, SIG_IGN);
   std::signal(SIGXFSZ, SIG_IGN);  // a file size limit is a write error (EFBIG), reported, not a kill

@@ -9,5 +9,5 @@ target_link_libraries(boomsense_server PUBLIC boomsense::protocol boomsense::dae
 add_library(boomsense::server ALIAS boomsense_server)
 
 add_executable(boomsense-server main.cpp)
-target_link_libraries(boomsense-server PRIVATE boomsense::server CLI11::CLI11 tomlplusplus::tomlplusplus boomsense_warnings)
+target_link_libraries(boomsense-server PRIVATE boomsense::server boomsense::cli CLI11::CLI11 tomlplusplus::tomlplusplus boomsense_warnings)
 set_target_properties(boomsense-server PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)

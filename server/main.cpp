@@ -14,6 +14,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "boomsense/cli/numeric.hpp"
+#include "boomsense/cli/parse_error.hpp"
 #include "boomsense/daemon/clock.hpp"
 #include "boomsense/daemon/log.hpp"
 #include "boomsense/daemon/net.hpp"
@@ -109,7 +111,7 @@ int run(const Options& o) {
   }
   if (!(o.reopen_interval_s > 0.0 && o.reopen_interval_s <= 0.5))
     throw std::runtime_error("--reopen-interval-s must be in (0, 0.5]");
-  if (o.max_connections < 1) throw std::runtime_error("--max-connections must be at least 1");
+  if (o.max_connections < 1 || o.max_connections > 1024) throw std::runtime_error("--max-connections must be 1..1024");
   settings.reopen_interval_us = static_cast<int64_t>(o.reopen_interval_s * 1e6);
   settings.max_connections = o.max_connections;
   settings.session_id = random_session_id();
@@ -161,12 +163,15 @@ int main(int argc, char** argv) {
   app.add_option("--command-address", o.command_address, "address the command channel listens on")
       ->capture_default_str();
   app.add_option("--reopen-interval-s", o.reopen_interval_s, "retry period for a lost device (<= 0.5)")
-      ->capture_default_str();
-  app.add_option("--max-connections", o.max_connections, "command-channel connections at once")->capture_default_str();
+      ->capture_default_str()
+      ->check(boomsense::cli::in_range(0.001, 0.5));
+  app.add_option("--max-connections", o.max_connections, "command-channel connections at once")
+      ->capture_default_str()
+      ->check(boomsense::cli::in_range(1, 1024));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    return boomsense::cli::exit_for(app, e, "boomsense-server");
   }
   std::signal(SIGPIPE, SIG_IGN);
   struct sigaction sa {};

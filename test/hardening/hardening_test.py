@@ -277,6 +277,35 @@ def case_dropped(rig):
           f"CAN log bad lines not reported: {err!r}")
 
 
+def case_numeric(rig):
+    """Numeric options: non-finite, negative and absurd values refused in the
+    command line, one line, exit 2, for every program."""
+    for prog, args, needle in [
+        ("boomsense", ["sim", "--duration", "inf"], "--duration"),
+        ("boomsense", ["sim", "--duration", "nan"], "--duration"),
+        ("boomsense", ["sim", "--duration", "-5"], "--duration"),
+        ("boomsense", ["sim", "--live", "--speed", "nan"], "--speed"),
+        ("boomsense", ["calib", "pose", "--settle", "nan"], "--settle"),
+        ("boomsense", ["calib", "impacts", "--tolerance", "inf"], "--tolerance"),
+        ("boomsense", ["report", "--out", "x", "--tolerance-ms", "-1"], "--tolerance-ms"),
+        ("boomsense", ["attitude", "--gyro-range-dps", "nan", "x.csv"], "--gyro-range-dps"),
+        ("boomsense", ["calib", "imu", "--jobs", "-1"], "--jobs"),
+        ("boomsense-client", ["--server", "127.0.0.1", "50000", "--duration-s", "nan"], "--duration-s"),
+        ("boomsense-client", ["--server", "127.0.0.1", "50000", "--ping-interval-s", "inf"], "--ping-interval-s"),
+        ("boomsense-server", ["127.0.0.1", "50000", "/dev/null", "115200", "--reopen-interval-s", "inf"],
+         "--reopen-interval-s"),
+        ("boomsense-server", ["127.0.0.1", "50000", "/dev/null", "115200", "--max-connections", "1e9"],
+         "--max-connections"),
+    ]:
+        program = os.path.join(os.path.abspath(rig.bindir), prog)
+        p = subprocess.run([program, *args], capture_output=True, timeout=10, cwd=rig.dir)
+        err = p.stderr.decode(errors="replace")
+        lines = [ln for ln in err.splitlines() if ln.strip()]
+        check(p.returncode == 2, f"{prog} {args}: exit {p.returncode}, want 2 ({err!r})")
+        check(len(lines) == 1 and needle in lines[0] and "finite number" in lines[0],
+              f"{prog} {args}: stderr {err!r}")
+
+
 CASES = {
     "capture": case_capture,
     "client_write_error": case_client_write_error,
@@ -284,6 +313,7 @@ CASES = {
     "inputs": case_inputs,
     "send_time": case_send_time,
     "dropped": case_dropped,
+    "numeric": case_numeric,
 }
 
 if __name__ == "__main__":

@@ -7,6 +7,7 @@
 
 #include "boomsense/attitude/attitude_csv.hpp"
 #include "boomsense/attitude/dcm_ekf.hpp"
+#include "boomsense/cli/numeric.hpp"
 #include "command_registry.hpp"
 
 namespace {
@@ -60,11 +61,11 @@ void add_attitude_command(CLI::App& app) {
   cmd->add_option("--gyro-range-dps", opt->gyro_range_dps,
                   "gyroscope full-scale range (deg/s): readings at it are clipped")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(boomsense::cli::in_range(1.0, 10000.0));
   cmd->add_option("--accel-range-g", opt->accel_range_g,
                   "accelerometer full-scale range (g): readings at it are clipped")
       ->capture_default_str()
-      ->check(CLI::PositiveNumber);
+      ->check(boomsense::cli::in_range(0.1, 100.0));
   cmd->callback([opt] { run_attitude(*opt); });
 }
 

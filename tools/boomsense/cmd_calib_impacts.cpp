@@ -8,6 +8,7 @@
 #include <optional>
 
 #include "boomsense/can/reference.hpp"
+#include "boomsense/cli/numeric.hpp"
 #include "boomsense/offline/csv_files.hpp"
 #include "boomsense/offline/impact_session.hpp"
 #include "boomsense/protocol/files.hpp"
@@ -115,7 +116,7 @@ void add_calib_impacts_command(CLI::App& app) {
                   "Detector: band (ours; default) or design-document (section 4.4.1 thresholds)")
       ->check(CLI::IsMember({"band", "design-document"}));
   cmd->add_option("--tolerance", args->tolerance_s, "Pairing window between event and reference (s)")
-      ->check(CLI::Range(0.001, 1.0));
+      ->check(boomsense::cli::in_range(0.001, 1.0));
   boomsense::tool::add_pipeline_option(*cmd, args->pipeline);
   cmd->add_option("recording", args->recording, "REC.tsv of the strike session")->required()->check(CLI::ExistingFile);
   cmd->callback([args] { run(*args); });

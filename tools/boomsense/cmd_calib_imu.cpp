@@ -17,6 +17,7 @@
 #include "boomsense/calibration/fit.hpp"
 #include "boomsense/calibration/imu_calibration.hpp"
 #include "boomsense/calibration/preprocess.hpp"
+#include "boomsense/cli/numeric.hpp"
 #include "boomsense/protocol/recording.hpp"
 #include "command_registry.hpp"
 
@@ -172,14 +173,17 @@ void add_calib_imu_command(CLI::App& app) {
   cmd->add_option("--smooth-window", args->window_samples,
                   "Temperature smoothing window in samples (sigma = window/8; the design document's is 20001)")
       ->capture_default_str()
-      ->check(CLI::Range(size_t{3}, size_t{10000001}));
+      ->check(boomsense::cli::in_range(3, 10000001));
   cmd->add_option("--min-range", args->min_range_degC, "Smallest temperature range (degC) 6 poses must cover")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(boomsense::cli::in_range(0.0, 200.0));
   cmd->add_option("--pipeline", args->pipeline,
                   "ours (default) or design-document: its per-temperature fits with its 20001-sample smoothing")
       ->check(CLI::IsMember({"ours", "design-document"}));
   cmd->add_flag("--no-heldout", args->no_heldout, "Skip the leave-one-pose-out comparison of the methods");
-  cmd->add_option("--jobs", args->jobs, "Threads (0: one per core, at most 4)")->capture_default_str();
+  cmd->add_option("--jobs", args->jobs, "Threads (0: one per core, at most 4)")
+      ->capture_default_str()
+      ->check(boomsense::cli::in_range(0, 256));
   cmd->callback([args] { run(*args); });
 }
 BOOMSENSE_REGISTER_COMMAND("calib imu", add_calib_imu_command);

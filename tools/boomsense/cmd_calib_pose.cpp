@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "boomsense/can/reference.hpp"
+#include "boomsense/cli/numeric.hpp"
 #include "boomsense/offline/pose_drive.hpp"
 #include "boomsense/protocol/files.hpp"
 #include "command_registry.hpp"
@@ -101,9 +102,9 @@ void add_calib_pose_command(CLI::App& app) {
       ->check(CLI::IsMember({"robust", "design-document"}));
   cmd->add_option("--still-travel", args->still_travel_deg,
                   "A joint moving less than this (deg) over the window is still")
-      ->check(CLI::Range(0.001, 5.0));
+      ->check(boomsense::cli::in_range(0.001, 5.0));
   cmd->add_option("--settle", args->settle_s, "Still this long (s) before a sample counts (the ringing settles)")
-      ->check(CLI::Range(0.0, 10.0));
+      ->check(boomsense::cli::in_range(0.0, 10.0));
   cmd->add_flag("--no-gyro-fit", args->no_gyro_fit, "Keep the gyros as calibrated and the joint axes as Table 2 says");
   cmd->add_flag(
       "--no-slew-compensation", args->no_slew_compensation,

@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "boomsense/can/reference.hpp"
+#include "boomsense/cli/numeric.hpp"
 #include "boomsense/crane/config.hpp"
 #include "boomsense/offline/csv_files.hpp"
 #include "boomsense/offline/report_files.hpp"
@@ -101,7 +102,8 @@ void add_report_command(CLI::App& app) {
       ->check(CLI::ExistingFile);
   cmd->add_option("--labels", args->labels, "Motion labels (time_s,motion): error box plots per label")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--tolerance-ms", args->tolerance_ms, "Pairing window of an event and a strike (default 50)");
+  cmd->add_option("--tolerance-ms", args->tolerance_ms, "Pairing window of an event and a strike (default 50)")
+      ->check(boomsense::cli::in_range(0.001, 10000.0));
   cmd->footer(
       "Example:\n  boomsense report --out rep --config config/crane.toml --angles a.csv --can can.log \\\n"
       "      --impacts e.csv --impact-reference impacts_reference.csv --impact-truth impacts_truth.csv");

@@ -18,6 +18,7 @@
 
 #include <fmt/format.h>
 
+#include "boomsense/cli/numeric.hpp"
 #include "boomsense/crane/config.hpp"
 #include "boomsense/protocol/frame.hpp"
 #include "boomsense/sim/can_bus.hpp"
@@ -218,17 +219,20 @@ void add_sim_command(CLI::App& app) {
   cmd->add_option("--hardware-seed", args->hardware_seed,
                   "the crane instance's seed (units, mounting, boom, hydraulics, waves, ECU); default: "
                   "session.hardware_seed of --config")
-      ->check(CLI::NonNegativeNumber);
+      ->check(boomsense::cli::in_range(0, 4294967295.0));
   cmd->add_option("--duration", args->duration_s,
                   "seconds (0: the programme's own length; calibration and dataset: per still pose)")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(boomsense::cli::in_range(0.0, 86400.0));
   cmd->add_option("--programme", args->programme, "motion | drive | calibration | impacts | random | still | dataset")
       ->capture_default_str();
   cmd->add_flag("--list-params", args->list_params, "print every parameter as a Markdown table and exit");
   cmd->add_flag("--live", args->live,
                 "stream frames into six pseudo-terminals (names on stderr) and CAN as candump lines on stdout");
   cmd->add_option("--pty-dir", args->pty_dir, "--live: also make symlinks DIR/unit1..unit6 to the ptys");
-  cmd->add_option("--speed", args->speed, "--live: simulated seconds per real second")->capture_default_str();
+  cmd->add_option("--speed", args->speed, "--live: simulated seconds per real second")
+      ->capture_default_str()
+      ->check(boomsense::cli::in_range(0.01, 1000.0));
   cmd->footer(
       "Examples:\n"
       "  boomsense sim --config config/sim.toml --seed 7 --duration 600 --out out/motion\n"

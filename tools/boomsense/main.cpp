@@ -6,6 +6,7 @@
 #include <cstring>
 #include <exception>
 
+#include "boomsense/cli/parse_error.hpp"
 #include "command_registry.hpp"
 
 int main(int argc, char** argv) {
@@ -19,7 +20,7 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
+    return boomsense::cli::exit_for(app, e, "boomsense");
   } catch (const std::exception& e) {
     std::fprintf(stderr, "boomsense: error: %s\n", e.what());
     return 1;
