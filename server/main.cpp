@@ -36,12 +36,13 @@ struct Options {
   std::string command_address = "0.0.0.0";
   double reopen_interval_s = 0.5;
   size_t max_connections = 32;
+  double idle_timeout_s = 60.0;
 };
 
 // Fills options the command line left empty from a TOML file:
 //   client_ip = "192.168.1.2"  port = 50000  device = "/dev/ttyACM0"
 //   baud = 115200  packet_size = 44  command_address = "0.0.0.0"
-//   reopen_interval_s = 0.5  max_connections = 32
+//   reopen_interval_s = 0.5  max_connections = 32  idle_timeout_s = 60
 void apply_config(Options& o, const std::string& path) {
   toml::table t;
   try {
@@ -67,6 +68,7 @@ void apply_config(Options& o, const std::string& path) {
   if (auto v = t["command_address"].value<std::string>()) o.command_address = *v;
   if (auto v = t["reopen_interval_s"].value<double>()) o.reopen_interval_s = *v;
   if (auto v = t["max_connections"].value<int64_t>()) o.max_connections = static_cast<size_t>(*v);
+  if (auto v = t["idle_timeout_s"].value<double>()) o.idle_timeout_s = *v;
 }
 
 uint32_t random_session_id() {
@@ -114,6 +116,9 @@ int run(const Options& o) {
   if (o.max_connections < 1 || o.max_connections > 1024) throw std::runtime_error("--max-connections must be 1..1024");
   settings.reopen_interval_us = static_cast<int64_t>(o.reopen_interval_s * 1e6);
   settings.max_connections = o.max_connections;
+  if (!(o.idle_timeout_s >= 0.1 && o.idle_timeout_s <= 86400.0))
+    throw std::runtime_error("--idle-timeout-s must be in 0.1..86400");
+  settings.idle_timeout_us = static_cast<int64_t>(o.idle_timeout_s * 1e6);
   settings.session_id = random_session_id();
   const auto command_address = daemon::parse_ipv4(o.command_address);
   if (!command_address)
@@ -168,6 +173,9 @@ int main(int argc, char** argv) {
   app.add_option("--max-connections", o.max_connections, "command-channel connections at once")
       ->capture_default_str()
       ->check(boomsense::cli::in_range(1, 1024));
+  app.add_option("--idle-timeout-s", o.idle_timeout_s, "close a command connection silent this long")
+      ->capture_default_str()
+      ->check(boomsense::cli::in_range(0.1, 86400.0));
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

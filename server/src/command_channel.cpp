@@ -14,8 +14,11 @@ namespace boomsense::server {
 
 using daemon::LogLevel;
 
-CommandChannel::CommandChannel(int listen_fd, size_t max_connections, Handler handler)
-    : listen_fd_(listen_fd), max_connections_(max_connections), handler_(std::move(handler)) {}
+CommandChannel::CommandChannel(int listen_fd, size_t max_connections, Handler handler, int64_t idle_timeout_us)
+    : listen_fd_(listen_fd),
+      max_connections_(max_connections),
+      handler_(std::move(handler)),
+      idle_timeout_us_(idle_timeout_us) {}
 
 CommandChannel::~CommandChannel() {
   for (auto& c : connections_) ::close(c.fd);
@@ -31,7 +34,8 @@ void CommandChannel::add_poll_fds(std::vector<pollfd>& fds) const {
   }
 }
 
-void CommandChannel::service(const std::vector<pollfd>& fds, size_t first) {
+void CommandChannel::service(const std::vector<pollfd>& fds, size_t first, int64_t now_us) {
+  now_us_ = now_us;
   // Connections first (their indices match the poll vector), then accept.
   const size_t n = connections_.size();
   std::vector<bool> keep(n, true);
@@ -41,6 +45,13 @@ void CommandChannel::service(const std::vector<pollfd>& fds, size_t first) {
     if (revents & (POLLIN | POLLHUP | POLLERR)) keep[i] = read_from(c);
     if (keep[i] && !c.out.empty()) keep[i] = write_to(c);
     if (keep[i] && c.closing && c.out.empty()) keep[i] = false;
+    if (keep[i] && !c.closing && now_us - c.last_heard_us > idle_timeout_us_) {
+      ++timed_out_;
+      daemon::log(LogLevel::kInfo, "command channel: {} idle for {} s; closing", c.peer, idle_timeout_us_ / 1'000'000);
+      static constexpr char kIdle[] = "error: idle too long; closing\n";
+      [[maybe_unused]] const ssize_t w = ::send(c.fd, kIdle, sizeof kIdle - 1, MSG_DONTWAIT | MSG_NOSIGNAL);
+      keep[i] = false;
+    }
   }
   std::vector<Connection> kept;
   kept.reserve(n);
@@ -76,7 +87,7 @@ void CommandChannel::accept_all() {
     }
     ++accepted_;
     daemon::log(LogLevel::kInfo, "command channel: {} connected", name);
-    connections_.push_back(Connection{fd, name, {}, {}, false});
+    connections_.push_back(Connection{fd, name, {}, {}, false, now_us_});
   }
 }
 
@@ -96,6 +107,7 @@ bool CommandChannel::read_from(Connection& c) {
       return errno == EAGAIN || errno == EWOULDBLOCK;
     }
     if (c.closing) continue;  // discard input after a fatal line
+    c.last_heard_us = now_us_;
     c.in.append(buffer, static_cast<size_t>(n));
     size_t start = 0;
     for (;;) {

@@ -1,6 +1,8 @@
 #include "boomsense/server/serial_line.hpp"
 
 #include <fcntl.h>
+#include <sys/file.h>
+#include <sys/ioctl.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -53,24 +55,40 @@ std::string TermiosSerialLine::open() {
   // O_NOCTTY: a tty must never become the daemon's controlling terminal (a
   // hangup would then signal us); O_NONBLOCK: reads come from poll().
   const int fd = ::open(path_.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0 && errno == EBUSY) return "in use by another process (exclusive mode)";  // another's TIOCEXCL
   if (fd < 0) return std::strerror(errno);
+  // A regular file, /dev/null or a pipe is not a unit: reading it would
+  // loop on end-of-file or forward whatever it holds.
+  if (!::isatty(fd)) {
+    ::close(fd);
+    return "not a terminal (a serial device such as /dev/ttyACM0 is expected)";
+  }
+  // One reader per device: two servers on one tty would each get part of
+  // the bytes. flock() holds between any two processes (root included);
+  // TIOCEXCL also refuses other programs' opens (except root's).
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    const int err = errno;
+    ::close(fd);
+    return err == EWOULDBLOCK ? std::string("in use by another process (locked)")
+                              : std::string("cannot lock: ") + std::strerror(err);
+  }
+  ::ioctl(fd, TIOCEXCL);
   termios tio{};
-  if (tcgetattr(fd, &tio) == 0) {
-    cfmakeraw(&tio);
-    tio.c_cflag |= CLOCAL | CREAD;
-    tio.c_cflag &= ~static_cast<tcflag_t>(CRTSCTS | CSTOPB | PARENB);
-    tio.c_iflag &= ~static_cast<tcflag_t>(IXON | IXOFF | IXANY);
-    tio.c_cc[VMIN] = 0;
-    tio.c_cc[VTIME] = 0;
-    cfsetispeed(&tio, speed_);
-    cfsetospeed(&tio, speed_);
-    if (tcsetattr(fd, TCSANOW, &tio) != 0) {
-      const std::string reason = std::string("cannot configure the line: ") + std::strerror(errno);
-      ::close(fd);
-      return reason;
-    }
-  } else if (errno != ENOTTY && errno != EINVAL) {
+  if (tcgetattr(fd, &tio) != 0) {
     const std::string reason = std::string("cannot read the line settings: ") + std::strerror(errno);
+    ::close(fd);
+    return reason;
+  }
+  cfmakeraw(&tio);
+  tio.c_cflag |= CLOCAL | CREAD;
+  tio.c_cflag &= ~static_cast<tcflag_t>(CRTSCTS | CSTOPB | PARENB);
+  tio.c_iflag &= ~static_cast<tcflag_t>(IXON | IXOFF | IXANY);
+  tio.c_cc[VMIN] = 0;
+  tio.c_cc[VTIME] = 0;
+  cfsetispeed(&tio, speed_);
+  cfsetospeed(&tio, speed_);
+  if (tcsetattr(fd, TCSANOW, &tio) != 0) {
+    const std::string reason = std::string("cannot configure the line: ") + std::strerror(errno);
     ::close(fd);
     return reason;
   }
@@ -79,7 +97,10 @@ std::string TermiosSerialLine::open() {
 }
 
 void TermiosSerialLine::close() {
-  if (fd_ >= 0) ::close(fd_);
+  if (fd_ >= 0) {
+    ::ioctl(fd_, TIOCNXCL);  // the next open (this server's reopen, or another program) is not refused
+    ::close(fd_);
+  }
   fd_ = -1;
 }
 

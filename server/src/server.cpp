@@ -18,8 +18,9 @@ Server::Server(const ServerSettings& settings, SerialLine& line, DatagramSink& s
       start_us_(clock.monotonic_us()),
       read_buffer_(16 * 1024) {
   if (command_listen_fd >= 0) {
-    commands_ = std::make_unique<CommandChannel>(command_listen_fd, settings.max_connections,
-                                                 [this](std::string_view l) { return handle_command(l); });
+    commands_ = std::make_unique<CommandChannel>(
+        command_listen_fd, settings.max_connections, [this](std::string_view l) { return handle_command(l); },
+        settings.idle_timeout_us);
   }
 }
 
@@ -39,8 +40,9 @@ void Server::run_once(int timeout_ms) {
   if (ready > 0) {
     // The serial line first: forwarding never waits behind the command channel.
     if (have_line && (fds_[0].revents & (POLLIN | POLLHUP | POLLERR | POLLNVAL))) read_line(fds_[0].revents);
-    if (commands_) commands_->service(fds_, command_index);
   }
+  // Also without any event: idle connections expire on time.
+  if (commands_) commands_->service(fds_, command_index, clock_.monotonic_us());
   if (!line_.is_open() && clock_.monotonic_us() >= next_reopen_us_) try_reopen();
 }
 

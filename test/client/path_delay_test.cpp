@@ -94,7 +94,7 @@ TEST(ClientPathDelay, GivenAServerAnsweringPingsThenThePathLineIsWrittenBeforeTh
       std::vector<pollfd> fds;
       channel.add_poll_fds(fds);
       ::poll(fds.data(), fds.size(), 5);
-      channel.service(fds, 0);
+      channel.service(fds, 0, clock.monotonic_us());
     }
   };
   // WHEN pings run for a while, then the unit's first frames arrive

@@ -306,6 +306,65 @@ def case_numeric(rig):
               f"{prog} {args}: stderr {err!r}")
 
 
+def case_devices(rig):
+    """The server's device must be a terminal, opened by one server only;
+    idle command connections are closed after the idle timeout."""
+    server = os.path.join(rig.bindir, "boomsense-server")
+    plain = rig.path("plain")
+    with open(plain, "wb") as f:
+        f.write(b"\x0d" * 100)
+    for device in ["/dev/null", plain]:
+        try:
+            p = subprocess.run([server, "127.0.0.1", "50000", device, "115200"], capture_output=True, timeout=5)
+        except subprocess.TimeoutExpired:
+            raise Failure(f"server on {device} still running after 5 s (it takes it as a unit)")
+        err = p.stderr.decode(errors="replace")
+        check(p.returncode != 0, f"server on {device} exited {p.returncode}")
+        one_error(err, f"{device}: not a terminal", f"server on {device}")
+    link = rig.path("imu")
+    rig.replayer("rep", link, "--forever", "--rate-hz", "100")
+    rig.wait_for_path(link)
+    port = free_port_pair()
+    first = rig.server("srv1", port, link, "--idle-timeout-s", "0.5")
+    rig.wait_for_text("srv1", "command channel on TCP")
+    port2 = free_port_pair()
+    try:
+        p = subprocess.run([server, "127.0.0.1", str(port2), link, "115200"], capture_output=True, timeout=5)
+    except subprocess.TimeoutExpired:
+        raise Failure("a second server opened the same tty and kept running")
+    err = p.stderr.decode(errors="replace")
+    check(p.returncode != 0, "a second server opened the same tty")
+    one_error(err, "in use by another process", "second server on one tty")
+    idle = socket.create_connection(("127.0.0.1", port + 1), timeout=5)
+    busy = socket.create_connection(("127.0.0.1", port + 1), timeout=5)
+    end = time.monotonic() + 1.5
+    got = b""
+    while time.monotonic() < end:
+        busy.sendall(b"ping\n")
+        got += busy.recv(100)
+        time.sleep(0.2)
+    check(got.count(b"pong") >= 5, f"the busy connection was not served: {got!r}")
+    idle.settimeout(2)
+    data = b""
+    while True:
+        chunk = idle.recv(100)
+        if not chunk:
+            break
+        data += chunk
+    check(data == b"error: idle too long; closing\n", f"the idle connection got {data!r}")
+    busy.sendall(b"ping\n")
+    check(busy.recv(100) == b"pong\n", "the busy connection was closed too")
+    idle.close()
+    busy.close()
+    rc, _ = rig.stop(first, signal.SIGTERM)
+    check(rc == 0, f"server exit {rc}")
+    p = subprocess.run([server, "127.0.0.1", "50000", link, "115200", "--idle-timeout-s", "inf"], capture_output=True,
+                       timeout=5)
+    err = p.stderr.decode(errors="replace")
+    check(p.returncode == 2 and "--idle-timeout-s" in err and "finite number" in err,
+          f"--idle-timeout-s inf: {err!r}")
+
+
 CASES = {
     "capture": case_capture,
     "client_write_error": case_client_write_error,
@@ -314,6 +373,7 @@ CASES = {
     "send_time": case_send_time,
     "dropped": case_dropped,
     "numeric": case_numeric,
+    "devices": case_devices,
 }
 
 if __name__ == "__main__":

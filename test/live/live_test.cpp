@@ -117,6 +117,42 @@ TEST(HttpServer, GivenAPageWhenFetchedThenServedWithLengthAndUnknownPathIs404) {
   ::close(fd);
 }
 
+namespace {
+// Whether the server closed `fd` within `timeout_ms` (recv returns 0).
+bool closed_within(int fd, int timeout_ms) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::milliseconds(timeout_ms);
+  while (std::chrono::steady_clock::now() < end) {
+    pollfd p{fd, POLLIN, 0};
+    if (::poll(&p, 1, 50) <= 0) continue;
+    char buffer[4096];
+    const ssize_t n = ::recv(fd, buffer, sizeof buffer, 0);
+    if (n <= 0) return true;
+  }
+  return false;
+}
+}  // namespace
+
+TEST(HttpServer, GivenConnectionsThatSendNothingWhenTheIdleTimeoutPassesThenTheyAreClosedAndTheSlotsFree) {
+  bl::HttpServer server(loopback(), 0, "<html>p</html>", 300);
+  std::vector<int> idle;
+  for (size_t i = 0; i < bl::HttpServer::kMaxConnections; ++i) idle.push_back(connect_to(server.port()));
+  // Beyond the limit: waits in the backlog until an idle one is closed.
+  const int stream = connect_to(server.port());
+  send_text(stream, "GET /events HTTP/1.1\r\n\r\n");
+  // Half a request, then silence: idle too.
+  send_text(idle[0], "GET / HTTP/1.1\r\n");
+  for (int fd : idle) EXPECT_TRUE(closed_within(fd, 3000));
+  // A freed slot served the event stream, which outlives the timeout while
+  // it waits for snapshots.
+  EXPECT_NE(read_until(stream, "retry:", 3000).find("text/event-stream"), std::string::npos);
+  EXPECT_FALSE(closed_within(stream, 800));
+  server.publish(R"({"n":1})");
+  EXPECT_NE(read_until(stream, "{\"n\":1}", 2000).find("{\"n\":1}"), std::string::npos);
+  EXPECT_GE(server.stats().timed_out, bl::HttpServer::kMaxConnections);
+  for (int fd : idle) ::close(fd);
+  ::close(stream);
+}
+
 TEST(HttpServer, GivenAnEventStreamWhenSnapshotsArePublishedThenEachArrivesAsSseData) {
   bl::HttpServer server(loopback(), 0, "x");
   const int fd = connect_to(server.port());

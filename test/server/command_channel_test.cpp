@@ -49,7 +49,7 @@ struct Fixture {
       std::vector<pollfd> fds;
       channel.add_poll_fds(fds);
       ::poll(fds.data(), fds.size(), 5);
-      channel.service(fds, 0);
+      channel.service(fds, 0, now_us);
     }
   }
 
@@ -66,6 +66,7 @@ struct Fixture {
     return out;
   }
 
+  int64_t now_us = 0;  // the channel's clock, driven by the test
   int listen_fd;
   uint16_t port;
   std::vector<std::string> seen;
@@ -167,4 +168,29 @@ TEST(CommandChannel, GivenBinaryJunkWithNewlines_WhenItArrives_ThenEachLineIsAns
   ASSERT_GE(f.seen.size(), 2u);
   EXPECT_EQ(f.seen.back(), "ping");
   ::close(c);
+}
+
+TEST(CommandChannel, GivenAConnectionSilentPastTheIdleTimeout_ThenItIsClosedAndAnActiveOneIsKept) {
+  Fixture f;  // 60 s idle timeout, on the test's clock
+  const int idle = connect_to(f.port);
+  const int active = connect_to(f.port);
+  ASSERT_GE(idle, 0);
+  ASSERT_GE(active, 0);
+  f.pump(5);
+  ASSERT_EQ(f.channel.connection_count(), 2u);
+  f.now_us = 50'000'000;
+  send_all(active, "ping\n");
+  EXPECT_EQ(f.read_reply(active), "pong\n");
+  f.now_us = 61'000'000;  // the idle one has been silent for 61 s, the active one for 11 s
+  f.pump(3);
+  EXPECT_EQ(f.channel.connection_count(), 1u);
+  EXPECT_EQ(f.channel.connections_timed_out(), 1u);
+  std::string got;
+  char buf[256];
+  for (ssize_t n; (n = ::recv(idle, buf, sizeof buf, 0)) > 0;) got.append(buf, static_cast<size_t>(n));
+  EXPECT_EQ(got, "error: idle too long; closing\n");
+  send_all(active, "ping\n");
+  EXPECT_EQ(f.read_reply(active), "pong\n");
+  ::close(idle);
+  ::close(active);
 }

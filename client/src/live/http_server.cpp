@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <chrono>
 #include <cstring>
 #include <stdexcept>
 #include <vector>
@@ -26,7 +27,13 @@ struct Connection {
   bool events = false;       // an SSE stream
   bool close_after = false;  // close once `out` is sent
   uint64_t sent_seq = 0;
+  int64_t last_progress_ms = 0;  // bytes received or sent
 };
+
+int64_t monotonic_ms() {
+  return std::chrono::duration_cast<std::chrono::milliseconds>(std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
 
 std::string response(const char* status, const char* type, const std::string& body) {
   return fmt::format(
@@ -36,7 +43,8 @@ std::string response(const char* status, const char* type, const std::string& bo
 
 }  // namespace
 
-HttpServer::HttpServer(in_addr bind_address, uint16_t port, std::string page_html) : page_(std::move(page_html)) {
+HttpServer::HttpServer(in_addr bind_address, uint16_t port, std::string page_html, int64_t idle_timeout_ms)
+    : idle_timeout_ms_(idle_timeout_ms), page_(std::move(page_html)) {
   listen_fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
   if (listen_fd_ < 0) throw std::runtime_error(fmt::format("HTTP port {}: socket: {}", port, std::strerror(errno)));
   const int one = 1;
@@ -94,6 +102,7 @@ void HttpServer::run() {
     fds.push_back({wake_fd_, POLLIN, 0});
     for (const auto& c : conns) fds.push_back({c.fd, static_cast<short>(POLLIN | (c.out.empty() ? 0 : POLLOUT)), 0});
     if (::poll(fds.data(), fds.size(), 1000) < 0 && errno != EINTR) break;
+    const int64_t now_ms = monotonic_ms();
 
     if (fds[1].revents & POLLIN) {
       uint64_t sink;
@@ -117,6 +126,7 @@ void HttpServer::run() {
           c.close_after = true;
           c.out.clear();
         } else if (n > 0 && !c.events && !c.close_after) {
+          c.last_progress_ms = now_ms;
           c.in.append(buffer, static_cast<size_t>(n));
           const size_t end = c.in.find("\r\n\r\n");
           if (end == std::string::npos) {
@@ -178,6 +188,7 @@ void HttpServer::run() {
         const ssize_t n = ::send(c.fd, c.out.data(), c.out.size(), MSG_DONTWAIT | MSG_NOSIGNAL);
         if (n > 0) {
           c.out.erase(0, static_cast<size_t>(n));
+          c.last_progress_ms = now_ms;
           continue;
         }
         if (n < 0 && (errno == EAGAIN || errno == EINTR)) break;
@@ -185,6 +196,16 @@ void HttpServer::run() {
         c.close_after = true;
         c.events = false;
         break;
+      }
+    }
+    for (auto& c : conns) {
+      // Idle: no request after the timeout, or replies it does not read.
+      const bool waiting_for_snapshot = c.events && c.out.empty();
+      if (!waiting_for_snapshot && now_ms - c.last_progress_ms > idle_timeout_ms_) {
+        c.out.clear();
+        c.close_after = true;
+        std::lock_guard lock(mutex_);
+        ++stats_.timed_out;
       }
     }
     for (size_t i = 0; i < conns.size();) {
@@ -200,7 +221,7 @@ void HttpServer::run() {
       while (conns.size() < kMaxConnections) {
         const int fd = ::accept4(listen_fd_, nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
         if (fd < 0) break;
-        conns.push_back(Connection{fd, {}, {}, false, false, 0});
+        conns.push_back(Connection{fd, {}, {}, false, false, 0, now_ms});
         std::lock_guard lock(mutex_);
         ++stats_.connections;
       }

@@ -6,6 +6,10 @@
 // publish() only swaps a string under a mutex and wakes the thread. Each
 // connection has a bounded output buffer; a snapshot that does not fit is
 // dropped for that connection (a slow page skips frames, never queues them).
+// A connection that makes no progress for the idle timeout (no request yet,
+// or replies it does not read) is closed, so idle or half-open clients
+// cannot hold the connection slots for good; an event stream that is simply
+// waiting for the next snapshot is not idle.
 #pragma once
 
 #include <netinet/in.h>
@@ -22,13 +26,14 @@ struct HttpStats {
   uint64_t connections = 0;
   uint64_t events_sent = 0;
   uint64_t events_dropped = 0;  // not queued: the connection's buffer was full
+  uint64_t timed_out = 0;       // closed after the idle timeout
 };
 
 class HttpServer {
  public:
   // Binds and listens before returning (port 0: any free port). Throws
   // std::runtime_error "HTTP port N: reason".
-  HttpServer(in_addr bind_address, uint16_t port, std::string page_html);
+  HttpServer(in_addr bind_address, uint16_t port, std::string page_html, int64_t idle_timeout_ms = kIdleTimeout_ms);
   ~HttpServer();
   HttpServer(const HttpServer&) = delete;
   HttpServer& operator=(const HttpServer&) = delete;
@@ -40,6 +45,7 @@ class HttpServer {
   static constexpr size_t kMaxPendingBytes = 256 * 1024;  // per connection
   static constexpr size_t kMaxRequestBytes = 8 * 1024;
   static constexpr size_t kMaxConnections = 64;
+  static constexpr int64_t kIdleTimeout_ms = 10'000;
 
  private:
   void run();
@@ -47,6 +53,7 @@ class HttpServer {
   int listen_fd_ = -1;
   int wake_fd_ = -1;
   uint16_t port_ = 0;
+  int64_t idle_timeout_ms_;
   std::string page_;
   mutable std::mutex mutex_;
   std::string latest_;

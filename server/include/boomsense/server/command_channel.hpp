@@ -4,12 +4,15 @@
 // sockets are nonblocking, a line is at most kMaxLineBytes (a longer one
 // closes that connection), a peer that does not read its replies is dropped
 // once kMaxPendingReplyBytes are queued, and connections beyond the limit
-// are refused with an error line.
+// are refused with an error line. A connection that sends nothing for the
+// idle timeout is closed (with an error line), so idle or half-open peers
+// cannot hold the connection slots for good.
 #pragma once
 
 #include <poll.h>
 
 #include <cstddef>
+#include <cstdint>
 #include <functional>
 #include <string>
 #include <string_view>
@@ -19,6 +22,7 @@ namespace boomsense::server {
 
 inline constexpr size_t kMaxLineBytes = 4096;
 inline constexpr size_t kMaxPendingReplyBytes = 64 * 1024;
+inline constexpr int64_t kDefaultIdleTimeout_us = 60'000'000;  // the client pings every 2 s
 
 class CommandChannel {
  public:
@@ -26,7 +30,8 @@ class CommandChannel {
   using Handler = std::function<std::string(std::string_view line)>;
 
   // Takes ownership of a listening, nonblocking socket.
-  CommandChannel(int listen_fd, size_t max_connections, Handler handler);
+  CommandChannel(int listen_fd, size_t max_connections, Handler handler,
+                 int64_t idle_timeout_us = kDefaultIdleTimeout_us);
   ~CommandChannel();
   CommandChannel(const CommandChannel&) = delete;
   CommandChannel& operator=(const CommandChannel&) = delete;
@@ -34,12 +39,14 @@ class CommandChannel {
   // Appends the descriptors to poll; call service() with the same vector
   // (from index `first`) after poll() returned.
   void add_poll_fds(std::vector<pollfd>& fds) const;
-  void service(const std::vector<pollfd>& fds, size_t first);
+  // `now_us`: the monotonic clock (time is an argument).
+  void service(const std::vector<pollfd>& fds, size_t first, int64_t now_us);
 
   size_t connection_count() const { return connections_.size(); }
   uint64_t connections_accepted() const { return accepted_; }
   uint64_t connections_refused() const { return refused_; }
   uint64_t lines_received() const { return lines_; }
+  uint64_t connections_timed_out() const { return timed_out_; }
 
  private:
   struct Connection {
@@ -48,6 +55,7 @@ class CommandChannel {
     std::string in;
     std::string out;
     bool closing = false;  // close once `out` is written
+    int64_t last_heard_us = 0;
   };
 
   void accept_all();
@@ -58,10 +66,13 @@ class CommandChannel {
   int listen_fd_;
   size_t max_connections_;
   Handler handler_;
+  int64_t idle_timeout_us_;
+  int64_t now_us_ = 0;
   std::vector<Connection> connections_;
   uint64_t accepted_ = 0;
   uint64_t refused_ = 0;
   uint64_t lines_ = 0;
+  uint64_t timed_out_ = 0;
 };
 
 }  // namespace boomsense::server

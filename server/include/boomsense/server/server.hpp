@@ -19,8 +19,9 @@ namespace boomsense::server {
 
 struct ServerSettings {
   size_t packet_size = protocol::kSingleFrameDatagramSize;
-  int64_t reopen_interval_us = 500'000;  // INTERFACES 5: retried at least every 0.5 s
-  size_t max_connections = 32;           // INTERFACES 5: at least 16
+  int64_t reopen_interval_us = 500'000;              // INTERFACES 5: retried at least every 0.5 s
+  size_t max_connections = 32;                       // INTERFACES 5: at least 16
+  int64_t idle_timeout_us = kDefaultIdleTimeout_us;  // a command connection silent this long is closed
   uint32_t session_id = 0;
 };
 
