@@ -23,6 +23,7 @@
 #include "boomsense/daemon/log.hpp"
 #include "boomsense/daemon/net.hpp"
 #include "boomsense/live/live_side.hpp"
+#include "boomsense/protocol/files.hpp"
 
 namespace {
 
@@ -240,7 +241,7 @@ int main(int argc, char** argv) {
   try {
     return run(o);
   } catch (const std::exception& e) {
-    boomsense::daemon::log(boomsense::daemon::LogLevel::kError, "{}", e.what());
+    boomsense::daemon::log(boomsense::daemon::LogLevel::kError, "{}", boomsense::protocol::plain_reason(e.what()));
     return 1;
   }
 }

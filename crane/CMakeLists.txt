@@ -3,7 +3,7 @@
 # reference type and its interpolation (joint_reference.hpp).
 add_library(boomsense_crane STATIC src/kinematics.cpp src/config.cpp src/joint_reference.cpp)
 target_include_directories(boomsense_crane PUBLIC include)
-target_link_libraries(boomsense_crane PUBLIC Eigen3::Eigen boomsense::protocol PRIVATE tomlplusplus::tomlplusplus boomsense_warnings)
+target_link_libraries(boomsense_crane PUBLIC Eigen3::Eigen boomsense::recording PRIVATE tomlplusplus::tomlplusplus boomsense_warnings)
 add_library(boomsense::crane ALIAS boomsense_crane)
 # The simulator evaluates these kinematics several times per simulated
 # sample; under the sanitizers (Debug) Eigen at -O0 makes that tens of times

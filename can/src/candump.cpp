@@ -211,6 +211,8 @@ std::string format_candump_line(const CanFrame& frame, std::string_view interfac
 
 CandumpReader::CandumpReader(const std::filesystem::path& path, CandumpBadLine policy)
     : path_(path), in_(path), policy_(policy) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw protocol::ParseError(path, 0, "is a directory, not a CAN log");
   if (!in_) throw protocol::ParseError(path, 0, std::string("cannot open CAN log: ") + std::strerror(errno));
 }
 

@@ -137,11 +137,7 @@ ReferenceLayout parse_reference_layout_toml(std::string_view toml_text, std::str
 }
 
 ReferenceLayout load_reference_layout(const std::filesystem::path& crane_toml) {
-  std::ifstream in(crane_toml, std::ios::binary);
-  if (!in) throw protocol::ParseError(crane_toml, 0, "cannot open");
-  std::ostringstream text;
-  text << in.rdbuf();
-  return parse_reference_layout_toml(text.str(), crane_toml.string());
+  return parse_reference_layout_toml(protocol::read_text_file(crane_toml), crane_toml.string());
 }
 
 std::optional<crane::JointReference> decode_reference_payload(const ReferenceLayout& layout, const uint8_t* data,

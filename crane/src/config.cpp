@@ -157,11 +157,7 @@ CraneConfig parse_crane_config(std::string_view text, std::string_view source) {
 }
 
 CraneConfig load_crane_config(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw protocol::ParseError(path, 0, "cannot open crane config");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return parse_crane_config(ss.str(), path.string());
+  return parse_crane_config(protocol::read_text_file(path), path.string());
 }
 
 }  // namespace boomsense::crane

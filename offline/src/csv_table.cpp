@@ -33,12 +33,7 @@ std::vector<std::string> split(std::string_view line) {
 }  // namespace
 
 CsvTable CsvTable::read(const std::filesystem::path& path, const std::vector<std::string>& required) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw protocol::ParseError(path, 0, "cannot open");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  if (in.bad()) throw protocol::ParseError(path, 0, "read error");
-  return parse(ss.str(), path.string(), required);
+  return parse(protocol::read_text_file(path), path.string(), required);
 }
 
 CsvTable CsvTable::parse(std::string_view text, const std::string& name, const std::vector<std::string>& required) {

@@ -17,6 +17,43 @@ uint64_t line_of_offset(std::string_view text, size_t offset) noexcept {
   return line;
 }
 
+std::string read_text_file(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) throw ParseError(path, 0, "is a directory, not a file");
+  const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) throw ParseError(path, 0, std::string("cannot open: ") + std::strerror(errno));
+  std::string text;
+  char buffer[1 << 16];
+  for (;;) {
+    const ssize_t n = ::read(fd, buffer, sizeof buffer);
+    if (n == 0) break;
+    if (n < 0) {
+      if (errno == EINTR) continue;
+      const int err = errno;
+      ::close(fd);
+      throw ParseError(path, 0, std::string("read error: ") + std::strerror(err));
+    }
+    text.append(buffer, static_cast<size_t>(n));
+  }
+  ::close(fd);
+  return text;
+}
+
+std::string plain_reason(std::string_view what) {
+  std::string out(what);
+  // "[json.exception.type_error.302] type must be ..." -> "type must be ..."
+  for (size_t open = out.find("[json.exception."); open != std::string::npos; open = out.find("[json.exception.")) {
+    const size_t close = out.find(']', open);
+    if (close == std::string::npos) break;
+    size_t end = close + 1;
+    while (end < out.size() && out[end] == ' ') ++end;
+    out.erase(open, end - open);
+  }
+  for (char& c : out)
+    if (c == '\n' || c == '\r') c = ' ';
+  return out;
+}
+
 void refuse_input_as_output(const std::filesystem::path& path, const std::vector<std::filesystem::path>& inputs) {
   std::error_code ec;
   if (!std::filesystem::exists(path, ec)) return;

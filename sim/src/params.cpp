@@ -1,5 +1,7 @@
 #include "boomsense/sim/params.hpp"
 
+#include "boomsense/protocol/files.hpp"
+
 #include <cmath>
 #include <fstream>
 #include <span>
@@ -596,11 +598,7 @@ SimParams parse_sim_params(std::string_view text, std::string_view source) {
 }
 
 SimParams load_sim_params(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw std::runtime_error(path.string() + ": cannot open simulator config");
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return parse_sim_params(ss.str(), path.string());
+  return parse_sim_params(protocol::read_text_file(path), path.string());
 }
 
 }  // namespace boomsense::sim

@@ -365,6 +365,30 @@ def case_devices(rig):
           f"--idle-timeout-s inf: {err!r}")
 
 
+def case_messages(rig):
+    """Broken inputs get one line FILE: reason, without the libraries'
+    internal texts."""
+    rec, _can, calib = session(rig)
+    for content, needle in [
+        ("[1, 2]\n", "pose.json:1: not a JSON object"),
+        ('{"version": 2, "method": "robust", "beta2_deg": "x", "beta3_deg": 0}\n', "pose.json: type must be number"),
+        ('{"version": "two"}\n', "pose.json: version must be an integer"),
+    ]:
+        with open(os.path.join(calib, "pose.json"), "w") as f:
+            f.write(content)
+        rc, _o, err = tool(rig, "replay", "--config", CRANE, "--calib", calib, "--angles", rig.path("a.csv"), rec)
+        check(rc == 1, f"bad pose.json {content!r}: exit {rc}")
+        one_error(err, needle, f"pose.json {content!r}")
+    os.makedirs(rig.path("dir.csv"))
+    with open(rig.path("ref.csv"), "w") as f:
+        f.write("time_s,span,position\n1000.5,2,0.5\n")
+    rc, _o, err = tool(rig, "report", "--out", rig.path("r"), "--impacts", rig.path("ref.csv"), "--impact-reference",
+                       rig.path("dir.csv"))
+    check(rc != 0, "a directory as input: exit 0")
+    check(len([ln for ln in err.splitlines() if ln.strip()]) == 1 and "dir.csv" in err, f"directory input: {err!r}")
+    check("basic_filebuf" not in err and "json.exception" not in err, f"directory input: {err!r}")
+
+
 CASES = {
     "capture": case_capture,
     "client_write_error": case_client_write_error,
@@ -374,6 +398,7 @@ CASES = {
     "dropped": case_dropped,
     "numeric": case_numeric,
     "devices": case_devices,
+    "messages": case_messages,
 }
 
 if __name__ == "__main__":

@@ -19,7 +19,7 @@ grep -q "exists; will not overwrite" "$DIR/err" || fail "no overwrite message: $
 [ "$(wc -l < "$DIR/err")" -eq 1 ] || fail "error is not one line"
 
 "$BIN" sim --config "$DIR/none.toml" --out "$DIR/x" 2>"$DIR/err"; [ $? -eq 1 ] || fail "missing config: status"
-grep -q "^boomsense: error: .*none.toml: cannot open simulator config" "$DIR/err" || fail "missing config: $(cat "$DIR/err")"
+grep -q "^boomsense: error: .*none.toml: cannot open: No such file or directory" "$DIR/err" || fail "missing config: $(cat "$DIR/err")"
 printf 'version = 1\n[timing]\nbogus = 1\n' > "$DIR/bad.toml"
 "$BIN" sim --config "$DIR/bad.toml" --out "$DIR/x" 2>"$DIR/err"; [ $? -eq 1 ] || fail "bad key: status"
 grep -q "bad.toml:3: unknown key 'timing.bogus'" "$DIR/err" || fail "bad key: $(cat "$DIR/err")"

@@ -7,6 +7,7 @@
 #include <exception>
 
 #include "boomsense/cli/parse_error.hpp"
+#include "boomsense/protocol/files.hpp"
 #include "command_registry.hpp"
 
 int main(int argc, char** argv) {
@@ -22,7 +23,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return boomsense::cli::exit_for(app, e, "boomsense");
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "boomsense: error: %s\n", e.what());
+    std::fprintf(stderr, "boomsense: error: %s\n", boomsense::protocol::plain_reason(e.what()).c_str());
     return 1;
   }
   // What went to stdout (summaries, streams) is an output too.

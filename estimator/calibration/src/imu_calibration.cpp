@@ -108,9 +108,7 @@ void write_calibration(const ImuCalibration& cal, const std::filesystem::path& p
 }
 
 ImuCalibration read_calibration(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw protocol::ParseError(path, 0, "cannot open calibration file");
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string text = protocol::read_text_file(path);
   try {
     const auto j = nlohmann::json::parse(text);
     if (j.value("format", std::string()) != "boomsense-imu-calibration")
@@ -154,9 +152,9 @@ ImuCalibration read_calibration(const std::filesystem::path& path) {
     return cal;
   } catch (const nlohmann::json::parse_error& e) {
     throw protocol::ParseError(path, protocol::line_of_offset(text, e.byte == 0 ? 0 : e.byte - 1),
-                               std::string("not valid JSON: ") + e.what());
+                               "not valid JSON: " + protocol::plain_reason(e.what()));
   } catch (const nlohmann::json::exception& e) {
-    throw protocol::ParseError(path, 0, e.what());
+    throw protocol::ParseError(path, 0, protocol::plain_reason(e.what()));
   } catch (const protocol::ParseError&) {
     throw;
   } catch (const std::runtime_error& e) {

@@ -21,18 +21,21 @@ void write_json_atomically(const nlohmann::json& j, const std::filesystem::path&
 }
 
 nlohmann::json read_json(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw protocol::ParseError(path, 0, "cannot open");
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string text = protocol::read_text_file(path);
+  nlohmann::json j;
   try {
-    return nlohmann::json::parse(text);
+    j = nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
     throw protocol::ParseError(path, protocol::line_of_offset(text, e.byte == 0 ? 0 : e.byte - 1),
-                               std::string("not valid JSON: ") + e.what());
+                               "not valid JSON: " + protocol::plain_reason(e.what()));
   }
+  if (!j.is_object()) throw protocol::ParseError(path, 1, "not a JSON object");
+  return j;
 }
 
 void check_version(const nlohmann::json& j, int supported, const std::filesystem::path& path) {
+  if (j.contains("version") && !j.at("version").is_number_integer())
+    throw protocol::ParseError(path, 0, "version must be an integer");
   const int v = j.value("version", 0);
   if (v < 1 || v > supported)
     throw protocol::ParseError(
@@ -123,7 +126,7 @@ pose::PoseCalibration read_pose_calibration(const std::filesystem::path& path) {
   } catch (const protocol::ParseError&) {
     throw;
   } catch (const std::exception& e) {
-    throw protocol::ParseError(path, 0, e.what());
+    throw protocol::ParseError(path, 0, protocol::plain_reason(e.what()));
   }
 }
 
@@ -188,7 +191,7 @@ ImpactCalibration read_impact_calibration(const std::filesystem::path& path) {
   } catch (const protocol::ParseError&) {
     throw;
   } catch (const std::exception& e) {
-    throw protocol::ParseError(path, 0, e.what());
+    throw protocol::ParseError(path, 0, protocol::plain_reason(e.what()));
   }
 }
 

@@ -36,6 +36,16 @@ class ParseError : public std::runtime_error {
 // positions, such as JSON's).
 uint64_t line_of_offset(std::string_view text, size_t offset) noexcept;
 
+// A whole text input (configs, calibration files, CSV tables). The one way
+// the project reads one, so every failure is the same one-line
+// ParseError "PATH: reason": missing, a directory, unreadable, a read error
+// (never a library's internal text such as basic_filebuf::underflow).
+std::string read_text_file(const std::filesystem::path& path);
+
+// A library's exception text as a reason for a one-line message: without
+// the library's own tags ("[json.exception.type_error.302] ").
+std::string plain_reason(std::string_view what);
+
 // Every file output of the project goes through OutputFile (one mechanism:
 // issue 14). A regular file is written to a temporary beside `path`
 // (PATH.tmp-PID) and, on commit(), flushed to the disk and renamed over
