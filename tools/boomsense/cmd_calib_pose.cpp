@@ -9,7 +9,9 @@
 #include <stdexcept>
 
 #include "boomsense/can/reference.hpp"
+#include "boomsense/cli/numeric.hpp"
 #include "boomsense/offline/pose_drive.hpp"
+#include "boomsense/protocol/files.hpp"
 #include "command_registry.hpp"
 #include "offline.hpp"
 
@@ -31,8 +33,13 @@ void run(const Args& a) {
   // pose.json and impacts.json are not loaded: this replaces the one, and a
   // stale or broken one must never block a new fit.
   const auto in = boomsense::pipeline::load_pipeline_inputs(a.config, a.calib, {false, false});
+  // Every input, refused as the output before the fit runs (and again when written).
+  const auto path = boomsense::pipeline::pose_calibration_path(a.calib);
+  std::vector<std::filesystem::path> inputs = in.files;
+  inputs.insert(inputs.end(), {a.recording, a.can});
+  boomsense::protocol::refuse_input_as_output(path, inputs);
   const boomsense::can::ReferenceLog ref =
-      boomsense::can::load_reference_log(a.can, boomsense::can::load_reference_layout(a.config));
+      boomsense::tool::load_reference(a.can, boomsense::can::load_reference_layout(a.config), "calib pose");
   const bo::PipelineChoice choice = boomsense::tool::pipeline_choice(a.pipeline);
   bo::PoseDriveParams params;
   params.method = a.method == "design-document" || choice == bo::PipelineChoice::kDesignDocument
@@ -48,8 +55,7 @@ void run(const Args& a) {
       boomsense::tool::progress_line(a.recording));
   const pose::PoseCalibration& cal = rep.fit.calibration;
   std::filesystem::create_directories(a.calib);
-  const auto path = boomsense::pipeline::pose_calibration_path(a.calib);
-  boomsense::pipeline::write_pose_calibration(cal, path);
+  boomsense::pipeline::write_pose_calibration(cal, path, inputs);
   if (rep.gyros_fitted) {
     std::printf("calib pose: ECU latency %.0f ms (the one the gyros fit best)\n", rep.gyros.latency_s * 1e3);
     const boomsense::crane::Kinematics kinematics(in.crane.geometry);
@@ -96,9 +102,9 @@ void add_calib_pose_command(CLI::App& app) {
       ->check(CLI::IsMember({"robust", "design-document"}));
   cmd->add_option("--still-travel", args->still_travel_deg,
                   "A joint moving less than this (deg) over the window is still")
-      ->check(CLI::Range(0.001, 5.0));
+      ->check(boomsense::cli::in_range(0.001, 5.0));
   cmd->add_option("--settle", args->settle_s, "Still this long (s) before a sample counts (the ringing settles)")
-      ->check(CLI::Range(0.0, 10.0));
+      ->check(boomsense::cli::in_range(0.0, 10.0));
   cmd->add_flag("--no-gyro-fit", args->no_gyro_fit, "Keep the gyros as calibrated and the joint axes as Table 2 says");
   cmd->add_flag(
       "--no-slew-compensation", args->no_slew_compensation,

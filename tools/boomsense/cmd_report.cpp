@@ -17,12 +17,14 @@
 #include <vector>
 
 #include "boomsense/can/reference.hpp"
+#include "boomsense/cli/numeric.hpp"
 #include "boomsense/crane/config.hpp"
 #include "boomsense/offline/csv_files.hpp"
 #include "boomsense/offline/report_files.hpp"
 #include "boomsense/report/document.hpp"
 #include "boomsense/report/svg.hpp"
 #include "command_registry.hpp"
+#include "offline.hpp"
 
 namespace {
 
@@ -57,8 +59,9 @@ void run(const ReportArgs& a) {
   std::optional<boomsense::can::ReferenceLog> track;
   if (!a.can.empty()) {
     progress("reading " + a.can);
-    track = boomsense::can::load_reference_log(
-        a.can, a.config.empty() ? boomsense::can::ReferenceLayout{} : boomsense::can::load_reference_layout(a.config));
+    track = boomsense::tool::load_reference(
+        a.can, a.config.empty() ? boomsense::can::ReferenceLayout{} : boomsense::can::load_reference_layout(a.config),
+        "report");
   }
   br::ReportDocument doc;
   std::string list = "<p>Inputs:</p><ul>\n";
@@ -99,7 +102,8 @@ void add_report_command(CLI::App& app) {
       ->check(CLI::ExistingFile);
   cmd->add_option("--labels", args->labels, "Motion labels (time_s,motion): error box plots per label")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--tolerance-ms", args->tolerance_ms, "Pairing window of an event and a strike (default 50)");
+  cmd->add_option("--tolerance-ms", args->tolerance_ms, "Pairing window of an event and a strike (default 50)")
+      ->check(boomsense::cli::in_range(0.001, 10000.0));
   cmd->footer(
       "Example:\n  boomsense report --out rep --config config/crane.toml --angles a.csv --can can.log \\\n"
       "      --impacts e.csv --impact-reference impacts_reference.csv --impact-truth impacts_truth.csv");

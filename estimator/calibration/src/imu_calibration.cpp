@@ -63,7 +63,8 @@ std::filesystem::path calibration_file_name(const std::filesystem::path& dir, ui
   return dir / ("imu-" + std::to_string(serial) + ".json");
 }
 
-void write_calibration(const ImuCalibration& cal, const std::filesystem::path& path) {
+void write_calibration(const ImuCalibration& cal, const std::filesystem::path& path,
+                       const std::vector<std::filesystem::path>& inputs) {
   nlohmann::ordered_json j;
   j["format"] = "boomsense-imu-calibration";
   j["version"] = cal.version;
@@ -103,13 +104,11 @@ void write_calibration(const ImuCalibration& cal, const std::filesystem::path& p
   j["heldout_scores"] = scores;
 
   // Written to a temporary name and renamed: a reader never sees half a file.
-  protocol::write_file_atomically(path, j.dump(2) + "\n");
+  protocol::write_file_atomically(path, j.dump(2) + "\n", inputs);
 }
 
 ImuCalibration read_calibration(const std::filesystem::path& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw protocol::ParseError(path, 0, "cannot open calibration file");
-  const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string text = protocol::read_text_file(path);
   try {
     const auto j = nlohmann::json::parse(text);
     if (j.value("format", std::string()) != "boomsense-imu-calibration")
@@ -153,9 +152,9 @@ ImuCalibration read_calibration(const std::filesystem::path& path) {
     return cal;
   } catch (const nlohmann::json::parse_error& e) {
     throw protocol::ParseError(path, protocol::line_of_offset(text, e.byte == 0 ? 0 : e.byte - 1),
-                               std::string("not valid JSON: ") + e.what());
+                               "not valid JSON: " + protocol::plain_reason(e.what()));
   } catch (const nlohmann::json::exception& e) {
-    throw protocol::ParseError(path, 0, e.what());
+    throw protocol::ParseError(path, 0, protocol::plain_reason(e.what()));
   } catch (const protocol::ParseError&) {
     throw;
   } catch (const std::runtime_error& e) {
@@ -181,6 +180,7 @@ CalibrationSet CalibrationSet::load_directory(const std::filesystem::path& dir, 
       throw std::runtime_error(f.string() + ": second calibration for serial " + std::to_string(cal.serial));
     set.add(std::move(cal));
   }
+  set.files_ = std::move(files);
   return set;
 }
 
