@@ -17,6 +17,7 @@ overloaded 2-core machine is the scheduler's, not the estimator's.
 Not a ctest test: figures go to docs/performance.md (## live)."""
 
 import argparse
+import glob
 import os
 import re
 import shutil
@@ -56,6 +57,34 @@ def sse_reader(port, stop, counter):
     s.close()
 
 
+def recording_completeness(paths):
+    """Per unit: rows recorded against the frames its 1 kHz counter says it
+    sent between its first and last recorded row (32-bit us counter, unwrapped)."""
+    first, last, rows = {}, {}, {}
+    wraps = {}
+    for path in paths:
+        with open(path) as f:
+            for line in f:
+                if line.startswith("#"):
+                    continue
+                c = line.split("\t")
+                if len(c) < 13:
+                    continue
+                unit, usec = int(c[7]), int(c[12])
+                if unit in last:
+                    prev = last[unit] % (1 << 32)
+                    if usec < prev and prev - usec > (1 << 31):
+                        wraps[unit] = wraps.get(unit, 0) + 1
+                    elif usec < prev:
+                        continue  # a late row: counted, not the span's end
+                    last[unit] = usec + wraps.get(unit, 0) * (1 << 32)
+                else:
+                    first[unit] = last[unit] = usec
+                rows[unit] = rows.get(unit, 0) + 1
+    expected = sum(round((last[u] - first[u]) / 1000.0) + 1 for u in rows)
+    return {"units_seen": len(rows), "rows_in_file": sum(rows.values()), "expected": expected}
+
+
 def run(bindir, seconds, estimator, calib, crane, fifo=False):
     tmp = tempfile.mkdtemp(prefix="boomsense-bench-live-")
     procs = []
@@ -63,7 +92,8 @@ def run(bindir, seconds, estimator, calib, crane, fifo=False):
         can = open(os.path.join(tmp, "can.log"), "wb")
         procs.append(subprocess.Popen([os.path.join(bindir, "boomsense"), "sim", "--live", "--seed", "1",
                                        "--pty-dir", os.path.join(tmp, "pty"), "--duration", "0",
-                                       "--config", os.path.join(os.path.dirname(crane), "sim.toml")], stdout=can, stderr=subprocess.DEVNULL))
+                                       "--config", os.path.join(os.path.dirname(crane), "sim.toml")], stdout=can,
+                                      stderr=open(os.path.join(tmp, "sim.log"), "wb")))
         for i in range(1, 7):
             for _ in range(500):
                 if os.path.exists(os.path.join(tmp, "pty", f"unit{i}")):
@@ -110,6 +140,17 @@ def run(bindir, seconds, estimator, calib, crane, fifo=False):
             out.update(outputs=int(m.group(1)), p50=float(m.group(2)), p99=float(m.group(3)),
                        max=float(m.group(4)), pp50=float(m.group(5)),
                        pp99=float(m.group(6)), pmax=float(m.group(7)))
+        # Was the input complete? The simulator reports the frames it could
+        # not write (a pty nobody drained) when it stops; the recording's
+        # counters show every other gap, wherever it arose.
+        sim = procs[0]
+        sim.send_signal(signal.SIGTERM)
+        sim.wait(10)
+        sim_log = open(os.path.join(tmp, "sim.log")).read()
+        out["sim_dropped"] = sum(int(n) for n in re.findall(r"(\d+) frames dropped", sim_log))
+        if len(re.findall(r"frames dropped", sim_log)) != 6:
+            raise RuntimeError("the simulator did not report its dropped frames for all 6 units")
+        out.update(recording_completeness(glob.glob(os.path.join(tmp, "rec*.tsv"))))
         return out
     finally:
         for p in procs:
@@ -130,12 +171,21 @@ def main():
     ap.add_argument("--calib", default=os.path.join(ROOT, "test", "live", "data", "calib"))
     ap.add_argument("--crane", default=os.path.join(ROOT, "config", "crane.toml"))
     ap.add_argument("--fifo", action="store_true", help="client under chrt -f 10")
+    ap.add_argument("--min-complete", type=float, default=0.995,
+                    help="refuse to report unless this share of the units' frames was recorded")
     a = ap.parse_args()
     print(f"load average before: {os.getloadavg()[0]:.2f} (cores: {os.cpu_count()}){' client SCHED_FIFO' if a.fifo else ''}")
     base = run(a.bindir, a.seconds, False, a.calib, a.crane, a.fifo)
+    full = run(a.bindir, a.seconds, True, a.calib, a.crane, a.fifo)
+    for name, r in (("recording only", base), ("full estimator+page", full)):
+        share = r["rows_in_file"] / r["expected"] if r["expected"] else 0.0
+        print(f"input, {name}: {r['units_seen']} units, {r['rows_in_file']} of {r['expected']} frames "
+              f"recorded ({100 * share:.2f} %), {r['sim_dropped']} dropped by the simulator (pty full)")
+        if r["units_seen"] != 6 or r["sim_dropped"] > 0 or share < a.min_complete:
+            print(f"bench_live: the {name} run's input was incomplete; no figure is reported", file=sys.stderr)
+            sys.exit(1)
     print(f"recording only:      client CPU {base['cpu_pct']:5.2f} % of one core, "
           f"{base['rows']} rows, lost {base['lost']}")
-    full = run(a.bindir, a.seconds, True, a.calib, a.crane, a.fifo)
     print(f"full estimator+page: client CPU {full['cpu_pct']:5.2f} % of one core, "
           f"{full['rows']} rows, lost {full['lost']}, SSE {full['events_per_s']:.1f} updates/s")
     if "p99" in full:
