@@ -65,6 +65,7 @@ struct Options {
   double publish_hz = 20.0;
   double ping_interval_s = 2.0;
   int64_t usb_delay_us = 0;
+  double min_turn_ms = 1.0;
 };
 
 int run(const Options& o) {
@@ -88,6 +89,7 @@ int run(const Options& o) {
   settings.command_channels = !o.no_commands;
   settings.ping_interval_us = static_cast<int64_t>(o.ping_interval_s * 1e6);
   settings.usb_delay_us = o.usb_delay_us;
+  settings.min_turn_us = static_cast<int64_t>(o.min_turn_ms * 1e3);
 
   // INTERFACES 5: an output that cannot be created fails at start. Flushed
   // 5 times a second (at least once a second is the contract).
@@ -220,6 +222,11 @@ int main(int argc, char** argv) {
                  "sees it; a Teensy on full-speed USB: about 100)")
       ->capture_default_str()
       ->check(boomsense::cli::in_range(0, 100000));
+  app.add_option("--min-turn-ms", o.min_turn_ms,
+                 "take datagrams in batches: a loop turn that received some lasts at least this long (receive "
+                 "times stay the kernel's; angles wait at most this; 0: wake for every datagram)")
+      ->capture_default_str()
+      ->check(boomsense::cli::in_range(0.0, 10.0));
   try {
     app.parse(argc, argv);
     o.count_given = count->count() > 0;

@@ -8,6 +8,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <ctime>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -79,15 +80,28 @@ void Client::run_once(int timeout_ms) {
     if (until_status_ms < timeout_ms) timeout_ms = until_status_ms < 0 ? 0 : static_cast<int>(until_status_ms);
   }
   const int ready = ::poll(fds_.data(), fds_.size(), timeout_ms);
+  bool received = false;
   if (ready > 0) {
     for (size_t i = 0; i < udp_fds_.size(); ++i) {
-      if (fds_[i].revents & POLLIN) receive(i, 256);
+      if (fds_[i].revents & POLLIN) {
+        receive(i, 256);
+        received = true;
+      }
     }
     commands_.service(fds_, links_index);
     if (fds_[input_index].revents) read_input();
     if (fds_[input_index + 1].revents & POLLIN) {
       char sink[64];
       [[maybe_unused]] const ssize_t r = ::read(wake_fd_, sink, sizeof sink);
+    }
+  }
+  if (received && settings_.min_turn_us > 0) {
+    // Pace the wake-ups (see ClientSettings::min_turn_us); the wake pipe and
+    // the input are served after at most this sleep.
+    const int64_t rest_us = settings_.min_turn_us - (clock_.monotonic_us() - now_us);
+    if (rest_us > 0) {
+      timespec ts{static_cast<time_t>(rest_us / 1'000'000), static_cast<long>(rest_us % 1'000'000) * 1000};
+      while (::nanosleep(&ts, &ts) != 0 && errno == EINTR) {}
     }
   }
   const int64_t after_us = clock_.monotonic_us();

@@ -6,6 +6,7 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -55,7 +56,7 @@ void send_from(const char* source, uint16_t port, const std::vector<uint8_t>& by
 }
 
 struct Rig {
-  Rig() : port(free_udp_port()) {
+  explicit Rig(int64_t min_turn_us = 0) : port(free_udp_port()) {
     path =
         std::filesystem::temp_directory_path() / ("bs_client_" + std::to_string(getpid()) + "_" + std::to_string(port));
     int fd = -1;
@@ -65,6 +66,7 @@ struct Rig {
     s.servers.push_back(bc::make_server("127.0.0.1", std::to_string(port)));
     s.command_channels = false;
     s.status_interval_us = 0;
+    s.min_turn_us = min_turn_us;
     client = std::make_unique<bc::Client>(
         s, *output, [this](std::string_view l) { messages.emplace_back(l); }, clock);
   }
@@ -139,4 +141,21 @@ TEST(ClientLoop, GivenQuitOnTheInput_ThenQuitIsRequested) {
   EXPECT_TRUE(rig.client->quit_requested());
   ::close(p[0]);
   ::close(p[1]);
+}
+
+TEST(ClientLoop, GivenAMinimumTurnWhenDatagramsArriveThenTheTurnSleepsItsRestAndTakesTheNextOnesInOneBatch) {
+  Rig rig(40'000);
+  send_from("127.0.0.1", rig.port, datagram(1, 0, 0xABCDEF, 1'700'000'000'000'000));
+  const auto t0 = std::chrono::steady_clock::now();
+  rig.client->run_once(100);
+  const auto turn = std::chrono::steady_clock::now() - t0;
+  EXPECT_GE(turn, std::chrono::milliseconds(40));  // a lower bound: the sleep guarantees it
+  // Datagrams that arrive meanwhile wait in the socket and come in the next
+  // turn together, with their own kernel receive times.
+  send_from("127.0.0.1", rig.port, datagram(1, 1, 0xABCDEF, 1'700'000'000'001'000));
+  send_from("127.0.0.1", rig.port, datagram(1, 2, 0xABCDEF, 1'700'000'000'002'000));
+  const auto rows = rig.rows();
+  ASSERT_EQ(rows.size(), 3u);
+  EXPECT_EQ(rows[2].send_time_us, 1'700'000'000'002'000);
+  EXPECT_LE(rows[1].recv_time_us, rows[2].recv_time_us);
 }

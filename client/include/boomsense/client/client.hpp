@@ -42,6 +42,12 @@ struct ClientSettings {
   double path_window_s = 600.0;
   int64_t usb_delay_us = 0;
   int64_t path_change_us = 2;  // a new `# path` line when N changed by at least this
+  // A turn that received datagrams lasts at least this long (the rest of it
+  // asleep), so the datagrams of 6 units x 1 kHz are taken a batch per wake-up
+  // instead of one wake-up each: most of an idle client's CPU is those
+  // wake-ups. Receive times stay the kernel's (SCM_TIMESTAMP); only the way
+  // to the estimator is delayed, by at most this. 0: wake for every datagram.
+  int64_t min_turn_us = 0;
 };
 
 class Client {
