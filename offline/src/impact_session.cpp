@@ -123,6 +123,7 @@ ImpactSessionReport fit_impact_session(const pipeline::PipelineInputs& in, const
     detected.span2_length_m.push_back(span2_length_m.value_or(0.0));
   };
   const ReplaySummary sum = replay_recording(pipe, recording, reference, progress);
+  if (const auto what = describe_dropped(pipe.stats(), recording); what && warn) warn(*what);
   for (const auto& s : strikes)
     if (s.t_s < sum.first_recv_s - 1.0 || s.t_s > sum.last_recv_s + 1.0)
       throw std::runtime_error(strikes_path.string() + ":" + std::to_string(s.line) + ": strike time " +
@@ -142,6 +143,7 @@ ImpactSessionReport fit_impact_session(const pipeline::PipelineInputs& in, const
   } catch (const std::runtime_error& e) {
     throw std::runtime_error(strikes_path.string() + " + " + recording.string() + ": " + e.what());
   }
+  rep.stats = pipe.stats();
   if (warn) {
     for (int line : rep.missed_lines)
       warn(strikes_path.string() + ":" + std::to_string(line) + ": no event detected within " +

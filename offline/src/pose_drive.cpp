@@ -193,15 +193,14 @@ PoseFitReport fit_pose_samples(const std::vector<pose::PoseSample>& samples, con
   for (size_t i = 0; i < samples.size(); ++i) {
     const auto& s = samples[i];
     if (!(s.valid[3] && s.valid[4] && s.valid[5])) continue;
-    q2_est.push_back(pose::estimate_joint_angles(rep.calibration, s.gamma_rad[3], s.gamma_rad[4], s.gamma_rad[5],
-                                                 std::nullopt)
-                         .q2_rad);
+    q2_est.push_back(
+        pose::estimate_joint_angles(rep.calibration, s.gamma_rad[3], s.gamma_rad[4], s.gamma_rad[5], std::nullopt)
+            .q2_rad);
     index.push_back(i);
   }
-  const bool chronological = std::is_sorted(samples.begin(), samples.end(),
-                                            [](const pose::PoseSample& a, const pose::PoseSample& b) {
-                                              return a.t_s < b.t_s;
-                                            });
+  const bool chronological =
+      std::is_sorted(samples.begin(), samples.end(),
+                     [](const pose::PoseSample& a, const pose::PoseSample& b) { return a.t_s < b.t_s; });
   if (chronological && params.reference_shift_step_s > 0) {
     const double at_zero = q2_rmse_with_shift(samples, q2_est, index, 0.0);
     double best = at_zero, best_shift = 0.0;
@@ -275,6 +274,8 @@ PoseDriveReport fit_pose_drive(const pipeline::PipelineInputs& in, const std::fi
     throw std::runtime_error(recording.string() + ": no sample overlaps the CAN reference in time (" + reference_name +
                              ")");
   rep.outside_reference = collector.outside_reference();
+  rep.stats = pipe.stats();
+  if (const auto what = describe_dropped(rep.stats, recording); what && warn) warn(*what);
   const auto& samples = collector.samples();
   const auto still = static_cast<size_t>(
       std::count_if(samples.begin(), samples.end(), [](const pose::PoseSample& s) { return s.still; }));

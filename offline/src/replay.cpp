@@ -65,6 +65,16 @@ ReplaySummary replay_recording(pipeline::Pipeline& pipeline, const std::filesyst
   return feed.summary();
 }
 
+std::optional<std::string> describe_dropped(const pipeline::PipelineStats& stats,
+                                            const std::filesystem::path& recording) {
+  const uint64_t dropped = stats.out_of_order + stats.rejected_time + stats.rejected_non_finite;
+  if (dropped == 0) return std::nullopt;
+  return recording.string() + ": " + std::to_string(dropped) + " of " + std::to_string(stats.rows) +
+         " frames not used: " + std::to_string(stats.out_of_order) + " out of order (device counter), " +
+         std::to_string(stats.rejected_time) + " whose receive time went back (a clock step?), " +
+         std::to_string(stats.rejected_non_finite) + " not finite";
+}
+
 void require_angle_units(const pipeline::Pipeline& pipeline, const crane::CraneConfig& crane,
                          const std::filesystem::path& recording) {
   for (int unit = 3; unit <= 5; ++unit) {

@@ -264,6 +264,12 @@ def case_dropped(rig):
     check(len(warn) == 1 and "receive time went back" in warn[0], f"no warning with counts: rc {rc}, {err!r}")
     n = int(warn[0].split("frames not used")[0].split("warning: ")[1].split(": ")[1].split(" of ")[0])
     check(n > len(rows) // 4, f"only {n} of {len(rows)} counted as not used: {warn[0]}")
+    # The calibrations replay through the same pipeline and say so too.
+    calib2 = rig.path("calib2")
+    shutil.copytree(calib, calib2)
+    rc, _o, err = tool(rig, "calib", "pose", "--config", CRANE, "--calib", calib2, "--can", can, stepped)
+    warn = [ln for ln in err.splitlines() if ln.startswith("calib pose: warning") and "frames not used" in ln]
+    check(len(warn) == 1 and "receive time went back" in warn[0], f"calib pose: no warning with counts: rc {rc}, {err!r}")
     bad_can = rig.path("bad.log")
     with open(can) as f, open(bad_can, "w") as g:
         for i, ln in enumerate(f):

@@ -63,15 +63,8 @@ can::ReferenceLog load_reference(const std::filesystem::path& can_log, const can
 }
 
 void warn_dropped(const pipeline::PipelineStats& stats, const std::filesystem::path& recording, const char* command) {
-  const uint64_t dropped = stats.out_of_order + stats.rejected_time + stats.rejected_non_finite;
-  if (dropped == 0) return;
-  std::fprintf(stderr,
-               "%s: warning: %s: %llu of %llu frames not used: %llu out of order (device counter), %llu whose "
-               "receive time went back (a clock step?), %llu not finite\n",
-               command, recording.c_str(), static_cast<unsigned long long>(dropped),
-               static_cast<unsigned long long>(stats.rows), static_cast<unsigned long long>(stats.out_of_order),
-               static_cast<unsigned long long>(stats.rejected_time),
-               static_cast<unsigned long long>(stats.rejected_non_finite));
+  if (const auto what = offline::describe_dropped(stats, recording))
+    std::fprintf(stderr, "%s: warning: %s\n", command, what->c_str());
 }
 
 }  // namespace boomsense::tool

@@ -42,6 +42,7 @@ struct DetectedEvents {
 
 struct ImpactSessionReport {
   pipeline::ImpactCalibration calibration;
+  pipeline::PipelineStats stats;  // of the session's replay (frames the pipeline did not use)
   impacts::LocatorSelection selection;
   size_t events = 0;              // detected in the session
   size_t paired = 0;              // strikes with an event

@@ -146,6 +146,7 @@ struct PoseDriveReport {
   GyroAxisCollector::Result gyros;  // pass 1 (empty when not run)
   bool gyros_fitted = false;
   uint64_t outside_reference = 0;  // grid points the reference did not cover (not used)
+  pipeline::PipelineStats stats;   // of pass 2's replay (frames the pipeline did not use)
 };
 
 // The whole of `calib pose` but writing: both passes, collects, fits.

@@ -79,6 +79,12 @@ using ReplayProgress = std::function<void(uint64_t rows, double fraction)>;
 ReplaySummary replay_recording(pipeline::Pipeline& pipeline, const std::filesystem::path& recording,
                                const crane::JointReferenceSeries* reference, const ReplayProgress& progress = {});
 
+// "RECORDING: N of M frames not used: ..." when the pipeline left frames
+// unused (out of order, receive time back, not finite); nullopt when none.
+// Every command that replays says it (never a silent drop).
+std::optional<std::string> describe_dropped(const pipeline::PipelineStats& stats,
+                                            const std::filesystem::path& recording);
+
 // Throws std::runtime_error naming the recording when unit 3, 4 or 5 (which
 // the joint angles need) sent no frame.
 void require_angle_units(const pipeline::Pipeline& pipeline, const crane::CraneConfig& crane,
