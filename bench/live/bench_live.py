@@ -32,7 +32,7 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.abspath(os.path.join(HERE, "..", ".."))
 sys.path.insert(0, os.path.join(ROOT, "test", "integration"))
-from harness import free_port_block  # noqa: E402
+from harness import free_port_block, stop_processes  # noqa: E402
 
 TICK = os.sysconf("SC_CLK_TCK")
 
@@ -153,14 +153,7 @@ def run(bindir, seconds, estimator, calib, crane, fifo=False):
         out.update(recording_completeness(glob.glob(os.path.join(tmp, "rec*.tsv"))))
         return out
     finally:
-        for p in procs:
-            if p.poll() is None:
-                p.send_signal(signal.SIGTERM)
-        for p in procs:
-            try:
-                p.wait(5)
-            except subprocess.TimeoutExpired:
-                p.kill()
+        stop_processes(procs)
         shutil.rmtree(tmp, ignore_errors=True)
 
 

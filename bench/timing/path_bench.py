@@ -31,7 +31,7 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.abspath(os.path.join(HERE, "..", ".."))
 sys.path.insert(0, os.path.join(ROOT, "test", "integration"))
-from harness import free_port_pair  # noqa: E402
+from harness import free_port_pair, stop_processes  # noqa: E402
 
 
 class Delay:
@@ -181,14 +181,7 @@ def main():
         print(f"load average after: {os.getloadavg()[0]:.2f}")
     finally:
         stop.set()
-        for p in procs:
-            if p.poll() is None:
-                p.send_signal(signal.SIGTERM)
-        for p in procs:
-            try:
-                p.wait(5)
-            except subprocess.TimeoutExpired:
-                p.kill()
+        stop_processes(procs)
         shutil.rmtree(tmp, ignore_errors=True)
 
 

@@ -131,6 +131,19 @@ class Rig:
                 p.wait()
 
 
+def stop_processes(procs, within_s=5.0):
+    """SIGTERM to every process still running, then wait for each (SIGKILL
+    after within_s): the cleanup of the scripts that start their own chain."""
+    for p in procs:
+        if p.poll() is None:
+            p.send_signal(signal.SIGTERM)
+    for p in procs:
+        try:
+            p.wait(within_s)
+        except subprocess.TimeoutExpired:
+            p.kill()
+
+
 def read_log(path):
     """Frames the replayer wrote: list of (index, frame bytes, write_time_us)."""
     frames, corrupt = [], []

@@ -27,7 +27,7 @@ import time
 import urllib.request
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "integration"))
-from harness import free_port_block  # noqa: E402
+from harness import free_port_block, stop_processes  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(__file__))
 import cdp  # noqa: E402
@@ -244,14 +244,7 @@ def main():
                 print(f"--- {name} (tail)\n" + open(path, errors="replace").read()[-1500:])
         return 1
     finally:
-        for p in procs:
-            if p.poll() is None:
-                p.send_signal(signal.SIGTERM)
-        for p in procs:
-            try:
-                p.wait(5)
-            except subprocess.TimeoutExpired:
-                p.kill()
+        stop_processes(procs)
         shutil.rmtree(tmp, ignore_errors=True)
 
 
