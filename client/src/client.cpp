@@ -95,9 +95,10 @@ void Client::run_once(int timeout_ms) {
       [[maybe_unused]] const ssize_t r = ::read(wake_fd_, sink, sizeof sink);
     }
   }
-  if (received && settings_.min_turn_us > 0) {
+  if (received && settings_.min_turn_us > 0 && !commands_.awaiting_own_ping()) {
     // Pace the wake-ups (see ClientSettings::min_turn_us); the wake pipe and
-    // the input are served after at most this sleep.
+    // the input are served after at most this sleep. Not while a ping of ours
+    // is out: its pong would be read late and the path delay overstated.
     const int64_t rest_us = settings_.min_turn_us - (clock_.monotonic_us() - now_us);
     if (rest_us > 0) {
       timespec ts{static_cast<time_t>(rest_us / 1'000'000), static_cast<long>(rest_us % 1'000'000) * 1000};

@@ -183,4 +183,11 @@ void CommandClient::send_to_all(std::string_view line) {
   }
 }
 
+bool CommandClient::awaiting_own_ping() const {
+  for (const auto& link : links_)
+    for (const auto& r : link.requests)
+      if (r.own_ping) return true;
+  return false;
+}
+
 }  // namespace boomsense::client

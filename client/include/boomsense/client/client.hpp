@@ -46,7 +46,8 @@ struct ClientSettings {
   // asleep), so the datagrams of 6 units x 1 kHz are taken a batch per wake-up
   // instead of one wake-up each: most of an idle client's CPU is those
   // wake-ups. Receive times stay the kernel's (SCM_TIMESTAMP); only the way
-  // to the estimator is delayed, by at most this. 0: wake for every datagram.
+  // to the estimator is delayed, by at most this. No pause while a ping of
+  // the path-delay measurement awaits its pong. 0: wake for every datagram.
   int64_t min_turn_us = 0;
 };
 

@@ -61,6 +61,9 @@ class CommandClient {
   bool connected(size_t server) const { return links_[server].fd >= 0 && links_[server].connected; }
   std::optional<double> path_delay_s(size_t server) const { return paths_[server].one_way_min_delay_s(); }
   uint64_t pings_answered(size_t server) const { return links_[server].pongs; }
+  // A ping of the client's own awaits its pong on some link: the loop must
+  // not sleep then, or the round trip (and the path delay) grows by the nap.
+  bool awaiting_own_ping() const;
 
  private:
   struct Request {
