@@ -16,13 +16,13 @@ file(READ ${CMAKE_CURRENT_SOURCE_DIR}/web/index.html BOOMSENSE_PAGE_HTML)
 configure_file(src/live/page.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/live_page.cpp @ONLY)
 add_library(boomsense_live STATIC
   src/live/live_estimator.cpp src/live/http_server.cpp src/live/can_follower.cpp src/live/terminal_view.cpp
-  src/live/live_side.cpp
+  src/live/live_side.cpp src/live/telemetry.cpp src/live/mqtt_publisher.cpp src/live/pose_can_output.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/live_page.cpp)
 target_include_directories(boomsense_live PUBLIC include)
 target_link_libraries(boomsense_live
   PUBLIC boomsense::pipeline boomsense::pipeline_files boomsense::can boomsense::socketcan boomsense::daemon
          boomsense::recording Threads::Threads
-  PRIVATE nlohmann_json::nlohmann_json fmt::fmt boomsense_warnings)
+  PRIVATE nlohmann_json::nlohmann_json fmt::fmt PkgConfig::MOSQUITTO boomsense_warnings)
 add_library(boomsense::live ALIAS boomsense_live)
 
 add_executable(boomsense-client main.cpp)

@@ -66,7 +66,36 @@ struct Options {
   double ping_interval_s = 2.0;
   int64_t usb_delay_us = 0;
   double min_turn_ms = 1.0;
+  std::string mqtt_url;
+  std::string crane_id;
+  double mqtt_hz = 20.0;
+  std::string mqtt_user, mqtt_password_file, mqtt_cafile, mqtt_capath, mqtt_cert, mqtt_key;
+  bool mqtt_insecure = false;
+  int mqtt_impact_capacity = 1000;
+  std::string can_out_log, can_out_interface;
+  double can_out_hz = 100.0;
 };
+
+// The crane id of the MQTT topics: --crane-id, else the config's
+// [telemetry] crane_id, else this machine's host name (made topic-safe).
+std::string crane_id_for(const Options& o, const boomsense::crane::CraneConfig& crane) {
+  if (!o.crane_id.empty()) return o.crane_id;
+  if (!crane.crane_id.empty()) return crane.crane_id;
+  char host[256] = {};
+  if (::gethostname(host, sizeof host - 1) != 0 || host[0] == '\0') return "crane";
+  std::string id(host);
+  for (char& c : id)
+    if (!boomsense::crane::crane_id_problem(std::string(1, c)).empty()) c = '-';
+  return id.substr(0, 64);
+}
+
+std::string read_secret_file(const std::string& path) {
+  std::string text = boomsense::protocol::read_text_file(path);
+  while (!text.empty() && (text.back() == '\n' || text.back() == '\r')) text.pop_back();
+  if (text.find('\n') != std::string::npos)
+    throw std::runtime_error("--mqtt-password-file " + path + ": holds more than one line");
+  return text;
+}
 
 int run(const Options& o) {
   using namespace boomsense;
@@ -125,6 +154,25 @@ int run(const Options& o) {
     lo.http_bind = o.http_bind;
     lo.publish_hz = o.publish_hz;
     lo.terminal_fd = o.live ? message_fd : -1;
+    lo.can_out_log = o.can_out_log;
+    lo.can_out_interface = o.can_out_interface;
+    lo.can_out_hz = o.can_out_hz;
+    if (!o.mqtt_url.empty()) {
+      std::string why;
+      const auto endpoint = live::parse_mqtt_url(o.mqtt_url, &why);
+      if (!endpoint) throw std::runtime_error(fmt::format("--mqtt '{}' {}", o.mqtt_url, why));
+      lo.mqtt.endpoint = *endpoint;
+      lo.mqtt.crane_id = crane_id_for(o, crane::load_crane_config(o.config));
+      lo.mqtt.username = o.mqtt_user;
+      if (!o.mqtt_password_file.empty()) lo.mqtt.password = read_secret_file(o.mqtt_password_file);
+      lo.mqtt.ca_file = o.mqtt_cafile;
+      lo.mqtt.ca_path = o.mqtt_capath;
+      lo.mqtt.cert_file = o.mqtt_cert;
+      lo.mqtt.key_file = o.mqtt_key;
+      lo.mqtt.tls_insecure = o.mqtt_insecure;
+      lo.mqtt.impact_capacity = static_cast<size_t>(o.mqtt_impact_capacity);
+      lo.mqtt_pose_hz = o.mqtt_hz;
+    }
     live_side.emplace(lo, clock);
     c.set_row_sink(
         [&live_side](size_t server, const protocol::RecordingRow& row) { live_side->estimator().push(server, row); });
@@ -227,14 +275,51 @@ int main(int argc, char** argv) {
                  "times stay the kernel's; angles wait at most this; 0: wake for every datagram)")
       ->capture_default_str()
       ->check(boomsense::cli::in_range(0.0, 10.0));
+  auto* mqtt = app.add_option("--mqtt", o.mqtt_url,
+                              "publish pose, impacts, units and status to this MQTT broker: mqtt://HOST[:PORT] "
+                              "(1883) or mqtts://HOST[:PORT] (TLS, 8883); needs --calib")
+                  ->check([](const std::string& url) {
+                    std::string why;
+                    return boomsense::live::parse_mqtt_url(url, &why) ? std::string() : why;
+                  });
+  app.add_option("--crane-id", o.crane_id,
+                 "the crane's name in the topics boomsense/<id>/... (default: [telemetry] crane_id of --config, "
+                 "else the host name)")
+      ->check([](const std::string& id) { return boomsense::crane::crane_id_problem(id); });
+  app.add_option("--mqtt-hz", o.mqtt_hz, "pose messages per second")
+      ->capture_default_str()
+      ->check(boomsense::cli::in_range(0.1, 200.0));
+  app.add_option("--mqtt-user", o.mqtt_user, "user name at the broker");
+  app.add_option("--mqtt-password-file", o.mqtt_password_file,
+                 "file whose one line is the password (kept off the command line)");
+  app.add_option("--mqtt-cafile", o.mqtt_cafile, "PEM file of the CA(s) to trust (mqtts://; default: the system's)");
+  app.add_option("--mqtt-capath", o.mqtt_capath, "directory of CA certificates to trust (mqtts://)");
+  app.add_option("--mqtt-cert", o.mqtt_cert, "client certificate, PEM (mqtts://, with --mqtt-key)");
+  app.add_option("--mqtt-key", o.mqtt_key, "client private key, PEM (mqtts://, with --mqtt-cert)");
+  app.add_flag("--mqtt-insecure", o.mqtt_insecure, "do not check the broker certificate's host name (tests only)");
+  app.add_option("--mqtt-impact-queue", o.mqtt_impact_capacity,
+                 "impacts kept while the broker is away (the oldest beyond are dropped, and said)")
+      ->capture_default_str()
+      ->check(boomsense::cli::in_range(1, 1'000'000));
+  auto* can_out = app.add_option("--can-out-log", o.can_out_log,
+                                 "write the estimated pose as J1939 frames in candump -l text to this new file or "
+                                 "FIFO (crane TOML [can.output]; docs/can-output.md); needs --calib");
+  app.add_option("--can-out-interface", o.can_out_interface,
+                 "send the estimated pose on this SocketCAN interface (e.g. can0); needs --calib")
+      ->excludes(can_out);
+  app.add_option("--can-out-hz", o.can_out_hz, "pose messages per second on CAN")
+      ->capture_default_str()
+      ->check(boomsense::cli::in_range(1.0, 1000.0));
   try {
     app.parse(argc, argv);
     o.count_given = count->count() > 0;
     if (o.server.empty() && !o.count_given && o.servers_file.empty())
       throw CLI::RequiredError("one of --server IP PORT, --count N or --servers FILE");
     if (calib->count() > 0 && o.config.empty()) throw CLI::RequiredError("--config CRANE.toml (with --calib)");
-    if (o.calib.empty() && (o.live || o.http_port >= 0 || !o.can_log.empty() || !o.can_interface.empty()))
-      throw CLI::RequiredError("--calib DIR (with --live, --http, --can-log or --can-interface)");
+    if (o.calib.empty() && (o.live || o.http_port >= 0 || !o.can_log.empty() || !o.can_interface.empty() ||
+                            mqtt->count() > 0 || !o.can_out_log.empty() || !o.can_out_interface.empty()))
+      throw CLI::RequiredError(
+          "--calib DIR (with --live, --http, --can-log, --can-interface, --mqtt, --can-out-log or --can-out-interface)");
   } catch (const CLI::ParseError& e) {
     return boomsense::cli::exit_for(app, e, "boomsense-client");
   }

@@ -7,6 +7,8 @@ find_package(nlohmann_json 3.10 REQUIRED)
 find_package(fmt REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
+# MQTT telemetry of the client (Debian libmosquitto-dev).
+pkg_check_modules(MOSQUITTO REQUIRED IMPORTED_TARGET libmosquitto)
 find_package(tomlplusplus REQUIRED)
 if(BOOMSENSE_BUILD_TESTS)
   find_package(GTest REQUIRED)

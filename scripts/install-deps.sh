@@ -8,6 +8,7 @@ packages=(
   libeigen3-dev libceres-dev libusb-1.0-0-dev libgtest-dev libgmock-dev
   libcli11-dev libtomlplusplus-dev nlohmann-json3-dev libfmt-dev
   umockdev libumockdev-dev
+  libmosquitto-dev mosquitto mosquitto-clients
   python3 python3-venv python3-numpy zstd
   chromium fonts-dejavu-core
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm

@@ -76,7 +76,8 @@ void validate(const ReferenceLayout& layout) {
   }
 }
 
-ReferenceLayout parse_reference_layout_toml(std::string_view toml_text, std::string_view where) {
+ReferenceLayout parse_layout_table(std::string_view toml_text, std::string_view where, std::string_view table,
+                                   const ReferenceLayout& defaults) {
   const std::string w(where);
   toml::table doc;
   try {
@@ -84,8 +85,9 @@ ReferenceLayout parse_reference_layout_toml(std::string_view toml_text, std::str
   } catch (const toml::parse_error& e) {
     throw protocol::ParseError(w, e.source().begin.line, std::string(e.description()));
   }
-  ReferenceLayout layout;
-  const toml::table* ref = doc["can"]["reference"].as_table();
+  ReferenceLayout layout = defaults;
+  const std::string name = "can." + std::string(table);
+  const toml::table* ref = doc["can"][table].as_table();
   if (ref == nullptr) return layout;
   const auto integer = [&](const toml::table& t, const char* key, int64_t lo, int64_t hi, auto& target,
                            const std::string& prefix) {
@@ -93,7 +95,7 @@ ReferenceLayout parse_reference_layout_toml(std::string_view toml_text, std::str
     if (n == nullptr) return;
     const auto v = n->value<int64_t>();
     if (!v || *v < lo || *v > hi)
-      throw std::runtime_error(w + ": can.reference." + prefix + key + " must be an integer " + std::to_string(lo) +
+      throw std::runtime_error(w + ": " + name + "." + prefix + key + " must be an integer " + std::to_string(lo) +
                                ".." + std::to_string(hi));
     target = static_cast<std::remove_reference_t<decltype(target)>>(*v);
   };
@@ -112,7 +114,7 @@ ReferenceLayout parse_reference_layout_toml(std::string_view toml_text, std::str
     const auto boolean = [&](const char* key, bool& target) {
       if (const toml::node* n = st->get(key)) {
         const auto v = n->value<bool>();
-        if (!v) throw std::runtime_error(w + ": can.reference." + prefix + key + " must be true or false");
+        if (!v) throw std::runtime_error(w + ": " + name + "." + prefix + key + " must be true or false");
         target = *v;
       }
     };
@@ -121,7 +123,7 @@ ReferenceLayout parse_reference_layout_toml(std::string_view toml_text, std::str
     const auto real = [&](const char* key, double& target) {
       if (const toml::node* n = st->get(key)) {
         const auto v = n->value<double>();  // integers convert too
-        if (!v) throw std::runtime_error(w + ": can.reference." + prefix + key + " must be a number");
+        if (!v) throw std::runtime_error(w + ": " + name + "." + prefix + key + " must be a number");
         target = *v;
       }
     };
@@ -131,9 +133,13 @@ ReferenceLayout parse_reference_layout_toml(std::string_view toml_text, std::str
   try {
     validate(layout);
   } catch (const std::invalid_argument& e) {
-    throw std::runtime_error(w + ": can.reference: " + e.what());
+    throw std::runtime_error(w + ": " + name + ": " + e.what());
   }
   return layout;
+}
+
+ReferenceLayout parse_reference_layout_toml(std::string_view toml_text, std::string_view where) {
+  return parse_layout_table(toml_text, where, "reference", ReferenceLayout{});
 }
 
 ReferenceLayout load_reference_layout(const std::filesystem::path& crane_toml) {

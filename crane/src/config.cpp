@@ -145,6 +145,16 @@ CraneConfig parse_crane_config(std::string_view text, std::string_view source) {
       }
     } else if (key == "geometry") {
       parse_geometry(source, as_table(source, v, "geometry"), config.geometry);
+    } else if (key == "telemetry") {
+      for (const auto& [tk, tv] : as_table(source, v, "telemetry")) {
+        const std::string tkey(tk.str());
+        if (tkey != "crane_id") fail(source, tv.source(), "unknown key 'telemetry." + tkey + "' (crane_id)");
+        const auto id = tv.value<std::string>();
+        if (!id) fail(source, tv.source(), "telemetry.crane_id must be a string");
+        const std::string problem = crane_id_problem(*id);
+        if (!problem.empty()) fail(source, tv.source(), "telemetry.crane_id " + problem);
+        config.crane_id = *id;
+      }
     } else if (key == "can") {
       // [can.reference]: the ECU's message layout, read by can/
       // (can::load_reference_layout) from the same file.
@@ -154,6 +164,17 @@ CraneConfig parse_crane_config(std::string_view text, std::string_view source) {
     }
   }
   return config;
+}
+
+std::string crane_id_problem(std::string_view id) {
+  if (id.empty()) return "is empty";
+  if (id.size() > 64) return "is longer than 64 characters";
+  for (char c : id) {
+    const bool ok = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '.' ||
+                    c == '_' || c == '-';
+    if (!ok) return std::string("holds '") + c + "' (an MQTT topic level: A-Z a-z 0-9 . _ - only)";
+  }
+  return {};
 }
 
 CraneConfig load_crane_config(const std::filesystem::path& path) {

@@ -1,5 +1,5 @@
 boomsense_add_test(test_can
-  SOURCES candump_test.cpp j1939_test.cpp transport_test.cpp reference_test.cpp socketcan_test.cpp
+  SOURCES candump_test.cpp j1939_test.cpp transport_test.cpp reference_test.cpp socketcan_test.cpp pose_output_test.cpp
   LIBS boomsense::can boomsense::socketcan)
 
 # Fuzz target (fuzz_can.cpp): a libFuzzer binary with clang and

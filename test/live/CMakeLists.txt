@@ -13,3 +13,19 @@ add_test(NAME integration_live_page
           ${PROJECT_SOURCE_DIR}/config/crane.toml $<$<BOOL:${BOOMSENSE_SANITIZE}>:--sanitized>)
 set_tests_properties(integration_live_page PROPERTIES LABELS integration TIMEOUT 120 SKIP_RETURN_CODE 77
   RUN_SERIAL TRUE)
+
+# MQTT telemetry against a real mosquitto broker, and the pose on CAN as a
+# candump stream decoded by the project's reader (issue 15; skipped, exit
+# 77, when mosquitto is missing). data/impacts.json: `boomsense calib
+# impacts` on the simulator's seed-1 strike session (docs/mqtt.md).
+add_executable(can_out_check can_out_check.cpp)
+target_link_libraries(can_out_check PRIVATE boomsense::can boomsense_warnings)
+add_test(NAME integration_egress
+  COMMAND ${BOOMSENSE_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/egress_test.py
+          $<TARGET_FILE_DIR:boomsense-client> ${PROJECT_SOURCE_DIR}/config/crane.toml
+          ${CMAKE_CURRENT_SOURCE_DIR}/data/calib ${CMAKE_CURRENT_SOURCE_DIR}/data/impacts.json
+          $<TARGET_FILE:can_out_check> $<$<BOOL:${BOOMSENSE_SANITIZE}>:--sanitized>)
+set_tests_properties(integration_egress PROPERTIES LABELS integration TIMEOUT 180 SKIP_RETURN_CODE 77
+  RUN_SERIAL TRUE)
+boomsense_add_test(test_egress SOURCES egress_unit_test.cpp LIBS boomsense::live boomsense::can)
+target_link_libraries(test_egress PRIVATE nlohmann_json::nlohmann_json)

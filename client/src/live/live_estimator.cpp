@@ -71,6 +71,25 @@ LiveEstimator::LiveEstimator(pipeline::PipelineInputs inputs, const daemon::Cloc
     ++impacts_total_;
     impacts_.push_front(o);
     while (impacts_.size() > settings_.max_impacts) impacts_.pop_back();
+    if (record_capacity_ == 0) return;
+    ImpactRecord r;
+    r.id = impacts_total_;
+    r.t_s = o.event.time_s;
+    r.primary_unit = o.event.primary_unit;
+    r.span = o.location.span;
+    r.position = o.location.position;
+    const crane::JointState q = pipe_.current_pose();
+    const Eigen::Vector3d p =
+        pipe_.kinematics().point_at_arc(pipe_.kinematics().span_arc_m(o.location.span, o.location.position, q), q);
+    r.at_m = {p.x(), p.y(), p.z()};
+    r.magnitude_mps2 = o.event.magnitude_mps2;
+    r.units_detected = o.event.detected_count();
+    r.fit_cost = o.location.cost;
+    if (records_.size() >= record_capacity_) {
+      records_.erase(records_.begin());
+      ++records_dropped_;
+    }
+    records_.push_back(r);
   };
 }
 
@@ -85,6 +104,8 @@ AngleView LiveEstimator::side_view(const crane::JointState& q) const {
   // (radial) and z (height).
   const double c = std::cos(q.q1_rad), s = std::sin(q.q1_rad);
   for (const Eigen::Vector3d& p : pipe_.kinematics().centre_line(q)) v.boom.push_back({c * p.x() + s * p.y(), p.z()});
+  const Eigen::Vector3d tool = pipe_.kinematics().tip(q).translation();
+  v.tool_m = {tool.x(), tool.y(), tool.z()};
   return v;
 }
 
@@ -110,6 +131,12 @@ void LiveEstimator::push_reference(const crane::JointReference& ref) {
   AngleView v = side_view(ref.q);
   v.t_s = ref.t_s;
   reference_ = std::move(v);
+}
+
+std::vector<ImpactRecord> LiveEstimator::take_impact_records() {
+  std::vector<ImpactRecord> out;
+  out.swap(records_);
+  return out;
 }
 
 Snapshot LiveEstimator::snapshot() {

@@ -14,6 +14,7 @@
 #include "boomsense/daemon/log.hpp"
 #include "boomsense/daemon/net.hpp"
 #include "boomsense/live/page.hpp"
+#include "boomsense/live/telemetry.hpp"
 #include "boomsense/pipeline/calibration_files.hpp"
 
 namespace boomsense::live {
@@ -42,6 +43,23 @@ LiveSide::LiveSide(const LiveOptions& o, const daemon::Clock& clock)
     daemon::log(daemon::LogLevel::kNotice, "live page on http://{}:{}/", o.http_bind, http_->port());
   }
   publish_period_us_ = static_cast<int64_t>(1e6 / o.publish_hz);
+  if (!o.can_out_log.empty() || !o.can_out_interface.empty()) {
+    const can::PoseOutputConfig out = can::load_pose_output(o.config, decoder_.layout());
+    std::unique_ptr<CanFrameSink> sink;
+    if (!o.can_out_log.empty())
+      sink = std::make_unique<CandumpStreamSink>(o.can_out_log, "can0");
+    else
+      sink = std::make_unique<SocketCanSink>(o.can_out_interface);
+    can_out_.emplace(out, o.can_out_hz, std::move(sink));
+    daemon::log(daemon::LogLevel::kNotice,
+                "CAN output: pose as identifier 0x{:08X} (PGN 0x{:04X}, source 0x{:02X}) at {:g} Hz to {}",
+                out.layout.identifier(), out.layout.pgn, out.layout.source, o.can_out_hz, can_out_->describe());
+  }
+  if (!o.mqtt.endpoint.host.empty()) {
+    mqtt_period_us_ = static_cast<int64_t>(1e6 / o.mqtt_pose_hz);
+    estimator_.keep_impact_records(o.mqtt.impact_capacity);
+    mqtt_ = std::make_unique<MqttPublisher>(o.mqtt);
+  }
   if (o.terminal_fd >= 0) view_.emplace(o.terminal_fd);
 }
 
@@ -57,10 +75,25 @@ std::optional<uint16_t> LiveSide::http_port() const {
 void LiveSide::tick(const std::vector<uint64_t>& lost_by_server) {
   read_can();
   const int64_t now_us = clock_.monotonic_us();
-  if (now_us < next_publish_us_) return;
-  next_publish_us_ = now_us + publish_period_us_;
+  if (can_out_) can_out_->tick(clock_.realtime_us(), estimator_.estimate());
+  if (mqtt_)
+    for (const ImpactRecord& r : estimator_.take_impact_records()) mqtt_->publish_impact(impact_payload(r));
+  const bool page_due = now_us >= next_publish_us_;
+  const bool mqtt_due = mqtt_ && now_us >= next_mqtt_us_;
+  if (!page_due && !mqtt_due) return;
   estimator_.set_losses(lost_by_server);
   const Snapshot snap = estimator_.snapshot();
+  if (mqtt_due) {
+    next_mqtt_us_ = now_us + mqtt_period_us_;
+    std::string pose = pose_payload(snap);
+    if (!pose.empty()) mqtt_->publish_pose(std::move(pose));
+    if (now_us >= next_units_us_) {
+      next_units_us_ = now_us + 1'000'000;
+      mqtt_->publish_units(units_payload(snap));
+    }
+  }
+  if (!page_due) return;
+  next_publish_us_ = now_us + publish_period_us_;
   if (http_) http_->publish(to_json(snap));
   if (view_ && now_us >= next_view_us_) {
     next_view_us_ = now_us + 200'000;
@@ -81,6 +114,20 @@ void LiveSide::report() const {
               "from the estimator's input p50 {:.3f} ms p99 {:.3f} ms max {:.3f} ms",
               h.count(), h.quantile_us(0.5) * 1e-3, h.quantile_us(0.99) * 1e-3, h.max_us() * 1e-3,
               p.quantile_us(0.5) * 1e-3, p.quantile_us(0.99) * 1e-3, p.max_us() * 1e-3);
+  if (can_out_) {
+    const auto& st = can_out_->stats();
+    daemon::log(daemon::LogLevel::kNotice,
+                "CAN output: {} pose messages sent, {} send errors, {} periods without a fresh estimate{}", st.sent,
+                st.send_errors, st.skipped_no_estimate, st.silenced ? ", silenced by an address claim" : "");
+  }
+  if (mqtt_) {
+    const MqttStats st = mqtt_->stats();
+    daemon::log(daemon::LogLevel::kNotice,
+                "MQTT: {} connection(s); pose {} published, {} dropped; units {} published; impacts {} acknowledged, "
+                "{} pending, {} dropped",
+                st.connections, st.pose_published, st.pose_dropped, st.units_published, st.impacts_acknowledged,
+                st.impacts_pending, st.impacts_dropped);
+  }
   if (http_) {
     const auto st = http_->stats();
     daemon::log(daemon::LogLevel::kNotice, "page: {} connection(s), {} updates sent, {} dropped for slow browsers",

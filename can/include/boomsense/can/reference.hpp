@@ -73,6 +73,10 @@ void validate(const ReferenceLayout& layout);
 //   present = true
 // Throws std::runtime_error "WHERE: reason" on a bad document or value.
 ReferenceLayout parse_reference_layout_toml(std::string_view toml_text, std::string_view where);
+// The same reader for any table `can.<table>` of the crane TOML (the pose
+// output uses `can.output`), starting from `defaults`.
+ReferenceLayout parse_layout_table(std::string_view toml_text, std::string_view where, std::string_view table,
+                                   const ReferenceLayout& defaults);
 // The same from a file (the crane TOML). Throws std::runtime_error "PATH: ..."
 // when it cannot be read or the table is bad.
 ReferenceLayout load_reference_layout(const std::filesystem::path& crane_toml);

@@ -51,6 +51,7 @@ struct AngleView {
   double q1_rate_degps = 0;
   bool still = false;
   std::vector<Point2> boom;  // centre line, unit 1 -> unit 6, in the boom's vertical plane
+  std::array<double, 3> tool_m{};  // the tool pivot (frame 4 of Table 1) in the base frame, x y z
 };
 
 struct UnitView {
@@ -77,6 +78,20 @@ struct ImpactView {
   double position = 0;
   double magnitude_mps2 = 0;
   Point2 at{};  // on the estimated boom's side view
+};
+
+// One impact as it was detected, for channels that deliver every event
+// (MQTT): numbered from 1 in detection order.
+struct ImpactRecord {
+  uint64_t id = 0;
+  double t_s = 0;  // the primary unit's onset, cabin clock
+  int primary_unit = 0;
+  int span = 0;
+  double position = 0;
+  std::array<double, 3> at_m{};  // on the estimated boom, base frame
+  double magnitude_mps2 = 0;
+  int units_detected = 0;  // units whose onset was found
+  double fit_cost = 0;     // the locator's cost per detecting unit (1: one sigma)
 };
 
 struct Snapshot {
@@ -115,6 +130,14 @@ class LiveEstimator {
   void set_losses(std::vector<uint64_t> lost_by_server) { lost_by_server_ = std::move(lost_by_server); }
 
   Snapshot snapshot();
+  // The latest joint-angle estimate (cheap: no snapshot).
+  const AngleView& estimate() const { return estimate_; }
+  // Impacts detected since the last call (at most `capacity` are kept
+  // between calls; older ones are dropped and counted). Only once
+  // keep_impact_records() was called: nobody else pays for the queue.
+  void keep_impact_records(size_t capacity) { record_capacity_ = capacity; }
+  std::vector<ImpactRecord> take_impact_records();
+  uint64_t impact_records_dropped() const { return records_dropped_; }
   const LatencyHistogram& latency() const { return latency_; }
   const LatencyHistogram& processing_latency() const { return processing_; }
   const pipeline::Pipeline& pipeline() const { return pipe_; }
@@ -137,6 +160,9 @@ class LiveEstimator {
   AngleView estimate_, reference_;
   double q4_m_;
   std::deque<pipeline::ImpactOutput> impacts_;
+  std::vector<ImpactRecord> records_;
+  size_t record_capacity_ = 0;
+  uint64_t records_dropped_ = 0;
   LatencyHistogram latency_, processing_;
   uint64_t rows_ = 0, angle_outputs_ = 0, impacts_total_ = 0, reference_samples_ = 0, sequence_ = 0;
 };

@@ -18,6 +18,8 @@
 #include "boomsense/live/can_follower.hpp"
 #include "boomsense/live/http_server.hpp"
 #include "boomsense/live/live_estimator.hpp"
+#include "boomsense/live/mqtt_publisher.hpp"
+#include "boomsense/live/pose_can_output.hpp"
 #include "boomsense/live/terminal_view.hpp"
 
 namespace boomsense::can {
@@ -35,6 +37,13 @@ struct LiveOptions {
   std::string http_bind = "127.0.0.1";
   double publish_hz = 20.0;  // page updates per second [Hz]
   int terminal_fd = -1;      // >= 0: the --live terminal view on this descriptor
+  // MQTT telemetry (--mqtt): no broker when endpoint.host is empty.
+  MqttSettings mqtt;
+  double mqtt_pose_hz = 20.0;
+  // The pose on the CAN bus (--can-out-log FILE or --can-out-interface IFACE).
+  std::filesystem::path can_out_log;
+  std::string can_out_interface;
+  double can_out_hz = 100.0;
 };
 
 class LiveSide {
@@ -47,6 +56,9 @@ class LiveSide {
   LiveSide& operator=(const LiveSide&) = delete;
 
   LiveEstimator& estimator() { return estimator_; }
+  // The MQTT publisher, if --mqtt was given (its statistics).
+  const MqttPublisher* mqtt() const { return mqtt_.get(); }
+  const PoseCanOutput* can_output() const { return can_out_ ? &*can_out_ : nullptr; }
   // The page server's port (bound), if there is one.
   std::optional<uint16_t> http_port() const;
 
@@ -70,6 +82,11 @@ class LiveSide {
   std::vector<can::CanFrame> to_send_;
   CandumpFollower follower_;
   std::vector<crane::JointReference> refs_;
+  std::unique_ptr<MqttPublisher> mqtt_;
+  int64_t mqtt_period_us_ = 50'000;
+  int64_t next_mqtt_us_ = 0;
+  int64_t next_units_us_ = 0;
+  std::optional<PoseCanOutput> can_out_;
   int64_t publish_period_us_ = 50'000;
   int64_t next_publish_us_ = 0;
   int64_t next_view_us_ = 0;

@@ -23,6 +23,7 @@
 #include <filesystem>
 #include <map>
 #include <optional>
+#include <string>
 #include <string_view>
 #include <vector>
 
@@ -51,6 +52,9 @@ struct CraneConfig {
   std::map<int, uint32_t> serial_by_unit;  // unit 1..6 -> 24-bit serial
   Geometry geometry = default_geometry();
   CraneTopology topology;
+  // [telemetry] crane_id: names the crane beyond the cabin (MQTT topics
+  // boomsense/<crane_id>/...); empty when the file has none.
+  std::string crane_id;
 
   // The unit that owns `serial`, if any.
   std::optional<int> unit_of_serial(uint32_t serial) const;
@@ -60,6 +64,10 @@ struct CraneConfig {
 // on unreadable files, syntax errors, unknown units/links/keys, serials
 // outside 24 bits or used twice.
 CraneConfig load_crane_config(const std::filesystem::path& path);
+// Why `id` cannot be a crane id (1..64 characters of A-Z a-z 0-9 . _ -, so
+// that it is one MQTT topic level), or an empty string.
+std::string crane_id_problem(std::string_view id);
+
 CraneConfig parse_crane_config(std::string_view toml_text, std::string_view source_name);
 
 }  // namespace boomsense::crane

@@ -1,0 +1,226 @@
+// The client's channels beyond the cabin, below the process level: the CAN
+// pose output's schedule and rules, the MQTT payloads, broker URLs, and a
+// publisher without a broker. (egress_test.py runs them against mosquitto.)
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "boomsense/can/j1939.hpp"
+#include "boomsense/can/pose_output.hpp"
+#include "boomsense/live/mqtt_publisher.hpp"
+#include "boomsense/live/pose_can_output.hpp"
+#include "boomsense/live/telemetry.hpp"
+
+namespace bl = boomsense::live;
+namespace bc = boomsense::can;
+
+namespace {
+
+class RecordingSink final : public bl::CanFrameSink {
+ public:
+  explicit RecordingSink(std::vector<bc::CanFrame>* frames, std::vector<bc::CanFrame>* bus = nullptr)
+      : frames_(frames), bus_(bus) {}
+  bool send(const bc::CanFrame& f) override {
+    frames_->push_back(f);
+    return true;
+  }
+  std::optional<bc::CanFrame> receive() override {
+    if (!bus_ || bus_->empty()) return std::nullopt;
+    bc::CanFrame f = bus_->front();
+    bus_->erase(bus_->begin());
+    return f;
+  }
+  std::string describe() const override { return "test sink"; }
+
+ private:
+  std::vector<bc::CanFrame>* frames_;
+  std::vector<bc::CanFrame>* bus_;
+};
+
+bl::AngleView estimate_at(double t_s) {
+  bl::AngleView v;
+  v.valid = true;
+  v.t_s = t_s;
+  v.q1_deg = 10;
+  v.q2_deg = 20;
+  v.q3_deg = -30;
+  v.q4_m = 4.5;
+  return v;
+}
+
+constexpr int64_t kT0_us = 1'700'000'000'000'000;
+
+}  // namespace
+
+TEST(PoseCanOutput, GivenTicksEveryMillisecondThenClaimFirstThenPoseAtTheRateWithTheEstimate) {
+  std::vector<bc::CanFrame> sent;
+  const bc::PoseOutputConfig cfg = bc::default_pose_output();
+  bl::PoseCanOutput out(cfg, 100.0, std::make_unique<RecordingSink>(&sent));
+  for (int64_t ms = 0; ms < 1000; ++ms) {
+    const int64_t now = kT0_us + ms * 1000;
+    out.tick(now, estimate_at(static_cast<double>(now) * 1e-6 - 0.002));
+  }
+  ASSERT_GE(sent.size(), 2u);
+  EXPECT_EQ(bc::decode_j1939_id(sent[0].id).pgn, bc::kPgnAddressClaimed);
+  const size_t poses = sent.size() - 1;
+  EXPECT_EQ(poses, 100u);
+  EXPECT_EQ(out.stats().sent, 100u);
+  EXPECT_EQ(sent[2].t_us - sent[1].t_us, 10'000);
+  const auto q = bc::decode_reference_payload(cfg.layout, sent[5].data.data(), sent[5].len, sent[5].t_us);
+  ASSERT_TRUE(q);
+  EXPECT_NEAR(q->q.q2_rad * 180 / 3.141592653589793, 20.0, 0.01);
+  EXPECT_NEAR(q->q.q3_rad * 180 / 3.141592653589793, -30.0, 0.01);
+  EXPECT_NEAR(q->q.q4_m, 4.5, 0.001);
+}
+
+TEST(PoseCanOutput, GivenAnOldOrMissingEstimateThenNothingIsSentAndItIsCounted) {
+  std::vector<bc::CanFrame> sent;
+  bl::PoseCanOutput out(bc::default_pose_output(), 100.0, std::make_unique<RecordingSink>(&sent));
+  out.tick(kT0_us, bl::AngleView{});                        // no estimate yet
+  out.tick(kT0_us + 10'000, estimate_at(1'699'999'999.0));  // 1 s old: the units fell silent
+  EXPECT_EQ(sent.size(), 1u);                               // the claim only
+  EXPECT_EQ(out.stats().skipped_no_estimate, 2u);
+}
+
+TEST(PoseCanOutput, GivenAStallThenTheScheduleRestartsInsteadOfSendingABurst) {
+  std::vector<bc::CanFrame> sent;
+  bl::PoseCanOutput out(bc::default_pose_output(), 100.0, std::make_unique<RecordingSink>(&sent));
+  out.tick(kT0_us, estimate_at(1'700'000'000.0));
+  out.tick(kT0_us + 500'000, estimate_at(1'700'000'000.5));  // half a second without a turn
+  out.tick(kT0_us + 501'000, estimate_at(1'700'000'000.5));
+  out.tick(kT0_us + 510'000, estimate_at(1'700'000'000.51));
+  EXPECT_EQ(out.stats().sent, 3u);
+}
+
+TEST(PoseCanOutput, GivenAHigherPriorityClaimOfOurAddressThenSilentAndADefendedClaimIsResent) {
+  std::vector<bc::CanFrame> sent, bus;
+  const bc::PoseOutputConfig cfg = bc::default_pose_output();
+  bl::PoseCanOutput out(cfg, 100.0, std::make_unique<RecordingSink>(&sent, &bus));
+  out.tick(kT0_us, estimate_at(1'700'000'000.0));
+  bus.push_back(bc::address_claim_frame(cfg.layout.source, cfg.name + 1, kT0_us));  // we win: claim again
+  out.tick(kT0_us + 10'000, estimate_at(1'700'000'000.01));
+  size_t claims = 0;
+  for (const auto& f : sent) claims += bc::decode_j1939_id(f.id).pgn == bc::kPgnAddressClaimed;
+  EXPECT_EQ(claims, 2u);
+  bus.push_back(bc::address_claim_frame(cfg.layout.source, cfg.name - 1, kT0_us));  // we lose
+  const size_t before = sent.size();
+  for (int i = 2; i < 50; ++i) out.tick(kT0_us + i * 10'000, estimate_at(1'700'000'000.0 + i * 0.01));
+  EXPECT_TRUE(out.stats().silenced);
+  EXPECT_EQ(sent.size(), before);
+}
+
+TEST(Telemetry, GivenASnapshotThenPoseCarriesJointsToolAndQualityAndStaleUnitsShow) {
+  bl::Snapshot s;
+  s.now_s = 100.0;
+  s.estimate = estimate_at(99.99);
+  s.estimate.tool_m = {5.0, -1.0, 2.5};
+  for (int u = 1; u <= 6; ++u) {
+    bl::UnitView v;
+    v.unit = u;
+    v.stale = false;
+    v.rate_hz = 1000;
+    s.units.push_back(v);
+  }
+  auto j = nlohmann::json::parse(bl::pose_payload(s));
+  EXPECT_DOUBLE_EQ(j["q2_deg"].get<double>(), 20.0);
+  EXPECT_EQ(j["tool_m"], nlohmann::json({5.0, -1.0, 2.5}));
+  EXPECT_EQ(j["quality"]["q2"], "ok");
+  EXPECT_EQ(j["quality"]["q3"], "ok");
+  EXPECT_EQ(j["quality"]["q1"], "relative");
+  EXPECT_EQ(j["quality"]["q4"], "assumed");  // no ECU reference
+  s.units[2].stale = true;                    // unit 3: q3 only
+  s.reference = estimate_at(99.9);
+  j = nlohmann::json::parse(bl::pose_payload(s));
+  EXPECT_EQ(j["quality"]["q2"], "ok");
+  EXPECT_EQ(j["quality"]["q3"], "stale");
+  EXPECT_EQ(j["quality"]["q4"], "reference");
+  s.estimate.valid = false;
+  EXPECT_TRUE(bl::pose_payload(s).empty());
+  const auto u = nlohmann::json::parse(bl::units_payload(s));
+  EXPECT_EQ(u["units"].size(), 6u);
+  EXPECT_EQ(u["units"][2]["stale"], true);
+}
+
+TEST(Telemetry, GivenAnImpactRecordThenEveryFieldIsInThePayload) {
+  bl::ImpactRecord r;
+  r.id = 7;
+  r.t_s = 12.5;
+  r.span = 3;
+  r.position = 0.25;
+  r.at_m = {1, 2, 3};
+  r.magnitude_mps2 = 40;
+  r.primary_unit = 3;
+  r.units_detected = 5;
+  r.fit_cost = 0.8;
+  const auto j = nlohmann::json::parse(bl::impact_payload(r));
+  EXPECT_EQ(j["id"], 7);
+  EXPECT_EQ(j["span"], 3);
+  EXPECT_EQ(j["at_m"], nlohmann::json({1.0, 2.0, 3.0}));
+  EXPECT_EQ(j["units_detected"], 5);
+}
+
+TEST(MqttUrl, GivenUrlsThenHostPortAndTlsOrTheReason) {
+  std::string why;
+  auto e = bl::parse_mqtt_url("mqtt://broker.local", &why);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->host, "broker.local");
+  EXPECT_EQ(e->port, 1883);
+  EXPECT_FALSE(e->tls);
+  e = bl::parse_mqtt_url("mqtts://10.0.0.5:9883/", &why);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->port, 9883);
+  EXPECT_TRUE(e->tls);
+  e = bl::parse_mqtt_url("mqtts://[::1]", &why);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->host, "::1");
+  EXPECT_EQ(e->port, 8883);
+  for (const char* bad : {"tcp://h:1", "mqtt://", "mqtt://h:0", "mqtt://h:70000", "mqtt://h:x", "mqtt://u@h",
+                          "mqtt://h/topic"}) {
+    why.clear();
+    EXPECT_FALSE(bl::parse_mqtt_url(bad, &why)) << bad;
+    EXPECT_FALSE(why.empty()) << bad;
+  }
+}
+
+TEST(MqttPublisher, GivenNoBrokerThenPosesAreDroppedImpactsKeptBoundedAndTheStopIsQuick) {
+  bl::MqttSettings s;
+  s.endpoint.host = "127.0.0.1";
+  s.endpoint.port = 1;  // nothing listens on port 1 here
+  s.crane_id = "unit-test";
+  s.impact_capacity = 3;
+  const auto start = std::chrono::steady_clock::now();
+  {
+    bl::MqttPublisher p(s);
+    EXPECT_EQ(p.topic("pose"), "boomsense/unit-test/pose");
+    for (int i = 0; i < 5; ++i) p.publish_impact("{\"id\":" + std::to_string(i) + "}");
+    for (int i = 0; i < 10; ++i) p.publish_pose("{}");
+    for (int i = 0; i < 100 && p.stats().pose_dropped < 10; ++i)
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    const bl::MqttStats st = p.stats();
+    EXPECT_FALSE(st.connected);
+    EXPECT_EQ(st.pose_dropped, 10u);
+    EXPECT_EQ(st.pose_published, 0u);
+    EXPECT_EQ(st.impacts_pending, 3u);
+    EXPECT_EQ(st.impacts_dropped, 2u);
+  }
+  EXPECT_LT(std::chrono::steady_clock::now() - start, std::chrono::seconds(3));
+}
+
+TEST(MqttPublisher, GivenTlsFilesWithoutMqttsOrAnUnreadableCaThenRefusedAtStart) {
+  bl::MqttSettings s;
+  s.endpoint.host = "127.0.0.1";
+  s.crane_id = "unit-test";
+  s.ca_file = "/nonexistent/ca.pem";
+  EXPECT_THROW(bl::MqttPublisher{s}, std::runtime_error);  // mqtt:// with a CA file
+  s.endpoint.tls = true;
+  try {
+    bl::MqttPublisher p(s);
+    FAIL() << "an unreadable CA file was accepted";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("--mqtt-cafile"), std::string::npos) << e.what();
+  }
+}
