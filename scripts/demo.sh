@@ -9,6 +9,7 @@
 #   sudo ./scripts/demo.sh [--duration-s S] [--http-port P] [--output NAME]
 #                          [--seed N] [--programme motion|impacts|random|still]
 #                          [--no-live] [--no-install] [--bindir DIR]
+#                          [--mqtt [URL]] [--can-out FILE]
 #
 # Installs missing Debian packages first (needs root or sudo) and builds the
 # programs with the release preset (--bindir: use programs built elsewhere,
@@ -17,7 +18,11 @@
 # sim` + `boomsense calib pose|impacts`, under a minute) into
 # build/demo-calib/ and reuses them. --programme impacts: the crane is struck
 # every few seconds (impacts marked on the page). --no-live: the plain status
-# line instead of the terminal view (the page still runs).
+# line instead of the terminal view (the page still runs). --mqtt: publish
+# pose, impacts and units (docs/mqtt.md) to URL; without a URL a local
+# mosquitto is started on port 1883 when it is installed (watch it with
+# `mosquitto_sub -t 'boomsense/#' -v`). --can-out FILE: the pose as J1939
+# frames in candump text (docs/can-output.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -29,7 +34,9 @@ programme=motion
 live=1
 install=1
 bin=
-usage() { sed -n '2,20p' "$0" | sed 's/^# \{0,1\}//'; }
+mqtt=
+can_out=
+usage() { sed -n '2,25p' "$0" | sed 's/^# \{0,1\}//'; }
 while (($#)); do
   case "$1" in
     --duration-s) duration_s=$2; shift 2 ;;
@@ -40,6 +47,8 @@ while (($#)); do
     --no-live) live=0; shift ;;
     --no-install) install=0; shift ;;
     --bindir) bin=$2; install=0; shift 2 ;;
+    --mqtt) if [[ ${2:-} == mqtt://* || ${2:-} == mqtts://* ]]; then mqtt=$2; shift 2; else mqtt=local; shift; fi ;;
+    --can-out) can_out=$2; shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) echo "demo.sh: error: unknown option '$1' (see --help)" >&2; exit 2 ;;
   esac
@@ -105,11 +114,28 @@ mkdir -p "$(dirname "$output")"
 echo "demo: simulated crane, 6 units at 1 kHz; open http://127.0.0.1:$http_port/ (over SSH: ssh -L $http_port:127.0.0.1:$http_port HOST); Ctrl-C stops" >&2
 view=(--live)
 ((live)) || view=()
+egress=()
+if [[ $mqtt == local ]]; then
+  command -v mosquitto >/dev/null || { echo "demo.sh: error: --mqtt without a URL needs mosquitto (apt-get install mosquitto)" >&2; exit 1; }
+  # A broker of the demo's own on loopback (a running system broker on 1883 serves as well).
+  if ! (exec 3<>/dev/tcp/127.0.0.1/1883) 2>/dev/null; then
+    printf 'listener 1883 127.0.0.1\nallow_anonymous true\n' >"$run/mosquitto.conf"
+    mosquitto -c "$run/mosquitto.conf" 2>"$run/mosquitto.log" &
+    pids+=($!)
+    sleep 0.3
+  fi
+  mqtt=mqtt://127.0.0.1:1883
+fi
+if [[ -n $mqtt ]]; then
+  egress+=(--mqtt "$mqtt" --crane-id demo)
+  echo "demo: MQTT to $mqtt: mosquitto_sub -t 'boomsense/demo/#' -v" >&2
+fi
+[[ -z $can_out ]] || egress+=(--can-out-log "$can_out")
 # The client exits by itself after --duration-s, or on Ctrl-C (SIGINT goes to
 # the whole foreground process group) writing everything it received.
 set +e
 "$bin/boomsense-client" --count 6 --base-port "$base_port" --config "$config" --calib "$calib" \
-  "${view[@]}" --http "$http_port" --can-log "$run/can.log" --output "$output" --duration-s "$duration_s"
+  "${view[@]}" "${egress[@]}" --http "$http_port" --can-log "$run/can.log" --output "$output" --duration-s "$duration_s"
 rc=$?
 set -e
 echo "demo: servers said:" >&2

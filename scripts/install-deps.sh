@@ -9,7 +9,7 @@ packages=(
   libcli11-dev libtomlplusplus-dev nlohmann-json3-dev libfmt-dev
   umockdev libumockdev-dev
   libmosquitto-dev mosquitto mosquitto-clients
-  python3 python3-venv python3-numpy zstd
+  python3 python3-venv python3-numpy zstd openssl
   chromium fonts-dejavu-core
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
 )

@@ -85,3 +85,14 @@ TEST(CraneConfig, GivenAnIndexTooLargeForAnIntThenATypedErrorNamesFileAndLineNot
     EXPECT_NE(e.reason().find("link99999999999"), std::string::npos) << e.what();
   }
 }
+
+TEST(CraneConfig, GivenATelemetryTableThenTheCraneIdIsReadAndABadOneNamesTheLine) {
+  EXPECT_EQ(bc::parse_crane_config("[telemetry]\ncrane_id = \"kesla-305t.01\"\n", "crane.toml").crane_id,
+            "kesla-305t.01");
+  EXPECT_TRUE(bc::parse_crane_config("version = 1\n", "crane.toml").crane_id.empty());
+  EXPECT_EQ(error_of("[telemetry]\ncrane_id = \"a/b\"\n"),
+            "crane.toml:2: telemetry.crane_id holds '/' (an MQTT topic level: A-Z a-z 0-9 . _ - only)");
+  EXPECT_EQ(error_of("[telemetry]\ncrane_id = \"\"\n"), "crane.toml:2: telemetry.crane_id is empty");
+  EXPECT_EQ(error_of("[telemetry]\ncrane_id = 5\n"), "crane.toml:2: telemetry.crane_id must be a string");
+  EXPECT_EQ(error_of("[telemetry]\nbroker = \"x\"\n"), "crane.toml:2: unknown key 'telemetry.broker' (crane_id)");
+}

@@ -29,3 +29,8 @@ set_tests_properties(integration_egress PROPERTIES LABELS integration TIMEOUT 18
   RUN_SERIAL TRUE)
 boomsense_add_test(test_egress SOURCES egress_unit_test.cpp LIBS boomsense::live boomsense::can)
 target_link_libraries(test_egress PRIVATE nlohmann_json::nlohmann_json)
+# TLS, password and option errors against a real mosquitto (no simulator).
+add_test(NAME integration_mqtt_tls
+  COMMAND ${BOOMSENSE_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_tls_test.py
+          $<TARGET_FILE_DIR:boomsense-client> ${PROJECT_SOURCE_DIR}/config/crane.toml ${CMAKE_CURRENT_SOURCE_DIR}/data/calib)
+set_tests_properties(integration_mqtt_tls PROPERTIES LABELS integration TIMEOUT 120 SKIP_RETURN_CODE 77)

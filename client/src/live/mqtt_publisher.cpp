@@ -119,7 +119,9 @@ void on_connect(mosquitto*, void* obj, int rc) {
     s->connected = true;
   } else {
     s->failed = true;
-    s->failure = fmt::format("refused the connection: {}", mosquitto_connack_string(rc));
+    std::string why = mosquitto_connack_string(rc);
+    if (!why.empty() && why.back() == '.') why.pop_back();
+    s->failure = "refused the connection: " + why;
   }
 }
 
