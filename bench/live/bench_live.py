@@ -85,7 +85,8 @@ def recording_completeness(paths):
     return {"units_seen": len(rows), "rows_in_file": sum(rows.values()), "expected": expected}
 
 
-def run(bindir, seconds, estimator, calib, crane, fifo=False):
+def run(bindir, seconds, estimator, calib, crane, fifo=False, extra_args=()):
+    """One run; extra_args go to the client (bench_egress.py adds its channels)."""
     tmp = tempfile.mkdtemp(prefix="boomsense-bench-live-")
     procs = []
     try:
@@ -108,6 +109,7 @@ def run(bindir, seconds, estimator, calib, crane, fifo=False):
                "--config", crane, "--output", os.path.join(tmp, "rec"), "--no-status"]
         if estimator:
             cmd += ["--calib", calib, "--http", "0", "--can-log", os.path.join(tmp, "can.log")]
+        cmd += list(extra_args)
         log_path = os.path.join(tmp, "client.log")
         client = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
                                   stderr=open(log_path, "wb"))
@@ -132,7 +134,7 @@ def run(bindir, seconds, estimator, calib, crane, fifo=False):
         rows = int(re.search(r"stopped: (\d+) frames recorded", log).group(1))
         lost = int(re.search(r"lost (\d+)", log).group(1))
         out = {"cpu_pct": 100.0 * (c1 - c0) / (t1 - t0), "rows": rows, "lost": lost,
-               "events_per_s": events[0] / (t1 - t0)}
+               "events_per_s": events[0] / (t1 - t0), "client_log": log, "measured_s": t1 - t0}
         m = re.search(r"estimator: (\d+) joint-angle outputs, latency frame->angle p50 ([\d.]+) ms "
                       r"p99 ([\d.]+) ms max ([\d.]+) ms; from the estimator's input p50 ([\d.]+) ms p99 ([\d.]+) ms "
                       r"max ([\d.]+) ms", log)
