@@ -84,7 +84,9 @@ void LiveSide::tick(const std::vector<uint64_t>& lost_by_server) {
   estimator_.set_losses(lost_by_server);
   const Snapshot snap = estimator_.snapshot();
   if (mqtt_due) {
-    next_mqtt_us_ = now_us + mqtt_period_us_;
+    // Keep the phase (a late turn does not slow the rate); after a stall, restart from now.
+    next_mqtt_us_ += mqtt_period_us_;
+    if (next_mqtt_us_ <= now_us) next_mqtt_us_ = now_us + mqtt_period_us_;
     std::string pose = pose_payload(snap);
     if (!pose.empty()) mqtt_->publish_pose(std::move(pose));
     if (now_us >= next_units_us_) {
