@@ -9,6 +9,8 @@ the boom, the ECU's CAN reference on stdout) -> six boomsense-server ->
 boomsense-client --calib (pose.json + impacts.json) --mqtt --can-out-log.
 
 Checked, in this order:
+  0. bad CAN output settings (an existing file, an interface this kernel
+     cannot open, the ECU's source address) fail at start in one line;
   1. the broker is absent at start: the client says so once and records anyway;
   2. the broker starts: the client connects by itself (back-off), `status` is
      retained `online`, pose messages arrive at the configured rate with the
@@ -145,6 +147,26 @@ def main():
         os.makedirs(calib)
         shutil.copy(os.path.join(pose_calib, "pose.json"), calib)
         shutil.copy(impacts_json, os.path.join(calib, "impacts.json"))
+        # 0. What the CAN output refuses at start: one line, non-zero exit,
+        # nothing written over.
+        existing = os.path.join(tmp, "existing.log")
+        with open(existing, "w") as f:
+            f.write("kept\n")
+        bad_toml = os.path.join(tmp, "bad-output.toml")
+        with open(bad_toml, "w") as f:
+            f.write("[can.output]\nsource_address = 0x80\n" + open(crane_toml).read())
+        for extra, toml, what in ((["--can-out-log", existing], crane_toml, "exists"),
+                                  (["--can-out-interface", "can0"], crane_toml, "socketcan can0"),
+                                  (["--can-out-log", os.path.join(tmp, "new.log")], bad_toml, "is the ECU's")):
+            r = subprocess.run([os.path.join(bindir, "boomsense-client"), "--count", "6", "--base-port", "41000",
+                                "--config", toml, "--calib", pose_calib, "--duration-s", "1", *extra],
+                               capture_output=True, text=True, timeout=20)
+            lines = [ln for ln in r.stderr.splitlines() if "error" in ln]
+            check(r.returncode != 0 and len(lines) == 1 and what in lines[0],
+                  f"{extra}: exit {r.returncode}, stderr {r.stderr.strip()[-200:]!r}")
+        check(open(existing).read() == "kept\n", "an existing file was written over")
+        check(not os.path.exists(os.path.join(tmp, "new.log")), "a refused output was created anyway")
+
         ecu_log = os.path.join(tmp, "ecu.log")
         start([os.path.join(bindir, "boomsense"), "sim", "--live", "--programme", "impacts", "--seed", "1",
                "--pty-dir", os.path.join(tmp, "pty"), "--duration", "0", "--config",
