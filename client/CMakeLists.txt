@@ -3,7 +3,7 @@
 # channels. The library holds the testable parts; main.cpp is the daemon edge.
 add_library(boomsense_client STATIC
   src/server_list.cpp src/sequence_tracker.cpp src/status_board.cpp
-  src/recording_output.cpp src/row_ingest.cpp src/command_client.cpp src/client.cpp)
+  src/recording_output.cpp src/row_ingest.cpp src/command_client.cpp src/client.cpp src/metrics.cpp)
 target_include_directories(boomsense_client PUBLIC include)
 target_link_libraries(boomsense_client
   PUBLIC boomsense::protocol boomsense::recording boomsense::daemon boomsense::crane boomsense::timing
@@ -21,7 +21,7 @@ add_library(boomsense_live STATIC
 target_include_directories(boomsense_live PUBLIC include)
 target_link_libraries(boomsense_live
   PUBLIC boomsense::pipeline boomsense::pipeline_files boomsense::can boomsense::socketcan boomsense::daemon
-         boomsense::recording Threads::Threads
+         boomsense::recording boomsense::client Threads::Threads
   PRIVATE nlohmann_json::nlohmann_json fmt::fmt boomsense_warnings)
 add_library(boomsense::live ALIAS boomsense_live)
 

@@ -22,6 +22,7 @@
 #include "boomsense/crane/config.hpp"
 #include "boomsense/daemon/log.hpp"
 #include "boomsense/daemon/net.hpp"
+#include "boomsense/daemon/notify.hpp"
 #include "boomsense/live/live_side.hpp"
 #include "boomsense/protocol/files.hpp"
 
@@ -137,14 +138,20 @@ int run(const Options& o) {
   daemon::log(daemon::LogLevel::kNotice, "receiving from {} server(s); type 'quit' or press Ctrl-C to stop",
               settings.servers.size());
   const int64_t end_us = o.duration_s > 0 ? clock.monotonic_us() + static_cast<int64_t>(o.duration_s * 1e6) : 0;
+  // systemd (Type=notify): ready once the sockets (UDP, page) and the
+  // recording are open; watchdog pings from this loop (a stuck loop is
+  // restarted); nothing without NOTIFY_SOCKET.
+  daemon::Notifier notifier;
+  notifier.ready(fmt::format("receiving from {} server(s)", settings.servers.size()));
+  client::ClientStatusLine status_line(clock.monotonic_us());
   while (!g_stop && !c.quit_requested() && (end_us == 0 || clock.monotonic_us() < end_us)) {
     c.run_once(turn_ms);
-    if (live_side) {
-      std::vector<uint64_t> lost;
-      for (const auto& k : c.counts()) lost.push_back(k.lost);
-      live_side->tick(lost);
-    }
+    if (live_side) live_side->tick([&c] { return c.server_metrics(); });
+    notifier.watchdog(clock.monotonic_us());
+    if (notifier.enabled())
+      if (auto line = status_line.due(clock.monotonic_us(), c.stats(), c.counts())) notifier.status(*line);
   }
+  notifier.stopping("stopping");
   c.drain_and_flush();
   if (live_side) {
     live_side->report();

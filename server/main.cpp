@@ -19,6 +19,7 @@
 #include "boomsense/daemon/clock.hpp"
 #include "boomsense/daemon/log.hpp"
 #include "boomsense/daemon/net.hpp"
+#include "boomsense/daemon/notify.hpp"
 #include "boomsense/server/server.hpp"
 
 namespace {
@@ -136,7 +137,30 @@ int run(const Options& o) {
               "forwarding {} ({} baud) to {}:{}, {} frame(s) per datagram, session {:08x}; command channel on TCP {}",
               o.device, baud, o.client_ip, *port, protocol::records_per_datagram(settings.packet_size),
               settings.session_id, *port + 1);
-  while (!g_stop) srv.run_once(200);
+  // systemd (Type=notify): ready once the device and the sockets are open;
+  // a status line every second; watchdog pings from this loop only, so a
+  // stuck loop is restarted (nothing without NOTIFY_SOCKET).
+  daemon::Notifier notifier;
+  const auto status_line = [&](const server::ServerStatus& st, uint64_t frames_per_s) {
+    return fmt::format("{} {}: {} frames/s to {}:{}, {} command connection(s), {} reopen(s)", o.device,
+                       st.device_open ? "open" : "lost", frames_per_s, o.client_ip, *port, st.connections,
+                       st.reconnects);
+  };
+  notifier.ready(status_line(srv.status(), 0));
+  int64_t next_status_us = clock.monotonic_us() + 1'000'000;
+  uint64_t frames_at_status = 0;
+  while (!g_stop) {
+    srv.run_once(200);
+    const int64_t now_us = clock.monotonic_us();
+    notifier.watchdog(now_us);
+    if (notifier.enabled() && now_us >= next_status_us) {
+      const auto st = srv.status();
+      notifier.status(status_line(st, st.decoder.frames_accepted - frames_at_status));
+      frames_at_status = st.decoder.frames_accepted;
+      next_status_us = now_us + 1'000'000;
+    }
+  }
+  notifier.stopping("stopping");
   const auto s = srv.status();
   daemon::log(daemon::LogLevel::kNotice,
               "stopping: frames_accepted={} checksum_failures={} bytes_skipped={} reconnects={} frames_dropped={}",
@@ -151,7 +175,7 @@ int main(int argc, char** argv) {
   boomsense::daemon::set_log_program("boomsense-server");
   CLI::App app{
       "boomsense-server: read IMU frames from a serial device, stamp them (UTC) and send them by UDP to\n"
-      "CLIENT_IP:PORT; command channel (ping, status) on TCP PORT+1.\n"
+      "CLIENT_IP:PORT; command channel (ping, status, metrics) on TCP PORT+1.\n"
       "Example: boomsense-server 192.168.1.2 50000 /dev/ttyACM0 115200"};
   Options o;
   app.add_option("CLIENT_IP", o.client_ip, "client address (dot-decimal IPv4)");

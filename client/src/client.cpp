@@ -177,6 +177,30 @@ void Client::handle_datagram(size_t server_index, const uint8_t* data, size_t si
 
 void Client::send_command(std::string_view line) { commands_.send_to_all(line); }
 
+std::vector<ServerMetrics> Client::server_metrics() const {
+  std::vector<ServerMetrics> out;
+  const auto counts = ingest_.counts();
+  for (size_t i = 0; i < settings_.servers.size(); ++i) {
+    ServerMetrics m;
+    m.server = fmt::format("{}:{}", settings_.servers[i].ip, settings_.servers[i].port);
+    for (const uint32_t serial : serials_[i]) {  // units by the [units] table, else unit i+1 = server i
+      int unit = settings_.units.empty() ? static_cast<int>(i) + 1 : 0;
+      for (const auto& u : settings_.units)
+        if (u.serial == serial) unit = u.unit;
+      if (unit == 0) continue;
+      if (!m.units.empty()) m.units += ',';
+      m.units += std::to_string(unit);
+    }
+    m.datagrams = ingest_.stats()[i].datagrams;
+    m.frames_recorded = ingest_.stats()[i].frames_recorded;
+    m.counts = counts[i];
+    if (path_us_[i]) m.path_delay_s = static_cast<double>(*path_us_[i]) * 1e-6;
+    m.command_connected = commands_.connected(i);
+    out.push_back(std::move(m));
+  }
+  return out;
+}
+
 void Client::on_path_delay(size_t server, double one_way_s) {
   const int64_t us = static_cast<int64_t>(std::llround(one_way_s * 1e6)) + settings_.usb_delay_us;
   auto& last = path_us_[server];

@@ -17,6 +17,7 @@ using daemon::LogLevel;
 namespace {
 constexpr size_t kMaxCommandLineBytes = 4096;
 constexpr size_t kMaxQueuedBytes = 64 * 1024;
+constexpr std::string_view kBlockEnd = "# EOF";
 }  // namespace
 
 CommandClient::CommandClient(const std::vector<ServerEndpoint>& servers, Params params, const daemon::Clock& clock,
@@ -49,7 +50,7 @@ void CommandClient::ping(size_t i, int64_t now_mono_us) {
   // unsent bytes would time the queue, not the path. A request unanswered
   // for 10 s is given up.
   if (!l.requests.empty() && l.requests.front().sent_us < clock_.realtime_us() - 10'000'000) l.requests.clear();
-  if (!l.requests.empty() || !l.out.empty()) return;
+  if (!l.requests.empty() || !l.out.empty() || l.in_block) return;
   static constexpr char kPing[] = "ping\n";
   const int64_t sent_us = clock_.realtime_us();
   if (::send(l.fd, kPing, sizeof kPing - 1, MSG_DONTWAIT | MSG_NOSIGNAL) != static_cast<ssize_t>(sizeof kPing - 1))
@@ -59,6 +60,11 @@ void CommandClient::ping(size_t i, int64_t now_mono_us) {
 
 void CommandClient::reply(size_t i, std::string_view line) {
   Link& l = links_[i];
+  if (l.in_block) {  // the rest of a multi-line reply answers no new request
+    if (line == kBlockEnd) l.in_block = false;
+    on_line_(i, line);
+    return;
+  }
   if (l.requests.empty()) {  // unsolicited (e.g. "error: too many connections")
     on_line_(i, line);
     return;
@@ -66,6 +72,7 @@ void CommandClient::reply(size_t i, std::string_view line) {
   const Request r = l.requests.front();
   l.requests.pop_front();
   if (!r.own_ping) {
+    l.in_block = line.starts_with('#') && line != kBlockEnd;
     on_line_(i, line);
     return;
   }
@@ -106,6 +113,7 @@ void CommandClient::start_connect(size_t i) {
   l.connected = false;
   l.in.clear();
   l.requests.clear();
+  l.in_block = false;
   l.next_ping_us = 0;  // the first ping as soon as it is connected
   const sockaddr_in to = daemon::make_endpoint(s.address, static_cast<uint16_t>(s.port + 1));
   if (::connect(l.fd, reinterpret_cast<const sockaddr*>(&to), sizeof to) == 0) {
@@ -128,6 +136,7 @@ void CommandClient::drop(size_t i, const std::string& why) {
   l.connected = false;
   l.out.clear();
   l.requests.clear();
+  l.in_block = false;
   l.retry_at_us = clock_.monotonic_us() + params_.reconnect_interval_us;
 }
 

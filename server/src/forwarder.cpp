@@ -51,6 +51,7 @@ Forwarder::Forwarder(DatagramSink& sink, uint32_t session_id, size_t packet_size
 }
 
 void Forwarder::feed(const uint8_t* data, size_t size, int64_t read_time_us) {
+  stats_.bytes_fed += size;
   decoder_.feed(data, size, [&](const protocol::ImuFrame& frame, size_t /*end_offset*/) {
     // Forward the verbatim bytes: re-encoding a decoded frame gives the same
     // 24 bytes (the checksum passed), without keeping pointers into `data`
@@ -79,6 +80,7 @@ void Forwarder::flush() {
     ++stats_.datagrams_sent;
   } else {
     stats_.frames_dropped += pending_.size();
+    ++stats_.datagrams_dropped;
   }
   pending_.clear();
 }

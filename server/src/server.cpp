@@ -4,6 +4,7 @@
 #include <cstring>
 
 #include "boomsense/daemon/log.hpp"
+#include "boomsense/daemon/prometheus.hpp"
 
 namespace boomsense::server {
 
@@ -70,6 +71,7 @@ void Server::read_line(short revents) {
 
 void Server::lose_device(const std::string& reason) {
   line_.close();
+  ++device_losses_;
   forwarder_.reset_decoder();
   daemon::log(LogLevel::kWarning, "device {} lost ({}); retrying every {} ms", line_.name(), reason,
               settings_.reopen_interval_us / 1000);
@@ -97,9 +99,16 @@ ServerStatus Server::status() const {
   s.decoder = forwarder_.decoder_stats();
   s.forwarder = forwarder_.stats();
   s.reconnects = reconnects_;
+  s.device_losses = device_losses_;
   s.uptime_us = clock_.monotonic_us() - start_us_;
   s.device_open = line_.is_open();
   s.connections = commands_ ? commands_->connection_count() : 0;
+  if (commands_) {
+    s.connections_accepted = commands_->connections_accepted();
+    s.connections_refused = commands_->connections_refused();
+    s.connections_timed_out = commands_->connections_timed_out();
+    s.command_lines = commands_->lines_received();
+  }
   return s;
 }
 
@@ -117,8 +126,63 @@ std::string Server::handle_command(std::string_view line) const {
         s.decoder.bytes_skipped, s.reconnects, static_cast<double>(s.uptime_us) * 1e-6, s.forwarder.frames_sent,
         s.forwarder.frames_dropped, s.forwarder.datagrams_sent, forwarder_.session_id(), s.connections);
   }
-  if (line == "help") return "commands: ping, status, help";
-  return fmt::format("error: unknown command '{}' (commands: ping, status, help)", daemon::escape_for_log(line, 64));
+  if (line == "metrics") return metrics_text();
+  if (line == "help") return "commands: ping, status, metrics, help";
+  return fmt::format("error: unknown command '{}' (commands: ping, status, metrics, help)",
+                     daemon::escape_for_log(line, 64));
+}
+
+std::string Server::metrics_text() const {
+  using daemon::PrometheusText;
+  using T = PrometheusText::Type;
+  const ServerStatus s = status();
+  PrometheusText m;
+  const auto counter = [&m](const char* name, const char* help, uint64_t value) {
+    m.family(name, T::kCounter, help);
+    m.sample(name, {}, value);
+  };
+  const auto gauge = [&m](const char* name, const char* help, double value) {
+    m.family(name, T::kGauge, help);
+    m.sample(name, {}, value);
+  };
+  m.family("boomsense_server_info", T::kGauge, "Constant 1; labels name the device and the session id.");
+  m.sample("boomsense_server_info", {{"device", line_.name()}, {"session", fmt::format("{:08x}", forwarder_.session_id())}},
+           uint64_t{1});
+  gauge("boomsense_server_uptime_seconds", "Seconds since the server started.", static_cast<double>(s.uptime_us) * 1e-6);
+  gauge("boomsense_server_device_open", "1 while the serial device is open, 0 while it is lost.",
+        s.device_open ? 1.0 : 0.0);
+  counter("boomsense_server_device_losses_total", "Times the serial device was lost (read error, hangup).",
+          s.device_losses);
+  counter("boomsense_server_device_reopens_total", "Times a lost serial device was opened again.", s.reconnects);
+  counter("boomsense_server_bytes_read_total", "Bytes read from the serial device.", s.forwarder.bytes_fed);
+  counter("boomsense_server_frames_read_total", "Frames read from the serial device with a good checksum.",
+          s.decoder.frames_accepted);
+  counter("boomsense_server_checksum_failures_total",
+          "Frame candidates (at a 0x0D byte) whose checksum failed: corruption and resynchronisation.",
+          s.decoder.checksum_failures);
+  counter("boomsense_server_bytes_skipped_total", "Bytes read that belonged to no accepted frame.",
+          s.decoder.bytes_skipped);
+  counter("boomsense_server_frames_sent_total", "Frames in datagrams the UDP socket accepted.", s.forwarder.frames_sent);
+  counter("boomsense_server_frames_dropped_total", "Frames in datagrams the UDP socket refused.",
+          s.forwarder.frames_dropped);
+  counter("boomsense_server_datagrams_sent_total", "UDP datagrams sent.", s.forwarder.datagrams_sent);
+  counter("boomsense_server_send_errors_total", "UDP datagrams the socket refused (buffer full, no route, ...).",
+          s.forwarder.datagrams_dropped);
+  gauge("boomsense_server_command_connections", "Command-channel connections open now.",
+        static_cast<double>(s.connections));
+  counter("boomsense_server_command_connections_accepted_total", "Command-channel connections accepted.",
+          s.connections_accepted);
+  counter("boomsense_server_command_connections_refused_total",
+          "Command-channel connections refused (over the connection limit).", s.connections_refused);
+  counter("boomsense_server_command_connections_timed_out_total", "Command-channel connections closed as idle.",
+          s.connections_timed_out);
+  counter("boomsense_server_command_lines_total", "Command-channel lines received.", s.command_lines);
+  // The end of a multi-line reply on the line protocol (OpenMetrics' end
+  // marker; a comment to a 0.0.4 parser).
+  m.comment("EOF");
+  std::string text = m.text();
+  text.pop_back();  // the channel adds the reply's final newline
+  return text;
 }
 
 }  // namespace boomsense::server

@@ -402,7 +402,7 @@ TEST(LiveSide, GivenAGrowingCandumpFileAndAPageWhenTickedThenTheReferenceReaches
   frame.len = 8;
   std::copy(payload.begin(), payload.end(), frame.data.begin());
   { std::ofstream(can_log, std::ios::app) << boomsense::can::format_candump_line(frame, "can0") << "\n"; }
-  side.tick({0, 0, 0, 0, 0, 0});
+  side.tick([] { return std::vector<boomsense::client::ServerMetrics>(6); });
   // THEN the page's next event carries the reference
   const std::string events = read_until(fd, "\"reference_samples\":1", 2000);
   EXPECT_NE(events.find("\"reference_samples\":1"), std::string::npos) << events.substr(0, 300);

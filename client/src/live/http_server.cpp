@@ -15,6 +15,7 @@
 #include <fmt/format.h>
 
 #include "boomsense/daemon/net.hpp"
+#include "boomsense/daemon/prometheus.hpp"
 
 namespace boomsense::live {
 
@@ -43,8 +44,9 @@ std::string response(const char* status, const char* type, const std::string& bo
 
 }  // namespace
 
-HttpServer::HttpServer(in_addr bind_address, uint16_t port, std::string page_html, int64_t idle_timeout_ms)
-    : idle_timeout_ms_(idle_timeout_ms), page_(std::move(page_html)) {
+HttpServer::HttpServer(in_addr bind_address, uint16_t port, std::string page_html, int64_t idle_timeout_ms,
+                       MetricsText metrics)
+    : idle_timeout_ms_(idle_timeout_ms), page_(std::move(page_html)), metrics_(std::move(metrics)) {
   listen_fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
   if (listen_fd_ < 0) throw std::runtime_error(fmt::format("HTTP port {}: socket: {}", port, std::strerror(errno)));
   const int one = 1;
@@ -148,6 +150,14 @@ void HttpServer::run() {
               c.out = response("200 OK", "text/html; charset=utf-8", page_);
             } else if (target == "/state") {
               c.out = response("200 OK", "application/json", latest.empty() ? "{}" : latest);
+            } else if (target == "/metrics" && metrics_) {
+              HttpStats st;
+              {
+                std::lock_guard lock(mutex_);
+                st = stats_;
+                ++stats_.metrics_scrapes;
+              }
+              c.out = response("200 OK", daemon::kPrometheusContentType, metrics_(st));
             } else if (target == "/events") {
               c.events = true;
               c.close_after = false;
@@ -225,6 +235,13 @@ void HttpServer::run() {
         std::lock_guard lock(mutex_);
         ++stats_.connections;
       }
+    }
+    {  // the counts a /metrics request reads (the requester among them)
+      uint64_t streams = 0;
+      for (const auto& c : conns) streams += c.events ? 1 : 0;
+      std::lock_guard lock(mutex_);
+      stats_.open_connections = conns.size();
+      stats_.event_streams = streams;
     }
   }
   for (auto& c : conns) ::close(c.fd);

@@ -19,6 +19,15 @@ void LatencyHistogram::add_us(int64_t latency_us) {
   ++bins_[std::min(bin, kBins)];
   ++count_;
   max_us_ = std::max(max_us_, latency_us);
+  sum_us_ += latency_us;
+}
+
+uint64_t LatencyHistogram::count_below_us(int64_t bound_us) const {
+  if (bound_us <= 0) return 0;
+  const auto bins = std::min(static_cast<size_t>(bound_us / kBin_us), kBins);
+  uint64_t n = 0;
+  for (size_t i = 0; i < bins; ++i) n += bins_[i];
+  return n;
 }
 
 double LatencyHistogram::quantile_us(double p) const {
@@ -132,6 +141,7 @@ Snapshot LiveEstimator::snapshot() {
     u.rate_hz = static_cast<double>(recent.size()) * 1e6 / static_cast<double>(kRateWindow_us);
     u.stale = recent.empty();
     const int server = server_of_unit_[static_cast<size_t>(unit)];
+    u.server_index = server;
     if (server >= 0 && static_cast<size_t>(server) < lost_by_server_.size())
       u.lost = lost_by_server_[static_cast<size_t>(server)];
     u.temp_degC = st.temp_degC;

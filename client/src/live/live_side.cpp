@@ -37,7 +37,17 @@ LiveSide::LiveSide(const LiveOptions& o, const daemon::Clock& clock)
   if (o.http_port >= 0) {
     const auto bind = daemon::parse_ipv4(o.http_bind);
     if (!bind) throw std::runtime_error(fmt::format("--http-bind '{}' is not an IPv4 address", o.http_bind));
-    http_.emplace(*bind, static_cast<uint16_t>(o.http_port), page_html());
+    http_.emplace(*bind, static_cast<uint16_t>(o.http_port), page_html(), HttpServer::kIdleTimeout_ms,
+                  [this](const HttpStats& st) {  // on the page server's thread
+                    client::MetricsSnapshot s = metrics_.snapshot();
+                    s.page.clients_connected = st.open_connections;
+                    s.page.event_streams = st.event_streams;
+                    s.page.connections_total = st.connections;
+                    s.page.events_sent = st.events_sent;
+                    s.page.events_dropped = st.events_dropped;
+                    s.page.timed_out = st.timed_out;
+                    return client::format_metrics(s);
+                  });
     http_bind_ = o.http_bind;
     daemon::log(daemon::LogLevel::kNotice, "live page on http://{}:{}/", o.http_bind, http_->port());
   }
@@ -54,13 +64,17 @@ std::optional<uint16_t> LiveSide::http_port() const {
   return http_->port();
 }
 
-void LiveSide::tick(const std::vector<uint64_t>& lost_by_server) {
+void LiveSide::tick(const ServerMetricsSource& server_metrics) {
   read_can();
   const int64_t now_us = clock_.monotonic_us();
   if (now_us < next_publish_us_) return;
   next_publish_us_ = now_us + publish_period_us_;
-  estimator_.set_losses(lost_by_server);
+  const std::vector<client::ServerMetrics> servers = server_metrics();
+  std::vector<uint64_t> lost_by_server;
+  for (const auto& s : servers) lost_by_server.push_back(s.counts.lost);
+  estimator_.set_losses(std::move(lost_by_server));
   const Snapshot snap = estimator_.snapshot();
+  update_metrics(snap, servers);
   if (http_) http_->publish(to_json(snap));
   if (view_ && now_us >= next_view_us_) {
     next_view_us_ = now_us + 200'000;
@@ -86,6 +100,44 @@ void LiveSide::report() const {
     daemon::log(daemon::LogLevel::kNotice, "page: {} connection(s), {} updates sent, {} dropped for slow browsers",
                 st.connections, st.events_sent, st.events_dropped);
   }
+}
+
+void LiveSide::update_metrics(const Snapshot& snap, const std::vector<client::ServerMetrics>& servers) {
+  client::EstimatorMetrics e;
+  e.running = true;
+  for (const UnitView& u : snap.units) {
+    client::UnitMetrics m;
+    m.unit = u.unit;
+    m.serial = u.serial;
+    if (u.server_index >= 0 && static_cast<size_t>(u.server_index) < servers.size())
+      m.server = servers[static_cast<size_t>(u.server_index)].server;
+    m.seen = u.seen;
+    m.frames = u.frames;
+    m.rate_hz = u.rate_hz;
+    m.temp_degC = u.temp_degC;
+    m.clock_offset_s = u.clock_offset_s;
+    m.clock_offset_change_s = u.clock_offset_change_ms * 1e-3;
+    m.clock_drift_ppm = u.drift_ppm;
+    m.path_delay_s = u.path_delay_ms * 1e-3;
+    m.at_rest = u.at_rest;
+    e.units.push_back(std::move(m));
+  }
+  // Bounds around the figures of docs/performance.md (p99 0.2 .. 1.4 ms).
+  static constexpr int64_t kBounds_us[] = {100, 250, 500, 1'000, 2'500, 5'000, 10'000, 25'000, 50'000, 100'000};
+  const LatencyHistogram& h = estimator_.latency();
+  for (const int64_t b : kBounds_us) {
+    e.frame_to_angle.upper_bounds_s.push_back(static_cast<double>(b) / 1e6);  // 1e-4, not 9.99e-5
+    e.frame_to_angle.cumulative.push_back(h.count_below_us(b));
+  }
+  e.frame_to_angle.sum_s = h.sum_us() * 1e-6;
+  e.frame_to_angle.count = h.count();
+  e.rows = snap.rows;
+  e.angle_outputs = snap.angle_outputs;
+  e.impacts_detected = snap.impacts_total;
+  e.reference_samples = snap.reference_samples;
+  e.unknown_serial = snap.unknown_serial;
+  metrics_.set_servers(servers);
+  metrics_.set_estimator(std::move(e));
 }
 
 void LiveSide::read_can() {

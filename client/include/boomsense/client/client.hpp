@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "boomsense/client/command_client.hpp"
+#include "boomsense/client/metrics.hpp"
 #include "boomsense/client/recording_output.hpp"
 #include "boomsense/client/row_ingest.hpp"
 #include "boomsense/client/server_list.hpp"
@@ -93,6 +94,8 @@ class Client {
 
   const std::vector<ServerStats>& stats() const { return ingest_.stats(); }
   std::vector<StatusBoard::ServerCounts> counts() const { return ingest_.counts(); }
+  // Per server, for GET /metrics (metrics.hpp).
+  std::vector<ServerMetrics> server_metrics() const;
 
  private:
   void receive(size_t server_index, int budget);

@@ -9,8 +9,10 @@
 // Clock, realtime, read when the loop handles the sockets); a
 // timing::PathDelayEstimator per server keeps half the smallest round trip
 // of the last path_window, and on_path_delay hears each change. Replies are
-// matched to requests in order (the server answers every line with one);
-// the client's own `pong`s are not shown, the user's are.
+// matched to requests in order (the server answers every line with one
+// line, or with a block of lines that starts with `#` and ends with a line
+// `# EOF`, as `metrics` does); the client's own `pong`s are not shown, the
+// user's are.
 #pragma once
 
 #include <poll.h>
@@ -80,6 +82,7 @@ class CommandClient {
     std::string in;
     std::string out;
     std::deque<Request> requests;  // awaiting their reply line, in order
+    bool in_block = false;         // inside a multi-line reply (until `# EOF`)
   };
   void start_connect(size_t i);
   void drop(size_t i, const std::string& why);

@@ -3,6 +3,8 @@
 //   GET /         the page (client/web/index.html, built into the program)
 //   GET /state    the latest snapshot (JSON)
 //   GET /events   text/event-stream: every published snapshot as `data:`
+//   GET /metrics  Prometheus text format 0.0.4 (client/metrics.hpp), made on
+//                 this thread by the metrics callback at each request
 // publish() only swaps a string under a mutex and wakes the thread. Each
 // connection has a bounded output buffer; a snapshot that does not fit is
 // dropped for that connection (a slow page skips frames, never queues them).
@@ -16,6 +18,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <mutex>
 #include <string>
 #include <thread>
@@ -27,13 +30,20 @@ struct HttpStats {
   uint64_t events_sent = 0;
   uint64_t events_dropped = 0;  // not queued: the connection's buffer was full
   uint64_t timed_out = 0;       // closed after the idle timeout
+  uint64_t open_connections = 0;  // now
+  uint64_t event_streams = 0;     // now, of the open ones
+  uint64_t metrics_scrapes = 0;
 };
 
 class HttpServer {
  public:
   // Binds and listens before returning (port 0: any free port). Throws
   // std::runtime_error "HTTP port N: reason".
-  HttpServer(in_addr bind_address, uint16_t port, std::string page_html, int64_t idle_timeout_ms = kIdleTimeout_ms);
+  // `metrics`: the body of GET /metrics given the server's own counts (runs
+  // on the server's thread; empty: 404).
+  using MetricsText = std::function<std::string(const HttpStats&)>;
+  HttpServer(in_addr bind_address, uint16_t port, std::string page_html, int64_t idle_timeout_ms = kIdleTimeout_ms,
+             MetricsText metrics = {});
   ~HttpServer();
   HttpServer(const HttpServer&) = delete;
   HttpServer& operator=(const HttpServer&) = delete;
@@ -55,6 +65,7 @@ class HttpServer {
   uint16_t port_ = 0;
   int64_t idle_timeout_ms_;
   std::string page_;
+  MetricsText metrics_;
   mutable std::mutex mutex_;
   std::string latest_;
   uint64_t latest_seq_ = 0;

@@ -32,6 +32,10 @@ class LatencyHistogram {
   // Upper edge of the bin holding the p-quantile (0 < p <= 1), microseconds.
   double quantile_us(double p) const;
   double max_us() const { return static_cast<double>(max_us_); }
+  double sum_us() const { return static_cast<double>(sum_us_); }
+  // Observations below `bound_us` (exact for a multiple of kBin_us up to
+  // kBins * kBin_us; beyond that, the count of all up to the overflow bin).
+  uint64_t count_below_us(int64_t bound_us) const;
 
   static constexpr int64_t kBin_us = 10;
   static constexpr size_t kBins = 10'000;
@@ -40,6 +44,7 @@ class LatencyHistogram {
   std::array<uint64_t, kBins + 1> bins_{};  // last: overflow
   uint64_t count_ = 0;
   int64_t max_us_ = 0;
+  int64_t sum_us_ = 0;
 };
 
 using Point2 = std::array<double, 2>;  // side view: radial distance, height (m)
@@ -61,6 +66,7 @@ struct UnitView {
   uint64_t frames = 0;
   double rate_hz = 0;  // frames in the last second
   uint64_t lost = 0;   // sequence gaps of the unit's server
+  int server_index = -1;  // the client's server it arrives from (-1: not seen)
   double temp_degC = 0;
   double clock_offset_s = 0;          // cabin - device (the device's power-on time on the cabin clock)
   double clock_offset_change_ms = 0;  // since the unit's first estimate

@@ -1,12 +1,14 @@
 // The client's online side (--calib, --live, --http, --can-log,
 // --can-interface): the LiveEstimator fed by the recorded rows, the CAN
 // reference from a growing candump file or a SocketCAN interface, snapshots
-// published to the page server (publish_hz) and the terminal view (5 Hz).
+// published to the page server (publish_hz) and the terminal view (5 Hz),
+// and the metrics registry the page server's GET /metrics formats.
 // The client's loop calls tick() between turns; nothing here blocks.
 #pragma once
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
@@ -14,6 +16,7 @@
 
 #include "boomsense/can/frame.hpp"
 #include "boomsense/can/reference.hpp"
+#include "boomsense/client/metrics.hpp"
 #include "boomsense/daemon/clock.hpp"
 #include "boomsense/live/can_follower.hpp"
 #include "boomsense/live/http_server.hpp"
@@ -50,17 +53,24 @@ class LiveSide {
   // The page server's port (bound), if there is one.
   std::optional<uint16_t> http_port() const;
 
+  // The metrics GET /metrics answers; a publisher (MQTT) counts into it.
+  client::MetricsRegistry& metrics() { return metrics_; }
+
   // Between loop turns: reads what the CAN sources have, and, when due,
-  // publishes a snapshot (losses by server index from the client's trackers).
-  void tick(const std::vector<uint64_t>& lost_by_server);
+  // publishes a snapshot and the metrics; `servers` gives the per-server
+  // part (Client::server_metrics()), asked only when a publication is due.
+  using ServerMetricsSource = std::function<std::vector<client::ServerMetrics>()>;
+  void tick(const ServerMetricsSource& servers);
   // Latency and page statistics as log lines, at the end.
   void report() const;
 
  private:
   void read_can();
+  void update_metrics(const Snapshot& snap, const std::vector<client::ServerMetrics>& servers);
 
   const daemon::Clock& clock_;
   LiveEstimator estimator_;
+  client::MetricsRegistry metrics_;
   std::optional<TerminalView> view_;
   std::string http_bind_;
   std::optional<HttpServer> http_;

@@ -47,6 +47,8 @@ struct ForwarderStats {
   uint64_t frames_sent = 0;     // frames in datagrams the socket accepted
   uint64_t frames_dropped = 0;  // frames in datagrams the socket refused
   uint64_t datagrams_sent = 0;
+  uint64_t datagrams_dropped = 0;  // send errors: datagrams the socket refused
+  uint64_t bytes_fed = 0;          // bytes read from the line
 };
 
 class Forwarder {

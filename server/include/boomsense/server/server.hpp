@@ -29,9 +29,11 @@ struct ServerStatus {
   protocol::FrameDecoderStats decoder;
   ForwarderStats forwarder;
   uint64_t reconnects = 0;
+  uint64_t device_losses = 0;
   int64_t uptime_us = 0;
   bool device_open = false;
   size_t connections = 0;
+  uint64_t connections_accepted = 0, connections_refused = 0, connections_timed_out = 0, command_lines = 0;
 };
 
 class Server {
@@ -48,6 +50,11 @@ class Server {
   ServerStatus status() const;
   // The reply to one command-channel line.
   std::string handle_command(std::string_view line) const;
+  // The `metrics` reply: Prometheus text format 0.0.4, its last line `# EOF`
+  // (docs/acquisition.md, command channel).
+  std::string metrics_text() const;
+  const ServerSettings& settings() const { return settings_; }
+  const std::string& device_name() const { return line_.name(); }
 
  private:
   void read_line(short revents);
@@ -62,6 +69,7 @@ class Server {
   int64_t start_us_;
   int64_t next_reopen_us_ = 0;
   uint64_t reconnects_ = 0;
+  uint64_t device_losses_ = 0;
   std::string last_open_error_;
   std::vector<pollfd> fds_;
   std::vector<uint8_t> read_buffer_;
