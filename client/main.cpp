@@ -147,9 +147,10 @@ int run(const Options& o) {
   while (!g_stop && !c.quit_requested() && (end_us == 0 || clock.monotonic_us() < end_us)) {
     c.run_once(turn_ms);
     if (live_side) live_side->tick([&c] { return c.server_metrics(); });
-    notifier.watchdog(clock.monotonic_us());
-    if (notifier.enabled())
-      if (auto line = status_line.due(clock.monotonic_us(), c.stats(), c.counts())) notifier.status(*line);
+    const int64_t now_us = clock.monotonic_us();
+    notifier.watchdog(now_us);
+    if (notifier.enabled() && status_line.is_due(now_us))
+      notifier.status(status_line.line(now_us, c.stats(), c.counts()));
   }
   notifier.stopping("stopping");
   c.drain_and_flush();

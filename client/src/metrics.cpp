@@ -1,5 +1,7 @@
 #include "boomsense/client/metrics.hpp"
 
+#include <algorithm>
+
 #include <fmt/format.h>
 
 #include "boomsense/daemon/prometheus.hpp"
@@ -65,8 +67,8 @@ std::string format_metrics(const MetricsSnapshot& s) {
   m.family("boomsense_client_path_delay_seconds", T::kGauge,
            "Minimum one-way delay of the server's path (half the smallest ping round trip, plus --usb-delay-us).");
   for (const auto& x : sv)
-    if (x.path_delay_s) m.sample("boomsense_client_path_delay_seconds", {{"server", x.server}, {"unit", x.units}},
-                                 *x.path_delay_s);
+    if (x.path_delay_s)
+      m.sample("boomsense_client_path_delay_seconds", {{"server", x.server}, {"unit", x.units}}, *x.path_delay_s);
 
   const EstimatorMetrics& e = s.estimator;
   scalar(m, "boomsense_client_estimator_running", T::kGauge, "1 when the online estimator runs (--calib).",
@@ -112,12 +114,11 @@ std::string format_metrics(const MetricsSnapshot& s) {
          p.events_sent);
   scalar(m, "boomsense_client_page_events_dropped_total", T::kCounter,
          "Snapshots skipped for a stream whose buffer was full (a slow browser).", p.events_dropped);
-  scalar(m, "boomsense_client_page_connections_timed_out_total", T::kCounter,
-         "Page-server connections closed as idle.", p.timed_out);
+  scalar(m, "boomsense_client_page_connections_timed_out_total", T::kCounter, "Page-server connections closed as idle.",
+         p.timed_out);
 
   const MqttMetrics& q = s.mqtt;
-  scalar(m, "boomsense_client_mqtt_enabled", T::kGauge, "1 when an MQTT publisher runs (--mqtt).",
-         q.enabled ? 1u : 0u);
+  scalar(m, "boomsense_client_mqtt_enabled", T::kGauge, "1 when an MQTT publisher runs (--mqtt).", q.enabled ? 1u : 0u);
   scalar(m, "boomsense_client_mqtt_connected", T::kGauge, "1 while the MQTT broker connection is up.",
          q.connected ? 1u : 0u);
   scalar(m, "boomsense_client_mqtt_connects_total", T::kCounter, "Successful connections to the MQTT broker.",
@@ -164,10 +165,9 @@ void MetricsRegistry::count_mqtt_dropped(uint64_t messages) {
   latest_.mqtt.dropped += messages;
 }
 
-std::optional<std::string> ClientStatusLine::due(int64_t now_mono_us, const std::vector<ServerStats>& stats,
-                                                 const std::vector<StatusBoard::ServerCounts>& counts) {
-  const int64_t elapsed_us = now_mono_us - last_us_;
-  if (elapsed_us < 1'000'000) return std::nullopt;
+std::string ClientStatusLine::line(int64_t now_mono_us, const std::vector<ServerStats>& stats,
+                                   const std::vector<StatusBoard::ServerCounts>& counts) {
+  const int64_t elapsed_us = std::max<int64_t>(now_mono_us - last_us_, 1);
   last_frames_.resize(stats.size(), 0);
   uint64_t new_frames = 0, total = 0, lost = 0, duplicates = 0;
   size_t sending = 0;

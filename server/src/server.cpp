@@ -146,9 +146,10 @@ std::string Server::metrics_text() const {
     m.sample(name, {}, value);
   };
   m.family("boomsense_server_info", T::kGauge, "Constant 1; labels name the device and the session id.");
-  m.sample("boomsense_server_info", {{"device", line_.name()}, {"session", fmt::format("{:08x}", forwarder_.session_id())}},
-           uint64_t{1});
-  gauge("boomsense_server_uptime_seconds", "Seconds since the server started.", static_cast<double>(s.uptime_us) * 1e-6);
+  m.sample("boomsense_server_info",
+           {{"device", line_.name()}, {"session", fmt::format("{:08x}", forwarder_.session_id())}}, uint64_t{1});
+  gauge("boomsense_server_uptime_seconds", "Seconds since the server started.",
+        static_cast<double>(s.uptime_us) * 1e-6);
   gauge("boomsense_server_device_open", "1 while the serial device is open, 0 while it is lost.",
         s.device_open ? 1.0 : 0.0);
   counter("boomsense_server_device_losses_total", "Times the serial device was lost (read error, hangup).",
@@ -162,7 +163,8 @@ std::string Server::metrics_text() const {
           s.decoder.checksum_failures);
   counter("boomsense_server_bytes_skipped_total", "Bytes read that belonged to no accepted frame.",
           s.decoder.bytes_skipped);
-  counter("boomsense_server_frames_sent_total", "Frames in datagrams the UDP socket accepted.", s.forwarder.frames_sent);
+  counter("boomsense_server_frames_sent_total", "Frames in datagrams the UDP socket accepted.",
+          s.forwarder.frames_sent);
   counter("boomsense_server_frames_dropped_total", "Frames in datagrams the UDP socket refused.",
           s.forwarder.frames_dropped);
   counter("boomsense_server_datagrams_sent_total", "UDP datagrams sent.", s.forwarder.datagrams_sent);

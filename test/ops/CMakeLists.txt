@@ -16,3 +16,5 @@ foreach(case units notify_server notify_client)
             $<TARGET_FILE_DIR:boomsense-client> ${PROJECT_SOURCE_DIR}/deploy ${case})
   set_tests_properties(ops_systemd_${case} PROPERTIES LABELS integration TIMEOUT 60 SKIP_RETURN_CODE 77)
 endforeach()
+
+boomsense_add_test(test_ops SOURCES ops_unit_test.cpp LIBS boomsense::client boomsense::live boomsense::daemon)

@@ -34,7 +34,7 @@ struct ServerMetrics {
   std::string units;   // units seen from it, by the [units] table ("1"; "" unknown; "1,2" several)
   uint64_t datagrams = 0;
   uint64_t frames_recorded = 0;
-  StatusBoard::ServerCounts counts;  // lost, duplicates, foreign, malformed, suspect
+  StatusBoard::ServerCounts counts;    // lost, duplicates, foreign, malformed, suspect
   std::optional<double> path_delay_s;  // as written in `# path` lines
   bool command_connected = false;
 };
@@ -48,10 +48,10 @@ struct UnitMetrics {
   uint64_t frames = 0;  // rows the estimator took
   double rate_hz = 0;   // frames in the last second
   double temp_degC = 0;
-  double clock_offset_s = 0;   // cabin - device (the device's power-on time on the cabin clock)
+  double clock_offset_s = 0;         // cabin - device (the device's power-on time on the cabin clock)
   double clock_offset_change_s = 0;  // since the unit's first estimate
-  double clock_drift_ppm = 0;  // the device clock against the cabin clock
-  double path_delay_s = 0;     // the path's measured minimum delay (0: unknown)
+  double clock_drift_ppm = 0;        // the device clock against the cabin clock
+  double path_delay_s = 0;           // the path's measured minimum delay (0: unknown)
   bool at_rest = false;
 };
 
@@ -124,8 +124,10 @@ class MetricsRegistry {
 class ClientStatusLine {
  public:
   explicit ClientStatusLine(int64_t now_mono_us) : last_us_(now_mono_us) {}
-  std::optional<std::string> due(int64_t now_mono_us, const std::vector<ServerStats>& stats,
-                                 const std::vector<StatusBoard::ServerCounts>& counts);
+  bool is_due(int64_t now_mono_us) const { return now_mono_us - last_us_ >= 1'000'000; }
+  // The line over the time since the last one (call when is_due).
+  std::string line(int64_t now_mono_us, const std::vector<ServerStats>& stats,
+                   const std::vector<StatusBoard::ServerCounts>& counts);
 
  private:
   int64_t last_us_;
