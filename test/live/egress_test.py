@@ -256,6 +256,18 @@ def main():
                  "no pose messages after the broker came back")
         time.sleep(2.0)
         total = impacts_total()
+        # The publisher's figures on the page's /metrics (docs/metrics.md).
+        with urllib.request.urlopen(f"http://127.0.0.1:{page}/metrics", timeout=2) as r:
+            metrics = r.read().decode()
+        def metric(name):
+            m = re.search(rf"^{re.escape(name)} (\S+)$", metrics, re.M)
+            check(m, f"/metrics has no {name}")
+            return float(m.group(1))
+        check(metric("boomsense_client_mqtt_connected") == 1 and metric("boomsense_client_mqtt_connects_total") == 2,
+              "/metrics: MQTT not connected twice (start, after the outage)")
+        check(metric(f'boomsense_client_mqtt_messages_published_total{{topic="boomsense/{crane}/pose"}}') > 20,
+              "/metrics: no pose messages counted")
+        check(metric("boomsense_client_mqtt_messages_dropped_total") > 0, "/metrics: the outage dropped no pose")
 
         # 4. Clean stop.
         client.stdin.write(b"quit\n")
