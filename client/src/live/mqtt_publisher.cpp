@@ -266,12 +266,14 @@ void MqttPublisher::run_thread(Shared& sh) {
   Clock::time_point next_attempt = Clock::now();
   bool said_down = false;
   bool ever_connected = false;
+  bool announced = false;  // this session's connection was handled (status online, stats)
 
   auto fail = [&](const std::string& reason) {
     if (session) {
       for (auto& [mid, payload] : session->inflight) to_resend.push_back(std::move(payload));
       session.reset();
     }
+    announced = false;
     if (!said_down) {
       daemon::log(daemon::LogLevel::kWarning,
                   "MQTT broker {}: {}; pose messages are dropped and impacts kept until it is back (retrying with "
@@ -306,7 +308,8 @@ void MqttPublisher::run_thread(Shared& sh) {
       stopping = sh.stopping;
     }
     const bool up = session && session->connected;
-    if (up && !sh.stats.connected) {
+    if (up && !announced) {
+      announced = true;
       // This connection's CONNACK arrived (in mosquitto_loop above).
       delay = std::chrono::duration<double>(st.retry_initial_s);
       mosquitto_publish(session->mosq, nullptr, status_topic.c_str(), 6, "online", 1, true);
