@@ -221,10 +221,14 @@ def main():
         ts = [pp["t_s"] for _, pp in poses]
         gaps = sorted(b - a for a, b in zip(ts, ts[1:]))
         median_ms = 1e3 * gaps[len(gaps) // 2]
-        check(abs(median_ms - 1e3 / pose_hz) <= 0.1e3 / pose_hz,
+        # (Under the sanitizers the estimator itself is too slow for a
+        # steady grid: there only a rate that is not absurd is required.)
+        tol = 1.0 if sanitized else 0.1
+        check(abs(median_ms - 1e3 / pose_hz) <= tol * 1e3 / pose_hz,
               f"pose every {median_ms:.1f} ms (median; {1e3 / pose_hz:.0f} configured)")
         rate = (len(ts) - 1) / (ts[-1] - ts[0])
-        check(0.5 * pose_hz <= rate <= 1.1 * pose_hz, f"pose at {rate:.1f} Hz ({pose_hz} configured)")
+        check((0.2 if sanitized else 0.5) * pose_hz <= rate <= 1.1 * pose_hz,
+              f"pose at {rate:.1f} Hz ({pose_hz} configured)")
         p = poses[-1][1]
         for key in ("t_s", "q1_deg", "q2_deg", "q3_deg", "q4_m", "tool_m", "quality", "still"):
             check(key in p, f"pose message lacks '{key}': {json.dumps(p)[:200]}")
@@ -284,10 +288,11 @@ def main():
         # lower only by periods without a fresh estimate (the client counts
         # them), e.g. when a loaded machine starves the simulator.
         median_ms = float(fields["median_interval_ms"])
-        check(abs(median_ms - 1e3 / can_hz) <= 0.1e3 / can_hz,
+        check(abs(median_ms - 1e3 / can_hz) <= tol * 1e3 / can_hz,
               f"CAN pose every {median_ms:.2f} ms (median; {1e3 / can_hz:.1f} configured)")
         got_hz = float(fields["rate_hz"])
-        check(0.5 * can_hz <= got_hz <= 1.02 * can_hz, f"CAN pose at {got_hz:.1f} Hz ({can_hz} configured)")
+        check((0.2 if sanitized else 0.5) * can_hz <= got_hz <= 1.02 * can_hz,
+              f"CAN pose at {got_hz:.1f} Hz ({can_hz} configured)")
         check(fields["claims"] == "1", f"{fields['claims']} address claims (1 wanted)")
         # Values (scale, byte order, sign, which joint where): the typical
         # error against the ECU. Not the RMS: that is the estimator's
