@@ -108,7 +108,12 @@ void Client::run_once(int timeout_ms) {
   const int64_t after_us = clock_.monotonic_us();
   output_.flush_if_due(after_us);
   if (settings_.status_interval_us > 0 && after_us >= next_status_us_) {
-    messages_(board_.line(after_us, counts()));
+    std::string line = board_.line(after_us, counts());
+    // After a write error the frames still arrive (and feed the live view)
+    // but are not in the file: the status says how many, every second.
+    if (output_.failed())
+      line += fmt::format(" | not recorded {} (write failed)", output_.rows() - output_.rows_written());
+    messages_(line);
     // Next second boundary after now: a slow turn does not make lines bunch up.
     while (next_status_us_ <= after_us) next_status_us_ += settings_.status_interval_us;
   }

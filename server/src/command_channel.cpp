@@ -78,16 +78,44 @@ void CommandChannel::accept_all() {
     }
     const std::string name = daemon::format_endpoint(peer);
     if (connections_.size() >= max_connections_) {
-      ++refused_;
-      static constexpr char kFull[] = "error: too many connections\n";
-      [[maybe_unused]] const ssize_t w = ::send(fd, kFull, sizeof kFull - 1, MSG_DONTWAIT | MSG_NOSIGNAL);
-      ::close(fd);
-      daemon::log(LogLevel::kWarning, "command channel: refused {} (limit of {} connections)", name, max_connections_);
-      continue;
+      // Full: one that never sent a whole line (half-open, or idle since
+      // its connect), silent the longest, makes room; only when every one
+      // has talked, the longest silent of all. So connections that send
+      // nothing cannot lock the channel until their idle timeout, and a
+      // client that talks (the cabin's pings) keeps its place in a flood.
+      Connection* victim = nullptr;
+      const auto before = [](const Connection& a, const Connection& b) {
+        if (a.talked != b.talked) return !a.talked;
+        return a.last_heard_us < b.last_heard_us;
+      };
+      for (auto& c : connections_) {
+        if (!c.closing && (victim == nullptr || before(c, *victim))) victim = &c;
+      }
+      if (victim == nullptr) {  // every slot is finishing its replies
+        ++refused_;
+        static constexpr char kFull[] = "error: too many connections\n";
+        [[maybe_unused]] const ssize_t w = ::send(fd, kFull, sizeof kFull - 1, MSG_DONTWAIT | MSG_NOSIGNAL);
+        ::close(fd);
+        daemon::log(LogLevel::kWarning, "command channel: refused {} (limit of {} connections)", name,
+                    max_connections_);
+        continue;
+      }
+      ++evicted_;
+      if (evicted_ == 1 || evicted_ % 100 == 0)  // a flood logs one line per hundred, not one per connection
+        daemon::log(LogLevel::kWarning,
+                    "command channel: limit of {} connections reached; closing the longest silent ({}), "
+                    "{} so far",
+                    max_connections_, victim->peer, evicted_);
+      static constexpr char kEvicted[] = "error: too many connections; closing the longest silent\n";
+      [[maybe_unused]] const ssize_t w =
+          ::send(victim->fd, kEvicted, sizeof kEvicted - 1, MSG_DONTWAIT | MSG_NOSIGNAL);
+      ::close(victim->fd);
+      *victim = std::move(connections_.back());
+      connections_.pop_back();
     }
     ++accepted_;
     daemon::log(LogLevel::kInfo, "command channel: {} connected", name);
-    connections_.push_back(Connection{fd, name, {}, {}, false, now_us_});
+    connections_.push_back(Connection{fd, name, {}, {}, false, now_us_, false});
   }
 }
 
@@ -117,6 +145,7 @@ bool CommandChannel::read_from(Connection& c) {
       if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
       if (line.size() > kMaxLineBytes) break;  // handled below as over-long
       ++lines_;
+      c.talked = true;
       daemon::log(LogLevel::kInfo, "command from {}: {}", c.peer, daemon::escape_for_log(line));
       std::string reply = handler_(line);
       if (!reply.empty()) {

@@ -20,6 +20,10 @@ class Failure(Exception):
     pass
 
 
+class Skip(Exception):
+    """The case cannot run on this machine (a tool is missing): exit 77."""
+
+
 def check(cond, what):
     if not cond:
         raise Failure(what)
@@ -75,10 +79,10 @@ class Rig:
     def path(self, name):
         return os.path.join(self.dir, name)
 
-    def spawn(self, tag, args, stdin=subprocess.DEVNULL, stdout=None):
+    def spawn(self, tag, args, stdin=subprocess.DEVNULL, stdout=None, env=None, preexec_fn=None):
         err = open(self.path(tag + ".err"), "wb")
         out = stdout if stdout is not None else open(self.path(tag + ".out"), "wb")
-        p = subprocess.Popen(args, stdin=stdin, stdout=out, stderr=err)
+        p = subprocess.Popen(args, stdin=stdin, stdout=out, stderr=err, env=env, preexec_fn=preexec_fn)
         p.tag = tag
         self.procs.append(p)
         return p
@@ -86,12 +90,13 @@ class Rig:
     def replayer(self, tag, link, *extra):
         return self.spawn(tag, [os.path.join(self.bindir, "boomsense-replay-bytes"), "--link", link, *extra])
 
-    def server(self, tag, port, device, *extra):
+    def server(self, tag, port, device, *extra, env=None):
         return self.spawn(tag, [os.path.join(self.bindir, "boomsense-server"), "127.0.0.1", str(port), device,
-                                "115200", *extra])
+                                "115200", *extra], env=env)
 
-    def client(self, tag, *args, stdin=subprocess.DEVNULL):
-        return self.spawn(tag, [os.path.join(self.bindir, "boomsense-client"), *args], stdin=stdin)
+    def client(self, tag, *args, stdin=subprocess.DEVNULL, preexec_fn=None):
+        return self.spawn(tag, [os.path.join(self.bindir, "boomsense-client"), *args], stdin=stdin,
+                          preexec_fn=preexec_fn)
 
     def stderr_of(self, tag):
         with open(self.path(tag + ".err"), "rb") as f:
@@ -225,6 +230,9 @@ def main(cases):
     t0 = time.monotonic()
     try:
         cases[name](rig)
+    except Skip as e:
+        print(f"SKIP {name}: {e}")
+        return 77
     except Failure as e:
         print(f"FAIL {name}: {e}\n(scratch directory kept: {rig.dir})", file=sys.stderr)
         for p in rig.procs:

@@ -136,7 +136,7 @@ TEST(HttpServer, GivenConnectionsThatSendNothingWhenTheIdleTimeoutPassesThenThey
   bl::HttpServer server(loopback(), 0, "<html>p</html>", 300);
   std::vector<int> idle;
   for (size_t i = 0; i < bl::HttpServer::kMaxConnections; ++i) idle.push_back(connect_to(server.port()));
-  // Beyond the limit: waits in the backlog until an idle one is closed.
+  // Beyond the limit: the oldest idle one makes room.
   const int stream = connect_to(server.port());
   send_text(stream, "GET /events HTTP/1.1\r\n\r\n");
   // Half a request, then silence: idle too.
@@ -148,7 +148,8 @@ TEST(HttpServer, GivenConnectionsThatSendNothingWhenTheIdleTimeoutPassesThenThey
   EXPECT_FALSE(closed_within(stream, 800));
   server.publish(R"({"n":1})");
   EXPECT_NE(read_until(stream, "{\"n\":1}", 2000).find("{\"n\":1}"), std::string::npos);
-  EXPECT_GE(server.stats().timed_out, bl::HttpServer::kMaxConnections);
+  EXPECT_EQ(server.stats().evicted, 1u);
+  EXPECT_GE(server.stats().timed_out, bl::HttpServer::kMaxConnections - 1);
   for (int fd : idle) ::close(fd);
   ::close(stream);
 }

@@ -131,7 +131,7 @@ TEST(CommandChannel, GivenALineOfExactly4KiB_WhenItArrives_ThenItIsHandled) {
   ::close(c);
 }
 
-TEST(CommandChannel, GivenTheLimitOf16_WhenA17thConnects_ThenItIsRefusedAndThe16StillWork) {
+TEST(CommandChannel, GivenTheLimitOf16_WhenA17thConnects_ThenTheLongestSilentMakesRoomAndTheOthersStillWork) {
   Fixture f(16);
   std::vector<int> clients;
   for (int i = 0; i < 16; ++i) {
@@ -139,20 +139,30 @@ TEST(CommandChannel, GivenTheLimitOf16_WhenA17thConnects_ThenItIsRefusedAndThe16
     f.pump(2);
   }
   EXPECT_EQ(f.channel.connection_count(), 16u);
+  // Clients 1..15 talk; client 0 only connected (half-open, as a flood's).
+  f.now_us += 1'000'000;
+  for (int i = 1; i < 16; ++i) {
+    send_all(clients[static_cast<size_t>(i)], "ping\n");
+    EXPECT_EQ(f.read_reply(clients[static_cast<size_t>(i)]), "pong\n");
+  }
   const int extra = connect_to(f.port);
   f.pump(5);
   char buf[256] = {};
-  std::string refused;
+  std::string closed;
   for (int i = 0; i < 50; ++i) {
-    const ssize_t n = ::recv(extra, buf, sizeof buf, MSG_DONTWAIT);
-    if (n > 0) refused.append(buf, static_cast<size_t>(n));
+    const ssize_t n = ::recv(clients[0], buf, sizeof buf, MSG_DONTWAIT);
+    if (n > 0) closed.append(buf, static_cast<size_t>(n));
     if (n == 0) break;
     f.pump(1);
   }
-  EXPECT_EQ(refused, "error: too many connections\n");
-  for (int c : clients) {
-    send_all(c, "ping\n");
-    EXPECT_EQ(f.read_reply(c), "pong\n");
+  EXPECT_EQ(closed, "error: too many connections; closing the longest silent\n");
+  EXPECT_EQ(f.channel.connection_count(), 16u);
+  EXPECT_EQ(f.channel.connections_evicted(), 1u);
+  send_all(extra, "ping\n");
+  EXPECT_EQ(f.read_reply(extra), "pong\n");
+  for (int i = 1; i < 16; ++i) {
+    send_all(clients[static_cast<size_t>(i)], "ping\n");
+    EXPECT_EQ(f.read_reply(clients[static_cast<size_t>(i)]), "pong\n");
   }
   for (int c : clients) ::close(c);
   ::close(extra);

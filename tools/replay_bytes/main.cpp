@@ -48,6 +48,7 @@ struct Options {
   uint64_t faults_every = 0;
   uint32_t seed = 1;
   uint64_t unplug_after = 0;
+  uint64_t power_cycle_after = 0;
   double unplug_for_s = 1.0;
   double start_delay_s = 0.0;
   double linger_s = 1.0;
@@ -113,9 +114,18 @@ int run(const Options& o) {
     }
   } else {
     replay::FaultInjector faults({o.faults_every, o.seed});
+    const double frame_rate_hz = o.rate_hz > 0 ? o.rate_hz : 1000.0;
+    uint64_t counter_origin = 0;  // index whose device counter is 0 (a power cycle restarts it)
+    const auto frame_at = [&](uint64_t i) {
+      protocol::ImuFrame f = replay::generated_frame(serial, i, frame_rate_hz);
+      if (counter_origin != 0) f.device_us = replay::generated_frame(serial, i - counter_origin, frame_rate_hz).device_us;
+      return f;
+    };
     uint64_t index = 0;
     while (!g_stop && (o.forever || index < o.generate)) {
-      if (o.unplug_after != 0 && index == o.unplug_after) {
+      const bool power_cycle = o.power_cycle_after != 0 && index == o.power_cycle_after;
+      if (power_cycle) counter_origin = index;  // the unit boots again: its counter starts at 0
+      if ((o.unplug_after != 0 && index == o.unplug_after) || power_cycle) {
         // Let the server read what was written, then pull the plug.
         sleep_s(0.3);
         pty.unplug();
@@ -131,7 +141,7 @@ int run(const Options& o) {
       const uint64_t first = index;
       for (size_t k = 0; k < o.chunk_frames && (o.forever || index < o.generate); ++k, ++index) {
         uint8_t frame[protocol::kFrameSize];
-        protocol::encode_frame(replay::generated_frame(serial, index, o.rate_hz > 0 ? o.rate_hz : 1000.0), frame);
+        protocol::encode_frame(frame_at(index), frame);
         bool corrupt = false;
         const size_t before = chunk.size();
         if (faults.inject(index, frame, chunk, &corrupt) && corrupt && log)
@@ -149,7 +159,7 @@ int run(const Options& o) {
       }
       if (log) {
         for (uint64_t i = first; i < index; ++i) {
-          const auto f = replay::generated_frame(serial, i, o.rate_hz > 0 ? o.rate_hz : 1000.0);
+          const auto f = frame_at(i);
           uint8_t frame[protocol::kFrameSize];
           protocol::encode_frame(f, frame);
           std::fprintf(log.get(), "%llu\t%u\t%u\t%lld\t%s\n", static_cast<unsigned long long>(i), f.serial, f.device_us,
@@ -188,6 +198,9 @@ int main(int argc, char** argv) {
   app.add_option("--seed", o.seed, "seed of the fault generator")->capture_default_str();
   app.add_option("--unplug-after", o.unplug_after, "unplug after N frames (close the pty, remove the link)");
   app.add_option("--unplug-for-s", o.unplug_for_s, "how long to stay unplugged")->capture_default_str();
+  app.add_option("--power-cycle-after", o.power_cycle_after,
+                 "power-cycle the unit after N frames: unplugged for --unplug-for-s, then its device counter "
+                 "(usec) starts again at 0");
   app.add_option("--start-delay-s", o.start_delay_s, "wait before the first write")->capture_default_str();
   app.add_option("--linger-s", o.linger_s, "keep the pty open after the last write")->capture_default_str();
   app.add_option("--log", o.log, "write one line per valid frame (index, serial, usec, write time, hex); new file");

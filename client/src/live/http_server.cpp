@@ -28,6 +28,11 @@ struct Connection {
   bool close_after = false;  // close once `out` is sent
   uint64_t sent_seq = 0;
   int64_t last_progress_ms = 0;  // bytes received or sent
+  int64_t accepted_ms = 0;
+  // Still reading its request: it may be closed to make room, and must send
+  // the whole request within the idle timeout (a byte now and then does not
+  // keep a slot: a slow client is not a browser).
+  bool in_request() const { return !events && out.empty() && !close_after; }
 };
 
 int64_t monotonic_ms() {
@@ -98,7 +103,7 @@ void HttpServer::run() {
   uint64_t latest_seq = 0;
   while (!stop_) {
     fds.clear();
-    fds.push_back({listen_fd_, static_cast<short>(conns.size() < kMaxConnections ? POLLIN : 0), 0});
+    fds.push_back({listen_fd_, POLLIN, 0});
     fds.push_back({wake_fd_, POLLIN, 0});
     for (const auto& c : conns) fds.push_back({c.fd, static_cast<short>(POLLIN | (c.out.empty() ? 0 : POLLOUT)), 0});
     if (::poll(fds.data(), fds.size(), 1000) < 0 && errno != EINTR) break;
@@ -201,7 +206,8 @@ void HttpServer::run() {
     for (auto& c : conns) {
       // Idle: no request after the timeout, or replies it does not read.
       const bool waiting_for_snapshot = c.events && c.out.empty();
-      if (!waiting_for_snapshot && now_ms - c.last_progress_ms > idle_timeout_ms_) {
+      const int64_t since_ms = c.in_request() ? c.accepted_ms : c.last_progress_ms;
+      if (!waiting_for_snapshot && now_ms - since_ms > idle_timeout_ms_) {
         c.out.clear();
         c.close_after = true;
         std::lock_guard lock(mutex_);
@@ -218,10 +224,30 @@ void HttpServer::run() {
       }
     }
     if (fds[0].revents & POLLIN) {
-      while (conns.size() < kMaxConnections) {
+      for (int i = 0; i < 256; ++i) {
         const int fd = ::accept4(listen_fd_, nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
         if (fd < 0) break;
-        conns.push_back(Connection{fd, {}, {}, false, false, 0, now_ms});
+        if (conns.size() >= kMaxConnections) {
+          // Full: the oldest connection still reading its request makes room
+          // (idle, half-open or slow clients cannot lock the page out); with
+          // every slot a stream or a reply, the new one is closed.
+          size_t victim = conns.size();
+          for (size_t k = 0; k < conns.size(); ++k) {
+            if (conns[k].in_request() && (victim == conns.size() || conns[k].accepted_ms < conns[victim].accepted_ms))
+              victim = k;
+          }
+          std::lock_guard lock(mutex_);
+          if (victim == conns.size()) {
+            ::close(fd);
+            ++stats_.refused;
+            continue;
+          }
+          ::close(conns[victim].fd);
+          conns[victim] = std::move(conns.back());
+          conns.pop_back();
+          ++stats_.evicted;
+        }
+        conns.push_back(Connection{fd, {}, {}, false, false, 0, now_ms, now_ms});
         std::lock_guard lock(mutex_);
         ++stats_.connections;
       }

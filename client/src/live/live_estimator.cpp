@@ -6,6 +6,8 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "boomsense/daemon/log.hpp"
+
 namespace boomsense::live {
 
 namespace {
@@ -101,6 +103,20 @@ void LiveEstimator::push(size_t server_index, const protocol::RecordingRow& row)
     break;
   }
   pipe_.push(row);
+  for (const auto& [serial, unit] : unit_by_serial_) {
+    if (serial != row.frame.serial) continue;
+    const pipeline::UnitState& st = pipe_.unit(unit);
+    auto& logged = restarts_logged_[static_cast<size_t>(unit)];
+    if (st.counter_restarts != logged) {
+      // Said once per restart: the operator sees why the unit's clock offset moved.
+      logged = st.counter_restarts;
+      daemon::log(daemon::LogLevel::kWarning,
+                  "unit {} (serial {}): device counter restarted (power cycle?); clock alignment re-locking, "
+                  "restart {}",
+                  unit, serial, logged);
+    }
+    break;
+  }
 }
 
 void LiveEstimator::push_reference(const crane::JointReference& ref) {
@@ -135,6 +151,7 @@ Snapshot LiveEstimator::snapshot() {
     if (server >= 0 && static_cast<size_t>(server) < lost_by_server_.size())
       u.lost = lost_by_server_[static_cast<size_t>(server)];
     u.temp_degC = st.temp_degC;
+    u.counter_restarts = st.counter_restarts;
     u.clock_offset_s = st.clock_offset_s;
     if (u.seen && st.clock_offset_s != 0.0) {
       auto& first = first_offset_s_[static_cast<size_t>(unit)];
@@ -211,6 +228,7 @@ std::string to_json(const Snapshot& s) {
                      {"frames", u.frames},
                      {"rate_hz", fin(u.rate_hz)},
                      {"lost", u.lost},
+                     {"counter_restarts", u.counter_restarts},
                      {"temp_degC", fin(u.temp_degC)},
                      {"clock_offset_s", fin(u.clock_offset_s)},
                      {"clock_offset_change_ms", fin(u.clock_offset_change_ms)},

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <limits>
 #include <stdexcept>
 
@@ -137,7 +138,26 @@ void Pipeline::push(const protocol::RecordingRow& row) {
     return;
   }
   Unit& u = units_[static_cast<size_t>(*unit_no - 1)];
-  const int64_t device_us = u.unwrap.unwrap(row.frame.device_us, row.recv_time_us);
+  int64_t device_us = u.unwrap.unwrap(row.frame.device_us, row.recv_time_us);
+  const auto restart_threshold_us = static_cast<int64_t>(u.clock.params().reset_threshold_s * 1e6);
+  // Device time and receive time elapsed since the unit's previous frame
+  // disagree by more than any delay or drift explains: the unit restarted
+  // (power cycle; its counter starts again near 0, which the unwrapper reads
+  // as a step back, or forward across a wrap after an hour's run).
+  // Everything keyed on the old counter starts over at once (the aligner
+  // alone sees a step back only reset_after_s later, and maps those frames
+  // seconds back); the filters keep their state, the cabin time goes on.
+  const auto disagreement_us = [&] {
+    return std::llabs((device_us - u.last_device_us) - (row.recv_time_us - u.state.last_recv_us));
+  };
+  if (u.last_device_us != INT64_MIN && disagreement_us() > restart_threshold_us) {
+    ++u.state.counter_restarts;
+    ++stats_.counter_restarts;
+    u.unwrap = timing::CounterUnwrapper{};
+    u.clock = timing::ClockAligner(u.clock.params());
+    device_us = u.unwrap.unwrap(row.frame.device_us, row.recv_time_us);
+    u.last_device_us = INT64_MIN;
+  }
   if (u.last_device_us != INT64_MIN && device_us <= u.last_device_us) {
     // A frame received twice, or out of order: the filters need time order.
     if (device_us == u.last_device_us)

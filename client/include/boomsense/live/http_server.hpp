@@ -6,10 +6,13 @@
 // publish() only swaps a string under a mutex and wakes the thread. Each
 // connection has a bounded output buffer; a snapshot that does not fit is
 // dropped for that connection (a slow page skips frames, never queues them).
-// A connection that makes no progress for the idle timeout (no request yet,
-// or replies it does not read) is closed, so idle or half-open clients
-// cannot hold the connection slots for good; an event stream that is simply
-// waiting for the next snapshot is not idle.
+// A connection that has not sent its whole request within the idle timeout
+// of its connect (idle, half-open, or trickling a byte a second), or makes
+// no progress for the idle timeout with replies it does not read, is closed;
+// at the connection limit a new connection closes the oldest one still
+// reading its request. So idle, half-open or slow clients cannot hold the
+// slots; an event stream that is simply waiting for the next snapshot is not
+// idle.
 #pragma once
 
 #include <netinet/in.h>
@@ -27,6 +30,8 @@ struct HttpStats {
   uint64_t events_sent = 0;
   uint64_t events_dropped = 0;  // not queued: the connection's buffer was full
   uint64_t timed_out = 0;       // closed after the idle timeout
+  uint64_t evicted = 0;         // still reading its request, closed to make room at the limit
+  uint64_t refused = 0;         // closed at once: every slot a stream or a reply
 };
 
 class HttpServer {

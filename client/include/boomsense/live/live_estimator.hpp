@@ -61,6 +61,7 @@ struct UnitView {
   uint64_t frames = 0;
   double rate_hz = 0;  // frames in the last second
   uint64_t lost = 0;   // sequence gaps of the unit's server
+  uint64_t counter_restarts = 0;  // power cycles seen (pipeline::UnitState::counter_restarts)
   double temp_degC = 0;
   double clock_offset_s = 0;          // cabin - device (the device's power-on time on the cabin clock)
   double clock_offset_change_ms = 0;  // since the unit's first estimate
@@ -133,6 +134,7 @@ class LiveEstimator {
   int64_t current_recv_us_ = 0;
   int64_t current_read_us_ = 0;
   std::array<double, pipeline::kUnits + 1> first_offset_s_{};
+  std::array<uint64_t, pipeline::kUnits + 1> restarts_logged_{};  // counter restarts already said on stderr
   std::array<bool, pipeline::kUnits + 1> have_offset_{};
   AngleView estimate_, reference_;
   double q4_m_;

@@ -3,10 +3,11 @@
 // answered by the handler; the channel never blocks the forwarding loop:
 // sockets are nonblocking, a line is at most kMaxLineBytes (a longer one
 // closes that connection), a peer that does not read its replies is dropped
-// once kMaxPendingReplyBytes are queued, and connections beyond the limit
-// are refused with an error line. A connection that sends nothing for the
-// idle timeout is closed (with an error line), so idle or half-open peers
-// cannot hold the connection slots for good.
+// once kMaxPendingReplyBytes are queued, and a connection beyond the limit
+// closes one silent the longest, preferring those that never sent a line
+// (with an error line; refused only when every slot is finishing replies). A connection that sends nothing for
+// the idle timeout is closed (with an error line), so idle or half-open peers
+// cannot hold the connection slots, not even until their timeout.
 #pragma once
 
 #include <poll.h>
@@ -45,6 +46,8 @@ class CommandChannel {
   size_t connection_count() const { return connections_.size(); }
   uint64_t connections_accepted() const { return accepted_; }
   uint64_t connections_refused() const { return refused_; }
+  // Closed to make room for a new one when the limit was reached (the longest silent).
+  uint64_t connections_evicted() const { return evicted_; }
   uint64_t lines_received() const { return lines_; }
   uint64_t connections_timed_out() const { return timed_out_; }
 
@@ -56,6 +59,7 @@ class CommandChannel {
     std::string out;
     bool closing = false;  // close once `out` is written
     int64_t last_heard_us = 0;
+    bool talked = false;  // sent at least one whole line
   };
 
   void accept_all();
@@ -71,6 +75,7 @@ class CommandChannel {
   std::vector<Connection> connections_;
   uint64_t accepted_ = 0;
   uint64_t refused_ = 0;
+  uint64_t evicted_ = 0;
   uint64_t lines_ = 0;
   uint64_t timed_out_ = 0;
 };

@@ -109,6 +109,7 @@ struct UnitState {
   double clock_offset_s = 0;  // cabin - device
   double clock_drift_ppm = 0;
   double path_delay_s = 0;  // minimum delay of its path, as the client measured it (0: unknown)
+  uint64_t counter_restarts = 0;  // its device counter went back (a power cycle): alignment started over
   Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
   Eigen::Vector3d transient_mps2 = Eigen::Vector3d::Zero();
   bool at_rest = false;
@@ -136,6 +137,7 @@ struct PipelineStats {
   uint64_t unknown_serial = 0;
   uint64_t duplicates = 0;    // same unit, same device time again
   uint64_t out_of_order = 0;  // device time before the latest
+  uint64_t counter_restarts = 0;  // a unit's device counter went back by more than the aligner's reset threshold
   // Samples the attitude filter refused: their cabin time went back (a
   // receive clock stepped back), or a value was not finite. Never silent:
   // the tools report them (offline::describe_dropped).
