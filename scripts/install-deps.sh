@@ -9,6 +9,7 @@ packages=(
   libcli11-dev libtomlplusplus-dev nlohmann-json3-dev libfmt-dev
   umockdev libumockdev-dev
   python3 python3-venv python3-numpy zstd
+  faketime libfaketime
   chromium fonts-dejavu-core
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
 )

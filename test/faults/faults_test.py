@@ -78,9 +78,12 @@ def quit_client(proc):
 def get(port, path, timeout_s=5.0):
     """GET from the page server: (status, body, seconds taken)."""
     t0 = time.monotonic()
-    with urllib.request.urlopen(f"http://127.0.0.1:{port}{path}", timeout=timeout_s) as r:
-        body = r.read()
-        return r.status, body, time.monotonic() - t0
+    try:
+        with urllib.request.urlopen(f"http://127.0.0.1:{port}{path}", timeout=timeout_s) as r:
+            body = r.read()
+            return r.status, body, time.monotonic() - t0
+    except OSError as e:  # refused, reset, timed out
+        raise Failure(f"GET {path} on the page: {e} after {time.monotonic() - t0:.1f} s")
 
 
 def state(port):
@@ -318,11 +321,11 @@ def case_power_cycle(rig):
     check(len(frames) == 4000, f"replayer wrote {len(frames)} frames")
     rows = read_recording(only_file(rig.dir, "rec_"))
     expect_exactly_once(rows, [frames], [])
+    check(after["frames"] == 4000, f"the estimator took {after['frames']} of 4000 frames")
     err = rig.stderr_of("client")
     said = [ln for ln in err.splitlines() if "device counter restarted" in ln]
     check(len(said) == 1 and f"unit 1 (serial {UNIT1})" in said[0], f"restart lines: {said}")
     check(after["counter_restarts"] == 1, f"counter_restarts {after['counter_restarts']}")
-    check(after["frames"] == 4000, f"the estimator took {after['frames']} of 4000 frames")
     # Cabin - device offset: the counter lost (old count at frame 2000) plus the
     # time the unit was off (write of frame 2000 - write of frame 1999).
     dev = {i: struct.unpack(">I", f[18:22])[0] for i, f, _w in frames}
@@ -478,7 +481,16 @@ def case_page_flood(rig):
     answered at once, every frame is recorded once and taken by the estimator."""
     client, rep, _srv, _port, page = start_chain(rig, 4000, estimator=True)
     stop = threading.Event()
-    slow = [socket.create_connection(("127.0.0.1", page), timeout=5) for _ in range(100)]
+    slow = []
+    for _ in range(100):
+        c = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+        c.settimeout(0.2)
+        try:
+            c.connect(("127.0.0.1", page))
+        except OSError:
+            pass  # the backlog is full (a server that stopped accepting): still one of the flood
+        c.setblocking(False)
+        slow.append(c)
 
     def trickle():
         request = b"GET /state HTTP/1.1\r\nHost: x\r\n\r\n"
