@@ -136,7 +136,7 @@ TEST(HttpServer, GivenConnectionsThatSendNothingWhenTheIdleTimeoutPassesThenThey
   bl::HttpServer server(loopback(), 0, "<html>p</html>", 300);
   std::vector<int> idle;
   for (size_t i = 0; i < bl::HttpServer::kMaxConnections; ++i) idle.push_back(connect_to(server.port()));
-  // Beyond the limit: the oldest idle one makes room.
+  // Beyond the limit: served once an idle one is closed or makes room.
   const int stream = connect_to(server.port());
   send_text(stream, "GET /events HTTP/1.1\r\n\r\n");
   // Half a request, then silence: idle too.
@@ -148,10 +148,28 @@ TEST(HttpServer, GivenConnectionsThatSendNothingWhenTheIdleTimeoutPassesThenThey
   EXPECT_FALSE(closed_within(stream, 800));
   server.publish(R"({"n":1})");
   EXPECT_NE(read_until(stream, "{\"n\":1}", 2000).find("{\"n\":1}"), std::string::npos);
-  EXPECT_EQ(server.stats().evicted, 1u);
-  EXPECT_GE(server.stats().timed_out, bl::HttpServer::kMaxConnections - 1);
+  EXPECT_GE(server.stats().timed_out + server.stats().evicted, bl::HttpServer::kMaxConnections);
   for (int fd : idle) ::close(fd);
   ::close(stream);
+}
+
+TEST(HttpServer, GivenTheLimitHeldBySilentConnectionsWhenAnotherAsksThenTheOldestMakesRoomAndItIsServedAtOnce) {
+  bl::HttpServer server(loopback(), 0, "<html>p</html>");  // the 10 s timeout: nothing times out here
+  std::vector<int> silent;
+  for (size_t i = 0; i < bl::HttpServer::kMaxConnections; ++i) silent.push_back(connect_to(server.port()));
+  for (int i = 0; i < 400 && server.stats().connections < bl::HttpServer::kMaxConnections; ++i)
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  ASSERT_EQ(server.stats().connections, bl::HttpServer::kMaxConnections);
+  const auto t0 = std::chrono::steady_clock::now();
+  const int fd = connect_to(server.port());
+  send_text(fd, "GET / HTTP/1.1\r\n\r\n");
+  EXPECT_NE(read_until(fd, "</html>", 2000).find("200 OK"), std::string::npos);
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, std::chrono::seconds(1));
+  EXPECT_TRUE(closed_within(silent[0], 1000)) << "the oldest silent connection was not the one closed";
+  EXPECT_EQ(server.stats().evicted, 1u);
+  EXPECT_EQ(server.stats().timed_out, 0u);
+  for (int s : silent) ::close(s);
+  ::close(fd);
 }
 
 TEST(HttpServer, GivenAnEventStreamWhenSnapshotsArePublishedThenEachArrivesAsSseData) {

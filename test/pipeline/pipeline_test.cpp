@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <vector>
 
 #include "boomsense/pipeline/pipeline.hpp"
@@ -79,6 +80,37 @@ TEST(Pipeline, GivenDuplicatedReorderedAndForeignRowsThenTheyAreCountedAndNotFil
   EXPECT_EQ(pipe.stats().unknown_serial, 1u);
   EXPECT_EQ(pipe.stats().duplicates + pipe.stats().out_of_order, 2u);
   EXPECT_EQ(pipe.unit(3).frames, 500u);
+}
+
+TEST(Pipeline, GivenAUnitPowerCycledWhenItsCounterRestartsThenItIsCountedOnceAndNoFrameIsDropped) {
+  const SyntheticCrane crane;
+  const bpose::PoseCalibration cal = calibrate(crane);
+  bp::Pipeline pipe(crane.config, {}, cal, std::nullopt);
+  auto rows = crane.rows(4.0, [](double) { return pose_deg(15, -35); });
+  // Unit 3 boots again 2 s in: its counter starts over at 1 ms.
+  const uint32_t serial3 = crane.config.serial_by_unit.at(3);
+  const int64_t restart_recv_us = crane.epoch_us + 2'000'000;
+  std::optional<uint32_t> offset_us;
+  uint64_t unit3_rows = 0;
+  for (auto& r : rows) {
+    if (r.frame.serial != serial3) continue;
+    ++unit3_rows;
+    if (r.recv_time_us < restart_recv_us) continue;
+    if (!offset_us) offset_us = r.frame.device_us - 1000;
+    r.frame.device_us -= *offset_us;
+  }
+  ASSERT_TRUE(offset_us.has_value());
+  const Collected c = run(pipe, rows);
+  EXPECT_EQ(pipe.stats().counter_restarts, 1u);
+  EXPECT_EQ(pipe.unit(3).counter_restarts, 1u);
+  EXPECT_EQ(pipe.unit(2).counter_restarts, 0u);
+  EXPECT_EQ(pipe.stats().out_of_order, 0u);
+  EXPECT_EQ(pipe.unit(3).frames, unit3_rows) << "frames after the restart dropped";
+  ASSERT_FALSE(c.angles.empty());
+  const auto& last = c.angles.back();
+  EXPECT_GT(last.t_s - static_cast<double>(crane.epoch_us) * 1e-6, 3.5) << "angles stopped at the restart";
+  EXPECT_NEAR(last.q2_rad / kDeg, 15.0, 0.1);
+  EXPECT_NEAR(last.q3_rad / kDeg, -35.0, 0.1);
 }
 
 TEST(Pipeline, GivenUnitsOnASlowerPathWhenTheirRowsArriveLateThenTheGridWaitsForThemAndStaysInOrder) {

@@ -56,7 +56,7 @@ HttpServer::HttpServer(in_addr bind_address, uint16_t port, std::string page_htm
   setsockopt(listen_fd_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
   sockaddr_in local = daemon::make_endpoint(bind_address, port);
   if (::bind(listen_fd_, reinterpret_cast<const sockaddr*>(&local), sizeof local) != 0 ||
-      ::listen(listen_fd_, 16) != 0) {
+      ::listen(listen_fd_, 128) != 0) {  // room for a burst of connects: none waits for a SYN retry
     const std::string why = std::strerror(errno);
     ::close(listen_fd_);
     throw std::runtime_error(fmt::format("HTTP port {}: {}", port, why));
