@@ -33,8 +33,8 @@ CRANE = os.path.join(REPO, "config", "crane.toml")
 CALIB = os.path.join(REPO, "test", "live", "data", "calib")
 UNIT1 = 1193046  # crane.toml [units] 1: frames of this serial feed the estimator
 SANITIZED = "--sanitized" in sys.argv
-if SANITIZED:
-    sys.argv.remove("--sanitized")
+# ctest passes an empty argument where the generator expression is false.
+sys.argv = [a for a in sys.argv if a and a != "--sanitized"]
 FAKETIME_LIB = "/usr/lib/x86_64-linux-gnu/faketime/libfaketime.so.1"
 
 
@@ -100,6 +100,17 @@ def stop_summary(rig):
                   r"suspect (\d+)", rig.stderr_of("client"))
     check(m, f"no stop line:\n{rig.stderr_of('client')[-1000:]}")
     return int(m.group(1)), int(m.group(2)), int(m.group(4)), int(m.group(3))
+
+
+def udp_drops(port):
+    """Datagrams the kernel dropped at a full receive buffer of the UDP
+    socket bound to `port` (/proc/net/udp, last column), or None."""
+    with open("/proc/net/udp") as f:
+        for line in f.readlines()[1:]:
+            c = line.split()
+            if int(c[1].split(":")[1], 16) == port:
+                return int(c[-1])
+    return None
 
 
 def wait_replayer(rep):
@@ -384,7 +395,10 @@ def case_datagram_flood(rig):
     session = int(re.search(r"session=([0-9a-f]+)", status).group(1), 16)
     stop = threading.Event()
     sent = [0]
-    rate = 5000 if SANITIZED else 20000  # datagrams per second: 5 to 20 times the real stream
+    # Datagrams per second: 2 to 5 times the real stream. The client's 1 MiB
+    # receive buffer holds ~1000 datagrams, so faster floods measure how long
+    # a loaded CI machine deschedules it, not the client (docs/acquisition.md).
+    rate = int(os.environ.get("FAULTS_FLOOD_RATE", 2000 if SANITIZED else 5000))
 
     def flood():
         rng = random.Random(3)
@@ -421,16 +435,21 @@ def case_datagram_flood(rig):
         stop.set()
         flooder.join()
     est = unit1(state(page))["frames"]
+    drops = udp_drops(port)
     check(quit_client(client) == 0, "client exit")
     frames, _ = read_log(rig.path("log"))
     rows = read_recording(only_file(rig.dir, "rec_"))
     check(0xF1F1F1 not in {f[7] for f, _s, _r in rows}, "a flood frame was recorded")
-    expect_exactly_once(rows, [frames], [])
+    try:
+        expect_exactly_once(rows, [frames], [])
+    except Failure as e:
+        raise Failure(f"{e} (the kernel dropped {drops} datagrams at the client's full receive buffer)")
     check(est == len(frames), f"the estimator took {est} of {len(frames)} frames")
     _rec, lost, suspect, bad = stop_summary(rig)
     check(bad > 0 and lost == 0, f"flood not counted as bad (bad {bad}, suspect {suspect}, lost {lost})")
     figure(f"datagram_flood: {sent[0]} flood datagrams (~{rate}/s) from the server's address, {len(frames)} real "
-           f"frames sent, {len(rows)} recorded, {est} into the estimator, bad {bad}, suspect {suspect}; "
+           f"frames sent, {len(rows)} recorded, {est} into the estimator, bad {bad}, suspect {suspect}, "
+           f"kernel drops {drops}; "
            f"/state answered in {took * 1e3:.1f} ms")
     rig.stop(srv, signal.SIGTERM)
 
