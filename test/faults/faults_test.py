@@ -136,13 +136,24 @@ def case_sigkill(rig):
     digest = hashlib.sha256(data).hexdigest()
     check(data.endswith(b"\n"), f"the file ends mid-line: {data[-40:]!r}")
     rows = read_recording(path)
-    # The restart: same --output, maybe in the same second.
-    again = rig.client("again", "--server", "127.0.0.1", str(free_port_pair()), "--output", rig.path("rec"),
-                       "--no-command-channel", "--no-status", stdin=subprocess.PIPE)
+    # The restart: same --output, and (libfaketime) the same second as the
+    # killed one's start, so its name is taken: a suffix, never the same file.
+    stamp = re.search(r"_(\d{8}-\d{6})\.tsv$", path).group(1)
+    env = None
+    if os.path.exists(FAKETIME_LIB):
+        env = dict(os.environ, LD_PRELOAD=FAKETIME_LIB, FAKETIME_DONT_FAKE_MONOTONIC="1",
+                   FAKETIME=time.strftime("@%Y-%m-%d %H:%M:%S", time.strptime(stamp, "%Y%m%d-%H%M%S")))
+        env["ASAN_OPTIONS"] = (env.get("ASAN_OPTIONS", "") + ":verify_asan_link_order=0").lstrip(":")
+    again = rig.spawn("again", [os.path.join(rig.bindir, "boomsense-client"), "--server", "127.0.0.1",
+                                str(free_port_pair()), "--output", rig.path("rec"), "--no-command-channel",
+                                "--no-status"], stdin=subprocess.PIPE, env=env)
     rig.wait_for_text("again", "recording to ", timeout_s=30)
     new_path = re.search(r"recording to (\S+)", rig.stderr_of("again")).group(1)
     check(quit_client(again) == 0, "restarted client exit")
     check(os.path.abspath(new_path) != os.path.abspath(path), f"the restart reused {path}")
+    if env:
+        check(new_path == path[:-len(".tsv")] + "-1.tsv", f"restart in the same second wrote {new_path}, "
+              f"want the killed one's name with -1")
     check(hashlib.sha256(open(path, "rb").read()).hexdigest() == digest, "the restart changed the killed recording")
     wait_replayer(rep)
     frames, _ = read_log(rig.path("log"))
@@ -153,7 +164,8 @@ def case_sigkill(rig):
     missing = len(written_before) - len(got)
     lost_s = (kill_us - frames[len(got)][2]) / 1e6 if len(got) < len(frames) else 0.0
     figure(f"sigkill: {len(got)} rows in the file, {len(written_before)} frames written before the kill, "
-           f"{missing} lost, the oldest lost written {lost_s:.3f} s before the kill")
+           f"{missing} lost, the oldest lost written {lost_s:.3f} s before the kill; the restart wrote "
+           f"{os.path.basename(new_path)} beside {os.path.basename(path)}")
     check(lost_s <= 1.0, f"frames written {lost_s:.3f} s before the kill are not in the file (at most 1 s)")
 
 
