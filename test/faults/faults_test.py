@@ -473,7 +473,9 @@ def case_command_flood(rig):
     is recorded once, and the client's own link keeps working."""
     client, rep, srv, port, _ = start_chain(rig, 4000)
     rig.wait_for_text("srv", "command channel on TCP")
-    time.sleep(1.0)
+    # The client's link is up (it retries every 2 s) and has pinged.
+    rig.wait_for_text("client", f"command channel 127.0.0.1:{port + 1} connected", timeout_s=30 if SANITIZED else 10)
+    time.sleep(0.5)
     idle = []
     for i in range(100):
         c = socket.create_connection(("127.0.0.1", port + 1), timeout=5)
