@@ -10,6 +10,7 @@ packages=(
   umockdev libumockdev-dev
   libmosquitto-dev mosquitto mosquitto-clients
   python3 python3-venv python3-numpy zstd openssl
+  faketime libfaketime
   chromium fonts-dejavu-core
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
   libsystemd-dev systemd
