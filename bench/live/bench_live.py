@@ -81,44 +81,89 @@ def recording_completeness(paths):
                 else:
                     first[unit] = last[unit] = usec
                 rows[unit] = rows.get(unit, 0) + 1
-    expected = sum(round((last[u] - first[u]) / 1000.0) + 1 for u in rows)
-    return {"units_seen": len(rows), "rows_in_file": sum(rows.values()), "expected": expected}
+    per_unit = {u: (rows[u], round((last[u] - first[u]) / 1000.0) + 1) for u in rows}
+    return {"units_seen": len(rows), "rows_in_file": sum(rows.values()),
+            "expected": sum(e for _, e in per_unit.values()), "per_unit": per_unit}
+
+
+def start_chain(bindir, tmp, estimator, calib, crane, fifo=False):
+    """Starts `boomsense sim --live` (6 pty units at real time, its CAN
+    reference on tmp/can.log), a boomsense-server per unit and the client
+    recording into tmp/rec_*.tsv (estimator: also --calib, the page on a free
+    port and the CAN reference). Returns (procs, client, log_path); procs[0]
+    is the simulator, procs[1:7] the servers, procs[-1] the client."""
+    procs = []
+    can = open(os.path.join(tmp, "can.log"), "wb")
+    procs.append(subprocess.Popen([os.path.join(bindir, "boomsense"), "sim", "--live", "--seed", "1",
+                                   "--pty-dir", os.path.join(tmp, "pty"), "--duration", "0",
+                                   "--config", os.path.join(os.path.dirname(crane), "sim.toml")], stdout=can,
+                                  stderr=open(os.path.join(tmp, "sim.log"), "wb")))
+    for i in range(1, 7):
+        for _ in range(500):
+            if os.path.exists(os.path.join(tmp, "pty", f"unit{i}")):
+                break
+            time.sleep(0.02)
+    base = free_port_block(6)
+    for i in range(1, 7):
+        procs.append(subprocess.Popen([os.path.join(bindir, "boomsense-server"), "127.0.0.1",
+                                       str(base + 2 * (i - 1)), os.path.join(tmp, "pty", f"unit{i}"),
+                                       "115200"], stderr=subprocess.DEVNULL))
+    cmd = (["chrt", "-f", "10"] if fifo else []) + [os.path.join(bindir, "boomsense-client"), "--count", "6", "--base-port", str(base),
+           "--config", crane, "--output", os.path.join(tmp, "rec"), "--no-status"]
+    if estimator:
+        cmd += ["--calib", calib, "--http", "0", "--can-log", os.path.join(tmp, "can.log")]
+    log_path = os.path.join(tmp, "client.log")
+    client = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
+                              stderr=open(log_path, "wb"))
+    procs.append(client)
+    return procs, client, log_path
+
+
+def page_port(log_path):
+    return int(re.search(r"live page on http://127\.0\.0\.1:(\d+)/", open(log_path).read()).group(1))
+
+
+def stop_chain(procs, client, tmp, log_path):
+    """Stops the client (SIGINT) and the simulator (SIGTERM) and says what
+    arrived: the client's own counts and latency line, the frames the
+    simulator dropped, and the recording's completeness."""
+    client.send_signal(signal.SIGINT)
+    client.wait(10)
+    log = open(log_path).read()
+    out = {"rows": int(re.search(r"stopped: (\d+) frames recorded", log).group(1)),
+           "lost": int(re.search(r"lost (\d+)", log).group(1))}
+    m = re.search(r"estimator: (\d+) joint-angle outputs, latency frame->angle p50 ([\d.]+) ms "
+                  r"p99 ([\d.]+) ms max ([\d.]+) ms; from the estimator's input p50 ([\d.]+) ms p99 ([\d.]+) ms "
+                  r"max ([\d.]+) ms", log)
+    if m:
+        out.update(outputs=int(m.group(1)), p50=float(m.group(2)), p99=float(m.group(3)),
+                   max=float(m.group(4)), pp50=float(m.group(5)),
+                   pp99=float(m.group(6)), pmax=float(m.group(7)))
+    # Was the input complete? The simulator reports the frames it could
+    # not write (a pty nobody drained) when it stops; the recording's
+    # counters show every other gap, wherever it arose.
+    sim = procs[0]
+    sim.send_signal(signal.SIGTERM)
+    sim.wait(10)
+    sim_log = open(os.path.join(tmp, "sim.log")).read()
+    out["sim_dropped"] = sum(int(n) for n in re.findall(r"(\d+) frames dropped", sim_log))
+    if len(re.findall(r"frames dropped", sim_log)) != 6:
+        raise RuntimeError("the simulator did not report its dropped frames for all 6 units")
+    out.update(recording_completeness(glob.glob(os.path.join(tmp, "rec*.tsv"))))
+    return out
 
 
 def run(bindir, seconds, estimator, calib, crane, fifo=False):
     tmp = tempfile.mkdtemp(prefix="boomsense-bench-live-")
     procs = []
     try:
-        can = open(os.path.join(tmp, "can.log"), "wb")
-        procs.append(subprocess.Popen([os.path.join(bindir, "boomsense"), "sim", "--live", "--seed", "1",
-                                       "--pty-dir", os.path.join(tmp, "pty"), "--duration", "0",
-                                       "--config", os.path.join(os.path.dirname(crane), "sim.toml")], stdout=can,
-                                      stderr=open(os.path.join(tmp, "sim.log"), "wb")))
-        for i in range(1, 7):
-            for _ in range(500):
-                if os.path.exists(os.path.join(tmp, "pty", f"unit{i}")):
-                    break
-                time.sleep(0.02)
-        base = free_port_block(6)
-        for i in range(1, 7):
-            procs.append(subprocess.Popen([os.path.join(bindir, "boomsense-server"), "127.0.0.1",
-                                           str(base + 2 * (i - 1)), os.path.join(tmp, "pty", f"unit{i}"),
-                                           "115200"], stderr=subprocess.DEVNULL))
-        cmd = (["chrt", "-f", "10"] if fifo else []) + [os.path.join(bindir, "boomsense-client"), "--count", "6", "--base-port", str(base),
-               "--config", crane, "--output", os.path.join(tmp, "rec"), "--no-status"]
-        if estimator:
-            cmd += ["--calib", calib, "--http", "0", "--can-log", os.path.join(tmp, "can.log")]
-        log_path = os.path.join(tmp, "client.log")
-        client = subprocess.Popen(cmd, stdin=subprocess.PIPE, stdout=subprocess.DEVNULL,
-                                  stderr=open(log_path, "wb"))
-        procs.append(client)
+        procs, client, log_path = start_chain(bindir, tmp, estimator, calib, crane, fifo)
         time.sleep(3.0)  # warm-up: servers connected, estimator converged
         stop = threading.Event()
         events = [0]
         reader = None
         if estimator:
-            port = int(re.search(r"live page on http://127\.0\.0\.1:(\d+)/", open(log_path).read()).group(1))
-            reader = threading.Thread(target=sse_reader, args=(port, stop, events))
+            reader = threading.Thread(target=sse_reader, args=(page_port(log_path), stop, events))
             reader.start()
         c0, t0 = cpu_s(client.pid), time.monotonic()
         time.sleep(seconds)
@@ -126,31 +171,8 @@ def run(bindir, seconds, estimator, calib, crane, fifo=False):
         stop.set()
         if reader:
             reader.join()
-        client.send_signal(signal.SIGINT)
-        client.wait(10)
-        log = open(log_path).read()
-        rows = int(re.search(r"stopped: (\d+) frames recorded", log).group(1))
-        lost = int(re.search(r"lost (\d+)", log).group(1))
-        out = {"cpu_pct": 100.0 * (c1 - c0) / (t1 - t0), "rows": rows, "lost": lost,
-               "events_per_s": events[0] / (t1 - t0)}
-        m = re.search(r"estimator: (\d+) joint-angle outputs, latency frame->angle p50 ([\d.]+) ms "
-                      r"p99 ([\d.]+) ms max ([\d.]+) ms; from the estimator's input p50 ([\d.]+) ms p99 ([\d.]+) ms "
-                      r"max ([\d.]+) ms", log)
-        if m:
-            out.update(outputs=int(m.group(1)), p50=float(m.group(2)), p99=float(m.group(3)),
-                       max=float(m.group(4)), pp50=float(m.group(5)),
-                       pp99=float(m.group(6)), pmax=float(m.group(7)))
-        # Was the input complete? The simulator reports the frames it could
-        # not write (a pty nobody drained) when it stops; the recording's
-        # counters show every other gap, wherever it arose.
-        sim = procs[0]
-        sim.send_signal(signal.SIGTERM)
-        sim.wait(10)
-        sim_log = open(os.path.join(tmp, "sim.log")).read()
-        out["sim_dropped"] = sum(int(n) for n in re.findall(r"(\d+) frames dropped", sim_log))
-        if len(re.findall(r"frames dropped", sim_log)) != 6:
-            raise RuntimeError("the simulator did not report its dropped frames for all 6 units")
-        out.update(recording_completeness(glob.glob(os.path.join(tmp, "rec*.tsv"))))
+        out = stop_chain(procs, client, tmp, log_path)
+        out.update(cpu_pct=100.0 * (c1 - c0) / (t1 - t0), events_per_s=events[0] / (t1 - t0))
         return out
     finally:
         stop_processes(procs)
