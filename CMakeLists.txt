@@ -10,6 +10,7 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(BOOMSENSE_WERROR "Treat warnings as errors" OFF)
 option(BOOMSENSE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+option(BOOMSENSE_TSAN "Build with ThreadSanitizer (preset tsan: the client's threads)" OFF)
 option(BOOMSENSE_FIRMWARE_ONLY "Cross-build the firmware image only" OFF)
 option(BOOMSENSE_BUILD_TESTS "Build the test suite" ON)
 option(BOOMSENSE_BUILD_BENCH "Build the benchmarks (bench/)" ON)
@@ -19,6 +20,13 @@ include(cmake/Warnings.cmake)
 if(BOOMSENSE_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+endif()
+if(BOOMSENSE_TSAN)
+  if(BOOMSENSE_SANITIZE)
+    message(FATAL_ERROR "BOOMSENSE_TSAN and BOOMSENSE_SANITIZE cannot be combined (ThreadSanitizer excludes ASan)")
+  endif()
+  add_compile_options(-fsanitize=thread -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=thread)
 endif()
 
 if(BOOMSENSE_FIRMWARE_ONLY)
@@ -62,4 +70,12 @@ endforeach()
 
 if(BOOMSENSE_BUILD_TESTS)
   add_subdirectory(test)
+endif()
+
+# What the tsan test preset runs (the live tests: the page server's and the
+# terminal view's threads beside the client's loop), so CI builds these and
+# not the whole tree under ThreadSanitizer. boomsense is the live simulator.
+if(BOOMSENSE_TSAN AND BOOMSENSE_BUILD_TESTS)
+  add_custom_target(tsan_targets)
+  add_dependencies(tsan_targets boomsense boomsense-client boomsense-server test_live)
 endif()

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Builds and runs the whole test suite twice: optimised with warnings as
 # errors (preset ci), then under AddressSanitizer + UndefinedBehaviorSanitizer
-# (preset ci-debug). Installs missing dependencies first.
+# (preset ci-debug), then the client's threaded tests under ThreadSanitizer
+# (preset tsan). Installs missing dependencies first.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/install-deps.sh
@@ -12,3 +13,9 @@ for preset in ci ci-debug; do
   cmake --build --preset "$preset" -j "$jobs"
   ctest --preset "$preset" -j "$jobs"
 done
+# ThreadSanitizer on the client's threads (page server, terminal view): only
+# the targets its tests need (tsan_targets), only those tests.
+echo "== tsan ==" >&2
+cmake --preset tsan >/dev/null
+cmake --build --preset tsan -j "$jobs"
+ctest --preset tsan -j "$jobs"

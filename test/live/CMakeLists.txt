@@ -10,6 +10,7 @@ find_program(BOOMSENSE_PYTHON3 python3 REQUIRED)
 add_test(NAME integration_live_page
   COMMAND ${BOOMSENSE_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/live_page_test.py
           $<TARGET_FILE_DIR:boomsense-client> ${CMAKE_CURRENT_SOURCE_DIR}/data/calib
-          ${PROJECT_SOURCE_DIR}/config/crane.toml $<$<BOOL:${BOOMSENSE_SANITIZE}>:--sanitized>)
+          ${PROJECT_SOURCE_DIR}/config/crane.toml
+          $<$<OR:$<BOOL:${BOOMSENSE_SANITIZE}>,$<BOOL:${BOOMSENSE_TSAN}>>:--sanitized>)
 set_tests_properties(integration_live_page PROPERTIES LABELS integration TIMEOUT 120 SKIP_RETURN_CODE 77
   RUN_SERIAL TRUE)

@@ -1,13 +1,15 @@
 """Process-level test of the live page (issue 9): `boomsense sim --live`
 (six ptys + candump stream) -> six boomsense-server -> boomsense-client with
-the online estimator and --http on loopback; headless Chromium loads the page
+the online estimator, --http and the --live terminal view (to /dev/null: its
+thread runs beside the page server's, which the tsan preset checks) on
+loopback; headless Chromium loads the page
 and the test checks what the page shows. Also: a browser that never reads and
 one that disconnects mid-stream, and a unit that drops out, leave the
 estimator and the recording undisturbed.
 
     live_page_test.py BINDIR CALIB_DIR CRANE_TOML [--screenshot PNG] [--keep DIR] [--sanitized]
 
---sanitized (ASan/UBSan build): the rates (updates per second, rows per
+--sanitized (ASan/UBSan or TSan build): the rates (updates per second, rows per
 second) are only required to be non-zero; the sanitized estimator cannot
 keep 6 kHz on a loaded 2-core machine, and speed is the release build's test.
 
@@ -109,7 +111,7 @@ def main():
                                  stderr=open(os.path.join(tmp, f"server{i}.log"), "wb")))
         client_err_path = os.path.join(tmp, "client.log")
         client = start([os.path.join(bindir, "boomsense-client"), "--count", "6", "--base-port", str(base),
-                        "--config", crane, "--calib", calib, "--http", "0", "--can-log",
+                        "--config", crane, "--calib", calib, "--live", "--http", "0", "--can-log",
                         os.path.join(tmp, "can.log"), "--output", os.path.join(tmp, "rec")],
                        stdin=subprocess.PIPE, stdout=subprocess.DEVNULL, stderr=open(client_err_path, "wb"))
 

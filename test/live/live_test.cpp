@@ -184,7 +184,11 @@ TEST(HttpServer, GivenABrowserThatNeverReadsWhenManySnapshotsArePublishedThenPub
     if (i % 20 == 0) read_until(healthy, "\"i\":" + std::to_string(i) + "}", 1000);  // the healthy page keeps up
   }
   const double total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  EXPECT_LT(worst_ms, 5.0) << "publish() must never wait for a browser";
+  // A publish() that waited for the stuck browser would wait until its idle
+  // timeout (10 s); the bound is far below that and far above a thread
+  // preempted on a loaded machine or slowed by a sanitizer (29 ms seen under
+  // TSan at load 12). How fast publish() is belongs to bench/live.
+  EXPECT_LT(worst_ms, 500.0) << "publish() must never wait for a browser";
   EXPECT_LT(total_s, 5.0);
   server.publish(R"({"last":1})");
   EXPECT_NE(read_until(healthy, "{\"last\":1}", 2000).find("{\"last\":1}"), std::string::npos)
@@ -264,7 +268,9 @@ TEST(TerminalView, GivenATerminalThatNeverReadsWhenFramesAreShownThenShowNeverWa
     worst_ms =
         std::max(worst_ms, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - a).count());
   }
-  EXPECT_LT(worst_ms, 5.0) << "show() must never wait for the terminal";
+  // A show() that waited for the terminal would wait for good (nobody reads
+  // the pipe); the bound only leaves room for preemption and sanitizers.
+  EXPECT_LT(worst_ms, 500.0) << "show() must never wait for the terminal";
   // Now read, so the view thread can finish and the destructor returns.
   std::string all;
   std::thread drain([&] {
