@@ -86,15 +86,18 @@ def recording_completeness(paths):
             "expected": sum(e for _, e in per_unit.values()), "per_unit": per_unit}
 
 
-def start_chain(bindir, tmp, estimator, calib, crane, fifo=False):
+def start_chain(bindir, tmp, estimator, calib, crane, fifo=False, fifo_inputs=False):
     """Starts `boomsense sim --live` (6 pty units at real time, its CAN
     reference on tmp/can.log), a boomsense-server per unit and the client
     recording into tmp/rec_*.tsv (estimator: also --calib, the page on a free
-    port and the CAN reference). Returns (procs, client, log_path); procs[0]
+    port and the CAN reference). fifo: the client under `chrt -f 10`;
+    fifo_inputs: the simulator and the servers (the test bed and the boom's
+    own computer) under it. Returns (procs, client, log_path); procs[0]
     is the simulator, procs[1:7] the servers, procs[-1] the client."""
     procs = []
     can = open(os.path.join(tmp, "can.log"), "wb")
-    procs.append(subprocess.Popen([os.path.join(bindir, "boomsense"), "sim", "--live", "--seed", "1",
+    rt = ["chrt", "-f", "10"] if fifo_inputs else []
+    procs.append(subprocess.Popen(rt + [os.path.join(bindir, "boomsense"), "sim", "--live", "--seed", "1",
                                    "--pty-dir", os.path.join(tmp, "pty"), "--duration", "0",
                                    "--config", os.path.join(os.path.dirname(crane), "sim.toml")], stdout=can,
                                   stderr=open(os.path.join(tmp, "sim.log"), "wb")))
@@ -105,7 +108,7 @@ def start_chain(bindir, tmp, estimator, calib, crane, fifo=False):
             time.sleep(0.02)
     base = free_port_block(6)
     for i in range(1, 7):
-        procs.append(subprocess.Popen([os.path.join(bindir, "boomsense-server"), "127.0.0.1",
+        procs.append(subprocess.Popen(rt + [os.path.join(bindir, "boomsense-server"), "127.0.0.1",
                                        str(base + 2 * (i - 1)), os.path.join(tmp, "pty", f"unit{i}"),
                                        "115200"], stderr=subprocess.DEVNULL))
     cmd = (["chrt", "-f", "10"] if fifo else []) + [os.path.join(bindir, "boomsense-client"), "--count", "6", "--base-port", str(base),

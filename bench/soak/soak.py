@@ -83,6 +83,9 @@ def main():
     ap.add_argument("--crane", default=os.path.join(ROOT, "config", "crane.toml"))
     ap.add_argument("--workdir", help="scratch directory for the recording (default: a new one in $TMPDIR)")
     ap.add_argument("--keep", action="store_true", help="keep the scratch directory (recording, logs)")
+    ap.add_argument("--fifo-inputs", action="store_true",
+                    help="simulator and servers under chrt -f 10 (needs root): on a shared, overloaded machine "
+                         "a starved server lets the simulator's pty fill, which drops frames before the chain")
     a = ap.parse_args()
     if not (a.seconds > 0 and a.interval_s > 0 and a.seconds >= 2 * a.interval_s):
         ap.error("--seconds and --interval-s must be > 0, --seconds >= 2 x --interval-s")
@@ -95,10 +98,11 @@ def main():
         print(text, flush=True)
         report_lines.append(text)
 
-    say(f"soak: {a.seconds:.0f} s, sample every {a.interval_s:.0f} s, bindir {a.bindir}, scratch {tmp}")
+    say(f"soak: {a.seconds:.0f} s, sample every {a.interval_s:.0f} s, bindir {a.bindir}, scratch {tmp}"
+        f"{', simulator and servers SCHED_FIFO' if a.fifo_inputs else ''}")
     say(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())} (cores: {os.cpu_count()})")
     try:
-        procs, client, log_path = start_chain(a.bindir, tmp, True, a.calib, a.crane)
+        procs, client, log_path = start_chain(a.bindir, tmp, True, a.calib, a.crane, fifo_inputs=a.fifo_inputs)
         time.sleep(3.0)  # warm-up: servers connected, estimator converged
         port = page_port(log_path)
         watched = [("client", client), ("sim", procs[0])] + [(f"server{i}", procs[i]) for i in range(1, 7)]
