@@ -25,8 +25,10 @@ Not a ctest test: figures go to docs/performance.md (## Soak)."""
 
 import argparse
 import csv
+import getpass
 import os
 import shutil
+import subprocess
 import sys
 import tempfile
 import threading
@@ -38,7 +40,7 @@ ROOT = os.path.abspath(os.path.join(HERE, "..", ".."))
 sys.path.insert(0, os.path.join(ROOT, "bench", "live"))
 sys.path.insert(0, os.path.join(ROOT, "test", "integration"))
 from bench_live import cpu_s, page_port, sse_reader, start_chain, stop_chain  # noqa: E402
-from harness import stop_processes  # noqa: E402
+from harness import free_port_pair, stop_processes  # noqa: E402
 
 WINDOW_S = 600.0  # CPU is reported per 10-minute window
 
@@ -86,6 +88,9 @@ def main():
     ap.add_argument("--fifo-inputs", action="store_true",
                     help="simulator and servers under chrt -f 10 (needs root): on a shared, overloaded machine "
                          "a starved server lets the simulator's pty fill, which drops frames before the chain")
+    ap.add_argument("--egress", action="store_true",
+                    help="also MQTT at 20 Hz to a local mosquitto (a mosquitto_sub counts the pose messages) and "
+                         "the CAN pose output at 100 Hz to a candump file (issue 15's channels)")
     a = ap.parse_args()
     if not (a.seconds > 0 and a.interval_s > 0 and a.seconds >= 2 * a.interval_s):
         ap.error("--seconds and --interval-s must be > 0, --seconds >= 2 x --interval-s")
@@ -101,8 +106,23 @@ def main():
     say(f"soak: {a.seconds:.0f} s, sample every {a.interval_s:.0f} s, bindir {a.bindir}, scratch {tmp}"
         f"{', simulator and servers SCHED_FIFO' if a.fifo_inputs else ''}")
     say(f"load average before: {' '.join(f'{x:.2f}' for x in os.getloadavg())} (cores: {os.cpu_count()})")
+    egress_procs = []
+    extra = []
+    if a.egress:
+        mqtt_port = free_port_pair() + 1
+        conf = os.path.join(tmp, "mosquitto.conf")
+        with open(conf, "w") as f:
+            f.write(f"user {getpass.getuser()}\nlistener {mqtt_port} 127.0.0.1\nallow_anonymous true\n")
+        egress_procs.append(subprocess.Popen(["mosquitto", "-c", conf], stderr=subprocess.DEVNULL))
+        time.sleep(0.5)
+        egress_procs.append(subprocess.Popen(["mosquitto_sub", "-p", str(mqtt_port), "-t", "boomsense/soak/pose",
+                                              "-F", "%U"], stdout=open(os.path.join(tmp, "pose.txt"), "wb")))
+        extra = ["--mqtt", f"mqtt://127.0.0.1:{mqtt_port}", "--crane-id", "soak", "--can-out-log",
+                 os.path.join(tmp, "pose-can.log")]
+        say("egress: MQTT pose 20 Hz to a local mosquitto, CAN pose 100 Hz to a candump file")
     try:
-        procs, client, log_path = start_chain(a.bindir, tmp, True, a.calib, a.crane, fifo_inputs=a.fifo_inputs)
+        procs, client, log_path = start_chain(a.bindir, tmp, True, a.calib, a.crane, fifo_inputs=a.fifo_inputs,
+                                              extra_args=extra)
         time.sleep(3.0)  # warm-up: servers connected, estimator converged
         port = page_port(log_path)
         watched = [("client", client), ("sim", procs[0])] + [(f"server{i}", procs[i]) for i in range(1, 7)]
@@ -168,7 +188,14 @@ def main():
         fetch_failures = sum(1 for s in samples if s["page_status"] != 200 or s["state_status"] != 200)
         say(f"page: {2 * len(samples)} fetches of / and /state, {fetch_failures} samples with a failed fetch; "
             f"SSE {events[0]} updates ({events[0] / duration:.1f}/s)")
-        incomplete = (r["units_seen"] != 6 or r["sim_dropped"] > 0 or short != 0 or r["lost"] > 0
+        egress_short = False
+        if a.egress:
+            poses = len(open(os.path.join(tmp, "pose.txt")).read().split())
+            can_frames = sum(1 for ln in open(os.path.join(tmp, "pose-can.log")) if "#" in ln) - 1  # the claim
+            say(f"egress: {poses} MQTT pose messages received ({poses / (duration + 3):.2f}/s), "
+                f"{can_frames} CAN pose frames ({can_frames / (duration + 3):.2f}/s)")
+            egress_short = poses < 0.9 * 20 * duration or can_frames < 0.9 * 100 * duration
+        incomplete = (egress_short or r["units_seen"] != 6 or r["sim_dropped"] > 0 or short != 0 or r["lost"] > 0
                       or r["rows"] != r["rows_in_file"] or fetch_failures > 0 or events[0] == 0)
         if incomplete:
             say("soak: the run was incomplete (frames missing or duplicated, or the page not served); "
@@ -205,6 +232,9 @@ def main():
         say(f"samples: {csv_path}")
     finally:
         stop_processes(procs)
+        for p in egress_procs:
+            p.terminate()
+            p.wait()
         with open(os.path.join(a.out, "report.txt"), "w") as f:
             f.write("\n".join(report_lines) + "\n")
         if a.keep:
