@@ -54,7 +54,7 @@ void apply_config(Options& o, const std::string& path) {
     if (!field.empty() || !t.contains(key)) return;
     if (auto s = t[key].value<std::string>()) {
       field = *s;
-    } else if (auto i = t[key].value<int64_t>()) {
+    } else if (auto i = t[key].value_exact<int64_t>()) {
       field = std::to_string(*i);
     } else {
       throw std::runtime_error(fmt::format("{}: key '{}' must be a string or an integer", path, key));
@@ -67,7 +67,7 @@ void apply_config(Options& o, const std::string& path) {
   text("packet_size", o.packet_size);
   if (auto v = t["command_address"].value<std::string>()) o.command_address = *v;
   if (auto v = t["reopen_interval_s"].value<double>()) o.reopen_interval_s = *v;
-  if (auto v = t["max_connections"].value<int64_t>()) o.max_connections = static_cast<size_t>(*v);
+  if (auto v = t["max_connections"].value_exact<int64_t>()) o.max_connections = static_cast<size_t>(*v);
   if (auto v = t["idle_timeout_s"].value<double>()) o.idle_timeout_s = *v;
 }
 

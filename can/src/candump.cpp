@@ -177,20 +177,20 @@ CandumpError parse_candump_line(std::string_view line, CandumpRecord& out) {
 }
 
 std::string format_candump_line(const CanFrame& frame, std::string_view interface) {
-  char head[64];
+  // The interface name has no length limit in a log, so it is appended,
+  // never formatted into a fixed buffer (fuzz_candump found a name that
+  // overran one).
   const long long sec = static_cast<long long>(frame.t_us / 1000000);
   const long long usec = static_cast<long long>(frame.t_us % 1000000);
-  int n = 0;
-  if (frame.error)
-    n = std::snprintf(head, sizeof head, "(%010lld.%06lld) %.*s %08X#", sec, usec, static_cast<int>(interface.size()),
-                      interface.data(), frame.id | 0x20000000u);
-  else if (frame.extended)
-    n = std::snprintf(head, sizeof head, "(%010lld.%06lld) %.*s %08X#", sec, usec, static_cast<int>(interface.size()),
-                      interface.data(), frame.id & kExtendedIdMask);
-  else
-    n = std::snprintf(head, sizeof head, "(%010lld.%06lld) %.*s %03X#", sec, usec, static_cast<int>(interface.size()),
-                      interface.data(), frame.id & kStandardIdMask);
-  std::string line(head, n > 0 ? static_cast<size_t>(n) : 0);
+  char stamp[48];
+  const int ns = std::snprintf(stamp, sizeof stamp, "(%010lld.%06lld) ", sec, usec);
+  char id[16];
+  const int ni = frame.error      ? std::snprintf(id, sizeof id, " %08X#", frame.id | 0x20000000u)
+                 : frame.extended ? std::snprintf(id, sizeof id, " %08X#", frame.id & kExtendedIdMask)
+                                  : std::snprintf(id, sizeof id, " %03X#", frame.id & kStandardIdMask);
+  std::string line(stamp, ns > 0 ? static_cast<size_t>(ns) : 0);
+  line.append(interface);
+  line.append(id, ni > 0 ? static_cast<size_t>(ni) : 0);
   if (frame.remote) {
     line += 'R';
     if (frame.len > 0) line += static_cast<char>('0' + (frame.len > 8 ? 8 : frame.len));

@@ -91,7 +91,7 @@ ReferenceLayout parse_reference_layout_toml(std::string_view toml_text, std::str
                            const std::string& prefix) {
     const toml::node* n = t.get(key);
     if (n == nullptr) return;
-    const auto v = n->value<int64_t>();
+    const auto v = n->value_exact<int64_t>();
     if (!v || *v < lo || *v > hi)
       throw std::runtime_error(w + ": can.reference." + prefix + key + " must be an integer " + std::to_string(lo) +
                                ".." + std::to_string(hi));

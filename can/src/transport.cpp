@@ -124,7 +124,9 @@ void TransportReassembler::open_session(const CanFrame& frame, uint8_t source, u
   const uint32_t pgn = pgn_of(frame);
   const size_t size = static_cast<size_t>(frame.data[1]) | (static_cast<size_t>(frame.data[2]) << 8);
   const uint8_t packets = frame.data[3];
-  if (size < kTpMinBytes || size > kTpMaxBytes || packets != packets_for(size) ||
+  // The PGN field is 3 bytes, a PGN 18 bits: a wider one is no J1939 PGN
+  // (fuzz_j1939_transport: such a message was delivered as PGN 0x1FFFFFF).
+  if (size < kTpMinBytes || size > kTpMaxBytes || packets != packets_for(size) || pgn > kPgnMask ||
       (bam && destination != kGlobalAddress) || (!bam && destination == kGlobalAddress)) {
     out.issues.push_back({TransportIssueKind::kBadAnnouncement, frame.t_us, source, destination, pgn});
     return;

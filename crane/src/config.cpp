@@ -125,7 +125,9 @@ CraneConfig parse_crane_config(std::string_view text, std::string_view source) {
   for (const auto& [k, v] : root) {
     const std::string key(k.str());
     if (key == "version") {
-      const auto ver = v.value<int64_t>();
+      // value_exact: integers only. toml++'s value<int64_t>() converts a
+      // float such as 1e114 with an undefined cast (fuzz_crane_toml, UBSan).
+      const auto ver = v.value_exact<int64_t>();
       if (!ver || *ver != 1) fail(source, v.source(), "version must be 1");
     } else if (key == "units") {
       std::set<uint32_t> seen;
@@ -134,7 +136,7 @@ CraneConfig parse_crane_config(std::string_view text, std::string_view source) {
         if (ukey.size() != 1 || ukey[0] < '1' || ukey[0] > '6') {
           fail(source, uv.source(), "units: '" + ukey + "' is not a unit number 1..6");
         }
-        const auto serial = uv.value<int64_t>();
+        const auto serial = uv.value_exact<int64_t>();
         if (!serial || *serial < 0 || *serial > 0xFFFFFF) {
           fail(source, uv.source(), "units." + ukey + ": serial must be an integer in 0..16777215");
         }

@@ -574,7 +574,7 @@ SimParams parse_sim_params(std::string_view text, std::string_view source) {
   for (const auto& [k, v] : root) {
     const std::string key(k.str());
     if (key == "version") {
-      const auto ver = v.value<int64_t>();
+      const auto ver = v.value_exact<int64_t>();
       if (!ver || *ver != 1) fail(source, v.source(), "version must be 1");
       have_version = true;
       continue;

@@ -28,6 +28,11 @@ nlohmann::json read_json(const std::filesystem::path& path) {
   } catch (const nlohmann::json::parse_error& e) {
     throw protocol::ParseError(path, protocol::line_of_offset(text, e.byte == 0 ? 0 : e.byte - 1),
                                "not valid JSON: " + protocol::plain_reason(e.what()));
+  } catch (const nlohmann::json::exception& e) {
+    // parse() also throws out_of_range ("number overflow" for 1e999):
+    // caught too, or it escaped as a library exception with its internal
+    // tag (fuzz_pose_json).
+    throw protocol::ParseError(path, 0, "not valid JSON: " + protocol::plain_reason(e.what()));
   }
   if (!j.is_object()) throw protocol::ParseError(path, 1, "not a JSON object");
   return j;
@@ -160,8 +165,9 @@ ImpactCalibration read_impact_calibration(const std::filesystem::path& path) {
   const nlohmann::json j = read_json(path);
   check_version(j, kImpactVersion, path);
   if (j.value("version", 0) < kImpactVersion)
-    throw std::runtime_error(path.string() + ": version " + std::to_string(j.value("version", 0)) +
-                             " was written for an older detector; run `boomsense calib impacts` again");
+    throw protocol::ParseError(path, 0,
+                               "version " + std::to_string(j.value("version", 0)) +
+                                   " was written for an older detector; run `boomsense calib impacts` again");
   try {
     ImpactCalibration cal;
     const auto& det = j.at("detector");

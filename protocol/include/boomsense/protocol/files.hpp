@@ -15,13 +15,34 @@ namespace boomsense::protocol {
 // "FILE:LINE: reason" (or "FILE: reason").
 // Header-only, so every reader of the project (crane TOML, CAN logs,
 // calibration files, Intel HEX, CSVs, server lists) throws the same type.
+// The message is one line whatever the input put into it: control bytes in
+// the reason or the path (a TOML key "a\nb", a quoted value) are written as
+// \xHH (fuzz_crane_toml found a key that split an error over two lines).
+inline std::string one_line(std::string_view text) {
+  std::string out;
+  out.reserve(text.size());
+  for (const char c : text) {
+    const auto u = static_cast<unsigned char>(c);
+    if (u < 0x20 || u == 0x7F) {
+      static constexpr char kHex[] = "0123456789abcdef";
+      out += "\\x";
+      out += kHex[u >> 4];
+      out += kHex[u & 15];
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
 class ParseError : public std::runtime_error {
  public:
   ParseError(std::filesystem::path file, uint64_t line, std::string reason)
-      : std::runtime_error(file.string() + (line > 0 ? ":" + std::to_string(line) : std::string()) + ": " + reason),
+      : std::runtime_error(one_line(file.string()) + (line > 0 ? ":" + std::to_string(line) : std::string()) + ": " +
+                           one_line(reason)),
         file_(std::move(file)),
         line_(line),
-        reason_(std::move(reason)) {}
+        reason_(one_line(reason)) {}
   const std::filesystem::path& file() const { return file_; }
   uint64_t line() const { return line_; }
   const std::string& reason() const { return reason_; }
