@@ -13,11 +13,24 @@ option(BOOMSENSE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSani
 option(BOOMSENSE_FIRMWARE_ONLY "Cross-build the firmware image only" OFF)
 option(BOOMSENSE_BUILD_TESTS "Build the test suite" ON)
 option(BOOMSENSE_BUILD_BENCH "Build the benchmarks (bench/)" ON)
+option(BOOMSENSE_FUZZ "Build the fuzz targets (fuzz/) as libFuzzer binaries (clang; the fuzz preset)" OFF)
 
 include(cmake/Warnings.cmake)
 
 if(BOOMSENSE_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
+# libFuzzer: every library gets the coverage instrumentation and the
+# sanitizers, so the fuzzer sees into the parsers; fuzz/ links the fuzzer's
+# main into its targets only.
+if(BOOMSENSE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "BOOMSENSE_FUZZ needs clang (the fuzz preset); gcc builds replay the corpora instead")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
@@ -29,7 +42,7 @@ endif()
 
 include(cmake/Dependencies.cmake)
 
-if(BOOMSENSE_BUILD_TESTS)
+if(BOOMSENSE_BUILD_TESTS OR BOOMSENSE_FUZZ)
   enable_testing()
 endif()
 
@@ -62,4 +75,9 @@ endforeach()
 
 if(BOOMSENSE_BUILD_TESTS)
   add_subdirectory(test)
+endif()
+# Fuzz targets: libFuzzer binaries in the fuzz preset, replay drivers over
+# the committed corpora in every other build (docs/fuzzing.md).
+if(BOOMSENSE_BUILD_TESTS OR BOOMSENSE_FUZZ)
+  add_subdirectory(fuzz)
 endif()

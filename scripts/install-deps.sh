@@ -11,6 +11,7 @@ packages=(
   python3 python3-venv python3-numpy zstd
   chromium fonts-dejavu-core
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
+  clang-14 libclang-rt-14-dev
 )
 
 missing=()

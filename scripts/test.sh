@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Builds and runs the whole test suite twice: optimised with warnings as
 # errors (preset ci), then under AddressSanitizer + UndefinedBehaviorSanitizer
-# (preset ci-debug). Installs missing dependencies first.
+# (preset ci-debug), then the fuzz preset (clang + libFuzzer): its ctest
+# fuzzes every target of fuzz/ for BOOMSENSE_FUZZ_SECONDS (10 s) each.
+# Installs missing dependencies first.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/install-deps.sh
@@ -12,3 +14,7 @@ for preset in ci ci-debug; do
   cmake --build --preset "$preset" -j "$jobs"
   ctest --preset "$preset" -j "$jobs"
 done
+echo "== fuzz ==" >&2
+cmake --preset fuzz >/dev/null
+cmake --build --preset fuzz -j "$jobs"
+ctest --preset fuzz -j "$jobs"

@@ -15,7 +15,6 @@ namespace boomsense::protocol {
 namespace {
 
 constexpr int kColumns = 13;
-constexpr size_t kBlockBytes = 1 << 20;
 
 template <typename T>
 bool parse_int(std::string_view field, T& out) {
@@ -190,11 +189,11 @@ std::optional<PathDelayComment> parse_path_comment(std::string_view line) noexce
   return c;
 }
 
-RecordingReader::RecordingReader(const std::filesystem::path& path, BadLinePolicy policy)
+RecordingReader::RecordingReader(const std::filesystem::path& path, BadLinePolicy policy, size_t block_bytes)
     : path_(path), policy_(policy) {
   fd_ = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
   if (fd_ < 0) throw RecordingError(path, 0, std::string("cannot open recording: ") + std::strerror(errno));
-  buffer_.resize(kBlockBytes);
+  buffer_.resize(block_bytes > 0 ? block_bytes : 1);
 }
 
 RecordingReader::~RecordingReader() {

@@ -108,14 +108,7 @@ bool CommandChannel::read_from(Connection& c) {
     }
     if (c.closing) continue;  // discard input after a fatal line
     c.last_heard_us = now_us_;
-    c.in.append(buffer, static_cast<size_t>(n));
-    size_t start = 0;
-    for (;;) {
-      const size_t nl = c.in.find('\n', start);
-      if (nl == std::string::npos) break;
-      std::string_view line(c.in.data() + start, nl - start);
-      if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
-      if (line.size() > kMaxLineBytes) break;  // handled below as over-long
+    const auto result = c.in.append(std::string_view(buffer, static_cast<size_t>(n)), [&](std::string_view line) {
       ++lines_;
       daemon::log(LogLevel::kInfo, "command from {}: {}", c.peer, daemon::escape_for_log(line));
       std::string reply = handler_(line);
@@ -123,13 +116,10 @@ bool CommandChannel::read_from(Connection& c) {
         c.out += reply;
         c.out += '\n';
       }
-      start = nl + 1;
-    }
-    c.in.erase(0, start);
-    if (c.in.size() > kMaxLineBytes + 2) {
+    });
+    if (result == CommandLineBuffer::Result::kOverlong) {
       daemon::log(LogLevel::kWarning, "command channel: {} sent a line over {} bytes; closing", c.peer, kMaxLineBytes);
       c.out += "error: line longer than 4096 bytes; closing\n";
-      c.in.clear();
       c.closing = true;
     }
     if (c.out.size() > kMaxPendingReplyBytes) {

@@ -43,6 +43,30 @@ std::string response(const char* status, const char* type, const std::string& bo
 
 }  // namespace
 
+HttpRoute route_http_request(std::string_view received, size_t max_request_bytes) {
+  const size_t end = received.find("\r\n\r\n");
+  if (end == std::string_view::npos)
+    return received.size() > max_request_bytes ? HttpRoute::kTooLarge : HttpRoute::kIncomplete;
+  // Method and target come from the request line alone (RFC 9112 3): a
+  // space searched for in the whole buffer let header fields, or bytes after
+  // the header that arrived in the same read, become the target
+  // ("GET /x\r\nHost: a b" asked for "/x\r\nHost:"; fuzz_http_request).
+  const std::string_view line = received.substr(0, received.find("\r\n"));
+  const size_t sp1 = line.find(' ');
+  const size_t sp2 = sp1 == std::string_view::npos ? sp1 : line.find(' ', sp1 + 1);
+  const std::string_view method = line.substr(0, sp1);
+  std::string_view target = sp1 == std::string_view::npos ? std::string_view()
+                                                          : line.substr(sp1 + 1, sp2 == std::string_view::npos
+                                                                                     ? std::string_view::npos
+                                                                                     : sp2 - sp1 - 1);
+  if (const size_t q = target.find('?'); q != std::string_view::npos) target = target.substr(0, q);
+  if (method != "GET") return HttpRoute::kMethodNotAllowed;
+  if (target == "/" || target == "/index.html") return HttpRoute::kPage;
+  if (target == "/state") return HttpRoute::kState;
+  if (target == "/events") return HttpRoute::kEvents;
+  return HttpRoute::kNotFound;
+}
+
 HttpServer::HttpServer(in_addr bind_address, uint16_t port, std::string page_html, int64_t idle_timeout_ms)
     : idle_timeout_ms_(idle_timeout_ms), page_(std::move(page_html)) {
   listen_fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
@@ -128,36 +152,32 @@ void HttpServer::run() {
         } else if (n > 0 && !c.events && !c.close_after) {
           c.last_progress_ms = now_ms;
           c.in.append(buffer, static_cast<size_t>(n));
-          const size_t end = c.in.find("\r\n\r\n");
-          if (end == std::string::npos) {
-            if (c.in.size() > kMaxRequestBytes) {
-              c.out = response("431 Request Header Fields Too Large", "text/plain", "request too long\n");
-              c.close_after = true;
-            }
-          } else {
-            const size_t sp1 = c.in.find(' ');
-            const size_t sp2 = sp1 == std::string::npos ? sp1 : c.in.find(' ', sp1 + 1);
-            const std::string method = c.in.substr(0, sp1);
-            std::string target = sp2 == std::string::npos ? "" : c.in.substr(sp1 + 1, sp2 - sp1 - 1);
-            if (const size_t q = target.find('?'); q != std::string::npos) target.resize(q);
+          const HttpRoute route = route_http_request(c.in, kMaxRequestBytes);
+          if (route != HttpRoute::kIncomplete) {
             c.in.clear();
             c.close_after = true;
-            if (method != "GET") {
+          }
+          switch (route) {
+            case HttpRoute::kIncomplete: break;
+            case HttpRoute::kTooLarge:
+              c.out = response("431 Request Header Fields Too Large", "text/plain", "request too long\n");
+              break;
+            case HttpRoute::kMethodNotAllowed:
               c.out = response("405 Method Not Allowed", "text/plain", "GET only\n");
-            } else if (target == "/" || target == "/index.html") {
-              c.out = response("200 OK", "text/html; charset=utf-8", page_);
-            } else if (target == "/state") {
+              break;
+            case HttpRoute::kPage: c.out = response("200 OK", "text/html; charset=utf-8", page_); break;
+            case HttpRoute::kState:
               c.out = response("200 OK", "application/json", latest.empty() ? "{}" : latest);
-            } else if (target == "/events") {
+              break;
+            case HttpRoute::kEvents:
               c.events = true;
               c.close_after = false;
               c.out =
                   "HTTP/1.1 200 OK\r\nContent-Type: text/event-stream\r\nCache-Control: no-store\r\n"
                   "Connection: keep-alive\r\n\r\nretry: 500\n\n";
               c.sent_seq = 0;
-            } else {
-              c.out = response("404 Not Found", "text/plain", "not found\n");
-            }
+              break;
+            case HttpRoute::kNotFound: c.out = response("404 Not Found", "text/plain", "not found\n"); break;
           }
         }
       }

@@ -18,6 +18,7 @@
 #include <cstdint>
 #include <mutex>
 #include <string>
+#include <string_view>
 #include <thread>
 
 namespace boomsense::live {
@@ -62,5 +63,12 @@ class HttpServer {
   std::atomic<bool> stop_{false};
   std::thread thread_;
 };
+
+// What a connection's request asks for, from the bytes it has sent so far:
+// the page server's whole request parsing, pure so it can be fuzzed
+// (fuzz/fuzz_http_request.cpp). kIncomplete: wait for more bytes; kTooLarge:
+// no end of the header within `max_request_bytes`.
+enum class HttpRoute : uint8_t { kIncomplete, kTooLarge, kMethodNotAllowed, kPage, kState, kEvents, kNotFound };
+HttpRoute route_http_request(std::string_view received, size_t max_request_bytes = HttpServer::kMaxRequestBytes);
 
 }  // namespace boomsense::live

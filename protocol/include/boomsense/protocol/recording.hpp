@@ -96,8 +96,12 @@ enum class BadLinePolicy { kFail, kSkipAndCount };
 // millions of rows), lines split in place.
 class RecordingReader {
  public:
-  // Throws RecordingError if the file cannot be opened.
-  explicit RecordingReader(const std::filesystem::path& path, BadLinePolicy policy = BadLinePolicy::kFail);
+  // Throws RecordingError if the file cannot be opened. `block_bytes`: the
+  // size of each read (grown for a longer line); the fuzz target reads in
+  // small blocks so that lines straddle them.
+  static constexpr size_t kDefaultBlockBytes = 1 << 20;
+  explicit RecordingReader(const std::filesystem::path& path, BadLinePolicy policy = BadLinePolicy::kFail,
+                           size_t block_bytes = kDefaultBlockBytes);
   ~RecordingReader();
   RecordingReader(const RecordingReader&) = delete;
   RecordingReader& operator=(const RecordingReader&) = delete;

@@ -24,6 +24,45 @@ inline constexpr size_t kMaxLineBytes = 4096;
 inline constexpr size_t kMaxPendingReplyBytes = 64 * 1024;
 inline constexpr int64_t kDefaultIdleTimeout_us = 60'000'000;  // the client pings every 2 s
 
+// The line handling of one connection without its socket (fuzzed in
+// fuzz/fuzz_command_lines.cpp): bytes in as they arrive, complete lines out,
+// each without its LF and without a CR before it.
+class CommandLineBuffer {
+ public:
+  enum class Result : uint8_t { kOk, kOverlong };
+  // Appends `bytes` and calls on_line(std::string_view) for every line they
+  // complete. kOverlong: a line is longer than kMaxLineBytes (no line from it
+  // on is delivered; the caller closes the connection).
+  template <typename OnLine>
+  Result append(std::string_view bytes, OnLine&& on_line);
+  size_t pending_bytes() const { return in_.size(); }
+  void clear() { in_.clear(); }
+
+ private:
+  std::string in_;
+};
+
+template <typename OnLine>
+CommandLineBuffer::Result CommandLineBuffer::append(std::string_view bytes, OnLine&& on_line) {
+  in_.append(bytes);
+  size_t start = 0;
+  for (;;) {
+    const size_t nl = in_.find('\n', start);
+    if (nl == std::string::npos) break;
+    std::string_view line(in_.data() + start, nl - start);
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    if (line.size() > kMaxLineBytes) break;  // handled below as over-long
+    on_line(line);
+    start = nl + 1;
+  }
+  in_.erase(0, start);
+  if (in_.size() > kMaxLineBytes + 2) {
+    in_.clear();
+    return Result::kOverlong;
+  }
+  return Result::kOk;
+}
+
 class CommandChannel {
  public:
   // Returns the reply to one line (without the newline); "" sends nothing.
@@ -52,7 +91,7 @@ class CommandChannel {
   struct Connection {
     int fd = -1;
     std::string peer;
-    std::string in;
+    CommandLineBuffer in;
     std::string out;
     bool closing = false;  // close once `out` is written
     int64_t last_heard_us = 0;

@@ -1,0 +1,53 @@
+// The impact calibration, impacts.json (pipeline/calibration_files.hpp), on
+// arbitrary bytes.
+// Properties:
+//  * every error is a one-line ParseError naming the file, its line (if
+//    any) in the input;
+//  * an accepted calibration's detector parameters are finite and in range;
+//  * written back and read again it writes the very same file (round trip).
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+
+#include "boomsense/pipeline/calibration_files.hpp"
+#include "boomsense/protocol/files.hpp"
+#include "fuzz_support.hpp"
+
+namespace bpl = boomsense::pipeline;
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  static boomsense::fuzz::ScratchFile input("impacts", ".json");
+  static boomsense::fuzz::ScratchFile output("impacts-out", ".json");
+  const std::string_view text = boomsense::fuzz::as_text(data, size);
+  bpl::ImpactCalibration cal;
+  try {
+    cal = bpl::read_impact_calibration(input.write(text));
+  } catch (const boomsense::protocol::ParseError& e) {
+    const std::string what = e.what();
+    FUZZ_CHECK(what.rfind(input.path().string(), 0) == 0 && what.find('\n') == std::string::npos,
+               "not a one-line error naming the file: " + what);
+    FUZZ_CHECK(boomsense::fuzz::line_exists(e.line(), text), "the error names a line not in the input: " + what);
+    return 0;
+  } catch (const std::exception& e) {
+    FUZZ_CHECK(false, std::string("an error that is not a ParseError: ") + e.what());
+  }
+  const auto& b = cal.band;
+  FUZZ_CHECK(b.highpass_hz > 0 && b.highpass_hz < 0.5 * b.sample_rate_hz, "highpass_hz");
+  FUZZ_CHECK(std::isfinite(b.trigger_snr) && std::isfinite(b.participate_snr) && std::isfinite(b.rise_ratio) &&
+                 std::isfinite(b.floor_tau_s) && b.trigger_snr > 0 && b.participate_snr > 0 && b.rise_ratio > 0 &&
+                 b.floor_tau_s > 0,
+             "band detector parameters");
+  const auto& d = cal.design_document_detector;
+  FUZZ_CHECK(std::isfinite(d.tau_margin_mps2) && std::isfinite(d.window_s) && d.window_s > 0,
+             "design-document detector parameters");
+  for (const double v : d.trigger_threshold_mps2) FUZZ_CHECK(std::isfinite(v), "trigger_threshold_mps2 not finite");
+  for (const double v : d.tau_min_mps2) FUZZ_CHECK(std::isfinite(v), "tau_min_mps2 not finite");
+
+  bpl::write_impact_calibration(cal, output.path());
+  const std::string first = output.read();
+  bpl::write_impact_calibration(bpl::read_impact_calibration(output.path()), output.path());
+  FUZZ_CHECK(output.read() == first, "a calibration written back reads as another");
+  return 0;
+}

@@ -1,0 +1,62 @@
+// A unit's IMU calibration file, imu-<serial>.json (calibration/
+// imu_calibration.hpp), on arbitrary bytes.
+// Properties:
+//  * an error is a one-line ParseError naming the file, its line (if any)
+//    in the input;
+//  * an accepted calibration has a 24-bit serial, a finite gravity,
+//    a finite temperature range, finite knots in ascending temperature with
+//    gains in (0.5, 2), and applies to any sample as finite values;
+//  * written back and read again it writes the very same file (round trip).
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+#include "boomsense/calibration/imu_calibration.hpp"
+#include "boomsense/protocol/files.hpp"
+#include "fuzz_support.hpp"
+
+namespace bcal = boomsense::calibration;
+
+namespace {
+bool finite3(const bcal::Vec3& v) { return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]); }
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  static boomsense::fuzz::ScratchFile input("imu-calibration", ".json");
+  static boomsense::fuzz::ScratchFile output("imu-calibration-out", ".json");
+  const std::string_view text = boomsense::fuzz::as_text(data, size);
+  bcal::ImuCalibration cal;
+  try {
+    cal = bcal::read_calibration(input.write(text));
+  } catch (const boomsense::protocol::ParseError& e) {
+    const std::string what = e.what();
+    FUZZ_CHECK(what.rfind(input.path().string(), 0) == 0 && what.find('\n') == std::string::npos,
+               "not a one-line error naming the file: " + what);
+    FUZZ_CHECK(boomsense::fuzz::line_exists(e.line(), text), "the error names a line not in the input: " + what);
+    return 0;
+  }
+  FUZZ_CHECK(cal.serial <= 0xFFFFFFu, "a serial beyond 24 bits");
+  FUZZ_CHECK(std::isfinite(cal.gravity_mps2), "gravity not finite");
+  FUZZ_CHECK(std::isfinite(cal.min_degC) && std::isfinite(cal.max_degC) && cal.min_degC <= cal.max_degC,
+             "temperature range");
+  FUZZ_CHECK(finite3(cal.accel_cross), "accel_cross not finite");
+  FUZZ_CHECK(!cal.knots.empty(), "no knots");
+  for (size_t i = 0; i < cal.knots.size(); ++i) {
+    const auto& k = cal.knots[i];
+    FUZZ_CHECK(std::isfinite(k.temp_degC) && finite3(k.accel_bias_mps2) && finite3(k.gyro_bias_radps),
+               "a knot not finite");
+    for (const double g : k.accel_gain) FUZZ_CHECK(g > 0.5 && g < 2.0, "a gain outside (0.5, 2)");
+    if (i > 0) FUZZ_CHECK(k.temp_degC > cal.knots[i - 1].temp_degC, "knots not ascending");
+  }
+  for (const double t : {cal.min_degC - 10.0, 0.5 * (cal.min_degC + cal.max_degC), cal.max_degC + 10.0}) {
+    const bcal::Vec3 s{3.0, -9.0, 1.0};
+    FUZZ_CHECK(finite3(cal.accel_mps2(s, t)) && finite3(cal.gyro_radps(s, t)), "calibrated values not finite");
+  }
+
+  bcal::write_calibration(cal, output.path());
+  const std::string first = output.read();
+  bcal::write_calibration(bcal::read_calibration(output.path()), output.path());
+  FUZZ_CHECK(output.read() == first, "a calibration written back reads as another");
+  return 0;
+}

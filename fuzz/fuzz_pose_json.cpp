@@ -1,0 +1,80 @@
+// The joint-angle calibration, pose.json (pipeline/calibration_files.hpp),
+// on arbitrary bytes.
+// Properties:
+//  * an error is a one-line ParseError naming the file, its line (if any)
+//    in the input;
+//  * an accepted calibration has finite offsets, and for each unit a finite
+//    gyro correction near a rotation and unit-length axes;
+//  * written back and read again it writes the same file, numbers equal to
+//    their last bits (round trip).
+#include <algorithm>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "boomsense/pipeline/calibration_files.hpp"
+#include "boomsense/protocol/files.hpp"
+#include "fuzz_support.hpp"
+
+namespace bpl = boomsense::pipeline;
+
+namespace {
+// Equal up to the last bits of a number: reading normalises the axes
+// again, which may move a unit vector's last bit.
+bool close(const nlohmann::json& a, const nlohmann::json& b) {
+  if (a.is_number() && b.is_number()) {
+    const double x = a.get<double>(), y = b.get<double>();
+    return std::abs(x - y) <= 1e-12 * std::max(1.0, std::abs(x));
+  }
+  if (a.type() != b.type() || a.size() != b.size()) return false;
+  if (a.is_object()) {
+    for (const auto& [key, value] : a.items())
+      if (!b.contains(key) || !close(value, b.at(key))) return false;
+    return true;
+  }
+  if (a.is_array()) {
+    for (size_t i = 0; i < a.size(); ++i)
+      if (!close(a[i], b[i])) return false;
+    return true;
+  }
+  return a == b;
+}
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  static boomsense::fuzz::ScratchFile input("pose", ".json");
+  static boomsense::fuzz::ScratchFile output("pose-out", ".json");
+  const std::string_view text = boomsense::fuzz::as_text(data, size);
+  boomsense::pose::PoseCalibration cal;
+  try {
+    cal = bpl::read_pose_calibration(input.write(text));
+  } catch (const boomsense::protocol::ParseError& e) {
+    const std::string what = e.what();
+    FUZZ_CHECK(what.rfind(input.path().string(), 0) == 0 && what.find('\n') == std::string::npos,
+               "not a one-line error naming the file: " + what);
+    FUZZ_CHECK(boomsense::fuzz::line_exists(e.line(), text), "the error names a line not in the input: " + what);
+    return 0;
+  }
+  FUZZ_CHECK(std::isfinite(cal.beta2_rad) && std::isfinite(cal.beta3_rad), "an offset not finite");
+  FUZZ_CHECK(!cal.beta3_unit2_rad || std::isfinite(*cal.beta3_unit2_rad), "beta3_unit2 not finite");
+  FUZZ_CHECK(std::isfinite(cal.fit_spread_deg), "fit_spread_deg not finite");
+  for (const auto& g : cal.gyro) {
+    if (!g) continue;
+    FUZZ_CHECK(g->correction.allFinite() && std::abs(g->correction.determinant() - 1.0) <= 0.2,
+               "a gyro correction not near a rotation");
+    FUZZ_CHECK(std::abs(g->slew_axis.norm() - 1.0) < 1e-9, "a slew axis not of unit length");
+    FUZZ_CHECK(!g->joint_axis || std::abs(g->joint_axis->norm() - 1.0) < 1e-9, "a joint axis not of unit length");
+    FUZZ_CHECK(std::isfinite(g->joint_gain) && std::isfinite(g->slew_gain) && std::isfinite(g->residual_radps),
+               "a gyro gain not finite");
+  }
+
+  bpl::write_pose_calibration(cal, output.path());
+  const std::string first = output.read();
+  bpl::write_pose_calibration(bpl::read_pose_calibration(output.path()), output.path());
+  FUZZ_CHECK(close(nlohmann::json::parse(output.read()), nlohmann::json::parse(first)),
+             "a calibration written back reads as another");
+  return 0;
+}

@@ -1,0 +1,96 @@
+// What every fuzz target of fuzz/ shares: the property check, a scratch file
+// for readers that take a path, and line counting for "the error names a
+// line that exists".
+#pragma once
+
+#include <cstddef>
+#include <cstdint>
+#include <cstdio>
+#include <cstdlib>
+#include <filesystem>
+#include <string>
+#include <string_view>
+
+#include <unistd.h>
+
+namespace boomsense::fuzz {
+
+// A property every input must keep. A failure aborts, so libFuzzer saves
+// the input as a crash and the replay driver fails its ctest.
+[[noreturn]] inline void property_failed(const char* what, const char* file, int line, std::string_view detail) {
+  std::fprintf(stderr, "%s:%d: fuzz property failed: %s%s%.*s\n", file, line, what, detail.empty() ? "" : ": ",
+               static_cast<int>(detail.size()), detail.data());
+  std::abort();
+}
+#define FUZZ_CHECK(cond, detail) \
+  ((cond) ? static_cast<void>(0) : ::boomsense::fuzz::property_failed(#cond, __FILE__, __LINE__, (detail)))
+
+inline std::string_view as_text(const uint8_t* data, size_t size) {
+  return {reinterpret_cast<const char*>(data), size};
+}
+
+// Lines of `text` as a reader counts them: a last line without LF counts, an
+// empty input has none.
+inline uint64_t line_count(std::string_view text) {
+  uint64_t n = 0;
+  for (const char c : text) n += c == '\n' ? 1 : 0;
+  if (!text.empty() && text.back() != '\n') ++n;
+  return n;
+}
+
+// True when `line` (1-based; 0: the file as a whole) is a line an editor
+// shows for `text`: one of its lines, or the empty line after a final LF
+// (or of an empty file) where a reader reports "unexpected end".
+inline bool line_exists(uint64_t line, std::string_view text) {
+  const bool open_last = text.empty() || text.back() == '\n';
+  return line <= line_count(text) + (open_last ? 1 : 0);
+}
+
+// One file per process under $TMPDIR (the readers of the project take a
+// path), rewritten for every input and removed at exit.
+class ScratchFile {
+ public:
+  explicit ScratchFile(std::string_view name, std::string_view extension = "") {
+    // $TMPDIR, else /dev/shm where it exists: the calibration writers
+    // fsync, which costs nothing on a tmpfs.
+    const char* dir = std::getenv("TMPDIR");
+    std::error_code ec;
+    const std::filesystem::path base = dir != nullptr && *dir != '\0'                   ? dir
+                                       : std::filesystem::is_directory("/dev/shm", ec) ? "/dev/shm"
+                                                                                       : "/tmp";
+    path_ = base /
+            ("boomsense-fuzz-" + std::string(name) + "-" + std::to_string(::getpid()) +
+             std::string(extension));
+  }
+  ~ScratchFile() {
+    std::error_code ec;
+    std::filesystem::remove(path_, ec);
+  }
+  ScratchFile(const ScratchFile&) = delete;
+  ScratchFile& operator=(const ScratchFile&) = delete;
+
+  const std::filesystem::path& write(std::string_view bytes) {
+    std::FILE* f = std::fopen(path_.c_str(), "wb");
+    if (f == nullptr || std::fwrite(bytes.data(), 1, bytes.size(), f) != bytes.size() || std::fclose(f) != 0) {
+      std::fprintf(stderr, "fuzz: cannot write scratch file %s\n", path_.c_str());
+      std::abort();
+    }
+    return path_;
+  }
+  const std::filesystem::path& path() const { return path_; }
+  std::string read() const {
+    std::string out;
+    if (std::FILE* f = std::fopen(path_.c_str(), "rb")) {
+      char buffer[4096];
+      size_t n;
+      while ((n = std::fread(buffer, 1, sizeof buffer, f)) > 0) out.append(buffer, n);
+      std::fclose(f);
+    }
+    return out;
+  }
+
+ private:
+  std::filesystem::path path_;
+};
+
+}  // namespace boomsense::fuzz
