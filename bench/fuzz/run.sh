@@ -8,7 +8,7 @@
 #   bench/fuzz/run.sh [BUILD_DIR (default build/fuzz)] [RUNS] [MAX_LEN]
 # MAX_LEN (bytes per input): default libFuzzer's, the larger of 4096 and the
 # largest seed (a seed cut short would hide the keys at its end).
-# Build first: cmake --preset fuzz && cmake --build --preset fuzz -j2
+# TARGETS="fuzz_datagram fuzz_recording" runs a subset. Build first: cmake --preset fuzz && cmake --build --preset fuzz -j2
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 build=${1:-build/fuzz}
@@ -16,7 +16,7 @@ runs=${2:-1000000}
 max_len_option=()
 [[ -n ${3:-} ]] && max_len_option=(-max_len="$3")
 work=$(mktemp -d "${TMPDIR:-/tmp}/boomsense-fuzz-bench.XXXXXX")
-targets=$(cd fuzz/corpus && ls)
+targets=${TARGETS:-$(cd fuzz/corpus && ls)}  # TARGETS="fuzz_a fuzz_b": a subset
 printf '%-22s %12s %10s %8s\n' target executions exec/s crashes
 failed=0
 for t in $targets; do
