@@ -14,6 +14,7 @@ option(BOOMSENSE_TSAN "Build with ThreadSanitizer (preset tsan: the client's thr
 option(BOOMSENSE_FIRMWARE_ONLY "Cross-build the firmware image only" OFF)
 option(BOOMSENSE_BUILD_TESTS "Build the test suite" ON)
 option(BOOMSENSE_BUILD_BENCH "Build the benchmarks (bench/)" ON)
+option(BOOMSENSE_FUZZ "Build the fuzz targets (fuzz/) as libFuzzer binaries (clang; the fuzz preset)" OFF)
 
 include(cmake/Warnings.cmake)
 
@@ -29,6 +30,18 @@ if(BOOMSENSE_TSAN)
   add_link_options(-fsanitize=thread)
 endif()
 
+# libFuzzer: every library gets the coverage instrumentation and the
+# sanitizers, so the fuzzer sees into the parsers; fuzz/ links the fuzzer's
+# main into its targets only.
+if(BOOMSENSE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "BOOMSENSE_FUZZ needs clang (the fuzz preset); gcc builds replay the corpora instead")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer
+                      -fno-sanitize-recover=undefined)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 if(BOOMSENSE_FIRMWARE_ONLY)
   add_subdirectory(protocol)
   add_subdirectory(firmware)
@@ -37,7 +50,7 @@ endif()
 
 include(cmake/Dependencies.cmake)
 
-if(BOOMSENSE_BUILD_TESTS)
+if(BOOMSENSE_BUILD_TESTS OR BOOMSENSE_FUZZ)
   enable_testing()
 endif()
 
@@ -78,4 +91,9 @@ endif()
 if(BOOMSENSE_TSAN AND BOOMSENSE_BUILD_TESTS)
   add_custom_target(tsan_targets)
   add_dependencies(tsan_targets boomsense boomsense-client boomsense-server test_live)
+endif()
+# Fuzz targets: libFuzzer binaries in the fuzz preset, replay drivers over
+# the committed corpora in every other build (docs/fuzzing.md).
+if(BOOMSENSE_BUILD_TESTS OR BOOMSENSE_FUZZ)
+  add_subdirectory(fuzz)
 endif()

@@ -14,6 +14,7 @@ packages=(
   chromium fonts-dejavu-core
   gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm
   libsystemd-dev systemd
+  clang-14 libclang-rt-14-dev
 )
 
 missing=()

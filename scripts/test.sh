@@ -2,7 +2,9 @@
 # Builds and runs the whole test suite twice: optimised with warnings as
 # errors (preset ci), then under AddressSanitizer + UndefinedBehaviorSanitizer
 # (preset ci-debug), then the client's threaded tests under ThreadSanitizer
-# (preset tsan). Installs missing dependencies first.
+# (preset tsan), then the fuzz preset (clang + libFuzzer): its ctest fuzzes
+# every target of fuzz/ for BOOMSENSE_FUZZ_SECONDS (10 s) each. Installs
+# missing dependencies first.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ./scripts/install-deps.sh
@@ -19,3 +21,7 @@ echo "== tsan ==" >&2
 cmake --preset tsan >/dev/null
 cmake --build --preset tsan -j "$jobs"
 ctest --preset tsan -j "$jobs"
+echo "== fuzz ==" >&2
+cmake --preset fuzz >/dev/null
+cmake --build --preset fuzz -j "$jobs"
+ctest --preset fuzz -j "$jobs"

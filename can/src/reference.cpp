@@ -93,7 +93,7 @@ ReferenceLayout parse_layout_table(std::string_view toml_text, std::string_view 
                            const std::string& prefix) {
     const toml::node* n = t.get(key);
     if (n == nullptr) return;
-    const auto v = n->value<int64_t>();
+    const auto v = n->value_exact<int64_t>();
     if (!v || *v < lo || *v > hi)
       throw std::runtime_error(w + ": " + name + "." + prefix + key + " must be an integer " + std::to_string(lo) +
                                ".." + std::to_string(hi));
