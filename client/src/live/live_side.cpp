@@ -109,7 +109,10 @@ void LiveSide::tick(const ServerMetricsSource& server_metrics) {
     }
   }
   if (!page_due) return;
-  next_publish_us_ = now_us + publish_period_us_;
+  // The same phase-keeping schedule as MQTT's: at equal rates both fall due
+  // in the same turn and share one snapshot.
+  next_publish_us_ += publish_period_us_;
+  if (next_publish_us_ <= now_us) next_publish_us_ = now_us + publish_period_us_;
   update_metrics(snap, servers);
   if (http_) http_->publish(to_json(snap));
   if (view_ && now_us >= next_view_us_) {

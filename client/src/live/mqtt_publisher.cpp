@@ -1,6 +1,9 @@
 #include "boomsense/live/mqtt_publisher.hpp"
 
 #include <mosquitto.h>
+#include <poll.h>
+#include <sys/eventfd.h>
+#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
@@ -86,7 +89,14 @@ struct MqttPublisher::Shared {
   MqttSettings settings;
   std::string topic_prefix;
   std::mutex mutex;
-  std::condition_variable wake;
+  int wake_fd = -1;  // eventfd: a payload was handed over, or stop
+  ~Shared() {
+    if (wake_fd >= 0) ::close(wake_fd);
+  }
+  void wake() const {
+    const uint64_t one = 1;
+    [[maybe_unused]] const ssize_t n = ::write(wake_fd, &one, sizeof one);
+  }
   std::deque<std::string> poses, units;  // newest last; bounded by queue_capacity
   std::deque<std::string> impacts;       // not yet handed to the broker; bounded
   bool stopping = false;
@@ -98,7 +108,8 @@ struct MqttPublisher::Shared {
 namespace {
 
 // One connection's libmosquitto handle and what its callbacks report. Lives
-// on the publisher thread only (callbacks run inside mosquitto_loop there).
+// on the publisher thread only (callbacks run inside mosquitto_loop_read /
+// _write / _misc there).
 struct Session {
   mosquitto* mosq = nullptr;
   bool connected = false;
@@ -106,6 +117,7 @@ struct Session {
   std::string failure;
   std::map<int, std::string> inflight;  // mid -> payload, QoS 1 awaiting PUBACK
   uint64_t acknowledged = 0;
+  int loop_rc = MOSQ_ERR_SUCCESS;
   Clock::time_point started;
 
   ~Session() {
@@ -183,6 +195,8 @@ MqttPublisher::MqttPublisher(MqttSettings settings) : settings_(std::move(settin
     const std::string problem = configure(probe.mosq, settings_, topic("status"));
     if (!problem.empty()) throw std::runtime_error("MQTT: " + problem);
   }
+  shared_->wake_fd = ::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
+  if (shared_->wake_fd < 0) throw std::runtime_error(std::string("MQTT: eventfd: ") + std::strerror(errno));
   shared_->settings = settings_;
   shared_->topic_prefix = topic("");
   thread_ = std::thread([shared = shared_] {
@@ -196,7 +210,7 @@ MqttPublisher::MqttPublisher(MqttSettings settings) : settings_(std::move(settin
 MqttPublisher::~MqttPublisher() {
   std::unique_lock lock(shared_->mutex);
   shared_->stopping = true;
-  shared_->wake.notify_all();
+  shared_->wake();
   const bool done = shared_->finished_cv.wait_for(lock, kStopBudget + std::chrono::milliseconds(300),
                                                   [this] { return shared_->finished; });
   lock.unlock();
@@ -220,7 +234,7 @@ void MqttPublisher::publish_pose(std::string payload) {
     ++shared_->stats.pose_dropped;
   }
   shared_->poses.push_back(std::move(payload));
-  shared_->wake.notify_one();
+  shared_->wake();
 }
 
 void MqttPublisher::publish_units(std::string payload) {
@@ -230,7 +244,7 @@ void MqttPublisher::publish_units(std::string payload) {
     ++shared_->stats.units_dropped;
   }
   shared_->units.push_back(std::move(payload));
-  shared_->wake.notify_one();
+  shared_->wake();
 }
 
 void MqttPublisher::publish_impact(std::string payload) {
@@ -246,7 +260,7 @@ void MqttPublisher::publish_impact(std::string payload) {
   }
   shared_->impacts.push_back(std::move(payload));
   ++shared_->stats.impacts_pending;
-  shared_->wake.notify_one();
+  shared_->wake();
 }
 
 MqttStats MqttPublisher::stats() const {
@@ -288,11 +302,38 @@ void MqttPublisher::run_thread(Shared& sh) {
   };
 
   while (true) {
-    // Wait for work: inside mosquitto_loop when connected (it wakes on the
-    // socket), else on the queue.
+    // Sleep until there is work: a payload handed over (the eventfd), the
+    // broker's socket readable (or writable while a packet is half sent), the
+    // keepalive's time (mosquitto_loop_misc, at least once a second) or the
+    // next connection attempt. No polling: an idle publisher costs nothing.
+    {
+      pollfd fds[2] = {{sh.wake_fd, POLLIN, 0}, {-1, 0, 0}};
+      nfds_t n = 1;
+      int timeout_ms = 1000;
+      if (session && mosquitto_socket(session->mosq) >= 0) {
+        fds[n++] = {mosquitto_socket(session->mosq),
+                    static_cast<short>(POLLIN | (mosquitto_want_write(session->mosq) ? POLLOUT : 0)), 0};
+      } else if (!session) {
+        const auto until = std::chrono::duration_cast<std::chrono::milliseconds>(next_attempt - Clock::now());
+        timeout_ms = static_cast<int>(std::clamp<int64_t>(until.count(), 0, 1000));
+      }
+      ::poll(fds, n, timeout_ms);
+      if (fds[0].revents & POLLIN) {
+        uint64_t count = 0;
+        [[maybe_unused]] const ssize_t r = ::read(sh.wake_fd, &count, sizeof count);
+      }
+      if (session) {
+        int rc = MOSQ_ERR_SUCCESS;
+        if (n > 1 && (fds[1].revents & (POLLIN | POLLERR | POLLHUP))) rc = mosquitto_loop_read(session->mosq, 1);
+        if (rc == MOSQ_ERR_SUCCESS && n > 1 && (fds[1].revents & POLLOUT)) rc = mosquitto_loop_write(session->mosq, 1);
+        if (rc == MOSQ_ERR_SUCCESS) rc = mosquitto_loop_misc(session->mosq);
+        if (n == 1) rc = MOSQ_ERR_NO_CONN;  // the socket is gone
+        session->loop_rc = rc;
+      }
+    }
     if (session) {
-      const int rc = mosquitto_loop(session->mosq, 5, 1);
-      if (session->failed || (rc != MOSQ_ERR_SUCCESS && rc != MOSQ_ERR_NO_CONN)) {
+      const int rc = session->loop_rc;
+      if (session->failed || rc != MOSQ_ERR_SUCCESS) {
         fail(session->failed ? session->failure : std::string(mosquitto_strerror(rc)));
       } else if (!session->connected && Clock::now() - session->started > kConnackTimeout) {
         fail("no answer to CONNECT within 5 s");
@@ -301,8 +342,7 @@ void MqttPublisher::run_thread(Shared& sh) {
     std::deque<std::string> poses, units;
     bool stopping = false;
     {
-      std::unique_lock lock(sh.mutex);
-      if (!session) sh.wake.wait_for(lock, std::chrono::milliseconds(20));
+      std::lock_guard lock(sh.mutex);
       poses.swap(sh.poses);
       units.swap(sh.units);
       stopping = sh.stopping;
