@@ -82,6 +82,33 @@ TEST(Pipeline, GivenDuplicatedReorderedAndForeignRowsThenTheyAreCountedAndNotFil
   EXPECT_EQ(pipe.unit(3).frames, 500u);
 }
 
+TEST(Pipeline, GivenAStalledLinkThatBurstsAndDropsFramesAtTheSourceThenItIsNoRestartAndAnglesGoOn) {
+  const SyntheticCrane crane;
+  const bpose::PoseCalibration cal = calibrate(crane);
+  bp::Pipeline pipe(crane.config, {}, cal, std::nullopt);
+  const auto all = crane.rows(5.0, [](double) { return pose_deg(15, -35); });
+  // Unit 3's server starved for 1.5 s: what the pty held arrives in a burst
+  // at 3.5 s, what did not fit (the 0.8 s after it filled) is lost.
+  const uint32_t serial3 = crane.config.serial_by_unit.at(3);
+  const int64_t stall_us = crane.epoch_us + 2'000'000, burst_us = crane.epoch_us + 3'500'000;
+  std::vector<RecordingRow> rows;
+  for (RecordingRow r : all) {
+    if (r.frame.serial == serial3 && r.recv_time_us >= stall_us && r.recv_time_us < burst_us) {
+      if (r.recv_time_us >= stall_us + 700'000) continue;  // dropped by the full pty
+      r.recv_time_us = burst_us;                          // held, then read at once
+    }
+    rows.push_back(r);
+  }
+  std::stable_sort(rows.begin(), rows.end(),
+                   [](const RecordingRow& a, const RecordingRow& b) { return a.recv_time_us < b.recv_time_us; });
+  const Collected c = run(pipe, rows);
+  EXPECT_EQ(pipe.stats().counter_restarts, 0u);
+  ASSERT_FALSE(c.angles.empty());
+  const auto& last = c.angles.back();
+  EXPECT_GT(last.t_s - static_cast<double>(crane.epoch_us) * 1e-6, 4.5) << "angles stopped after the stall";
+  EXPECT_NEAR(last.q2_rad / kDeg, 15.0, 0.1);
+}
+
 TEST(Pipeline, GivenAUnitPowerCycledWhenItsCounterRestartsThenItIsCountedOnceAndNoFrameIsDropped) {
   const SyntheticCrane crane;
   const bpose::PoseCalibration cal = calibrate(crane);

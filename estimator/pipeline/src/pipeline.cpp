@@ -140,17 +140,22 @@ void Pipeline::push(const protocol::RecordingRow& row) {
   Unit& u = units_[static_cast<size_t>(*unit_no - 1)];
   int64_t device_us = u.unwrap.unwrap(row.frame.device_us, row.recv_time_us);
   const auto restart_threshold_us = static_cast<int64_t>(u.clock.params().reset_threshold_s * 1e6);
-  // Device time and receive time elapsed since the unit's previous frame
-  // disagree by more than any delay or drift explains: the unit restarted
-  // (power cycle; its counter starts again near 0, which the unwrapper reads
-  // as a step back, or forward across a wrap after an hour's run).
-  // Everything keyed on the old counter starts over at once (the aligner
-  // alone sees a step back only reset_after_s later, and maps those frames
-  // seconds back); the filters keep their state, the cabin time goes on.
-  const auto disagreement_us = [&] {
-    return std::llabs((device_us - u.last_device_us) - (row.recv_time_us - u.state.last_recv_us));
+  // The unit restarted (power cycle): its counter starts again near 0, which
+  // the unwrapper reads as a step back, or, after an hour's run, as a leap
+  // forward across a wrap. Everything keyed on the old counter starts over at
+  // once (the aligner alone sees a step back only reset_after_s later, and
+  // maps those frames seconds back); the filters keep their state, the cabin
+  // time goes on. Not a restart: a stalled link (receive time runs ahead of
+  // the counter, then frames come in a burst) or frames dropped at the
+  // source while it was stalled (the counter then runs ahead by the stall):
+  // both are seconds, a wrap's leap is minutes.
+  constexpr int64_t kWrapLeapMin_us = 60'000'000;
+  const auto restarted = [&] {
+    const int64_t device_step_us = device_us - u.last_device_us;
+    const int64_t recv_step_us = row.recv_time_us - u.state.last_recv_us;
+    return device_step_us < -restart_threshold_us || device_step_us - recv_step_us > kWrapLeapMin_us;
   };
-  if (u.last_device_us != INT64_MIN && disagreement_us() > restart_threshold_us) {
+  if (u.last_device_us != INT64_MIN && restarted()) {
     ++u.state.counter_restarts;
     ++stats_.counter_restarts;
     u.unwrap = timing::CounterUnwrapper{};
