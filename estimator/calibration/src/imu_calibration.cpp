@@ -10,6 +10,7 @@
 #include <stdexcept>
 
 #include "boomsense/protocol/files.hpp"
+#include "boomsense/protocol/json_integer.hpp"
 
 namespace boomsense::calibration {
 namespace {
@@ -114,10 +115,10 @@ ImuCalibration read_calibration(const std::filesystem::path& path) {
     if (j.value("format", std::string()) != "boomsense-imu-calibration")
       throw std::runtime_error("not a boomsense IMU calibration (format field)");
     ImuCalibration cal;
-    cal.version = j.at("version").get<int>();
+    cal.version = static_cast<int>(protocol::json_integer(j.at("version"), "version", 0, 1'000'000));
     if (cal.version != kCalibrationFileVersion)
       throw std::runtime_error("unsupported version " + std::to_string(cal.version));
-    cal.serial = j.at("serial").get<uint32_t>();
+    cal.serial = static_cast<uint32_t>(protocol::json_integer(j.at("serial"), "serial", 0, 0xFFFFFF));
     cal.method = j.value("method", std::string());
     cal.gravity_mps2 = j.value("gravity_mps2", protocol::kGravity_mps2);
     const auto& range = j.at("temperature_range_degC");

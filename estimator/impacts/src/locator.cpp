@@ -9,6 +9,8 @@
 #include <map>
 #include <stdexcept>
 
+#include "boomsense/protocol/json_integer.hpp"
+
 namespace boomsense::impacts {
 namespace {
 
@@ -200,7 +202,7 @@ void DesignDocumentLocator::to_json(nlohmann::json& out) const {
 DesignDocumentLocator DesignDocumentLocator::from_json(const nlohmann::json& in) {
   DesignDocumentLocator loc;
   for (const auto& j : in) {
-    const int unit = j.at("primary_unit").get<int>();
+    const int unit = static_cast<int>(protocol::json_integer(j.at("primary_unit"), "design_document: primary_unit", 1, kUnitCount));
     const std::string side = j.at("side").get<std::string>();
     if (unit < 1 || unit > kUnitCount || (side != "tip" && side != "base"))
       throw std::runtime_error("design_document: bad primary_unit or side");
@@ -209,7 +211,7 @@ DesignDocumentLocator DesignDocumentLocator::from_json(const nlohmann::json& in)
     l.offset = j.at("offset").get<double>();
     l.slope_per_s = j.at("slope_per_s").get<double>();
     l.max_dt_s = j.at("max_dt_s").get<double>();
-    l.count = j.at("strikes").get<int>();
+    l.count = static_cast<int>(protocol::json_integer(j.at("strikes"), "design_document: strikes", 0, 1'000'000));
   }
   return loc;
 }
@@ -545,7 +547,7 @@ WaveModel WaveModel::from_json(const nlohmann::json& in) {
   m.params_.terms.timing = t.at("timing").get<bool>();
   m.params_.terms.amplitude = t.at("amplitude").get<bool>();
   m.params_.huber_k = in.at("huber_k").get<double>();
-  m.params_.grid_per_span = in.at("grid_per_span").get<int>();
+  m.params_.grid_per_span = static_cast<int>(protocol::json_integer(in.at("grid_per_span"), "wave: grid_per_span", 2, 10000));
   if (m.params_.huber_k <= 0 || m.params_.grid_per_span < 2 || m.params_.grid_per_span > 10000)
     throw std::runtime_error("wave: huber_k must be > 0 and grid_per_span in 2..10000");
   m.fit_.travel_s = in.at("travel_s").get<PerSpan>();
@@ -586,7 +588,7 @@ WaveModel WaveModel::from_json(const nlohmann::json& in) {
       throw std::runtime_error("wave: position_mode must be model, regression or mean, not \"" + md + "\"");
   }
   m.fit_.max_cost = in.at("max_cost").get<double>();
-  m.fit_.strikes = in.value("strikes", 0);
+  m.fit_.strikes = in.contains("strikes") ? static_cast<int>(protocol::json_integer(in.at("strikes"), "wave: strikes", 0, 1'000'000)) : 0;
   m.fit_.timing_rms_s = in.value("timing_rms_s", 0.0);
   m.fit_.amplitude_rms = in.value("amplitude_rms", 0.0);
   return m;

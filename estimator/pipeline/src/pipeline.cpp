@@ -148,12 +148,17 @@ void Pipeline::push(const protocol::RecordingRow& row) {
   // time goes on. Not a restart: a stalled link (receive time runs ahead of
   // the counter, then frames come in a burst) or frames dropped at the
   // source while it was stalled (the counter then runs ahead by the stall):
-  // both are seconds, a wrap's leap is minutes.
+  // both are seconds, a wrap's leap is minutes. A step back must also be one
+  // against the receive time.
   constexpr int64_t kWrapLeapMin_us = 60'000'000;
   const auto restarted = [&] {
     const int64_t device_step_us = device_us - u.last_device_us;
     const int64_t recv_step_us = row.recv_time_us - u.state.last_recv_us;
-    return device_step_us < -restart_threshold_us || device_step_us - recv_step_us > kWrapLeapMin_us;
+    const int64_t disagreement_us = device_step_us - recv_step_us;
+    // A row that is old on both clocks (a line moved back in a file) is out
+    // of order, not a restart.
+    return (device_step_us < -restart_threshold_us && disagreement_us < -restart_threshold_us) ||
+           disagreement_us > kWrapLeapMin_us;
   };
   if (u.last_device_us != INT64_MIN && restarted()) {
     ++u.state.counter_restarts;
