@@ -71,7 +71,10 @@ class ScratchFile {
 
   const std::filesystem::path& write(std::string_view bytes) {
     std::FILE* f = std::fopen(path_.c_str(), "wb");
-    if (f == nullptr || std::fwrite(bytes.data(), 1, bytes.size(), f) != bytes.size() || std::fclose(f) != 0) {
+    // An empty input may come as a null pointer: fwrite must not see it (UBSan).
+    const bool written =
+        f != nullptr && (bytes.empty() || std::fwrite(bytes.data(), 1, bytes.size(), f) == bytes.size());
+    if (f == nullptr || !written || std::fclose(f) != 0) {
       std::fprintf(stderr, "fuzz: cannot write scratch file %s\n", path_.c_str());
       std::abort();
     }
