@@ -9,7 +9,8 @@ add_library(boomsense_can STATIC
   src/transport.cpp
   src/reference.cpp
   src/filter.cpp
-  src/pose_output.cpp)
+  src/pose_output.cpp
+  src/standard_output.cpp)
 target_include_directories(boomsense_can PUBLIC include)
 target_link_libraries(boomsense_can PUBLIC boomsense::crane boomsense::protocol PRIVATE boomsense_warnings tomlplusplus::tomlplusplus)
 add_library(boomsense::can ALIAS boomsense_can)

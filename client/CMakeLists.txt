@@ -14,15 +14,29 @@ add_library(boomsense::client ALIAS boomsense_client)
 # --http). The page is built into the program from web/index.html.
 file(READ ${CMAKE_CURRENT_SOURCE_DIR}/web/index.html BOOMSENSE_PAGE_HTML)
 configure_file(src/live/page.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/live_page.cpp @ONLY)
+# Sparkplug B (issue 27): C++ of client/proto/sparkplug_b.proto by protoc,
+# the lite runtime, compiled without the project's warnings (generated code).
+add_custom_command(
+  OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/sparkplug_b.pb.cc ${CMAKE_CURRENT_BINARY_DIR}/sparkplug_b.pb.h
+  COMMAND protobuf::protoc --cpp_out=${CMAKE_CURRENT_BINARY_DIR} -I ${CMAKE_CURRENT_SOURCE_DIR}/proto
+          ${CMAKE_CURRENT_SOURCE_DIR}/proto/sparkplug_b.proto
+  DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/proto/sparkplug_b.proto protobuf::protoc
+  COMMENT "protoc sparkplug_b.proto")
+add_library(boomsense_sparkplug_proto STATIC ${CMAKE_CURRENT_BINARY_DIR}/sparkplug_b.pb.cc)
+target_include_directories(boomsense_sparkplug_proto SYSTEM PUBLIC ${CMAKE_CURRENT_BINARY_DIR})
+target_link_libraries(boomsense_sparkplug_proto PUBLIC protobuf::libprotobuf-lite)
+set_target_properties(boomsense_sparkplug_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)
+
 add_library(boomsense_live STATIC
   src/live/live_estimator.cpp src/live/http_server.cpp src/live/can_follower.cpp src/live/terminal_view.cpp
   src/live/live_side.cpp src/live/telemetry.cpp src/live/mqtt_publisher.cpp src/live/pose_can_output.cpp
+  src/live/segment_sensors.cpp src/live/sparkplug_payload.cpp src/live/sparkplug_publisher.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/live_page.cpp)
 target_include_directories(boomsense_live PUBLIC include)
 target_link_libraries(boomsense_live
   PUBLIC boomsense::pipeline boomsense::pipeline_files boomsense::can boomsense::socketcan boomsense::daemon
          boomsense::recording boomsense::client Threads::Threads
-  PRIVATE nlohmann_json::nlohmann_json fmt::fmt PkgConfig::MOSQUITTO boomsense_warnings)
+  PRIVATE nlohmann_json::nlohmann_json fmt::fmt PkgConfig::MOSQUITTO boomsense_sparkplug_proto boomsense_warnings)
 add_library(boomsense::live ALIAS boomsense_live)
 
 add_executable(boomsense-client main.cpp)

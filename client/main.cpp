@@ -92,6 +92,7 @@ struct Options {
   std::string mqtt_password;  // read from mqtt_password_file when the command line is parsed
   bool mqtt_insecure = false;
   int mqtt_impact_capacity = 1000;
+  std::string sparkplug_group, sparkplug_host;
   std::string can_out_log, can_out_interface;
   double can_out_hz = 100.0;
 };
@@ -190,6 +191,13 @@ int run(const Options& o) {
         lo.mqtt.tls_insecure = o.mqtt_insecure;
         lo.mqtt.impact_capacity = static_cast<size_t>(o.mqtt_impact_capacity);
         lo.mqtt_pose_hz = o.mqtt_hz;
+        // Sparkplug B: the command line wins over [telemetry].
+        const crane::CraneConfig crane_cfg = crane::load_crane_config(o.config);
+        lo.sparkplug.group = !o.sparkplug_group.empty() ? o.sparkplug_group : crane_cfg.sparkplug_group;
+        lo.sparkplug.primary_host = !o.sparkplug_host.empty() ? o.sparkplug_host : crane_cfg.sparkplug_host;
+        if (lo.sparkplug.group.empty() && !lo.sparkplug.primary_host.empty())
+          throw std::runtime_error("a Sparkplug primary host (--sparkplug-host, [telemetry] sparkplug_host) needs a "
+                                   "group (--sparkplug GROUP or [telemetry] sparkplug_group)");
       }
       live_side.emplace(lo, clock);
     }
@@ -357,6 +365,16 @@ int main(int argc, char** argv) {
                  "impacts kept while the broker is away (the oldest beyond are dropped, and said)")
       ->capture_default_str()
       ->check(boomsense::cli::in_range(1, 1'000'000));
+  auto* sparkplug = app.add_option("--sparkplug", o.sparkplug_group,
+                                   "speak Sparkplug B 3.0 on the --mqtt channel, in this group: the crane an edge "
+                                   "node (--crane-id), its units and boom devices (instead of the boomsense/ JSON "
+                                   "topics; default: [telemetry] sparkplug_group of --config; docs/mqtt.md)")
+                       ->check([](const std::string& id) { return boomsense::crane::crane_id_problem(id); });
+  auto* sparkplug_host =
+      app.add_option("--sparkplug-host", o.sparkplug_host,
+                     "the primary host's id: births wait for its STATE online, and the node dies and reconnects "
+                     "when it goes offline (default: [telemetry] sparkplug_host)")
+          ->check([](const std::string& id) { return boomsense::crane::crane_id_problem(id); });
   auto* can_out = app.add_option("--can-out-log", o.can_out_log,
                                  "write the estimated pose as J1939 frames in candump -l text to this file (a new "
                                  "one: FILE-1, FILE-2 ... if taken) or FIFO (never waited for: what it cannot take is "
@@ -374,7 +392,7 @@ int main(int argc, char** argv) {
       throw CLI::RequiredError("one of --server IP PORT, --count N or --servers FILE");
     if (calib->count() > 0 && o.config.empty()) throw CLI::RequiredError("--config CRANE.toml (with --calib)");
     if (mqtt->count() == 0) {
-      for (const CLI::Option* opt : {mqtt_user, cafile, capath, cert, key, insecure})
+      for (const CLI::Option* opt : {mqtt_user, cafile, capath, cert, key, insecure, sparkplug, sparkplug_host})
         if (opt->count() > 0) throw CLI::ValidationError(opt->get_name(), "needs --mqtt");
     } else if (o.mqtt_url.rfind("mqtts://", 0) != 0) {
       for (const CLI::Option* opt : {cafile, capath, cert, key, insecure})

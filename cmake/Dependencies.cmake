@@ -12,6 +12,9 @@ pkg_check_modules(MOSQUITTO REQUIRED IMPORTED_TARGET libmosquitto)
 # sd_notify for the daemons' systemd supervision (Debian libsystemd-dev).
 pkg_check_modules(LIBSYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 find_package(tomlplusplus REQUIRED)
+# Sparkplug B payloads of the client's MQTT channel (Debian libprotobuf-dev,
+# protobuf-compiler): the schema is client/proto/sparkplug_b.proto.
+find_package(Protobuf REQUIRED)
 if(BOOMSENSE_BUILD_TESTS)
   find_package(GTest REQUIRED)
   include(GoogleTest)

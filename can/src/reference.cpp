@@ -120,6 +120,18 @@ void check_can_keys(const toml::table& doc, const std::string& where) {
     for (const auto& [lk, lv] : *layout) {
       const std::string lkey(lk.str());
       const std::string name = "can." + key + "." + lkey;
+      if (output && lkey == "sensor") {  // [[can.output.sensor]]: the standard messages' sensors
+        const toml::array* list = lv.as_array();
+        if (list == nullptr || !list->is_array_of_tables())
+          fail_at(where, lv, name + " must be tables: [[can.output.sensor]]");
+        for (const toml::node& item : *list)
+          for (const auto& [sk, sv] : *item.as_table()) {
+            const std::string skey(sk.str());
+            if (skey != "unit" && skey != "source_address" && skey != "name" && skey != "priority")
+              fail_at(where, sv, "unknown key '" + name + "." + skey + "' (unit, source_address, name, priority)");
+          }
+        continue;
+      }
       if (is_signal_key(lkey)) {
         const toml::table* sig = lv.as_table();
         if (sig == nullptr) fail_at(where, lv, name + " must be a table");
@@ -130,9 +142,9 @@ void check_can_keys(const toml::table& doc, const std::string& where) {
             fail_at(where, sv, "unknown key '" + name + "." + skey + "' (" + kSignalKeys + ")");
         }
       } else if (lkey != "priority" && lkey != "pgn" && lkey != "source_address" && lkey != "length" &&
-                 !(output && lkey == "name")) {
+                 !(output && (lkey == "name" || lkey == "messages"))) {
         fail_at(where, lv,
-                "unknown key '" + name + "' (" + kLayoutKeys + (output ? ", name" : "") + ")");
+                "unknown key '" + name + "' (" + kLayoutKeys + (output ? ", name, messages, sensor" : "") + ")");
       }
     }
   }

@@ -150,12 +150,16 @@ CraneConfig parse_crane_config(std::string_view text, std::string_view source) {
     } else if (key == "telemetry") {
       for (const auto& [tk, tv] : as_table(source, v, "telemetry")) {
         const std::string tkey(tk.str());
-        if (tkey != "crane_id") fail(source, tv.source(), "unknown key 'telemetry." + tkey + "' (crane_id)");
+        if (tkey != "crane_id" && tkey != "sparkplug_group" && tkey != "sparkplug_host")
+          fail(source, tv.source(),
+               "unknown key 'telemetry." + tkey + "' (crane_id, sparkplug_group, sparkplug_host)");
         const auto id = tv.value<std::string>();
-        if (!id) fail(source, tv.source(), "telemetry.crane_id must be a string");
+        if (!id) fail(source, tv.source(), "telemetry." + tkey + " must be a string");
+        // Each is one MQTT topic level (Sparkplug's group and host ids too).
         const std::string problem = crane_id_problem(*id);
-        if (!problem.empty()) fail(source, tv.source(), "telemetry.crane_id " + problem);
-        config.crane_id = *id;
+        if (!problem.empty()) fail(source, tv.source(), "telemetry." + tkey + " " + problem);
+        (tkey == "crane_id" ? config.crane_id : tkey == "sparkplug_group" ? config.sparkplug_group
+                                                                           : config.sparkplug_host) = *id;
       }
     } else if (key == "can") {
       // [can.reference]: the ECU's message layout, read by can/

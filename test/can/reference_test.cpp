@@ -214,7 +214,7 @@ TEST(Reference, GivenAKeyThatIsNotKnownAtAnyLevelOfCanThenTheErrorNamesItAndItsL
   // [can.output] is checked whichever table a program reads.
   EXPECT_EQ(layout_error("[can.output]\nsourceaddress = 0xB1\n"),
             "crane.toml:2: unknown key 'can.output.sourceaddress' (priority, pgn, source_address, length, q1, q2, q3, "
-            "q4, name)");
+            "q4, name, messages, sensor)");
   EXPECT_NE(layout_error("[can.reference]\nname = 5\n").find("unknown key 'can.reference.name'"), std::string::npos);
   EXPECT_NE(layout_error("[can]\nreference = 5\n").find("crane.toml:2: can.reference must be a table"),
             std::string::npos);

@@ -158,6 +158,44 @@ void LiveEstimator::push_reference(const crane::JointReference& ref) {
   reference_ = std::move(v);
 }
 
+void LiveEstimator::keep_unit_motion() {
+  pipe_.on_unit_sample = [this](int unit, double, const Eigen::Vector3d& accel, const Eigen::Vector3d& gyro) {
+    if (unit < 1 || unit > pipeline::kUnits) return;
+    MotionSums& m = motion_[static_cast<size_t>(unit)];
+    m.pending_accel = accel;
+    m.pending_gyro = gyro;
+  };
+  // The same sample after the filter (it may refuse it: then it counts not).
+  pipe_.on_attitude = [this](int unit, double t_s, const attitude::Output& out) {
+    if (unit < 1 || unit > pipeline::kUnits) return;
+    MotionSums& m = motion_[static_cast<size_t>(unit)];
+    m.gyro += m.pending_gyro - out.gyro_bias_radps;
+    m.accel += m.pending_accel;
+    ++m.n;
+    m.last.t_s = t_s;
+    m.last.up = out.up;
+  };
+}
+
+UnitMotion LiveEstimator::take_unit_motion(int unit) {
+  if (unit < 1 || unit > pipeline::kUnits) return {};
+  MotionSums& m = motion_[static_cast<size_t>(unit)];
+  if (m.n > 0) {
+    const double n = static_cast<double>(m.n);
+    m.last.valid = true;
+    m.last.gyro_radps = m.gyro / n;
+    m.last.accel_mps2 = m.accel / n;
+    m.last.samples = m.n;
+    m.gyro.setZero();
+    m.accel.setZero();
+    m.n = 0;
+    return m.last;
+  }
+  UnitMotion again = m.last;
+  again.samples = 0;
+  return again;
+}
+
 std::vector<ImpactRecord> LiveEstimator::take_impact_records() {
   std::vector<ImpactRecord> out;
   out.swap(records_);

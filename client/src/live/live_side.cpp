@@ -59,7 +59,10 @@ LiveSide::LiveSide(const LiveOptions& o, const daemon::Clock& clock)
   if (!o.mqtt.endpoint.host.empty()) {
     mqtt_period_us_ = static_cast<int64_t>(1e6 / o.mqtt_pose_hz);
     estimator_.keep_impact_records(o.mqtt.impact_capacity);
-    mqtt_ = std::make_unique<MqttPublisher>(o.mqtt);
+    if (o.sparkplug.group.empty())
+      mqtt_ = std::make_unique<MqttPublisher>(o.mqtt);
+    else
+      sparkplug_ = std::make_unique<SparkplugPublisher>(o.mqtt, o.sparkplug);
   }
   // The CAN output's file last: everything that can refuse the start has
   // (a start that fails leaves nothing behind; the client abandons it too
@@ -71,10 +74,33 @@ LiveSide::LiveSide(const LiveOptions& o, const daemon::Clock& clock)
     else
       sink = std::make_unique<SocketCanSink>(o.can_out_interface);
     const can::PoseOutputConfig& out = *can_out_config;
-    can_out_.emplace(out, o.can_out_hz, std::move(sink));
-    daemon::log(daemon::LogLevel::kNotice,
-                "CAN output: pose as identifier 0x{:08X} (PGN 0x{:04X}, source 0x{:02X}) at {:g} Hz to {}",
-                out.layout.identifier(), out.layout.pgn, out.layout.source, o.can_out_hz, can_out_->describe());
+    SensorReader reader;
+    if (!out.sensors.empty()) {
+      // The standard messages: every boom unit as a slope sensor (issue 27).
+      estimator_.keep_unit_motion();
+      segments_.emplace(estimator_.pipeline().kinematics(), out.sensors);
+      reader = [this](double now_s) {
+        std::array<UnitMotion, 7> motion{};
+        for (const auto& s : segments_->sensors()) motion[static_cast<size_t>(s.unit)] = estimator_.take_unit_motion(s.unit);
+        const auto stale = [&](int unit) { return now_s - estimator_.pipeline().unit(unit).last_t_s > 1.0; };
+        JointFlags flags;
+        flags.q2_stale = stale(4) || stale(5);
+        flags.q3_stale = stale(3) || stale(4) || stale(5);
+        // q2_extrapolated / q3_extrapolated: the estimator's envelope flags
+        // are not on this branch's pipeline::AngleOutput yet (false).
+        return segments_->read(now_s, estimator_.estimate(), flags, motion);
+      };
+    }
+    can_out_.emplace(out, o.can_out_hz, std::move(sink), 0.2, std::move(reader));
+    if (out.proprietary)
+      daemon::log(daemon::LogLevel::kNotice,
+                  "CAN output: pose as identifier 0x{:08X} (PGN 0x{:04X}, source 0x{:02X}) at {:g} Hz to {}",
+                  out.layout.identifier(), out.layout.pgn, out.layout.source, o.can_out_hz, can_out_->describe());
+    for (const auto& s : out.sensors)
+      daemon::log(daemon::LogLevel::kNotice,
+                  "CAN output: unit {} as a slope sensor (SSI2 PGN 61481, ARI 61482, ACCS 61485) from source 0x{:02X} "
+                  "at {:g} Hz to {}",
+                  s.unit, s.source, o.can_out_hz, can_out_->describe());
   }
   if (o.terminal_fd >= 0) view_.emplace(o.terminal_fd);
   can_log_ = o.can_log;
@@ -100,8 +126,11 @@ void LiveSide::tick(const ServerMetricsSource& server_metrics) {
   if (mqtt_) {
     for (const ImpactRecord& r : estimator_.take_impact_records()) mqtt_->publish_impact(impact_payload(r));
   }
+  if (sparkplug_) {
+    for (const ImpactRecord& r : estimator_.take_impact_records()) sparkplug_->publish_impact(r);
+  }
   const bool page_due = now_us >= next_publish_us_;
-  const bool mqtt_due = mqtt_ && now_us >= next_mqtt_us_;
+  const bool mqtt_due = (mqtt_ || sparkplug_) && now_us >= next_mqtt_us_;
   if (!page_due && !mqtt_due) return;
   const std::vector<client::ServerMetrics> servers = server_metrics();
   std::vector<uint64_t> lost_by_server;
@@ -112,11 +141,18 @@ void LiveSide::tick(const ServerMetricsSource& server_metrics) {
     // Keep the phase (a late turn does not slow the rate); after a stall, restart from now.
     next_mqtt_us_ += mqtt_period_us_;
     if (next_mqtt_us_ <= now_us) next_mqtt_us_ = now_us + mqtt_period_us_;
-    std::string pose = pose_payload(snap);
-    if (!pose.empty()) mqtt_->publish_pose(std::move(pose));
+    if (mqtt_) {
+      std::string pose = pose_payload(snap);
+      if (!pose.empty()) mqtt_->publish_pose(std::move(pose));
+    } else if (snap.estimate.valid) {
+      sparkplug_->publish_pose(snap);
+    }
     if (now_us >= next_units_us_) {
       next_units_us_ = now_us + 1'000'000;
-      mqtt_->publish_units(units_payload(snap));
+      if (mqtt_)
+        mqtt_->publish_units(units_payload(snap));
+      else
+        sparkplug_->publish_units(snap);
     }
   }
   if (!page_due) return;
@@ -149,9 +185,10 @@ void LiveSide::report() const {
     const auto& st = can_out_->stats();
     daemon::log(daemon::LogLevel::kNotice,
                 "CAN output: {} pose messages sent, {} dropped (the sink could not take them), {} send errors, {} "
-                "periods without a fresh estimate{}",
+                "periods without a fresh estimate{}; {} standard frames (SSI2, ARI, ACCS) sent, {} requests for "
+                "address claimed answered",
                 st.sent, st.dropped, st.send_errors, st.skipped_no_estimate,
-                st.silenced ? ", silenced by an address claim" : "");
+                st.silenced ? ", silenced by an address claim" : "", st.standard_sent, st.requests_answered);
   }
   if (can_fd_ >= 0 || socketcan_) {
     const can::ReferenceStats& r = can_fd_ >= 0 ? follower_.stats() : decoder_.stats();
@@ -165,6 +202,14 @@ void LiveSide::report() const {
                 "{} pending, {} dropped",
                 st.connections, st.pose_published, st.pose_dropped, st.units_published, st.impacts_acknowledged,
                 st.impacts_pending, st.impacts_dropped);
+  }
+  if (sparkplug_) {
+    const SparkplugStats st = sparkplug_->stats();
+    daemon::log(daemon::LogLevel::kNotice,
+                "MQTT (Sparkplug B): {} connection(s), last bdSeq {}; {} births ({} on request); pose {} published, {} "
+                "dropped; units {} published; impacts {} published, {} pending, {} dropped",
+                st.connections, st.bd_seq, st.births, st.rebirths, st.pose_published, st.pose_dropped,
+                st.units_published, st.impacts_published, st.impacts_pending, st.impacts_dropped);
   }
   if (http_) {
     const auto st = http_->stats();

@@ -18,6 +18,7 @@
 #include <fmt/format.h>
 
 #include "boomsense/daemon/log.hpp"
+#include "mqtt_common.hpp"
 
 namespace boomsense::live {
 
@@ -25,10 +26,9 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-std::once_flag g_lib_once;
-void lib_init() {
-  std::call_once(g_lib_once, [] { mosquitto_lib_init(); });
-}
+using detail::clause;
+using detail::connect_problem;
+using detail::lib_init;
 
 constexpr size_t kMaxInflight = 32;             // QoS 1 messages awaiting PUBACK
 constexpr auto kConnackTimeout = std::chrono::seconds(5);
@@ -99,7 +99,12 @@ std::optional<MqttEndpoint> parse_mqtt_url(std::string_view url, std::string* wh
   return e;
 }
 
-namespace {
+namespace detail {
+
+void lib_init() {
+  static std::once_flag once;
+  std::call_once(once, [] { mosquitto_lib_init(); });
+}
 
 // A library's message as a clause of ours: no trailing '.', no "Connection
 // Refused: " prefix (our text says "refused" already).
@@ -117,7 +122,7 @@ std::string connect_problem(int rc, int err, const std::string& host) {
   return clause(mosquitto_strerror(rc));
 }
 
-}  // namespace
+}  // namespace detail
 
 // What the client's thread and the publisher thread share. The thread holds
 // a reference too: if it is stuck in a blocking connect (an unreachable
@@ -189,9 +194,16 @@ void on_publish(mosquitto*, void* obj, int mid) {
 
 // Applies the settings to a new handle; returns the problem, or empty.
 std::string configure(mosquitto* mosq, const MqttSettings& st, const std::string& status_topic) {
+  return detail::configure(mosq, st, status_topic, "offline", true);
+}
+
+}  // namespace
+
+std::string detail::configure(mosquitto* mosq, const MqttSettings& st, const std::string& will_topic,
+                              std::string_view will_payload, bool will_retain) {
   mosquitto_int_option(mosq, MOSQ_OPT_PROTOCOL_VERSION, MQTT_PROTOCOL_V311);
-  static const char kOffline[] = "offline";
-  if (mosquitto_will_set(mosq, status_topic.c_str(), sizeof kOffline - 1, kOffline, 1, true) != MOSQ_ERR_SUCCESS)
+  if (mosquitto_will_set(mosq, will_topic.c_str(), static_cast<int>(will_payload.size()), will_payload.data(), 1,
+                         will_retain) != MOSQ_ERR_SUCCESS)
     return "cannot set the last will";
   if (!st.username.empty() &&
       mosquitto_username_pw_set(mosq, st.username.c_str(), st.password.empty() ? nullptr : st.password.c_str()) !=
@@ -219,8 +231,6 @@ std::string configure(mosquitto* mosq, const MqttSettings& st, const std::string
   }
   return {};
 }
-
-}  // namespace
 
 MqttPublisher::MqttPublisher(MqttSettings settings) : settings_(std::move(settings)), shared_(std::make_shared<Shared>()) {
   lib_init();

@@ -5,6 +5,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cmath>
 #include <cstring>
@@ -13,7 +14,9 @@
 #include <fmt/format.h>
 
 #include "boomsense/can/candump.hpp"
+#include "boomsense/can/j1939.hpp"
 #include "boomsense/can/socketcan.hpp"
+#include "boomsense/can/standard_output.hpp"
 #include "boomsense/daemon/log.hpp"
 #include "boomsense/daemon/output.hpp"
 #include "boomsense/protocol/recording.hpp"
@@ -131,8 +134,9 @@ std::string CandumpStreamSink::describe() const {
 SocketCanSink::SocketCanSink(const std::string& interface_name)
     : socket_(std::make_unique<can::SocketCanSource>(
           interface_name,
-          // Receive only Address Claimed frames (PF 0xEE, any source, to anyone).
-          std::vector<can::CanFilter>{can::CanFilter{can::kPgnAddressClaimed << 8, 0x03FF0000u, true}})) {}
+          // Receive only Address Claimed and Request frames (PF 0xEE, 0xEA; any source, to anyone).
+          std::vector<can::CanFilter>{can::CanFilter{can::kPgnAddressClaimed << 8, 0x03FF0000u, true},
+                                      can::CanFilter{can::kPgnRequest << 8, 0x03FF0000u, true}})) {}
 
 SocketCanSink::~SocketCanSink() = default;
 
@@ -160,12 +164,20 @@ std::optional<can::CanFrame> SocketCanSink::receive() {
 std::string SocketCanSink::describe() const { return socket_->describe(); }
 
 PoseCanOutput::PoseCanOutput(can::PoseOutputConfig config, double rate_hz, std::unique_ptr<CanFrameSink> sink,
-                             double max_age_s)
-    : config_(config),
+                             double max_age_s, SensorReader sensors)
+    : config_(std::move(config)),
       period_us_(static_cast<int64_t>(std::llround(1e6 / rate_hz))),
       max_age_us_(static_cast<int64_t>(max_age_s * 1e6)),
       sink_(std::move(sink)),
-      claim_(config.layout.source, config.name) {}
+      sensors_(std::move(sensors)) {
+  if (config_.proprietary)
+    claims_.push_back(Claim{config_.layout.source, config_.name, can::AddressClaim(config_.layout.source, config_.name),
+                            true, false, {config_.layout.pgn}});
+  first_sensor_ = claims_.size();
+  for (const auto& s : config_.sensors)
+    claims_.push_back(Claim{s.source, s.name, can::AddressClaim(s.source, s.name), true, false,
+                            {can::kPgnSlopeSensor2, can::kPgnAngularRate, can::kPgnAcceleration}});
+}
 
 void PoseCanOutput::count(SendResult r) {
   if (r == SendResult::kSent) return;
@@ -186,53 +198,131 @@ void PoseCanOutput::count(SendResult r) {
   said_failed_ = true;
 }
 
-void PoseCanOutput::tick(int64_t now_us, const AngleView& estimate) {
-  sink_->service(now_us);
+// What the bus says to us: claims of our addresses (J1939-81) and Requests
+// (J1939-21): for Address Claimed, every address asked claims again at once
+// (a node that asks must hear us without waiting for our next claim); for a
+// PGN an address asked does not send, a NACK.
+void PoseCanOutput::hear(int64_t now_us) {
   for (auto f = sink_->receive(); f; f = sink_->receive()) {
-    const auto verdict = claim_.push(*f);
-    if (verdict == can::AddressClaim::Verdict::kWeWin) {
-      claimed_ = false;  // defend the address: claim again now
-    } else if (verdict == can::AddressClaim::Verdict::kWeLose && !stats_.silenced) {
-      stats_.silenced = true;
-      daemon::log(daemon::LogLevel::kError,
-                  "CAN output: another node claimed source address 0x{:02X} with a higher-priority NAME: the pose is "
-                  "no longer sent (set can.output.source_address)",
-                  config_.layout.source);
+    for (size_t i = 0; i < claims_.size(); ++i) {
+      Claim& c = claims_[i];
+      const auto verdict = c.watch.push(*f);
+      if (verdict == can::AddressClaim::Verdict::kWeWin && !c.silenced) {
+        c.pending = true;  // defend the address: claim again now
+      } else if (verdict == can::AddressClaim::Verdict::kWeLose && !c.silenced) {
+        c.silenced = true;
+        if (i < first_sensor_) {
+          stats_.silenced = true;
+          daemon::log(daemon::LogLevel::kError,
+                      "CAN output: another node claimed source address 0x{:02X} with a higher-priority NAME: the pose "
+                      "is no longer sent (set can.output.source_address)",
+                      c.source);
+        } else {
+          ++stats_.sensors_silenced;
+          daemon::log(daemon::LogLevel::kError,
+                      "CAN output: another node claimed source address 0x{:02X} with a higher-priority NAME: the slope "
+                      "sensor of unit {} is no longer sent (set its can.output.sensor source_address)",
+                      c.source, config_.sensors[i - first_sensor_].unit);
+        }
+      }
+    }
+    const auto request = can::decode_request(*f);
+    if (!request) continue;
+    std::vector<uint8_t> ours;
+    for (const Claim& c : claims_)
+      if (!c.silenced) ours.push_back(c.source);
+    for (const uint8_t source : can::addressed(*request, ours)) {
+      for (Claim& c : claims_) {
+        if (c.source != source) continue;
+        if (request->pgn == can::kPgnAddressClaimed) {
+          const SendResult r = sink_->send(can::address_claim_frame(c.source, c.name, now_us));
+          if (r == SendResult::kSent) {
+            ++stats_.requests_answered;
+          } else {
+            c.pending = true;  // sent with the next period's claims
+            count(r);
+          }
+        } else if (request->destination != can::kGlobalAddress &&
+                   std::find(c.pgns.begin(), c.pgns.end(), request->pgn) == c.pgns.end()) {
+          // J1939-21: a request to us for what we do not have is answered with a NACK.
+          if (sink_->send(can::nack_frame(c.source, request->requester, request->pgn, now_us)) == SendResult::kSent)
+            ++stats_.nacks;
+        }
+      }
     }
   }
-  if (stats_.silenced) return;
+}
+
+bool PoseCanOutput::send_claims(int64_t now_us) {
+  if (sink_->take_new_reader())
+    for (Claim& c : claims_) c.pending = true;
+  bool all = true;
+  for (Claim& c : claims_) {
+    if (!c.pending || c.silenced) continue;
+    const SendResult r = sink_->send(can::address_claim_frame(c.source, c.name, now_us));
+    if (r != SendResult::kSent) {
+      count(r);
+      all = false;
+      break;
+    }
+    c.pending = false;
+  }
+  (void)sink_->take_new_reader();  // a reader this very send found has the claims
+  return all;
+}
+
+void PoseCanOutput::tick(int64_t now_us, const AngleView& estimate) {
+  sink_->service(now_us);
+  hear(now_us);
+  bool any_voice = false;
+  for (const Claim& c : claims_) any_voice = any_voice || !c.silenced;
+  if (!any_voice) return;
   if (next_us_ == 0) next_us_ = now_us;
   if (now_us < next_us_) return;
   // The schedule keeps its phase; after a stall it restarts from now
   // instead of sending a burst.
   next_us_ += period_us_;
   if (next_us_ <= now_us) next_us_ = now_us + period_us_;
-  // The claim goes before the first pose, and again before the pose to each
-  // new reader of a FIFO; a claim the sink could not take is tried again the
-  // next period (no pose before it).
-  if (sink_->take_new_reader()) claimed_ = false;
-  if (!claimed_) {
-    const SendResult r = sink_->send(can::address_claim_frame(config_.layout.source, config_.name, now_us));
-    claimed_ = r == SendResult::kSent;
-    (void)sink_->take_new_reader();  // a reader this very send found has the claim
-    if (!claimed_) {
+  // The claims go before the first message, and again before the messages
+  // to each new reader of a FIFO; a claim the sink could not take is tried
+  // again the next period (no message before it).
+  if (!send_claims(now_us)) return;
+  if (config_.proprietary && !claims_[0].silenced) {
+    const auto t_us = static_cast<int64_t>(std::llround(estimate.t_s * 1e6));
+    if (!estimate.valid || now_us - t_us > max_age_us_) {
+      ++stats_.skipped_no_estimate;
+    } else {
+      crane::JointState q;
+      q.q1_rad = estimate.q1_deg * kDeg;
+      q.q2_rad = estimate.q2_deg * kDeg;
+      q.q3_rad = estimate.q3_deg * kDeg;
+      q.q4_m = estimate.q4_m;
+      const SendResult r = sink_->send(can::encode_pose_frame(config_.layout, q, now_us));
+      if (r == SendResult::kSent) ++stats_.sent;
       count(r);
-      return;
+      if (r != SendResult::kSent) return;
     }
   }
-  const auto t_us = static_cast<int64_t>(std::llround(estimate.t_s * 1e6));
-  if (!estimate.valid || now_us - t_us > max_age_us_) {
-    ++stats_.skipped_no_estimate;
-    return;
+  if (config_.sensors.empty() || !sensors_) return;
+  const std::vector<SensorReadings> readings = sensors_(static_cast<double>(now_us) * 1e-6);
+  for (size_t i = 0; i < config_.sensors.size() && i < readings.size(); ++i) {
+    const Claim& c = claims_[first_sensor_ + i];
+    const SensorReadings& r = readings[i];
+    // A unit that fell silent: its sensor stops (no frozen values).
+    if (c.silenced || !r.unit_fresh) continue;
+    const uint8_t prio = config_.sensors[i].priority;
+    for (const can::CanFrame& f :
+         {can::standard_frame(can::kPgnSlopeSensor2, prio, c.source, can::encode_ssi2(r.slope), now_us),
+          can::standard_frame(can::kPgnAngularRate, prio, c.source, can::encode_ari(r.rate), now_us),
+          can::standard_frame(can::kPgnAcceleration, prio, c.source, can::encode_accs(r.accel), now_us)}) {
+      const SendResult res = sink_->send(f);
+      if (res != SendResult::kSent) {
+        count(res);
+        return;
+      }
+      ++stats_.standard_sent;
+    }
   }
-  crane::JointState q;
-  q.q1_rad = estimate.q1_deg * kDeg;
-  q.q2_rad = estimate.q2_deg * kDeg;
-  q.q3_rad = estimate.q3_deg * kDeg;
-  q.q4_m = estimate.q4_m;
-  const SendResult r = sink_->send(can::encode_pose_frame(config_.layout, q, now_us));
-  if (r == SendResult::kSent) ++stats_.sent;
-  count(r);
 }
 
 }  // namespace boomsense::live

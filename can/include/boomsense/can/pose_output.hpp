@@ -17,11 +17,22 @@
 // 60928); AddressClaim tells when another node with a higher-priority NAME
 // claims the same address, after which the sender must go silent (J1939-81:
 // a node that is not arbitrary-address-capable cannot move elsewhere).
+//
+// Beside it (issue 27), or instead of it, the standard messages of
+// can/standard_output.hpp: every boom unit as a slope sensor (SSI2, ARI,
+// ACCS) from an address of its own. [can.output] chooses:
+//   messages = ["proprietary", "standard"]   # default ["proprietary"]
+//   [[can.output.sensor]]                    # default: units 4, 3, 2 at 0xB1, 0xB2, 0xB3
+//   unit = 4                                 # 2, 3 or 4: the boom unit it reports
+//   source_address = 0xB1
+//   name = 0x...                             # its own NAME (default: ours with function instance k)
+//   priority = 3
 #pragma once
 
 #include <cstdint>
 #include <filesystem>
 #include <string_view>
+#include <vector>
 
 #include "boomsense/can/frame.hpp"
 #include "boomsense/can/reference.hpp"
@@ -31,7 +42,21 @@ namespace boomsense::can {
 
 inline constexpr uint32_t kPgnAddressClaimed = 0xEE00;  // J1939-81
 
+// One boom unit on the bus as a standard slope sensor (SSI2, ARI, ACCS).
+struct SlopeSensorConfig {
+  int unit = 4;  // 4: the main boom (segment 2); 3, 2: the outer boom and its telescope (segment 3)
+  uint8_t source = 0xB1;
+  uint64_t name = 0;
+  uint8_t priority = 3;  // J1939-71's default for the three messages
+};
+
+// Our NAME with function instance `instance` (bits 35-39), so each sensor
+// has its own.
+uint64_t sensor_name(uint64_t base, unsigned instance) noexcept;
+
 struct PoseOutputConfig {
+  bool proprietary = true;                 // the pose message of `layout`
+  std::vector<SlopeSensorConfig> sensors;  // the standard messages (empty: none)
   ReferenceLayout layout;
   // J1939 NAME (J1939-81 4.1.1): identity 0xB05E5, manufacturer code 0
   // (none assigned), function 0xFF (not available), vehicle system 0,
@@ -41,9 +66,17 @@ struct PoseOutputConfig {
 };
 
 PoseOutputConfig default_pose_output();
+// The three sensors of `messages = [..., "standard"]` without a sensor table.
+std::vector<SlopeSensorConfig> default_slope_sensors(uint64_t base_name);
 
 // Throws std::invalid_argument naming the rule a layout breaks (above).
 void validate_pose_output(const ReferenceLayout& output, const ReferenceLayout& reference);
+// The sensors' rules: units 2..4, each address once, none the ECU's, the
+// proprietary message's (when it is sent) or one J1939 reserves; each NAME
+// once; at most 8 sensors. Throws std::invalid_argument.
+void validate_sensors(const PoseOutputConfig& config, const ReferenceLayout& reference);
+// Every source address the output sends from (the claims it makes).
+std::vector<uint8_t> output_addresses(const PoseOutputConfig& config);
 
 // Reads [can.output] of the crane TOML text (defaults when absent) and
 // validates it against `reference`. Throws std::runtime_error

@@ -101,6 +101,19 @@ struct ImpactRecord {
   double fit_cost = 0;     // the locator's cost per detecting unit (1: one sigma)
 };
 
+// One unit's motion for the standard CAN messages (issue 27): the means of
+// its bias-corrected gyro and calibrated accelerometer over the samples
+// since the last take, in the unit's own frame, and its latest up vector
+// (the attitude filter's gravity direction).
+struct UnitMotion {
+  bool valid = false;
+  double t_s = 0;  // its newest sample, cabin clock
+  Eigen::Vector3d gyro_radps = Eigen::Vector3d::Zero();
+  Eigen::Vector3d accel_mps2 = Eigen::Vector3d::Zero();
+  Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
+  uint64_t samples = 0;  // in these means (0: no new sample: the previous means again)
+};
+
 struct Snapshot {
   double now_s = 0;       // cabin clock (UTC epoch seconds)
   uint64_t sequence = 0;  // snapshots taken so far
@@ -145,6 +158,10 @@ class LiveEstimator {
   void keep_impact_records(size_t capacity) { record_capacity_ = capacity; }
   std::vector<ImpactRecord> take_impact_records();
   uint64_t impact_records_dropped() const { return records_dropped_; }
+  // Keep every unit's motion from now on (only the standard CAN messages pay for it).
+  void keep_unit_motion();
+  // The means since the last call for `unit` (1..6).
+  UnitMotion take_unit_motion(int unit);
   const LatencyHistogram& latency() const { return latency_; }
   const LatencyHistogram& processing_latency() const { return processing_; }
   const pipeline::Pipeline& pipeline() const { return pipe_; }
@@ -171,6 +188,13 @@ class LiveEstimator {
   std::vector<ImpactRecord> records_;
   size_t record_capacity_ = 0;
   uint64_t records_dropped_ = 0;
+  struct MotionSums {
+    Eigen::Vector3d gyro = Eigen::Vector3d::Zero(), accel = Eigen::Vector3d::Zero();
+    Eigen::Vector3d pending_gyro = Eigen::Vector3d::Zero(), pending_accel = Eigen::Vector3d::Zero();
+    uint64_t n = 0;
+    UnitMotion last;
+  };
+  std::array<MotionSums, pipeline::kUnits + 1> motion_{};
   LatencyHistogram latency_, processing_;
   uint64_t rows_ = 0, angle_outputs_ = 0, impacts_total_ = 0, reference_samples_ = 0, sequence_ = 0;
 };

@@ -23,6 +23,7 @@
 #include "boomsense/live/live_estimator.hpp"
 #include "boomsense/live/mqtt_publisher.hpp"
 #include "boomsense/live/pose_can_output.hpp"
+#include "boomsense/live/sparkplug_publisher.hpp"
 #include "boomsense/live/terminal_view.hpp"
 
 namespace boomsense::can {
@@ -43,6 +44,9 @@ struct LiveOptions {
   // MQTT telemetry (--mqtt): no broker when endpoint.host is empty.
   MqttSettings mqtt;
   double mqtt_pose_hz = 20.0;
+  // Sparkplug B instead of the JSON topics (--sparkplug GROUP, or
+  // [telemetry] sparkplug_group): no group, the JSON topics.
+  SparkplugSettings sparkplug;
   // The pose on the CAN bus (--can-out-log FILE or --can-out-interface IFACE).
   std::filesystem::path can_out_log;
   std::string can_out_interface;
@@ -61,6 +65,7 @@ class LiveSide {
   LiveEstimator& estimator() { return estimator_; }
   // The MQTT publisher, if --mqtt was given (its statistics).
   const MqttPublisher* mqtt() const { return mqtt_.get(); }
+  const SparkplugPublisher* sparkplug() const { return sparkplug_.get(); }
   const PoseCanOutput* can_output() const { return can_out_ ? &*can_out_ : nullptr; }
   // The page server's port (bound), if there is one.
   std::optional<uint16_t> http_port() const;
@@ -100,9 +105,11 @@ class LiveSide {
   CandumpFollower follower_;
   std::vector<crane::JointReference> refs_;
   std::unique_ptr<MqttPublisher> mqtt_;
+  std::unique_ptr<SparkplugPublisher> sparkplug_;
   int64_t mqtt_period_us_ = 50'000;
   int64_t next_mqtt_us_ = 0;
   int64_t next_units_us_ = 0;
+  std::optional<SegmentSensors> segments_;  // before can_out_, whose reader uses it
   std::optional<PoseCanOutput> can_out_;
   int64_t publish_period_us_ = 50'000;
   int64_t next_publish_us_ = 0;

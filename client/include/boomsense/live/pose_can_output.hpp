@@ -12,13 +12,16 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "boomsense/can/frame.hpp"
 #include "boomsense/can/pose_output.hpp"
 #include "boomsense/live/live_estimator.hpp"
+#include "boomsense/live/segment_sensors.hpp"
 
 namespace boomsense::can {
 class SocketCanSource;
@@ -108,23 +111,33 @@ class SocketCanSink final : public CanFrameSink {
 };
 
 struct PoseCanStats {
-  uint64_t sent = 0;
+  uint64_t sent = 0;                 // proprietary pose messages
+  uint64_t standard_sent = 0;        // SSI2, ARI and ACCS frames
   uint64_t dropped = 0;              // the sink could not take them (no reader, full pipe or queue)
   uint64_t send_errors = 0;          // write errors
-  uint64_t skipped_no_estimate = 0;  // periods without a fresh estimate (nothing sent)
-  bool silenced = false;             // another node won our address
+  uint64_t skipped_no_estimate = 0;  // periods without a fresh estimate (no pose message sent)
+  uint64_t requests_answered = 0;    // Requests for Address Claimed answered (one claim per address asked)
+  uint64_t nacks = 0;                // Requests for a PGN we do not send, to one of our addresses
+  bool silenced = false;             // another node won the pose message's address
+  uint64_t sensors_silenced = 0;     // standard sensors whose address another node won
 };
+
+// The readings of the standard sensors (in the configuration's order), asked
+// once per period; `now_s` the cabin clock.
+using SensorReader = std::function<std::vector<SensorReadings>(double now_s)>;
 
 class PoseCanOutput {
  public:
-  // rate_hz: pose messages per second. max_age_s: an estimate older than
-  // this (units silent) is not sent: a controller sees the message stop
-  // rather than a frozen pose.
+  // rate_hz: messages per second (each of them). max_age_s: an estimate older
+  // than this (units silent) is not sent: a controller sees the message stop
+  // rather than a frozen pose. `sensors`: reads the standard messages'
+  // values when the configuration has sensors (else unused).
   PoseCanOutput(can::PoseOutputConfig config, double rate_hz, std::unique_ptr<CanFrameSink> sink,
-                double max_age_s = 0.2);
+                double max_age_s = 0.2, SensorReader sensors = {});
 
-  // Between loop turns: sends the claim first, then a pose message when one
-  // is due. now_us: the cabin clock (CLOCK_REALTIME, the frames' stamps).
+  // Between loop turns: answers what the bus asked (Request for Address
+  // Claimed, contested claims), sends the claims first, then the messages
+  // when due. now_us: the cabin clock (CLOCK_REALTIME, the frames' stamps).
   // Never waits for the sink; what it drops is counted and said once.
   void tick(int64_t now_us, const AngleView& estimate);
   const PoseCanStats& stats() const { return stats_; }
@@ -132,14 +145,25 @@ class PoseCanOutput {
   void abandon() { sink_->abandon(); }
 
  private:
+  struct Claim {
+    uint8_t source;
+    uint64_t name;
+    can::AddressClaim watch;
+    bool pending = true;  // to be (re)sent before the next message from it
+    bool silenced = false;
+    std::vector<uint32_t> pgns;  // what it sends (a Request for another is refused)
+  };
   void count(SendResult r);
+  void hear(int64_t now_us);
+  bool send_claims(int64_t now_us);
 
   can::PoseOutputConfig config_;
   int64_t period_us_;
   int64_t max_age_us_;
   std::unique_ptr<CanFrameSink> sink_;
-  can::AddressClaim claim_;
-  bool claimed_ = false;
+  SensorReader sensors_;
+  std::vector<Claim> claims_;  // [0] the proprietary message's when it is sent, then the sensors'
+  size_t first_sensor_ = 0;
   int64_t next_us_ = 0;
   bool said_dropped_ = false;
   bool said_failed_ = false;

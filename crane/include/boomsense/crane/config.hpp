@@ -55,6 +55,10 @@ struct CraneConfig {
   // [telemetry] crane_id: names the crane beyond the cabin (MQTT topics
   // boomsense/<crane_id>/...); empty when the file has none.
   std::string crane_id;
+  // [telemetry] sparkplug_group, sparkplug_host: the MQTT channel speaks
+  // Sparkplug B in this group (docs/mqtt.md), with this primary host; empty
+  // when the file has none.
+  std::string sparkplug_group, sparkplug_host;
 
   // The unit that owns `serial`, if any.
   std::optional<int> unit_of_serial(uint32_t serial) const;
