@@ -6,7 +6,11 @@
 //  * an accepted geometry is finite and gives finite positions for every
 //    unit at a few joint states;
 //  * an accepted reference layout validates, and decodes any payload of its
-//    length to finite joint values (NaN only for an absent signal).
+//    length to finite joint values (NaN only for an absent signal);
+//  * an accepted [can.output] (issue 27: messages, [[can.output.sensor]])
+//    sends at least one kind of message, from distinct addresses below 248,
+//    none the ECU's, with distinct NAMEs, from boom units 2..4;
+//  * [telemetry]'s Sparkplug ids, when accepted, are topic levels.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -15,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "boomsense/can/pose_output.hpp"
 #include "boomsense/can/reference.hpp"
 #include "boomsense/crane/config.hpp"
 #include "boomsense/crane/kinematics.hpp"
@@ -80,6 +85,31 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     FUZZ_CHECK(false, std::string("validate() refused an accepted layout: ") + e.what());
   } catch (const std::runtime_error& e) {
     check_error(e, text);
+  }
+
+  try {
+    const bc::ReferenceLayout ecu;
+    const bc::PoseOutputConfig out = bc::parse_pose_output_toml(text, "crane.toml", ecu);
+    FUZZ_CHECK(out.proprietary || !out.sensors.empty(), "an output that sends nothing");
+    const std::vector<uint8_t> addresses = bc::output_addresses(out);
+    std::set<uint8_t> distinct(addresses.begin(), addresses.end());
+    FUZZ_CHECK(distinct.size() == addresses.size(), "two messages of the output share an address");
+    std::set<uint64_t> names;
+    if (out.proprietary) names.insert(out.name);
+    for (const auto& sensor : out.sensors) {
+      FUZZ_CHECK(sensor.unit >= 2 && sensor.unit <= 4, "a sensor of a unit that is not on the boom");
+      FUZZ_CHECK(sensor.source < 248 && sensor.source != ecu.source, "a sensor on a reserved or the ECU's address");
+      FUZZ_CHECK(sensor.priority <= 7, "a priority beyond 7");
+      FUZZ_CHECK(names.insert(sensor.name).second, "two addresses claimed with one NAME");
+    }
+  } catch (const std::runtime_error& e) {
+    check_error(e, text);
+  }
+  try {
+    const bcr::CraneConfig config = bcr::parse_crane_config(text, "crane.toml");
+    for (const std::string* id : {&config.sparkplug_group, &config.sparkplug_host})
+      FUZZ_CHECK(id->empty() || bcr::crane_id_problem(*id).empty(), "a Sparkplug id that is no topic level");
+  } catch (const std::runtime_error&) {
   }
   return 0;
 }

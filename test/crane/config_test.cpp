@@ -94,5 +94,16 @@ TEST(CraneConfig, GivenATelemetryTableThenTheCraneIdIsReadAndABadOneNamesTheLine
             "crane.toml:2: telemetry.crane_id holds '/' (an MQTT topic level: A-Z a-z 0-9 . _ - only)");
   EXPECT_EQ(error_of("[telemetry]\ncrane_id = \"\"\n"), "crane.toml:2: telemetry.crane_id is empty");
   EXPECT_EQ(error_of("[telemetry]\ncrane_id = 5\n"), "crane.toml:2: telemetry.crane_id must be a string");
-  EXPECT_EQ(error_of("[telemetry]\nbroker = \"x\"\n"), "crane.toml:2: unknown key 'telemetry.broker' (crane_id)");
+  EXPECT_EQ(error_of("[telemetry]\nbroker = \"x\"\n"),
+            "crane.toml:2: unknown key 'telemetry.broker' (crane_id, sparkplug_group, sparkplug_host)");
+}
+
+TEST(CraneConfig, GivenSparkplugKeysThenGroupAndHostAreReadAndEachMustBeATopicLevel) {
+  const bc::CraneConfig c = bc::parse_crane_config(
+      "[telemetry]\ncrane_id = \"k1\"\nsparkplug_group = \"forestry\"\nsparkplug_host = \"scada-1\"\n", "crane.toml");
+  EXPECT_EQ(c.sparkplug_group, "forestry");
+  EXPECT_EQ(c.sparkplug_host, "scada-1");
+  EXPECT_EQ(error_of("[telemetry]\nsparkplug_group = \"a+b\"\n"),
+            "crane.toml:2: telemetry.sparkplug_group holds '+' (an MQTT topic level: A-Z a-z 0-9 . _ - only)");
+  EXPECT_EQ(error_of("[telemetry]\n\nsparkplug_host = 1\n"), "crane.toml:3: telemetry.sparkplug_host must be a string");
 }

@@ -31,3 +31,12 @@ target_link_libraries(test_egress PRIVATE nlohmann_json::nlohmann_json)
 boomsense_add_script_test(NAME integration_mqtt_tls TIMEOUT 120 TOOLS mosquitto mosquitto_sub mosquitto_passwd openssl
   COMMAND ${BOOMSENSE_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/mqtt_tls_test.py
           $<TARGET_FILE_DIR:boomsense-client> ${PROJECT_SOURCE_DIR}/config/crane.toml ${CMAKE_CURRENT_SOURCE_DIR}/data/calib)
+# Issue 27: Sparkplug B against a real mosquitto with a host written from the
+# specification, and the standard J1939 slope-sensor messages decoded from the
+# SPN definitions (both in test/live/standard_outputs_test.py).
+boomsense_add_script_test(NAME integration_standard_outputs TIMEOUT 240 TOOLS mosquitto mosquitto_sub mosquitto_pub
+  COMMAND ${BOOMSENSE_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/standard_outputs_test.py
+          $<TARGET_FILE_DIR:boomsense-client> ${PROJECT_SOURCE_DIR}/config/crane.toml
+          ${CMAKE_CURRENT_SOURCE_DIR}/data/calib ${CMAKE_CURRENT_SOURCE_DIR}/data/impacts.json
+          $<$<BOOL:${BOOMSENSE_SANITIZE}>:--sanitized>
+  PROPERTIES RUN_SERIAL TRUE)

@@ -96,9 +96,9 @@ TEST(StandardCan, GivenBothMessagesThenEveryAddressClaimsFirstThenPoseAndNineSta
   EXPECT_EQ(n.at((bc::kPgnAddressClaimed << 8) | 0xB0), 1);
   EXPECT_EQ(n.at((bc::kPgnAddressClaimed << 8) | 0xB3), 1);
   EXPECT_EQ(n.at((0xFF11u << 8) | 0xB0), 100);
-  for (const uint8_t sa : {0xB1, 0xB2, 0xB3})
+  for (const uint32_t sa : {0xB1u, 0xB2u, 0xB3u})
     for (const uint32_t pgn : {bc::kPgnSlopeSensor2, bc::kPgnAngularRate, bc::kPgnAcceleration})
-      EXPECT_EQ(n.at((pgn << 8) | sa), 100) << std::hex << pgn << " from " << int(sa);
+      EXPECT_EQ(n.at((pgn << 8) | sa), 100) << std::hex << pgn << " from " << sa;
   EXPECT_EQ(out.stats().standard_sent, 900u);
   // Each claim is of its own NAME.
   EXPECT_NE(sent[1].data, sent[2].data);
