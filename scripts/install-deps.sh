@@ -9,6 +9,7 @@ packages=(
   libcli11-dev libtomlplusplus-dev nlohmann-json3-dev libfmt-dev
   umockdev libumockdev-dev
   libmosquitto-dev mosquitto mosquitto-clients
+  libprotobuf-dev protobuf-compiler
   python3 python3-venv python3-numpy zstd openssl
   faketime libfaketime
   chromium fonts-dejavu-core
