@@ -160,7 +160,7 @@ def main():
                 print(f"| {cranes} | {'Sparkplug B' if sparkplug else 'JSON'} | {hz:g} Hz | run refused: {why} |")
                 failed = True
                 continue
-            print(f"| {cranes} | {'Sparkplug B' if sparkplug else 'JSON'} | {hz:g} Hz | {cranes * hz:.0f} | {r["offered"] / a.seconds:.0f} | "
+            print(f"| {cranes} | {'Sparkplug B' if sparkplug else 'JSON'} | {hz:g} Hz | {cranes * hz:.0f} | {r['offered'] / a.seconds:.0f} | "
                   f"{r['rate']:.0f} | {100 * r['loss']:.2f} % | {r['offered'] - r['published']} | "
                   f"{r['broker_cpu']:.0f} % | {r['pub_cpu']:.0f} % | {r['sub_cpu']:.0f} % |", flush=True)
         return 1 if failed else 0
