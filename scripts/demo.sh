@@ -10,7 +10,7 @@
 #   sudo ./scripts/demo.sh [--duration-s S] [--http-port P] [--output NAME]
 #                          [--seed N] [--programme motion|impacts|random|still]
 #                          [--no-live] [--no-install] [--bindir DIR]
-#                          [--mqtt [URL]] [--can-out FILE]
+#                          [--mqtt [URL]] [--sparkplug [GROUP]] [--can-out FILE]
 #
 # Installs missing Debian packages first (needs root or sudo) and builds the
 # programs with the release preset (--bindir: use programs built elsewhere,
@@ -22,8 +22,11 @@
 # line instead of the terminal view (the page still runs). --mqtt: publish
 # pose, impacts and units (docs/mqtt.md) to URL; without a URL a local
 # mosquitto is started on port 1883 when it is installed (watch it with
-# `mosquitto_sub -t 'boomsense/#' -v`). --can-out FILE: the pose as J1939
-# frames in candump text (docs/can-output.md).
+# `mosquitto_sub -t 'boomsense/#' -v`). --sparkplug: the MQTT channel in
+# Sparkplug B (group GROUP, default demo; edge node demo; implies --mqtt,
+# local broker unless --mqtt URL; docs/mqtt.md). --can-out FILE: the pose as
+# J1939 frames in candump text, the proprietary message and the standard
+# slope-sensor messages SSI2, ARI, ACCS of units 4, 3, 2 (docs/can-output.md).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -37,7 +40,8 @@ install=1
 bin=
 mqtt=
 can_out=
-usage() { sed -n '2,25p' "$0" | sed 's/^# \{0,1\}//'; }
+sparkplug=
+usage() { sed -n '2,28p' "$0" | sed 's/^# \{0,1\}//'; }
 while (($#)); do
   case "$1" in
     --duration-s) duration_s=$2; shift 2 ;;
@@ -49,6 +53,8 @@ while (($#)); do
     --no-install) install=0; shift ;;
     --bindir) bin=$2; install=0; shift 2 ;;
     --mqtt) if [[ ${2:-} == mqtt://* || ${2:-} == mqtts://* ]]; then mqtt=$2; shift 2; else mqtt=local; shift; fi ;;
+    --sparkplug) if [[ -n ${2:-} && ${2:-} != -* ]]; then sparkplug=$2; shift 2; else sparkplug=demo; shift; fi
+                 [[ -n $mqtt ]] || mqtt=local ;;
     --can-out) can_out=$2; shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) echo "demo.sh: error: unknown option '$1' (see --help)" >&2; exit 2 ;;
@@ -127,11 +133,21 @@ if [[ $mqtt == local ]]; then
   fi
   mqtt=mqtt://127.0.0.1:1883
 fi
-if [[ -n $mqtt ]]; then
+if [[ -n $mqtt && -n $sparkplug ]]; then
+  egress+=(--mqtt "$mqtt" --crane-id demo --sparkplug "$sparkplug")
+  echo "demo: Sparkplug B to $mqtt, group $sparkplug, edge node demo (protobuf payloads): mosquitto_sub -t 'spBv1.0/#' -F '%t %l bytes'" >&2
+elif [[ -n $mqtt ]]; then
   egress+=(--mqtt "$mqtt" --crane-id demo)
   echo "demo: MQTT to $mqtt: mosquitto_sub -t 'boomsense/demo/#' -v" >&2
 fi
-[[ -z $can_out ]] || egress+=(--can-out-log "$can_out")
+if [[ -n $can_out ]]; then
+  # The proprietary pose message and the standard slope-sensor messages.
+  cp "$config" "$run/crane.toml"
+  printf '\n[can.output]\nmessages = ["proprietary", "standard"]\n' >>"$run/crane.toml"
+  config=$run/crane.toml
+  egress+=(--can-out-log "$can_out")
+  echo "demo: CAN output to $can_out: 0CFF11B0 (pose), 0CF029B1..B3 (SSI2), 0CF02AB1..B3 (ARI), 0CF02DB1..B3 (ACCS)" >&2
+fi
 # The client exits by itself after --duration-s, or on Ctrl-C (SIGINT goes to
 # the whole foreground process group) writing everything it received.
 set +e
