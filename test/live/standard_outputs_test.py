@@ -34,8 +34,7 @@ address claims (0xB0 .. 0xB3, four NAMEs), each sensor's three messages at
 the rate, pitch against the ECU's q2 (unit 4) and q2 + q3 + 90 deg (units 3,
 2), a roll within 5 deg of zero (the simulated chassis is level; the
 clamps are misaligned by up to 4 deg), accelerations of
-about g (within 1.2 m/s^2: the test calibration has no IMU calibration
-for some units), figures of merit fully functional.
+about g (within 1.2 m/s^2: the test's calibration holds no IMU calibration), figures of merit fully functional.
 
 Exit 0: pass, 1: failure (one line why). Standard library only."""
 
@@ -485,7 +484,7 @@ def main():
             check(rolls[len(rolls) // 2] < 5.0, f"0x{sa:02X}: median |roll| {rolls[len(rolls) // 2]:.2f} deg")
             check((0, 0) in fom, f"0x{sa:02X}: figures of merit {fom} (never fully functional)")
             g = sorted(math.sqrt(sum(spn(d, b, 2, 0.01, -320) ** 2 for b in (1, 3, 5))) for _, d in accs)
-            check(abs(g[len(g) // 2] - 9.81) < 1.2,  # some units are uncalibrated here (about 7 % off)
+            check(abs(g[len(g) // 2] - 9.81) < 1.2,  # no IMU calibration here (pose.json only): up to 7 % off
                   f"0x{sa:02X}: median |acceleration| {g[len(g) // 2]:.2f} m/s^2")
             summary.append(f"0x{sa:02X} unit {unit}: {len(ssi2)} SSI2, median |pitch error| "
                            f"{pitch_err[len(pitch_err) // 2]:.2f} deg, median |roll| {rolls[len(rolls) // 2]:.2f} deg, "
