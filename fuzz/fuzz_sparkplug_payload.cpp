@@ -50,7 +50,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   }
   if (const auto s = sp::parse_state(bytes)) {
     const nlohmann::json j = nlohmann::json::parse(bytes, nullptr, false);
-    FUZZ_CHECK(j.is_object() && j.contains("online") && j["online"].is_boolean() && j["online"].get<bool>() == s->online,
+    FUZZ_CHECK(j.is_object() && j.contains("online") && j["online"].is_boolean() &&
+                   j["online"].get<bool>() == s->online,
                "a STATE accepted without a Boolean online");
   }
   return 0;

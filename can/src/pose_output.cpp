@@ -29,7 +29,8 @@ uint64_t sensor_name(uint64_t base, unsigned instance) noexcept {
 
 std::vector<SlopeSensorConfig> default_slope_sensors(uint64_t base_name) {
   // The main boom, the outer boom and its telescope: the boom's three units.
-  return {SlopeSensorConfig{4, 0xB1, sensor_name(base_name, 1), 3}, SlopeSensorConfig{3, 0xB2, sensor_name(base_name, 2), 3},
+  return {SlopeSensorConfig{4, 0xB1, sensor_name(base_name, 1), 3},
+          SlopeSensorConfig{3, 0xB2, sensor_name(base_name, 2), 3},
           SlopeSensorConfig{2, 0xB3, sensor_name(base_name, 3), 3}};
 }
 
@@ -102,8 +103,8 @@ PoseOutputConfig parse_pose_output_toml(std::string_view toml_text, std::string_
     c.name = static_cast<uint64_t>(*v);  // TOML integers are signed 64-bit: the bit pattern is the NAME
   }
   const auto fail = [&](const toml::node* at, const std::string& reason) {
-    throw protocol::ParseError(w, at != nullptr ? at->source().begin.line : (table != nullptr ? table->source().begin.line : 0),
-                               reason);
+    const toml::node* line_of = at != nullptr ? at : table;
+    throw protocol::ParseError(w, line_of != nullptr ? line_of->source().begin.line : 0, reason);
   };
   bool standard = false;
   if (const toml::node* m = doc["can"]["output"]["messages"].node()) {

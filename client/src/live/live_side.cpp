@@ -81,7 +81,8 @@ LiveSide::LiveSide(const LiveOptions& o, const daemon::Clock& clock)
       segments_.emplace(estimator_.pipeline().kinematics(), out.sensors);
       reader = [this](double now_s) {
         std::array<UnitMotion, 7> motion{};
-        for (const auto& s : segments_->sensors()) motion[static_cast<size_t>(s.unit)] = estimator_.take_unit_motion(s.unit);
+        for (const auto& s : segments_->sensors())
+          motion[static_cast<size_t>(s.unit)] = estimator_.take_unit_motion(s.unit);
         const auto stale = [&](int unit) { return now_s - estimator_.pipeline().unit(unit).last_t_s > 1.0; };
         JointFlags flags;
         flags.q2_stale = stale(4) || stale(5);

@@ -11,7 +11,8 @@ constexpr double kDeg = 3.14159265358979323846 / 180.0;
 }  // namespace
 
 SegmentAxes segment_axes(const crane::Kinematics& kinematics, int unit) {
-  if (unit < 2 || unit > 4) throw std::out_of_range("segment axes exist for the boom units 2..4, not " + std::to_string(unit));
+  if (unit < 2 || unit > 4)
+    throw std::out_of_range("segment axes exist for the boom units 2..4, not " + std::to_string(unit));
   // Any joint state gives the same axes in the unit's frame; one where no
   // segment is vertical keeps the cross products well conditioned.
   crane::JointState q;

@@ -67,7 +67,8 @@ std::string encode(uint64_t timestamp_ms, std::optional<uint64_t> seq, const std
 
 std::optional<Decoded> decode(std::string_view bytes, std::string* why) {
   pb::Payload p;
-  if (bytes.size() > static_cast<size_t>(INT32_MAX) || !p.ParseFromArray(bytes.data(), static_cast<int>(bytes.size()))) {
+  if (bytes.size() > static_cast<size_t>(INT32_MAX) ||
+      !p.ParseFromArray(bytes.data(), static_cast<int>(bytes.size()))) {
     if (why) *why = "not a Sparkplug B payload (protobuf)";
     return std::nullopt;
   }

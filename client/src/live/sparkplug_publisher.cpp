@@ -133,7 +133,8 @@ void on_message(mosquitto*, void* obj, const mosquitto_message* m) {
 SparkplugPublisher::SparkplugPublisher(MqttSettings mqtt, SparkplugSettings sparkplug)
     : mqtt_(std::move(mqtt)), sparkplug_(std::move(sparkplug)), shared_(std::make_shared<Shared>()) {
   detail::lib_init();
-  for (const auto& [what, id] : {std::pair{"group", &sparkplug_.group}, std::pair{"edge node (crane id)", &mqtt_.crane_id}}) {
+  for (const auto& [what, id] :
+       {std::pair{"group", &sparkplug_.group}, std::pair{"edge node (crane id)", &mqtt_.crane_id}}) {
     const std::string problem = sp::id_problem(*id);
     if (!problem.empty()) throw std::runtime_error(fmt::format("Sparkplug {} '{}' {}", what, *id, problem));
   }
@@ -349,7 +350,8 @@ void SparkplugPublisher::run_thread(Shared& sh) {
       // The primary host went offline: death, then a new connection that
       // waits for it (specification 5.x, primary host application).
       daemon::log(daemon::LogLevel::kWarning,
-                  "Sparkplug: primary host '{}' is offline: NDEATH sent, reconnecting to wait for it", sh.sp.primary_host);
+                  "Sparkplug: primary host '{}' is offline: NDEATH sent, reconnecting to wait for it",
+                  sh.sp.primary_host);
       publish(ndeath, sp::encode(now_ms(), std::nullopt, sp::ndeath_metrics(session->bd_seq), false));
       mosquitto_loop_write(session->mosq, 1);
       mosquitto_disconnect(session->mosq);
