@@ -22,7 +22,7 @@ void put(Payload8& p, size_t at, size_t bytes, uint32_t raw) noexcept {
   for (size_t b = 0; b < bytes; ++b) p[at + b] = static_cast<uint8_t>((raw >> (8 * b)) & 0xFFu);
 }
 
-uint8_t fom_bits(FigureOfMerit f) noexcept { return static_cast<uint8_t>(f) & 0x3u; }
+unsigned fom_bits(FigureOfMerit f) noexcept { return static_cast<unsigned>(f) & 0x3u; }
 
 // 0.5 ms per bit, 0..125 ms (250 counts); an older estimate says 125 ms.
 uint8_t latency_counts(double latency_s) noexcept {
@@ -48,9 +48,9 @@ Payload8 encode_ssi2(const SlopeReading& r) noexcept {
   Payload8 p{};
   put(p, 0, 3, counts(r.pitch_deg, 1.0 / 32768.0, -250.0, 0xFAFFFFu));
   put(p, 3, 3, counts(r.roll_deg, 1.0 / 32768.0, -250.0, 0xFAFFFFu));
-  const uint8_t comp = r.compensated ? 0x1u : 0x0u;
-  p[6] = static_cast<uint8_t>(comp | (fom_bits(with_value(r.pitch_fom, present(r.pitch_deg))) << 2) | (comp << 4) |
-                              (fom_bits(with_value(r.roll_fom, present(r.roll_deg))) << 6));
+  const unsigned comp = r.compensated ? 0x1u : 0x0u;
+  p[6] = static_cast<uint8_t>(comp | (fom_bits(with_value(r.pitch_fom, present(r.pitch_deg))) << 2u) | (comp << 4u) |
+                              (fom_bits(with_value(r.roll_fom, present(r.roll_deg))) << 6u));
   p[7] = latency_counts(r.latency_s);
   return p;
 }
@@ -61,8 +61,8 @@ Payload8 encode_ari(const RateReading& r) noexcept {
   put(p, 2, 2, counts(r.roll_degps, 1.0 / 128.0, -250.0, 0xFAFFu));
   put(p, 4, 2, counts(r.yaw_degps, 1.0 / 128.0, -250.0, 0xFAFFu));
   p[6] = static_cast<uint8_t>(fom_bits(with_value(r.fom, present(r.pitch_degps))) |
-                              (fom_bits(with_value(r.fom, present(r.roll_degps))) << 2) |
-                              (fom_bits(with_value(r.fom, present(r.yaw_degps))) << 4) | 0xC0u);
+                              (fom_bits(with_value(r.fom, present(r.roll_degps))) << 2u) |
+                              (fom_bits(with_value(r.fom, present(r.yaw_degps))) << 4u) | 0xC0u);
   p[7] = latency_counts(r.latency_s);
   return p;
 }
@@ -73,8 +73,8 @@ Payload8 encode_accs(const AccelerationReading& r) noexcept {
   put(p, 2, 2, counts(r.longitudinal_mps2, 0.01, -320.0, 0xFAFFu));
   put(p, 4, 2, counts(r.vertical_mps2, 0.01, -320.0, 0xFAFFu));
   p[6] = static_cast<uint8_t>(fom_bits(with_value(r.fom, present(r.lateral_mps2))) |
-                              (fom_bits(with_value(r.fom, present(r.longitudinal_mps2))) << 2) |
-                              (fom_bits(with_value(r.fom, present(r.vertical_mps2))) << 4) | 0xC0u);
+                              (fom_bits(with_value(r.fom, present(r.longitudinal_mps2))) << 2u) |
+                              (fom_bits(with_value(r.fom, present(r.vertical_mps2))) << 4u) | 0xC0u);
   p[7] = 0xFF;
   return p;
 }
