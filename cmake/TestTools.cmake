@@ -124,6 +124,10 @@ function(boomsense_add_script_test)
     add_test(NAME ${ARG_NAME} COMMAND ${ARG_COMMAND})
   endif()
   math(EXPR timeout "${ARG_TIMEOUT} * ${BOOMSENSE_TEST_TIME_SCALE}")
-  set_tests_properties(${ARG_NAME} PROPERTIES LABELS integration TIMEOUT ${timeout}
+  # COST: with no timings of an earlier run (a fresh build folder) ctest
+  # starts tests in descending COST, so the process-level tests, those allowed
+  # longest first, start before the short unit tests that then fill the gaps:
+  # no long test left to run alone at the end.
+  set_tests_properties(${ARG_NAME} PROPERTIES LABELS integration TIMEOUT ${timeout} COST ${ARG_TIMEOUT}
                        ENVIRONMENT "${BOOMSENSE_TEST_ENVIRONMENT}" ${ARG_PROPERTIES})
 endfunction()

@@ -25,8 +25,10 @@ struct Truth {
 
 // A drive of `parts` parts: a rest at a drawn pose, then a slew with the boom
 // still (lever gradients from the slew rate), then motion. The gammas are
-// what eqs. 8 and 9 with the truth's terms imply.
-std::vector<bp::ModelSample> drive(const Truth& t, int parts, uint32_t seed) {
+// what eqs. 8 and 9 with the truth's terms imply. `per_phase` samples 0.01 s
+// apart per phase (the selection's tests: fewer, its folds refit the model
+// many times and under ASan each sample costs).
+std::vector<bp::ModelSample> drive(const Truth& t, int parts, uint32_t seed, int per_phase = 200) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> q2d(-5, 45), q3d(-160, -70), rate(0.2, 0.6);
   std::normal_distribution<double> n(0.0, t.noise_deg * kDeg);
@@ -35,7 +37,7 @@ std::vector<bp::ModelSample> drive(const Truth& t, int parts, uint32_t seed) {
   for (int p = 0; p < parts; ++p) {
     const double q2 = q2d(rng) * kDeg, q3 = q3d(rng) * kDeg, w = rate(rng);
     for (int phase = 0; phase < 3; ++phase) {
-      for (int i = 0; i < 200; ++i, time += 0.01) {
+      for (int i = 0; i < per_phase; ++i, time += 0.01) {
         bp::ModelSample s;
         s.t_s = time;
         s.part = p;
@@ -118,11 +120,11 @@ TEST(PoseModel, GivenBendingThenTheHeldOutSelectionKeepsItAndGivenNoneItKeepsThe
   bent.bend_q3 = Eigen::Vector2d(0.0, -0.3) * kDeg;
   bp::PoseModelTerms allowed;
   allowed.bend_inner = allowed.bend_outer = allowed.lever_arms = true;
-  const auto sel = bp::select_pose_model(drive(bent, 12, 3), allowed, bp::PoseModelParams{});
+  const auto sel = bp::select_pose_model(drive(bent, 12, 3, 50), allowed, bp::PoseModelParams{});
   EXPECT_TRUE(sel.chosen.bend_inner || sel.chosen.bend_outer) << sel.chosen.describe();
   EXPECT_FALSE(sel.chosen.lever_arms) << sel.chosen.describe();
   EXPECT_LT(sel.tried.back().score(), sel.tried.front().score());
-  const auto plain = bp::select_pose_model(drive(Truth{}, 12, 4), allowed, bp::PoseModelParams{});
+  const auto plain = bp::select_pose_model(drive(Truth{}, 12, 4, 50), allowed, bp::PoseModelParams{});
   EXPECT_FALSE(plain.chosen.bend_inner || plain.chosen.bend_outer || plain.chosen.lever_arms)
       << plain.chosen.describe();
   ASSERT_FALSE(plain.steps.empty());
@@ -196,7 +198,7 @@ TEST(PoseModel, GivenBendingOnEveryPartThenTheGainIsBeyondOneStandardError) {
   bent.bend_q2 = Eigen::Vector2d(0.3, 0.0) * kDeg;
   bp::PoseModelTerms with_bend;
   with_bend.bend_inner = true;
-  const auto samples = drive(bent, 12, 8);
+  const auto samples = drive(bent, 12, 8, 50);
   const bp::PartGain g = bp::paired_part_gain(bp::heldout_score(samples, bp::PoseModelTerms{}, bp::PoseModelParams{}),
                                               bp::heldout_score(samples, with_bend, bp::PoseModelParams{}));
   EXPECT_EQ(g.parts, 12u);
