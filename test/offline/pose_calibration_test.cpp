@@ -117,6 +117,8 @@ TEST(PoseJson, GivenAVersion3CalibrationThenItReadsBackWithItsModelAccelerometer
   m.offset_m[3] = {0.05, -0.02};
   m.offset_m[5] = {0.0, 0.12};
   m.bend_q2_rad = Eigen::Vector2d(0.1, 0.0) * kDeg;
+  m.bend_f_min = {0.81, 0.375};
+  m.bend_f_max = {0.99, 0.625};
   cal.model = m;
   bp::AccelCorrection a;
   a.K(0, 1) = 0.004;
@@ -138,6 +140,8 @@ TEST(PoseJson, GivenAVersion3CalibrationThenItReadsBackWithItsModelAccelerometer
   EXPECT_NEAR(back.model->offset_m[5].y(), 0.12, 1e-12);
   EXPECT_TRUE(back.model->offset_m[4].isZero());
   EXPECT_NEAR(back.model->bend_q2_rad.x() / kDeg, 0.1, 1e-9);
+  EXPECT_EQ(back.model->bend_f_min[1], 0.375);
+  EXPECT_EQ(back.model->bend_f_max[0], 0.99);
   ASSERT_TRUE(back.accel[4]);
   EXPECT_NEAR(back.accel[4]->K(0, 1), 0.004, 1e-12);
   EXPECT_NEAR(back.accel[4]->d_mps2.z(), -0.02, 1e-12);
@@ -161,6 +165,7 @@ TEST(PoseJson, GivenAVersion3CalibrationThenItReadsBackWithItsModelAccelerometer
   };
   EXPECT_NE(with("\"bend_inner\"", "\"bend_columns\"").find("unknown term"), std::string::npos);
   EXPECT_NE(with("0.004", "0.4").find("implausibly large"), std::string::npos);
+  EXPECT_NE(with("0.375", "0.7").find("model.bend_f_range[1] must be a range within -1..1"), std::string::npos);
   // The writer refuses what the reader would: a gyro correction 25 % from a
   // rotation is not written, and the pose.json in place stays as it was.
   bp::PoseCalibration wrong = cal;

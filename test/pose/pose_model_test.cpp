@@ -88,6 +88,32 @@ TEST(PoseModel, GivenADriveWithBendingWhenFittedWithTheTermsThenTheTruthIsRecove
   EXPECT_NEAR(m.bend_q3_rad.y() / kDeg, 0.2, 0.04);
 }
 
+TEST(PoseModel, GivenPosesBeyondTheDrivesThenTheBendingIsHeldAtTheEndOfTheFittedRange) {
+  Truth t;
+  t.bend_q3 = Eigen::Vector2d(0.0, 0.3) * kDeg;
+  const auto samples = drive(t, 10, 9);
+  bp::PoseModelTerms terms;
+  terms.bend_outer = true;
+  const bp::PoseModel m = bp::fit_pose_model(samples, terms, bp::PoseModelParams{});
+  double lo = 1, hi = -1;
+  for (const auto& s : samples)
+    if (s.kind != bp::ModelSample::Kind::kMoving) lo = std::min(lo, s.bend[1]), hi = std::max(hi, s.bend[1]);
+  EXPECT_EQ(m.bend_f_min[1], lo);
+  EXPECT_EQ(m.bend_f_max[1], hi);
+  ASSERT_GT(lo, 0.1);  // the drive's outer boom never stood steeper than about 84 deg
+  // Inside the range the line; below it the value at its lower end.
+  const auto outer = [&](double f_outer) {
+    const auto q = bp::evaluate(m, samples.front(), {samples.front().bend[0], f_outer});
+    return q.q2_rad + q.q3_rad;
+  };
+  const double slope = (outer(hi) - outer(lo)) / (hi - lo);
+  EXPECT_NEAR(slope / kDeg, 0.3, 0.05);
+  EXPECT_NEAR(outer(0.5 * (lo + hi)), 0.5 * (outer(lo) + outer(hi)), 1e-12);
+  EXPECT_EQ(outer(lo - 0.1), outer(lo));
+  EXPECT_EQ(outer(-1.0), outer(lo));
+  EXPECT_EQ(outer(hi + 0.01), outer(hi));
+}
+
 TEST(PoseModel, GivenClampOffsetsThenTheLeverArmsAreFittedFromTheSlews) {
   Truth t;
   t.offset_m[3] = {0.12, 0.0};

@@ -112,6 +112,12 @@ void write_pose_calibration(const pose::PoseCalibration& cal, const std::filesys
                   {"bend_q2_deg", v2(m.bend_q2_rad)},
                   {"bend_q3_deg", v2(m.bend_q3_rad)},
                   {"bend_q3_unit2_deg", v2(m.bend_q3_unit2_rad)}};
+    // f's range on the drive: outside it the bending terms are held (pose_model.hpp).
+    bool bounded = true;
+    for (size_t k = 0; k < 2; ++k) bounded = bounded && std::isfinite(m.bend_f_min[k]) && std::isfinite(m.bend_f_max[k]);
+    if (bounded)
+      j["model"]["bend_f_range"] = nlohmann::json::array({nlohmann::json::array({m.bend_f_min[0], m.bend_f_max[0]}),
+                                                          nlohmann::json::array({m.bend_f_min[1], m.bend_f_max[1]})});
   }
   if (cal.envelope.known) {
     const auto& e = cal.envelope;
@@ -226,6 +232,20 @@ pose::PoseCalibration parse_pose_calibration(const nlohmann::json& j, const std:
       m.bend_q2_rad = finite2(mj.at("bend_q2_deg"), "model.bend_q2_deg");
       m.bend_q3_rad = finite2(mj.at("bend_q3_deg"), "model.bend_q3_deg");
       if (mj.contains("bend_q3_unit2_deg")) m.bend_q3_unit2_rad = finite2(mj.at("bend_q3_unit2_deg"), "model.bend_q3_unit2_deg");
+      if (mj.contains("bend_f_range")) {
+        const auto& r = mj.at("bend_f_range");
+        if (!r.is_array() || r.size() != 2) throw std::runtime_error("model.bend_f_range must be [[min, max], [min, max]]");
+        for (size_t k = 0; k < 2; ++k) {
+          const auto& e = r[k];
+          if (!e.is_array() || e.size() != 2) throw std::runtime_error("model.bend_f_range must be [[min, max], [min, max]]");
+          const double lo = e[0].get<double>(), hi = e[1].get<double>();
+          // f is a cosine.
+          if (!(lo >= -1.0 && lo <= hi && hi <= 1.0))
+            throw std::runtime_error("model.bend_f_range[" + std::to_string(k) + "] must be a range within -1..1");
+          m.bend_f_min[k] = lo;
+          m.bend_f_max[k] = hi;
+        }
+      }
       m.offset_m = offsets;
       cal.model = m;
     } else {

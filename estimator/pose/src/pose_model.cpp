@@ -98,7 +98,10 @@ std::array<double, 2> bend_regressors(double q2_rad, double q3_rad) {
   return {std::cos(q2_rad), std::cos(q2_rad + q3_rad + 0.5 * kPi)};
 }
 
-ModelAngles evaluate(const PoseModel& m, const ModelSample& s, const std::array<double, 2>& f) {
+ModelAngles evaluate(const PoseModel& m, const ModelSample& s, const std::array<double, 2>& f_at) {
+  // The bending terms held at the ends of the range they were fitted on.
+  const std::array<double, 2> f{std::clamp(f_at[0], m.bend_f_min[0], m.bend_f_max[0]),
+                                std::clamp(f_at[1], m.bend_f_min[1], m.bend_f_max[1])};
   const auto dot = [&](const Eigen::Vector2d& b) { return b.x() * f[0] + b.y() * f[1]; };
   const double g5 = s.gamma_rad[5] + lever(s, 5, m.offset_m[5]);
   const double g4 = s.gamma_rad[4] + lever(s, 4, m.offset_m[4]);
@@ -205,7 +208,15 @@ PoseModel fit_pose_model(const std::vector<ModelSample>& samples, const PoseMode
     for (int k : {kBeta2, kBeta3, kBeta3u2}) ata(k, k) += 1e-9;
     x = ata.ldlt().solve(atb);
   }
-  return unpack(x, terms);
+  PoseModel m = unpack(x, terms);
+  for (size_t j = 0; j < 2; ++j) {
+    m.bend_f_min[j] = m.bend_f_max[j] = train.front()->bend[j];
+    for (const auto* s : train) {
+      m.bend_f_min[j] = std::min(m.bend_f_min[j], s->bend[j]);
+      m.bend_f_max[j] = std::max(m.bend_f_max[j], s->bend[j]);
+    }
+  }
+  return m;
 }
 
 HeldOutScore heldout_score(const std::vector<ModelSample>& samples, const PoseModelTerms& terms,

@@ -37,6 +37,7 @@
 #pragma once
 
 #include <array>
+#include <limits>
 #include <map>
 #include <optional>
 #include <string>
@@ -87,6 +88,18 @@ struct PoseModel {
   std::array<Eigen::Vector2d, kModelUnits> offset_m = zero_offsets();  // p_k in unit k's (e1, e2) [m]
   Eigen::Vector2d bend_q2_rad = Eigen::Vector2d::Zero(), bend_q3_rad = Eigen::Vector2d::Zero();
   Eigen::Vector2d bend_q3_unit2_rad = Eigen::Vector2d::Zero();
+  // Each regressor f_j's range over the votes the fit had (rests and slews).
+  // Outside it the bending terms hold their value at the nearer end instead
+  // of extrapolating the line (issue 22): a drive whose outer boom stayed
+  // within 32 deg of level fits the outer term on f 0.85..1.0, and on one
+  // held-out crane that term carried to a session at f 0.3..0.77 gave 0.4 to
+  // 0.5 deg of bias where the offsets alone gave 0.1. Held at the end, a real
+  // cos-law bending is still corrected up to the end, and a term that partly
+  // fitted something else (an accelerometer's attitude-dependent error) adds
+  // no more than it did on the drive. Unbounded: the line everywhere (a
+  // pose.json without "bend_f_range").
+  static constexpr double kInf = std::numeric_limits<double>::infinity();
+  std::array<double, 2> bend_f_min{-kInf, -kInf}, bend_f_max{kInf, kInf};
 };
 
 // f(q): the bend regressors at joint angles q2, q3 [rad].
