@@ -75,34 +75,14 @@ set(BOOMSENSE_MODULES
 if(NOT BOOMSENSE_BUILD_BENCH)
   list(REMOVE_ITEM BOOMSENSE_MODULES bench)
 endif()
-
-# BOOMSENSE_GLUE_FLAGS (the sanitizer presets: -O0) are added after the build
-# type's flags in the folders of command lines, mains, tests and fuzz drivers
-# only. Their code parses options and JSON and waits on sockets: under ASan a
-# file including CLI11 or parsing JSON compiles three times faster at -O0
-# (25 s -> 8 s), while the numeric libraries (Eigen) keep -O1, without which
-# the suite ran 50x slower (issue 21: the suite within 45 minutes cold).
-set(BOOMSENSE_GLUE_FLAGS "" CACHE STRING "Extra compile flags for cli, daemon, server, client, tools, test, fuzz")
-set(BOOMSENSE_GLUE_MODULES cli daemon server client tools test fuzz)
-function(boomsense_add_module module)
-  # A directory property, not a variable: set for this folder, then restored.
-  get_directory_property(saved COMPILE_OPTIONS)
-  if(BOOMSENSE_GLUE_FLAGS AND module IN_LIST BOOMSENSE_GLUE_MODULES)
-    separate_arguments(flags UNIX_COMMAND "${BOOMSENSE_GLUE_FLAGS}")
-    add_compile_options(${flags})
-  endif()
-  add_subdirectory(${module})
-  set_directory_properties(PROPERTIES COMPILE_OPTIONS "${saved}")
-endfunction()
-
 foreach(module IN LISTS BOOMSENSE_MODULES)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
-    boomsense_add_module(${module})
+    add_subdirectory(${module})
   endif()
 endforeach()
 
 if(BOOMSENSE_BUILD_TESTS)
-  boomsense_add_module(test)
+  add_subdirectory(test)
 endif()
 
 # What the tsan test preset runs (the live tests: the page server's and the
@@ -115,5 +95,5 @@ endif()
 # Fuzz targets: libFuzzer binaries in the fuzz preset, replay drivers over
 # the committed corpora in every other build (docs/fuzzing.md).
 if(BOOMSENSE_BUILD_TESTS OR BOOMSENSE_FUZZ)
-  boomsense_add_module(fuzz)
+  add_subdirectory(fuzz)
 endif()

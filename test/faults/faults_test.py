@@ -93,6 +93,22 @@ def unit1(st):
     return next(u for u in st.get("units", []) if u["unit"] == 1)
 
 
+def settled_unit1(page):
+    """Unit 1's state once the estimator has taken what was in flight: its
+    frame count unchanged over 1 s (the page's state is a snapshot; frames
+    still in the server, the socket or the estimator's queue arrive after the
+    replayer has ended, later on a slower build)."""
+    end = time.monotonic() + (60 if SANITIZED else 15)
+    last = unit1(state(page))
+    while time.monotonic() < end:
+        time.sleep(1.0)
+        now = unit1(state(page))
+        if now["frames"] == last["frames"]:
+            return now
+        last = now
+    return last
+
+
 def stop_summary(rig):
     """(rows recorded, lost, suspect, bad) from the client's stop line."""
     m = re.search(r"stopped: (\d+) frames recorded to \S+, lost (\d+), duplicates \d+, foreign \d+, bad (\d+), "
@@ -189,7 +205,7 @@ def case_disk_full(rig):
     st = state(page)
     check(st["rows"] > rows_before, f"the estimator stopped after the write error ({rows_before} -> {st['rows']})")
     wait_replayer(rep)
-    frames_to_estimator = unit1(state(page))["frames"]
+    frames_to_estimator = settled_unit1(page)["frames"]
     rc = quit_client(client)
     check(rc not in (0, -signal.SIGXFSZ), f"client exit {rc} (0: error ignored; -25: killed by SIGXFSZ)")
     check(os.path.getsize(path) == size_at_error, "the file grew after the write error")
@@ -267,7 +283,7 @@ def case_clock_step(rig):
         set_offset(off)
         time.sleep(0.05)
     wait_replayer(rep)
-    after = unit1(state(page))
+    after = settled_unit1(page)
     rc = quit_client(client)
     check(rc == 0, f"client exit {rc}")
     frames, _ = read_log(rig.path("log"))
@@ -332,7 +348,7 @@ def case_power_cycle(rig):
         time.sleep(0.1)
     check(before and before["frames"] < 2000, f"unit 1 state before the power cycle: {before}")
     wait_replayer(rep)
-    after = unit1(state(page))
+    after = settled_unit1(page)
     rc = quit_client(client)
     check(rc == 0, f"client exit {rc}")
     frames, _ = read_log(rig.path("log"))
@@ -372,7 +388,7 @@ def case_garbage(rig):
     check(reply.startswith("status "), f"status reply under the garbage: {reply}")
     wait_replayer(rep)
     status = command(port + 1, "status")
-    est = unit1(state(page))["frames"]
+    est = settled_unit1(page)["frames"]
     check(quit_client(client) == 0, "client exit")
     frames, corrupt = read_log(rig.path("log"))
     rows = read_recording(only_file(rig.dir, "rec_"))
@@ -441,7 +457,7 @@ def case_datagram_flood(rig):
         wait_replayer(rep)
         stop.set()
         flooder.join()
-    est = unit1(state(page))["frames"]
+    est = settled_unit1(page)["frames"]
     drops = udp_drops(port)
     check(quit_client(client) == 0, "client exit")
     frames, _ = read_log(rig.path("log"))
@@ -543,7 +559,7 @@ def case_page_flood(rig):
         stop.set()
         t.join()
     wait_replayer(rep)
-    est = unit1(state(page))["frames"]
+    est = settled_unit1(page)["frames"]
     for c in slow:
         c.close()
     check(quit_client(client) == 0, "client exit")
