@@ -10,10 +10,21 @@ set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 
 option(BOOMSENSE_WERROR "Treat warnings as errors" OFF)
 option(BOOMSENSE_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer" OFF)
+# UBSan checks left out of BOOMSENSE_SANITIZE (comma-separated, e.g.
+# "null,alignment"): the ci-debug preset leaves out the ones ASan or the fuzz
+# preset already cover, a third of its compile time (docs/performance.md).
+set(BOOMSENSE_UBSAN_SKIP "" CACHE STRING "UBSan checks not compiled in with BOOMSENSE_SANITIZE (comma-separated)")
 option(BOOMSENSE_TSAN "Build with ThreadSanitizer (preset tsan: the client's threads)" OFF)
 option(BOOMSENSE_FIRMWARE_ONLY "Cross-build the firmware image only" OFF)
 option(BOOMSENSE_BUILD_TESTS "Build the test suite" ON)
 option(BOOMSENSE_BUILD_BENCH "Build the benchmarks (bench/)" ON)
+# The live tests' simulator is test equipment, not under test: the tsan
+# preset may run an optimised `boomsense` of another build (scripts/test.sh
+# passes the ci preset's) instead of building its own under TSan.
+set(BOOMSENSE_SIM_EXECUTABLE "" CACHE FILEPATH "A boomsense binary of another build to run as the live tests' simulator")
+if(BOOMSENSE_SIM_EXECUTABLE AND NOT EXISTS "${BOOMSENSE_SIM_EXECUTABLE}")
+  message(FATAL_ERROR "BOOMSENSE_SIM_EXECUTABLE: ${BOOMSENSE_SIM_EXECUTABLE} does not exist")
+endif()
 option(BOOMSENSE_FUZZ "Build the fuzz targets (fuzz/) as libFuzzer binaries (clang; the fuzz preset)" OFF)
 
 include(cmake/Warnings.cmake)
@@ -21,6 +32,12 @@ include(cmake/Warnings.cmake)
 if(BOOMSENSE_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
+  if(BOOMSENSE_UBSAN_SKIP)
+    if(NOT BOOMSENSE_UBSAN_SKIP MATCHES "^[a-z-]+(,[a-z-]+)*$")
+      message(FATAL_ERROR "BOOMSENSE_UBSAN_SKIP: '${BOOMSENSE_UBSAN_SKIP}' is not a comma-separated list of UBSan check names")
+    endif()
+    add_compile_options(-fno-sanitize=${BOOMSENSE_UBSAN_SKIP})
+  endif()
 endif()
 if(BOOMSENSE_TSAN)
   if(BOOMSENSE_SANITIZE)
@@ -90,7 +107,10 @@ endif()
 # not the whole tree under ThreadSanitizer. boomsense is the live simulator.
 if(BOOMSENSE_TSAN AND BOOMSENSE_BUILD_TESTS)
   add_custom_target(tsan_targets)
-  add_dependencies(tsan_targets boomsense boomsense-client boomsense-server test_live)
+  add_dependencies(tsan_targets boomsense-client boomsense-server test_live)
+  if(NOT BOOMSENSE_SIM_EXECUTABLE)
+    add_dependencies(tsan_targets boomsense)
+  endif()
 endif()
 # Fuzz targets: libFuzzer binaries in the fuzz preset, replay drivers over
 # the committed corpora in every other build (docs/fuzzing.md).

@@ -29,7 +29,13 @@ for preset in $presets; do
   echo "== $preset ($(($(date +%s) - start)) s) ==" >&2
   # The interpreter by name: a build folder configured before (under another
   # PATH) may hold another one in its cache.
-  cmake --preset "$preset" -DBOOMSENSE_PYTHON3=/usr/bin/python3 >/dev/null
+  # tsan: the live page test's simulator is the ci preset's optimised one
+  # when this run built it (test equipment; saves building it under TSan).
+  sim=
+  if [ "$preset" = tsan ] && [ -x build/ci/bin/boomsense ] && [[ " $presets " == *" ci "* ]]; then
+    sim=$PWD/build/ci/bin/boomsense
+  fi
+  cmake --preset "$preset" -DBOOMSENSE_PYTHON3=/usr/bin/python3 -DBOOMSENSE_SIM_EXECUTABLE="$sim" >/dev/null
   cmake --build --preset "$preset" -j "$jobs"
   ctest --preset "$preset" -j "$jobs" --output-junit junit.xml
   /usr/bin/python3 scripts/test_margins.py "build/$preset"

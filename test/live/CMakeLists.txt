@@ -11,6 +11,7 @@ boomsense_add_script_test(NAME integration_live_page TIMEOUT 120 TOOLS chromium
           $<TARGET_FILE_DIR:boomsense-client> ${CMAKE_CURRENT_SOURCE_DIR}/data/calib
           ${PROJECT_SOURCE_DIR}/config/crane.toml
           $<$<OR:$<BOOL:${BOOMSENSE_SANITIZE}>,$<BOOL:${BOOMSENSE_TSAN}>>:--sanitized>
+          --sim $<IF:$<BOOL:${BOOMSENSE_SIM_EXECUTABLE}>,${BOOMSENSE_SIM_EXECUTABLE},$<TARGET_FILE:boomsense>>
   PROPERTIES RUN_SERIAL TRUE)
 
 # MQTT telemetry against a real mosquitto broker, and the pose on CAN as a

@@ -7,7 +7,10 @@ and the test checks what the page shows. Also: a browser that never reads and
 one that disconnects mid-stream, and a unit that drops out, leave the
 estimator and the recording undisturbed.
 
-    live_page_test.py BINDIR CALIB_DIR CRANE_TOML [--screenshot PNG] [--keep DIR] [--sanitized]
+    live_page_test.py BINDIR CALIB_DIR CRANE_TOML [--screenshot PNG] [--keep DIR] [--sanitized] [--sim EXE]
+
+--sim EXE: the `boomsense` that runs `sim --live` (default BINDIR's): the
+simulator is test equipment, so the tsan preset runs an optimised one.
 
 --sanitized (ASan/UBSan or TSan build): the rates (updates per second, rows per
 second) are only required to be non-zero; the sanitized estimator cannot
@@ -56,7 +59,13 @@ def main():
     if sanitized:
         args.remove("--sanitized")
     min_rate, min_updates, min_rows_per_s = (0.1, 1, 1) if sanitized else (10, 30, 4000)
+    sim = None
+    if "--sim" in args:
+        i = args.index("--sim")
+        sim = os.path.abspath(args[i + 1])
+        del args[i:i + 2]
     bindir, calib, crane = (os.path.abspath(a) for a in args[:3])
+    sim = sim or os.path.join(bindir, "boomsense")
     try:
         chromium = tool("chromium")
     except Failure as e:
@@ -74,7 +83,7 @@ def main():
     try:
         can_log = open(os.path.join(tmp, "can.log"), "wb")
         sim_err = open(os.path.join(tmp, "sim.log"), "wb")
-        start([os.path.join(bindir, "boomsense"), "sim", "--live", "--seed", "1", "--pty-dir",
+        start([sim, "sim", "--live", "--seed", "1", "--pty-dir",
                os.path.join(tmp, "pty"), "--duration", "0", "--config",
                os.path.join(os.path.dirname(crane), "sim.toml")],
               stdout=can_log, stderr=sim_err)
