@@ -45,26 +45,30 @@ Geometry default_geometry() {
 }
 
 namespace {
+// A link's theta and d with its joint variable applied, as cos/sin of theta
+// and d (the cached cos/sin when theta carries no joint).
+struct LinkAtJoint {
+  double ct, st, d;
+};
+LinkAtJoint at_joint(const DhLink& l, const std::array<double, 4>& cs, const JointState& q) {
+  double theta = l.theta_rad;
+  double d = l.d_m;
+  switch (l.variable) {
+    case LinkVariable::kNone: return {cs[2], cs[3], d};
+    case LinkVariable::kQ1: theta += q.q1_rad; break;
+    case LinkVariable::kQ2: theta += q.q2_rad; break;
+    case LinkVariable::kQ3: theta += q.q3_rad; break;
+    case LinkVariable::kQ4: return {cs[2], cs[3], d + q.q4_m};
+  }
+  return {std::cos(theta), std::sin(theta), d};
+}
+
 // T = Rx(alpha) Tx(a) Rz(theta) Tz(d) with cos/sin(alpha) given (they are
 // constant per link; the kinematics caches them).
 // cs: cos/sin of alpha, then of theta_rad (used when theta carries no joint).
 Eigen::Isometry3d dh_transform_cs(const DhLink& l, const std::array<double, 4>& cs, const JointState& q) {
   const double ca = cs[0], sa = cs[1];
-  double theta = l.theta_rad;
-  double d = l.d_m;
-  bool theta_const = false;
-  switch (l.variable) {
-    case LinkVariable::kNone: theta_const = true; break;
-    case LinkVariable::kQ1: theta += q.q1_rad; break;
-    case LinkVariable::kQ2: theta += q.q2_rad; break;
-    case LinkVariable::kQ3: theta += q.q3_rad; break;
-    case LinkVariable::kQ4:
-      d += q.q4_m;
-      theta_const = true;
-      break;
-  }
-  const double ct = theta_const ? cs[2] : std::cos(theta);
-  const double st = theta_const ? cs[3] : std::sin(theta);
+  const auto [ct, st, d] = at_joint(l, cs, q);
   Eigen::Isometry3d t;
   t.matrix() << ct, -st, 0, l.a_m, ca * st, ca * ct, -sa, -sa * d, sa * st, sa * ct, ca, ca * d, 0, 0, 0, 1;
   return t;
@@ -74,21 +78,7 @@ Eigen::Isometry3d dh_transform_cs(const DhLink& l, const std::array<double, 4>& 
 // the simulator: three poses per sample).
 void apply_link(Eigen::Isometry3d& t, const DhLink& l, const std::array<double, 4>& cs, const JointState& q) {
   const double ca = cs[0], sa = cs[1];
-  double theta = l.theta_rad;
-  double d = l.d_m;
-  bool theta_const = false;
-  switch (l.variable) {
-    case LinkVariable::kNone: theta_const = true; break;
-    case LinkVariable::kQ1: theta += q.q1_rad; break;
-    case LinkVariable::kQ2: theta += q.q2_rad; break;
-    case LinkVariable::kQ3: theta += q.q3_rad; break;
-    case LinkVariable::kQ4:
-      d += q.q4_m;
-      theta_const = true;
-      break;
-  }
-  const double ct = theta_const ? cs[2] : std::cos(theta);
-  const double st = theta_const ? cs[3] : std::sin(theta);
+  const auto [ct, st, d] = at_joint(l, cs, q);
   const Eigen::Vector3d x = t.linear().col(0), y = t.linear().col(1), z = t.linear().col(2);
   t.translation() += l.a_m * x + d * (ca * z - sa * y);
   t.linear().col(0) = ct * x + st * (ca * y + sa * z);
