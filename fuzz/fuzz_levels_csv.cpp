@@ -26,15 +26,10 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   try {
     v = bo::parse_levels_csv(text, "levels.csv");
   } catch (const boomsense::protocol::ParseError& e) {
-    const std::string what = e.what();
-    FUZZ_CHECK(what.rfind("levels.csv", 0) == 0 && what.find('\n') == std::string::npos,
-               "not a one-line error naming the file: " + what);
-    FUZZ_CHECK(boomsense::fuzz::line_exists(e.line(), text), "the error names a line not in the input: " + what);
+    boomsense::fuzz::check_parse_error(e, "levels.csv", text);
     return 0;
   } catch (const std::runtime_error& e) {  // a missing column
-    const std::string what = e.what();
-    FUZZ_CHECK(what.rfind("levels.csv", 0) == 0 && what.find('\n') == std::string::npos,
-               "not a one-line error naming the file: " + what);
+    boomsense::fuzz::check_one_line_error(e.what(), "levels.csv");
     return 0;
   }
   FUZZ_CHECK(!v.empty(), "no readings accepted");

@@ -52,10 +52,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   try {
     cal = bpl::read_pose_calibration(input.write(text));
   } catch (const boomsense::protocol::ParseError& e) {
-    const std::string what = e.what();
-    FUZZ_CHECK(what.rfind(input.path().string(), 0) == 0 && what.find('\n') == std::string::npos,
-               "not a one-line error naming the file: " + what);
-    FUZZ_CHECK(boomsense::fuzz::line_exists(e.line(), text), "the error names a line not in the input: " + what);
+    boomsense::fuzz::check_parse_error(e, input.path().string(), text);
     return 0;
   }
   FUZZ_CHECK(std::isfinite(cal.beta2_rad) && std::isfinite(cal.beta3_rad), "an offset not finite");

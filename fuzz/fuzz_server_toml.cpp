@@ -25,10 +25,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   try {
     c = bs::parse_server_config(text, "server.toml");
   } catch (const boomsense::protocol::ParseError& e) {
-    const std::string what = e.what();
-    FUZZ_CHECK(what.rfind("server.toml", 0) == 0 && what.find('\n') == std::string::npos,
-               "the error is not one line naming the file: " + what);
-    FUZZ_CHECK(boomsense::fuzz::line_exists(e.line(), text), "the error names a line not in the input: " + what);
+    boomsense::fuzz::check_parse_error(e, "server.toml", text);
     return 0;
   }
   if (c.client_ip) FUZZ_CHECK(boomsense::daemon::parse_ipv4(*c.client_ip).has_value(), "client_ip not IPv4");

@@ -26,10 +26,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   try {
     servers = bcl::parse_servers(text, "servers.txt");
   } catch (const boomsense::protocol::ParseError& e) {
-    const std::string what = e.what();
-    FUZZ_CHECK(what.rfind("servers.txt", 0) == 0 && what.find('\n') == std::string::npos,
-               "not a one-line error naming the file: " + what);
-    FUZZ_CHECK(boomsense::fuzz::line_exists(e.line(), text), "the error names a line not in the input: " + what);
+    boomsense::fuzz::check_parse_error(e, "servers.txt", text);
     return 0;
   }
   FUZZ_CHECK(!servers.empty(), "an empty list accepted");

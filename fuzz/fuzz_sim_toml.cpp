@@ -30,9 +30,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   try {
     p = bs::parse_sim_params(text, "sim.toml");
   } catch (const boomsense::protocol::ParseError& e) {
-    const std::string what = e.what();
-    FUZZ_CHECK(what.rfind("sim.toml", 0) == 0 && what.find('\n') == std::string::npos, "not a one-line error: " + what);
-    FUZZ_CHECK(boomsense::fuzz::line_exists(e.line(), text), "the error names a line not in the input: " + what);
+    boomsense::fuzz::check_parse_error(e, "sim.toml", text);
     return 0;
   }
   FUZZ_CHECK(positive(p.timing.sample_rate_hz), "timing.sample_rate_hz");

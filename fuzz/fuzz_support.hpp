@@ -46,6 +46,21 @@ inline bool line_exists(uint64_t line, std::string_view text) {
   return line <= line_count(text) + (open_last ? 1 : 0);
 }
 
+// What every reader's error must be: one line that starts with the name the
+// reader was given for its input.
+inline void check_one_line_error(std::string_view what, std::string_view file) {
+  FUZZ_CHECK(what.substr(0, file.size()) == file && what.find('\n') == std::string_view::npos,
+             "not a one-line error naming the file: " + std::string(what));
+}
+
+// The same for a ParseError (protocol/files.hpp; any type with what() and
+// line()), and the line it names (if any) is one the input has.
+template <class Error>
+void check_parse_error(const Error& e, std::string_view file, std::string_view text) {
+  check_one_line_error(e.what(), file);
+  FUZZ_CHECK(line_exists(e.line(), text), "the error names a line not in the input: " + std::string(e.what()));
+}
+
 // One file per process under $TMPDIR (the readers of the project take a
 // path), rewritten for every input and removed at exit.
 class ScratchFile {
