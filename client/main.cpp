@@ -7,7 +7,6 @@
 #include <CLI/CLI.hpp>
 
 #include <cerrno>
-#include <csignal>
 #include <cstdio>
 #include <cstring>
 #include <ctime>
@@ -19,6 +18,7 @@
 #include "boomsense/cli/files.hpp"
 #include "boomsense/cli/numeric.hpp"
 #include "boomsense/cli/parse_error.hpp"
+#include "boomsense/cli/stop_signals.hpp"
 #include "boomsense/client/client.hpp"
 #include "boomsense/crane/config.hpp"
 #include "boomsense/daemon/log.hpp"
@@ -29,16 +29,6 @@
 #include "boomsense/protocol/files.hpp"
 
 namespace {
-
-int g_wake_write = -1;
-volatile std::sig_atomic_t g_stop = 0;
-void on_signal(int) {
-  g_stop = 1;
-  if (g_wake_write >= 0) {
-    const char c = 1;
-    [[maybe_unused]] const ssize_t n = ::write(g_wake_write, &c, 1);
-  }
-}
 
 // The status line and the command channels' replies, on stdout or stderr:
 // never waited for (a reader that stalls, e.g. `| less` left paused, costs
@@ -147,7 +137,7 @@ int run(const Options& o) {
 
   int wake[2];
   if (::pipe2(wake, O_CLOEXEC | O_NONBLOCK) != 0) throw std::runtime_error("pipe2 failed");
-  g_wake_write = wake[1];
+  boomsense::cli::wake_on_stop(wake[1]);
 
   daemon::SystemClock clock;
   MessageLines messages(message_fd);
@@ -235,7 +225,7 @@ int run(const Options& o) {
   daemon::Notifier notifier;
   notifier.ready(fmt::format("receiving from {} server(s)", settings.servers.size()));
   client::ClientStatusLine status_line(clock.monotonic_us());
-  while (!g_stop && !c.quit_requested() && (end_us == 0 || clock.monotonic_us() < end_us)) {
+  while (!boomsense::cli::stop_requested() && !c.quit_requested() && (end_us == 0 || clock.monotonic_us() < end_us)) {
     c.run_once(turn_ms);
     if (live_side) live_side->tick([&c] { return c.server_metrics(); });
     const int64_t now_us = clock.monotonic_us();
@@ -412,13 +402,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return boomsense::cli::exit_for(app, e, "boomsense-client");
   }
-  std::signal(SIGPIPE, SIG_IGN);
-  std::signal(SIGXFSZ, SIG_IGN);  // a file size limit is a write error (EFBIG), reported, not a kill
-  struct sigaction sa {};
-  sa.sa_handler = on_signal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
+  boomsense::cli::install_stop_signals(boomsense::cli::OnStopSignal::kInterrupt);
   try {
     return run(o);
   } catch (const std::exception& e) {

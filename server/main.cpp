@@ -6,7 +6,6 @@
 
 #include <CLI/CLI.hpp>
 
-#include <csignal>
 #include <cstdio>
 #include <exception>
 #include <optional>
@@ -15,6 +14,7 @@
 
 #include "boomsense/cli/numeric.hpp"
 #include "boomsense/cli/parse_error.hpp"
+#include "boomsense/cli/stop_signals.hpp"
 #include "boomsense/daemon/clock.hpp"
 #include "boomsense/daemon/log.hpp"
 #include "boomsense/daemon/net.hpp"
@@ -25,8 +25,6 @@
 
 namespace {
 
-volatile std::sig_atomic_t g_stop = 0;
-void on_signal(int) { g_stop = 1; }
 
 struct Options {
   std::string client_ip;
@@ -140,7 +138,7 @@ int run(const Options& o) {
   notifier.ready(status_line(srv.status(), 0));
   int64_t next_status_us = clock.monotonic_us() + 1'000'000;
   uint64_t frames_at_status = 0;
-  while (!g_stop) {
+  while (!boomsense::cli::stop_requested()) {
     srv.run_once(200);
     const int64_t now_us = clock.monotonic_us();
     notifier.watchdog(now_us);
@@ -197,12 +195,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return boomsense::cli::exit_for(app, e, "boomsense-server");
   }
-  std::signal(SIGPIPE, SIG_IGN);
-  struct sigaction sa {};
-  sa.sa_handler = on_signal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
+  boomsense::cli::install_stop_signals(boomsense::cli::OnStopSignal::kInterrupt);
   try {
     if (!o.config.empty())
       apply_config(o, o.config,

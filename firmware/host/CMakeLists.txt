@@ -6,7 +6,7 @@ target_link_libraries(boomsense_virtual_imu PUBLIC boomsense::firmware_simsensor
 add_library(boomsense::virtual_imu ALIAS boomsense_virtual_imu)
 
 add_executable(boomsense-virtual-imu main.cpp)
-target_link_libraries(boomsense-virtual-imu PRIVATE boomsense::virtual_imu CLI11::CLI11 boomsense_warnings)
+target_link_libraries(boomsense-virtual-imu PRIVATE boomsense::virtual_imu CLI11::CLI11 boomsense::cli boomsense_warnings)
 # --motion sim: the crane simulator's truth drives the simulated sensor.
 # sim/ is added after firmware/; the target name is resolved at generate time.
 if(EXISTS ${PROJECT_SOURCE_DIR}/sim/CMakeLists.txt)

@@ -4,13 +4,13 @@
 
 #include <algorithm>
 #include <chrono>
-#include <csignal>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
 #include <optional>
 #include <thread>
 
+#include "boomsense/cli/stop_signals.hpp"
 #include "boomsense/firmware/virtual_package.hpp"
 
 #if defined(BOOMSENSE_HAVE_SIM)
@@ -23,8 +23,6 @@
 
 namespace {
 
-volatile std::sig_atomic_t g_stop = 0;
-void on_signal(int) { g_stop = 1; }
 
 using boomsense::firmware::FaultEvent;
 
@@ -154,7 +152,7 @@ int run(const Options& o) {
   const auto real_start = std::chrono::steady_clock::now();
   const uint64_t end_us = o.duration_s > 0 ? static_cast<uint64_t>(o.duration_s * 1e6) : UINT64_MAX;
   uint64_t iteration = 0;
-  while (g_stop == 0 && clock.sim_now_us() < end_us) {
+  while (!boomsense::cli::stop_requested() && clock.sim_now_us() < end_us) {
     app.step();
     clock.advance_us(2);  // CPU time of one loop iteration
     const double t_s = static_cast<double>(clock.sim_now_us()) * 1e-6;
@@ -220,9 +218,7 @@ int main(int argc, char** argv) {
   } catch (const CLI::ParseError& e) {
     return cli.exit(e);
   }
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
-  std::signal(SIGPIPE, SIG_IGN);
+  boomsense::cli::install_stop_signals(boomsense::cli::OnStopSignal::kRestart);
   try {
     return run(o);
   } catch (const std::exception& e) {

@@ -6,7 +6,6 @@
 
 #include <cerrno>
 #include <chrono>
-#include <csignal>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -19,6 +18,7 @@
 #include <fmt/format.h>
 
 #include "boomsense/cli/numeric.hpp"
+#include "boomsense/cli/stop_signals.hpp"
 #include "boomsense/crane/config.hpp"
 #include "boomsense/protocol/frame.hpp"
 #include "boomsense/sim/can_bus.hpp"
@@ -44,8 +44,6 @@ struct SimArgs {
   double speed = 1.0;
 };
 
-volatile std::sig_atomic_t g_stop = 0;
-void on_signal(int) { g_stop = 1; }
 
 // A pseudo-terminal pair: we write frames to the master; a server opens the
 // slave as its serial device. We keep the slave open (raw) ourselves so the
@@ -114,9 +112,7 @@ void run_live(const SimArgs& a, const boomsense::sim::SimParams& params, const b
     }
     std::fprintf(stderr, "boomsense sim: unit %d serial %u pty %s\n", dev.unit, dev.serial, where.c_str());
   }
-  std::signal(SIGINT, on_signal);
-  std::signal(SIGTERM, on_signal);
-  std::signal(SIGPIPE, SIG_IGN);
+  boomsense::cli::install_stop_signals(boomsense::cli::OnStopSignal::kRestart);
   // The ECU and the other devices on the bus (sim/can_bus.hpp), stamped with
   // the real UTC clock when written.
   bs::CanTraffic bus(
@@ -129,7 +125,7 @@ void run_live(const SimArgs& a, const boomsense::sim::SimParams& params, const b
   bs::CanFrame can = bus.next();
   const auto start = std::chrono::steady_clock::now();
   auto item = frames.next();
-  while (g_stop == 0 && (a.duration_s <= 0 || item.t_s < a.duration_s)) {
+  while (!boomsense::cli::stop_requested() && (a.duration_s <= 0 || item.t_s < a.duration_s)) {
     const double t_next = std::min(item.t_s, can.t_s);
     const auto due = start + std::chrono::duration<double>(t_next / a.speed);
     if (std::chrono::steady_clock::now() < due) std::this_thread::sleep_until(due);
