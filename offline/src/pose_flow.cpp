@@ -348,6 +348,21 @@ void note_lacks(double q2_lo, double q2_hi, double q3_lo, double q3_hi, size_t r
                        "units' lever arms; the drive had " + std::to_string(slews.size()));
 }
 
+void report_in_sample(const pose::PoseCalibration& cal, const std::vector<pose::ModelSample>& samples,
+                      const std::function<bool(const pose::ModelSample&)>& use, PoseFitReport& fit) {
+  std::vector<double> e2, e3;
+  for (const auto& s : samples) {
+    if (!use(s)) continue;
+    const auto q = pose::evaluate(*cal.model, s, s.bend);
+    e2.push_back(pose::wrap_angle(q.q2_rad - s.q2_ref_rad) / kDeg);
+    e3.push_back(pose::wrap_angle(q.q3_rad - s.q3_ref_rad) / kDeg);
+  }
+  fit.q2_error_deg = timing::compute_error_stats(e2);
+  fit.q3_error_deg = timing::compute_error_stats(e3);
+  fit.unit2_used = cal.model->terms.unit2;
+  fit.calibration = cal;
+}
+
 std::string fmt(int decimals, double value) {
   char b[64];
   std::snprintf(b, sizeof b, "%.*f", decimals, value);

@@ -103,6 +103,12 @@ pose::PoseCalibration choose_and_fit(const std::vector<pose::ModelSample>& with_
 void note_lacks(double q2_lo, double q2_hi, double q3_lo, double q3_hi, size_t rests,
                 const std::vector<SlewPhase>& slews, HeldOutReport& ho);
 
+// The report's in-sample part: `cal`'s model, as replay will run it,
+// against the reference on the samples `use` accepts (errors in deg), unit
+// 2's part and the calibration itself.
+void report_in_sample(const pose::PoseCalibration& cal, const std::vector<pose::ModelSample>& samples,
+                      const std::function<bool(const pose::ModelSample&)>& use, PoseFitReport& fit);
+
 std::string fmt(int decimals, double value);
 
 }  // namespace boomsense::offline::flow

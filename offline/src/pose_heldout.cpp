@@ -197,18 +197,9 @@ PoseDriveReport fit_pose_drive_heldout(const pipeline::PipelineInputs& in, const
   } catch (const std::runtime_error& e) {
     throw std::runtime_error(recording.string() + " + " + reference_name + ": " + e.what());
   }
-  // In sample, the model as replay will run it.
-  std::vector<double> e2, e3;
-  for (const auto& s : final_samples) {
-    if (!(s.valid[3] && s.valid[4] && s.valid[5])) continue;
-    const auto q = pose::evaluate(*cal.model, s, s.bend);
-    e2.push_back(pose::wrap_angle(q.q2_rad - s.q2_ref_rad) / kDeg);
-    e3.push_back(pose::wrap_angle(q.q3_rad - s.q3_ref_rad) / kDeg);
-  }
-  rep.fit.q2_error_deg = timing::compute_error_stats(e2);
-  rep.fit.q3_error_deg = timing::compute_error_stats(e3);
-  rep.fit.unit2_used = cal.model->terms.unit2;
-  rep.fit.calibration = cal;
+  // In sample: every sample with the three angle units.
+  flow::report_in_sample(cal, final_samples,
+                         [](const pose::ModelSample& s) { return s.valid[3] && s.valid[4] && s.valid[5]; }, rep.fit);
   return rep;
 }
 

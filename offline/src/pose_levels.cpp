@@ -452,18 +452,11 @@ PoseDriveReport fit_pose_levels(const pipeline::PipelineInputs& in, const std::f
                                           std::to_string(level_rests) + " rests (no ECU)");
 
   rep.fit.samples = samples.size();
-  std::vector<double> e2, e3;
-  for (const auto& s : ho.gyros_used ? samples : samples_plain) {
-    if (s.kind != pose::ModelSample::Kind::kRest) continue;
-    const auto q = pose::evaluate(*cal.model, s, s.bend);
-    e2.push_back(pose::wrap_angle(q.q2_rad - s.q2_ref_rad) / kDeg);
-    e3.push_back(pose::wrap_angle(q.q3_rad - s.q3_ref_rad) / kDeg);
-  }
-  rep.fit.q2_error_deg = timing::compute_error_stats(e2);
-  rep.fit.q3_error_deg = timing::compute_error_stats(e3);
-  rep.fit.unit2_used = cal.model->terms.unit2;
-  rep.fit.still_samples = e2.size();
-  rep.fit.calibration = cal;
+  // In sample: the rests (the levels' reference holds there only).
+  const auto& final_samples = ho.gyros_used ? samples : samples_plain;
+  const auto at_rest = [](const pose::ModelSample& s) { return s.kind == pose::ModelSample::Kind::kRest; };
+  flow::report_in_sample(cal, final_samples, at_rest, rep.fit);
+  rep.fit.still_samples = static_cast<size_t>(std::count_if(final_samples.begin(), final_samples.end(), at_rest));
   return rep;
 }
 
