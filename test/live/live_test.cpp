@@ -22,6 +22,7 @@
 #include "boomsense/live/live_estimator.hpp"
 #include "boomsense/live/live_side.hpp"
 #include "boomsense/live/page.hpp"
+#include "boomsense/live/rate_schedule.hpp"
 #include "boomsense/live/terminal_view.hpp"
 #include "synthetic_calibration.hpp"
 
@@ -66,6 +67,25 @@ void send_text(int fd, const std::string& text) {
 }
 
 }  // namespace
+
+TEST(RateSchedule, GivenLateTurnsThenThePhaseIsKeptAndAfterAStallItRestartsFromNow) {
+  boomsense::live::RateSchedule s(50'000);
+  EXPECT_TRUE(s.take(1'000'000));  // the first turn is due
+  EXPECT_FALSE(s.take(1'049'999));
+  EXPECT_TRUE(s.take(1'060'000));   // 10 ms late: the next stays at 1.100 s
+  EXPECT_FALSE(s.due(1'099'999));
+  EXPECT_TRUE(s.take(1'100'000));
+  // A stall of three periods: one turn now, then a period from now, no burst.
+  EXPECT_TRUE(s.take(1'300'000));
+  EXPECT_FALSE(s.take(1'300'001));
+  EXPECT_FALSE(s.due(1'349'999));
+  EXPECT_TRUE(s.due(1'350'000));
+  // due() alone does not move it; advance() does.
+  EXPECT_TRUE(s.due(1'350'000));
+  s.advance(1'350'000);
+  EXPECT_FALSE(s.due(1'350'000));
+  EXPECT_EQ(s.period_us(), 50'000);
+}
 
 TEST(LatencyHistogram, GivenKnownLatenciesWhenAskedForQuantilesThenBinEdgesBracketThem) {
   bl::LatencyHistogram h;

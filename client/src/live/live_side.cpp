@@ -52,12 +52,12 @@ LiveSide::LiveSide(const LiveOptions& o, const daemon::Clock& clock)
     http_bind_ = o.http_bind;
     daemon::log(daemon::LogLevel::kNotice, "live page on http://{}:{}/", o.http_bind, http_->port());
   }
-  publish_period_us_ = static_cast<int64_t>(1e6 / o.publish_hz);
+  publish_schedule_ = RateSchedule(static_cast<int64_t>(1e6 / o.publish_hz));
   std::optional<can::PoseOutputConfig> can_out_config;
   if (!o.can_out_log.empty() || !o.can_out_interface.empty())
     can_out_config = can::load_pose_output(o.config, decoder_.layout());
   if (!o.mqtt.endpoint.host.empty()) {
-    mqtt_period_us_ = static_cast<int64_t>(1e6 / o.mqtt_pose_hz);
+    mqtt_schedule_ = RateSchedule(static_cast<int64_t>(1e6 / o.mqtt_pose_hz));
     estimator_.keep_impact_records(o.mqtt.impact_capacity);
     if (o.sparkplug.group.empty())
       mqtt_ = std::make_unique<MqttPublisher>(o.mqtt);
@@ -130,8 +130,8 @@ void LiveSide::tick(const ServerMetricsSource& server_metrics) {
   if (sparkplug_) {
     for (const ImpactRecord& r : estimator_.take_impact_records()) sparkplug_->publish_impact(r);
   }
-  const bool page_due = now_us >= next_publish_us_;
-  const bool mqtt_due = (mqtt_ || sparkplug_) && now_us >= next_mqtt_us_;
+  const bool page_due = publish_schedule_.due(now_us);
+  const bool mqtt_due = (mqtt_ || sparkplug_) && mqtt_schedule_.due(now_us);
   if (!page_due && !mqtt_due) return;
   const std::vector<client::ServerMetrics> servers = server_metrics();
   std::vector<uint64_t> lost_by_server;
@@ -139,9 +139,7 @@ void LiveSide::tick(const ServerMetricsSource& server_metrics) {
   estimator_.set_losses(std::move(lost_by_server));
   const Snapshot snap = estimator_.snapshot();
   if (mqtt_due) {
-    // Keep the phase (a late turn does not slow the rate); after a stall, restart from now.
-    next_mqtt_us_ += mqtt_period_us_;
-    if (next_mqtt_us_ <= now_us) next_mqtt_us_ = now_us + mqtt_period_us_;
+    mqtt_schedule_.advance(now_us);
     if (mqtt_) {
       std::string pose = pose_payload(snap);
       if (!pose.empty()) mqtt_->publish_pose(std::move(pose));
@@ -157,10 +155,9 @@ void LiveSide::tick(const ServerMetricsSource& server_metrics) {
     }
   }
   if (!page_due) return;
-  // The same phase-keeping schedule as MQTT's: at equal rates both fall due
-  // in the same turn and share one snapshot.
-  next_publish_us_ += publish_period_us_;
-  if (next_publish_us_ <= now_us) next_publish_us_ = now_us + publish_period_us_;
+  // At equal rates the page and MQTT fall due in the same turn and share
+  // one snapshot.
+  publish_schedule_.advance(now_us);
   update_metrics(snap, servers);
   if (http_) http_->publish(to_json(snap));
   if (view_ && now_us >= next_view_us_) {

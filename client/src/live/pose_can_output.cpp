@@ -169,7 +169,8 @@ PoseCanOutput::PoseCanOutput(can::PoseOutputConfig config, double rate_hz, std::
       period_us_(static_cast<int64_t>(std::llround(1e6 / rate_hz))),
       max_age_us_(static_cast<int64_t>(max_age_s * 1e6)),
       sink_(std::move(sink)),
-      sensors_(std::move(sensors)) {
+      sensors_(std::move(sensors)),
+      schedule_(period_us_) {
   if (config_.proprietary)
     claims_.push_back(Claim{config_.layout.source, config_.name, can::AddressClaim(config_.layout.source, config_.name),
                             true, false, {config_.layout.pgn}});
@@ -277,12 +278,7 @@ void PoseCanOutput::tick(int64_t now_us, const AngleView& estimate) {
   bool any_voice = false;
   for (const Claim& c : claims_) any_voice = any_voice || !c.silenced;
   if (!any_voice) return;
-  if (next_us_ == 0) next_us_ = now_us;
-  if (now_us < next_us_) return;
-  // The schedule keeps its phase; after a stall it restarts from now
-  // instead of sending a burst.
-  next_us_ += period_us_;
-  if (next_us_ <= now_us) next_us_ = now_us + period_us_;
+  if (!schedule_.take(now_us)) return;
   // The claims go before the first message, and again before the messages
   // to each new reader of a FIFO; a claim the sink could not take is tried
   // again the next period (no message before it).

@@ -23,6 +23,7 @@
 #include "boomsense/live/live_estimator.hpp"
 #include "boomsense/live/mqtt_publisher.hpp"
 #include "boomsense/live/pose_can_output.hpp"
+#include "boomsense/live/rate_schedule.hpp"
 #include "boomsense/live/sparkplug_publisher.hpp"
 #include "boomsense/live/terminal_view.hpp"
 
@@ -106,13 +107,11 @@ class LiveSide {
   std::vector<crane::JointReference> refs_;
   std::unique_ptr<MqttPublisher> mqtt_;
   std::unique_ptr<SparkplugPublisher> sparkplug_;
-  int64_t mqtt_period_us_ = 50'000;
-  int64_t next_mqtt_us_ = 0;
+  RateSchedule mqtt_schedule_{50'000};
   int64_t next_units_us_ = 0;
   std::optional<SegmentSensors> segments_;  // before can_out_, whose reader uses it
   std::optional<PoseCanOutput> can_out_;
-  int64_t publish_period_us_ = 50'000;
-  int64_t next_publish_us_ = 0;
+  RateSchedule publish_schedule_{50'000};
   int64_t next_view_us_ = 0;
 };
 

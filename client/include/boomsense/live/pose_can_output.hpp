@@ -21,6 +21,7 @@
 #include "boomsense/can/frame.hpp"
 #include "boomsense/can/pose_output.hpp"
 #include "boomsense/live/live_estimator.hpp"
+#include "boomsense/live/rate_schedule.hpp"
 #include "boomsense/live/segment_sensors.hpp"
 
 namespace boomsense::can {
@@ -164,7 +165,7 @@ class PoseCanOutput {
   SensorReader sensors_;
   std::vector<Claim> claims_;  // [0] the proprietary message's when it is sent, then the sensors'
   size_t first_sensor_ = 0;
-  int64_t next_us_ = 0;
+  RateSchedule schedule_;
   bool said_dropped_ = false;
   bool said_failed_ = false;
   PoseCanStats stats_;
