@@ -18,6 +18,7 @@ option(BOOMSENSE_TSAN "Build with ThreadSanitizer (preset tsan: the client's thr
 option(BOOMSENSE_FIRMWARE_ONLY "Cross-build the firmware image only" OFF)
 option(BOOMSENSE_BUILD_TESTS "Build the test suite" ON)
 option(BOOMSENSE_BUILD_BENCH "Build the benchmarks (bench/)" ON)
+option(BOOMSENSE_UNITY_TOOL "Compile the boomsense tool's files in two units (the CI presets: a cold build's time)" OFF)
 # The live tests' simulator is test equipment, not under test: the tsan
 # preset may run an optimised `boomsense` of another build (scripts/test.sh
 # passes the ci preset's) instead of building its own under TSan.

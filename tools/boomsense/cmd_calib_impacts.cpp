@@ -20,7 +20,7 @@ namespace {
 namespace bo = boomsense::offline;
 namespace bi = boomsense::impacts;
 
-struct Args {
+struct CalibImpactsArgs {
   std::string config, calib, reference, recording, can, method = "auto", detector = "band", pipeline = "ours";
   double tolerance_s = 0.05;
 };
@@ -29,7 +29,7 @@ const char* mode_name(bi::PositionMode m) {
   return m == bi::PositionMode::kModel ? "model" : m == bi::PositionMode::kRegression ? "regression" : "mean";
 }
 
-void run(const Args& a) {
+void run_calib_impacts(const CalibImpactsArgs& a) {
   // impacts.json is not loaded: this replaces it, and a stale or broken one
   // must never block a new fit.
   const auto in = boomsense::pipeline::load_pipeline_inputs(a.config, a.calib, {true, false});
@@ -98,7 +98,7 @@ void run(const Args& a) {
 }
 
 void add_calib_impacts_command(CLI::App& app) {
-  auto args = std::make_shared<Args>();
+  auto args = std::make_shared<CalibImpactsArgs>();
   auto* cmd =
       boomsense::tool::subcommand_group(app, "calib", "Calibrations: imu, pose, impacts")
           ->add_subcommand("impacts", "Fit the impact locator from strikes along the boom with reference positions");
@@ -119,7 +119,7 @@ void add_calib_impacts_command(CLI::App& app) {
       ->check(boomsense::cli::in_range(0.001, 1.0));
   boomsense::tool::add_pipeline_option(*cmd, args->pipeline);
   cmd->add_option("recording", args->recording, "REC.tsv of the strike session")->required()->check(CLI::ExistingFile);
-  cmd->callback([args] { run(*args); });
+  cmd->callback([args] { run_calib_impacts(*args); });
 }
 
 BOOMSENSE_REGISTER_COMMAND("calib impacts", add_calib_impacts_command);

@@ -70,7 +70,7 @@ CLI::App* calib_group(CLI::App& app) {
   }
 }
 
-void run(const CalibImuArgs& args) {
+void run_calib_imu(const CalibImuArgs& args) {
   cal::SessionOptions options;
   options.min_range_degC = args.min_range_degC;
   options.heldout = !args.no_heldout;
@@ -211,7 +211,7 @@ void add_calib_imu_command(CLI::App& app) {
   cmd->add_option("--jobs", args->jobs, "Threads (0: one per core, at most 4)")
       ->capture_default_str()
       ->check(boomsense::cli::in_range(0, 256));
-  cmd->callback([args] { run(*args); });
+  cmd->callback([args] { run_calib_imu(*args); });
 }
 BOOMSENSE_REGISTER_COMMAND("calib imu", add_calib_imu_command);
 }  // namespace

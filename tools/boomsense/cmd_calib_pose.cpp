@@ -22,7 +22,7 @@ namespace pose = boomsense::pose;
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
-struct Args {
+struct CalibPoseArgs {
   bool no_slew_compensation = false, no_gyro_fit = false, all_terms = false, no_gravity_gyro = false;
   std::string attitude = "improved", pipeline = "ours";
   std::string config, calib, can, levels, recording, method = "robust", terms = "auto";
@@ -72,7 +72,7 @@ void print_heldout(const bo::HeldOutReport& ho) {
   std::printf("calib pose: kept: %s\n", sel.chosen.describe().c_str());
 }
 
-void run(const Args& a) {
+void run_calib_pose(const CalibPoseArgs& a) {
   // pose.json and impacts.json are not loaded: this replaces the one, and a
   // stale or broken one must never block a new fit.
   const auto in = boomsense::pipeline::load_pipeline_inputs(a.config, a.calib, {false, false});
@@ -169,7 +169,7 @@ void run(const Args& a) {
 }
 
 void add_calib_pose_command(CLI::App& app) {
-  auto args = std::make_shared<Args>();
+  auto args = std::make_shared<CalibPoseArgs>();
   auto* cmd = boomsense::tool::subcommand_group(app, "calib", "Calibrations: imu, pose, impacts")
                   ->add_subcommand("pose", "Fit the joint-angle calibration from a motion drive and the ECU reference (--can) or a digital level's readings (--levels)");
   cmd->add_option("--config", args->config, "Crane TOML")->required()->check(CLI::ExistingFile);
@@ -209,7 +209,7 @@ void add_calib_pose_command(CLI::App& app) {
   cmd->callback([args] {
     if (args->can.empty() && args->levels.empty())
       throw CLI::RequiredError("--can or --levels (the ECU's log, or a digital level's readings)");
-    run(*args);
+    run_calib_pose(*args);
   });
 }
 

@@ -23,7 +23,7 @@ struct ReplayArgs {
   std::string config, calib, angles, impacts, can, recording;
 };
 
-void run(const ReplayArgs& a) {
+void run_replay(const ReplayArgs& a) {
   // Two outputs that are one file are refused before anything is read or written.
   boomsense::protocol::refuse_shared_outputs({{"--angles", a.angles}, {"--impacts", a.impacts}});
   const auto in = boomsense::pipeline::load_pipeline_inputs(a.config, a.calib);
@@ -95,7 +95,7 @@ void add_replay_command(CLI::App& app) {
   cmd->add_option("recording", args->recording, "REC.tsv")->required()->check(CLI::ExistingFile);
   cmd->footer(
       "Example:\n  boomsense replay --config config/crane.toml --calib calib --angles a.csv --impacts e.csv run.tsv");
-  cmd->callback([args] { run(*args); });
+  cmd->callback([args] { run_replay(*args); });
 }
 
 BOOMSENSE_REGISTER_COMMAND("replay", add_replay_command);

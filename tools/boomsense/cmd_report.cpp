@@ -41,7 +41,7 @@ void progress(const std::string& what) {
   if (isatty(STDERR_FILENO)) std::fprintf(stderr, "report: %s\n", what.c_str());
 }
 
-void run(const ReportArgs& a) {
+void run_report(const ReportArgs& a) {
   if (a.angles.empty() && a.impacts.empty())
     throw std::runtime_error(
         "report: nothing to report: give --angles with --can, or --impacts with --impact-reference");
@@ -107,7 +107,7 @@ void add_report_command(CLI::App& app) {
   cmd->footer(
       "Example:\n  boomsense report --out rep --config config/crane.toml --angles a.csv --can can.log \\\n"
       "      --impacts e.csv --impact-reference impacts_reference.csv --impact-truth impacts_truth.csv");
-  cmd->callback([args] { run(*args); });
+  cmd->callback([args] { run_report(*args); });
 }
 
 BOOMSENSE_REGISTER_COMMAND("report", add_report_command);

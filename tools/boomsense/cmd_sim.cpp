@@ -160,7 +160,7 @@ void print_params() {
   }
 }
 
-void run(const SimArgs& a, const std::string& command_line) {
+void run_sim(const SimArgs& a, const std::string& command_line) {
   namespace bs = boomsense::sim;
   if (a.list_params) {
     print_params();
@@ -244,7 +244,7 @@ void add_sim_command(CLI::App& app) {
         for (const auto& r : o->results()) line += " " + r;
       }
     }
-    run(*args, line);
+    run_sim(*args, line);
   });
 }
 

@@ -27,5 +27,7 @@ CLI::App* subcommand_group(CLI::App& app, const std::string& name, const std::st
 #define BOOMSENSE_CONCAT_INNER(a, b) a##b
 #define BOOMSENSE_CONCAT(a, b) BOOMSENSE_CONCAT_INNER(a, b)
 // Usage in a cmd_*.cpp: BOOMSENSE_REGISTER_COMMAND("sim", add_sim_command);
+// __COUNTER__, not __LINE__: two files compiled as one unit (the CI presets'
+// unity build) may register on the same line.
 #define BOOMSENSE_REGISTER_COMMAND(name, adder) \
-  static const ::boomsense::tool::CommandRegistration BOOMSENSE_CONCAT(boomsense_command_, __LINE__)(name, adder)
+  static const ::boomsense::tool::CommandRegistration BOOMSENSE_CONCAT(boomsense_command_, __COUNTER__)(name, adder)
