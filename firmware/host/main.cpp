@@ -23,7 +23,6 @@
 
 namespace {
 
-
 using boomsense::firmware::FaultEvent;
 
 struct Options {

@@ -348,7 +348,7 @@ void note_lacks(double q2_lo, double q2_hi, double q3_lo, double q3_hi, size_t r
                        "units' lever arms; the drive had " + std::to_string(slews.size()));
 }
 
-void report_in_sample(const pose::PoseCalibration& cal, const std::vector<pose::ModelSample>& samples,
+size_t report_in_sample(const pose::PoseCalibration& cal, const std::vector<pose::ModelSample>& samples,
                       const std::function<bool(const pose::ModelSample&)>& use, PoseFitReport& fit) {
   std::vector<double> e2, e3;
   for (const auto& s : samples) {
@@ -361,6 +361,7 @@ void report_in_sample(const pose::PoseCalibration& cal, const std::vector<pose::
   fit.q3_error_deg = timing::compute_error_stats(e3);
   fit.unit2_used = cal.model->terms.unit2;
   fit.calibration = cal;
+  return e2.size();
 }
 
 std::string fmt(int decimals, double value) {

@@ -105,8 +105,8 @@ void note_lacks(double q2_lo, double q2_hi, double q3_lo, double q3_hi, size_t r
 
 // The report's in-sample part: `cal`'s model, as replay will run it,
 // against the reference on the samples `use` accepts (errors in deg), unit
-// 2's part and the calibration itself.
-void report_in_sample(const pose::PoseCalibration& cal, const std::vector<pose::ModelSample>& samples,
+// 2's part and the calibration itself. Returns how many samples it used.
+size_t report_in_sample(const pose::PoseCalibration& cal, const std::vector<pose::ModelSample>& samples,
                       const std::function<bool(const pose::ModelSample&)>& use, PoseFitReport& fit);
 
 std::string fmt(int decimals, double value);

@@ -453,10 +453,11 @@ PoseDriveReport fit_pose_levels(const pipeline::PipelineInputs& in, const std::f
 
   rep.fit.samples = samples.size();
   // In sample: the rests (the levels' reference holds there only).
-  const auto& final_samples = ho.gyros_used ? samples : samples_plain;
-  const auto at_rest = [](const pose::ModelSample& s) { return s.kind == pose::ModelSample::Kind::kRest; };
-  flow::report_in_sample(cal, final_samples, at_rest, rep.fit);
-  rep.fit.still_samples = static_cast<size_t>(std::count_if(final_samples.begin(), final_samples.end(), at_rest));
+  rep.fit.still_samples = flow::report_in_sample(cal, ho.gyros_used ? samples : samples_plain,
+                                                 [](const pose::ModelSample& s) {
+                                                   return s.kind == pose::ModelSample::Kind::kRest;
+                                                 },
+                                                 rep.fit);
   return rep;
 }
 

@@ -166,11 +166,10 @@ std::string SocketCanSink::describe() const { return socket_->describe(); }
 PoseCanOutput::PoseCanOutput(can::PoseOutputConfig config, double rate_hz, std::unique_ptr<CanFrameSink> sink,
                              double max_age_s, SensorReader sensors)
     : config_(std::move(config)),
-      period_us_(static_cast<int64_t>(std::llround(1e6 / rate_hz))),
       max_age_us_(static_cast<int64_t>(max_age_s * 1e6)),
       sink_(std::move(sink)),
       sensors_(std::move(sensors)),
-      schedule_(period_us_) {
+      schedule_(static_cast<int64_t>(std::llround(1e6 / rate_hz))) {
   if (config_.proprietary)
     claims_.push_back(Claim{config_.layout.source, config_.name, can::AddressClaim(config_.layout.source, config_.name),
                             true, false, {config_.layout.pgn}});

@@ -159,7 +159,6 @@ class PoseCanOutput {
   bool send_claims(int64_t now_us);
 
   can::PoseOutputConfig config_;
-  int64_t period_us_;
   int64_t max_age_us_;
   std::unique_ptr<CanFrameSink> sink_;
   SensorReader sensors_;
