@@ -52,14 +52,15 @@ bl::Snapshot snapshot_of(const Estimate& e, double now_s, int crane) {
   s.now_s = now_s;
   s.estimate.valid = true;
   s.estimate.t_s = now_s;
-  s.estimate.q1_deg = 10.0 * crane;
-  s.estimate.q2_deg = e.q2_deg;
-  s.estimate.q3_deg = e.q3_deg;
-  s.estimate.q4_m = 2.0;
+  constexpr double kDeg = 3.14159265358979323846 / 180.0;
+  s.estimate.q.q1_rad = 10.0 * crane * kDeg;
+  s.estimate.q.q2_rad = e.q2_deg * kDeg;
+  s.estimate.q.q3_rad = e.q3_deg * kDeg;
+  s.estimate.q.q4_m = 2.0;
   s.estimate.tool_m = {4.0, 1.0, 2.5};
   s.reference = s.estimate;
   for (int u = 1; u <= 6; ++u) {
-    bl::UnitView v;
+    bl::UnitStatus v;
     v.unit = u;
     v.serial = static_cast<uint32_t>(1193045 + u);
     v.seen = true;

@@ -5,3 +5,11 @@ boomsense_add_test(test_golden_replay
   LIBS boomsense::offline)
 target_compile_definitions(test_golden_replay PRIVATE BOOMSENSE_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
                                                       BOOMSENSE_CRANE_TOML="${PROJECT_SOURCE_DIR}/config/crane.toml")
+
+# The live model (LiveEstimator) on the same recording: the same outputs as
+# the replay's reviewed files (issue 25, item 4).
+boomsense_add_test(test_golden_live
+  SOURCES live_replay_test.cpp
+  LIBS boomsense::live boomsense::can)
+target_compile_definitions(test_golden_live PRIVATE BOOMSENSE_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+                                                    BOOMSENSE_CRANE_TOML="${PROJECT_SOURCE_DIR}/config/crane.toml")

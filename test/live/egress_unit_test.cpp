@@ -49,14 +49,16 @@ class RecordingSink final : public bl::CanFrameSink {
   std::vector<bc::CanFrame>* bus_;
 };
 
-bl::AngleView estimate_at(double t_s) {
-  bl::AngleView v;
+constexpr double kDeg = 3.14159265358979323846 / 180.0;
+
+bl::PoseEstimate estimate_at(double t_s) {
+  bl::PoseEstimate v;
   v.valid = true;
   v.t_s = t_s;
-  v.q1_deg = 10;
-  v.q2_deg = 20;
-  v.q3_deg = -30;
-  v.q4_m = 4.5;
+  v.q.q1_rad = 10 * kDeg;
+  v.q.q2_rad = 20 * kDeg;
+  v.q.q3_rad = -30 * kDeg;
+  v.q.q4_m = 4.5;
   return v;
 }
 
@@ -88,7 +90,7 @@ TEST(PoseCanOutput, GivenTicksEveryMillisecondThenClaimFirstThenPoseAtTheRateWit
 TEST(PoseCanOutput, GivenAnOldOrMissingEstimateThenNothingIsSentAndItIsCounted) {
   std::vector<bc::CanFrame> sent;
   bl::PoseCanOutput out(bc::default_pose_output(), 100.0, std::make_unique<RecordingSink>(&sent));
-  out.tick(kT0_us, bl::AngleView{});                        // no estimate yet
+  out.tick(kT0_us, bl::PoseEstimate{});                        // no estimate yet
   out.tick(kT0_us + 10'000, estimate_at(1'699'999'999.0));  // 1 s old: the units fell silent
   EXPECT_EQ(sent.size(), 1u);                               // the claim only
   EXPECT_EQ(out.stats().skipped_no_estimate, 2u);
@@ -127,23 +129,27 @@ TEST(Telemetry, GivenASnapshotThenPoseCarriesJointsToolAndQualityAndStaleUnitsSh
   s.estimate = estimate_at(99.99);
   s.estimate.tool_m = {5.0, -1.0, 2.5};
   for (int u = 1; u <= 6; ++u) {
-    bl::UnitView v;
+    bl::UnitStatus v;
     v.unit = u;
     v.stale = false;
     v.rate_hz = 1000;
     s.units.push_back(v);
   }
   auto j = nlohmann::json::parse(bl::pose_payload(s));
-  EXPECT_DOUBLE_EQ(j["q2_deg"].get<double>(), 20.0);
+  EXPECT_NEAR(j["q2_deg"].get<double>(), 20.0, 1e-12);
+  EXPECT_NEAR(j["q1_deg"].get<double>(), 10.0, 1e-12);
   EXPECT_EQ(j["tool_m"], nlohmann::json({5.0, -1.0, 2.5}));
   EXPECT_EQ(j["quality"]["q2"], "ok");
   EXPECT_EQ(j["quality"]["q3"], "ok");
   EXPECT_EQ(j["quality"]["q1"], "relative");
   EXPECT_EQ(j["quality"]["q4"], "assumed");  // no ECU reference
-  s.units[2].stale = true;                    // unit 3: q3 only
-  s.reference = estimate_at(99.9);
+  // The estimate's own quality is what the payload says (LiveEstimator::estimate_at judges it).
+  s.estimate.quality.q3 = bl::JointQuality::kStale;
+  s.estimate.quality.q2 = bl::JointQuality::kExtrapolated;
+  s.estimate.quality.q4 = bl::JointQuality::kReference;
+  s.units[2].stale = true;
   j = nlohmann::json::parse(bl::pose_payload(s));
-  EXPECT_EQ(j["quality"]["q2"], "ok");
+  EXPECT_EQ(j["quality"]["q2"], "extrapolated");
   EXPECT_EQ(j["quality"]["q3"], "stale");
   EXPECT_EQ(j["quality"]["q4"], "reference");
   s.estimate.valid = false;
@@ -151,10 +157,11 @@ TEST(Telemetry, GivenASnapshotThenPoseCarriesJointsToolAndQualityAndStaleUnitsSh
   const auto u = nlohmann::json::parse(bl::units_payload(s));
   EXPECT_EQ(u["units"].size(), 6u);
   EXPECT_EQ(u["units"][2]["stale"], true);
+  EXPECT_EQ(u["units"][2]["path_delay_ms"], 0.0);  // the page's unit fields, the same function
 }
 
 TEST(Telemetry, GivenAnImpactRecordThenEveryFieldIsInThePayload) {
-  bl::ImpactRecord r;
+  bl::ImpactEstimate r;
   r.id = 7;
   r.t_s = 12.5;
   r.span = 3;

@@ -9,11 +9,14 @@
 #include <gtest/gtest.h>
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <optional>
 #include <string>
 #include <thread>
+
+#include <nlohmann/json.hpp>
 
 #include "boomsense/can/candump.hpp"
 #include "boomsense/can/reference.hpp"
@@ -22,11 +25,14 @@
 #include "boomsense/live/live_estimator.hpp"
 #include "boomsense/live/live_side.hpp"
 #include "boomsense/live/page.hpp"
+#include "boomsense/live/page_payload.hpp"
 #include "boomsense/live/rate_schedule.hpp"
+#include "boomsense/live/terminal_text.hpp"
 #include "boomsense/live/terminal_view.hpp"
 #include "synthetic_calibration.hpp"
 
 namespace bl = boomsense::live;
+constexpr double kPi = 3.14159265358979323846;
 
 namespace {
 
@@ -288,13 +294,14 @@ TEST(Views, GivenASnapshotWhenRenderedThenTerminalAndJsonCarryAnglesUnitsAndImpa
   bl::Snapshot s;
   s.now_s = 1'700'000'000.0;
   s.estimate.valid = true;
-  s.estimate.q2_deg = 12.34;
-  s.estimate.q3_deg = -45.67;
-  s.estimate.boom = {{0.0, 1.0}, {3.0, 2.0}};
+  s.estimate.q.q1_rad = kPi / 2;  // slewed a quarter turn: the side view turns with it
+  s.estimate.q.q2_rad = 12.34 * kPi / 180;
+  s.estimate.q.q3_rad = -45.67 * kPi / 180;
+  s.estimate.centre_line_m = {{0.0, 0.0, 1.0}, {0.0, 3.0, 2.0}};
   s.reference.valid = true;
-  s.reference.q2_deg = 12.0;
-  s.reference.q3_deg = -46.0;
-  bl::UnitView u;
+  s.reference.q.q2_rad = 12.0 * kPi / 180;
+  s.reference.q.q3_rad = -46.0 * kPi / 180;
+  bl::UnitStatus u;
   u.unit = 3;
   u.serial = 1193048;
   u.seen = true;
@@ -302,13 +309,17 @@ TEST(Views, GivenASnapshotWhenRenderedThenTerminalAndJsonCarryAnglesUnitsAndImpa
   u.rate_hz = 1000;
   u.temp_degC = 24.5;
   u.lost = 7;
+  u.clock_offset_change_s = 0.0125;
   s.units.push_back(u);
-  bl::UnitView silent;
+  bl::UnitStatus silent;
   silent.unit = 6;
   s.units.push_back(silent);
-  bl::ImpactView i;
+  bl::ImpactEstimate i;
+  i.t_s = s.now_s - 2.5;
   i.span = 2;
   i.position = 0.25;
+  i.at_m = {3.0, 4.0, 1.5};
+  i.slew_rad = std::atan2(4.0, 3.0);  // struck with the boom pointing at it: 5 m out
   s.impacts.push_back(i);
   std::string text;
   for (const auto& line : bl::render_terminal(s)) text += line + "\n";
@@ -318,10 +329,29 @@ TEST(Views, GivenASnapshotWhenRenderedThenTerminalAndJsonCarryAnglesUnitsAndImpa
   EXPECT_NE(text.find("24.50 C"), std::string::npos) << text;
   EXPECT_NE(text.find("--Error--"), std::string::npos) << text;
   EXPECT_NE(text.find("0.34 deg"), std::string::npos) << "error line q2 est - ref\n" << text;
-  const std::string json = bl::to_json(s);
-  EXPECT_NE(json.find("\"q2_deg\":12.34"), std::string::npos) << json;
-  EXPECT_NE(json.find("\"lost\":7"), std::string::npos) << json;
-  EXPECT_NE(json.find("\"span\":2"), std::string::npos) << json;
+  EXPECT_NE(text.find("90.00 deg"), std::string::npos) << "slew in degrees\n" << text;
+  EXPECT_NE(text.find("+12.500 ms"), std::string::npos) << "offset change in ms\n" << text;
+  EXPECT_NE(text.find("2.5 s"), std::string::npos) << "impact age from now\n" << text;
+  const auto j = nlohmann::json::parse(bl::page_payload(s));
+  EXPECT_NEAR(j["estimate"]["q2_deg"].get<double>(), 12.34, 1e-9);
+  EXPECT_NEAR(j["estimate"]["q1_deg"].get<double>(), 90.0, 1e-9);
+  EXPECT_EQ(j["units"][0]["lost"], 7);
+  EXPECT_NEAR(j["units"][0]["clock_offset_change_ms"].get<double>(), 12.5, 1e-9);
+  EXPECT_EQ(j["impacts"][0]["span"], 2);
+  EXPECT_NEAR(j["impacts"][0]["age_s"].get<double>(), 2.5, 1e-6);
+  // The side view: radial distance in the boom's plane, height.
+  EXPECT_NEAR(j["impacts"][0]["at"][0].get<double>(), 5.0, 1e-9);
+  EXPECT_NEAR(j["impacts"][0]["at"][1].get<double>(), 1.5, 1e-9);
+  EXPECT_NEAR(j["estimate"]["boom"][1][0].get<double>(), 3.0, 1e-9) << "the point at y = 3 m is 3 m out at q1 = 90 deg";
+  EXPECT_EQ(j["estimate"]["quality"]["q1"], "relative");
+  EXPECT_EQ(j["estimate"]["q2_extrapolated"], false);
+  // Nothing left of the estimate's SI: the impact memory comes from the snapshot.
+  s.impacts.clear();
+  s.impacts_calibrated = true;
+  s.impact_memory_s = 12;
+  text.clear();
+  for (const auto& line : bl::render_terminal(s)) text += line + "\n";
+  EXPECT_NE(text.find("none in the last 12 s"), std::string::npos) << text;
 }
 
 TEST(Page, GivenTheBuiltInPageThenItSubscribesToTheEventStream) {
@@ -390,10 +420,16 @@ TEST(LiveEstimator, GivenRowsOfAStillCraneWhenSnapshottedThenEstimateUnitsRatesA
   const bl::Snapshot s = live.snapshot();
   // THEN the estimate is the pose, with the boom drawn unit 1 -> unit 6
   ASSERT_TRUE(s.estimate.valid);
-  EXPECT_NEAR(s.estimate.q2_deg, 22.0, 0.05);
-  EXPECT_NEAR(s.estimate.q3_deg, -45.0, 0.05);
-  EXPECT_DOUBLE_EQ(s.estimate.q4_m, 2.0) << "no reference: the default extension";
-  EXPECT_GE(s.estimate.boom.size(), 7u);
+  EXPECT_NEAR(s.estimate.q.q2_rad, truth.q2_rad, 0.05 * kPi / 180);
+  EXPECT_NEAR(s.estimate.q.q3_rad, truth.q3_rad, 0.05 * kPi / 180);
+  EXPECT_DOUBLE_EQ(s.estimate.q.q4_m, 2.0) << "no reference: the default extension";
+  EXPECT_GE(s.estimate.centre_line_m.size(), 7u);
+  // The contract's tool point is the chain's with these joints, in the base frame.
+  const Eigen::Vector3d tool = live.pipeline().kinematics().tip(s.estimate.q).translation();
+  EXPECT_NEAR((s.estimate.tool_m - tool).norm(), 0.0, 1e-12);
+  EXPECT_EQ(s.estimate.quality.q2, bl::JointQuality::kOk);
+  EXPECT_EQ(s.estimate.quality.q1, bl::JointQuality::kRelative);
+  EXPECT_EQ(s.estimate.quality.q4, bl::JointQuality::kAssumed);
   EXPECT_FALSE(s.reference.valid);
   EXPECT_TRUE(s.pose_calibrated);
   EXPECT_FALSE(s.impacts_calibrated);
@@ -407,12 +443,17 @@ TEST(LiveEstimator, GivenRowsOfAStillCraneWhenSnapshottedThenEstimateUnitsRatesA
   EXPECT_EQ(s.units[2].lost, 7u);
   EXPECT_EQ(s.rows, 18000u);
   // every published angle counted once, 100 us after the stamp of the row that completed it
-  EXPECT_EQ(s.latency_count, s.angle_outputs);
+  EXPECT_EQ(s.latency.count, s.angle_outputs);
   EXPECT_GT(s.angle_outputs, 250u);
-  EXPECT_NEAR(s.latency_p50_ms, 0.11, 0.011) << "100 us falls in the 100..110 us bin";
-  // WHEN a second passes without frames THEN the units are stale
+  EXPECT_NEAR(s.latency.p50_s, 110e-6, 11e-6) << "100 us falls in the 100..110 us bin";
+  // WHEN a second passes without frames THEN the units are stale, and so are the joints
   clock.advance_us(1'500'000);
-  EXPECT_TRUE(live.snapshot().units[0].stale);
+  const bl::Snapshot later = live.snapshot();
+  EXPECT_TRUE(later.units[0].stale);
+  EXPECT_EQ(later.estimate.quality.q1, bl::JointQuality::kStale);
+  EXPECT_EQ(later.estimate.quality.q2, bl::JointQuality::kStale);
+  EXPECT_EQ(later.estimate.quality.q3, bl::JointQuality::kStale);
+  EXPECT_EQ(live.estimate_at(clock.realtime_us()).quality.q3, bl::JointQuality::kStale);
 }
 
 TEST(LiveEstimator, GivenACanReferenceThenTheSnapshotCarriesItAndTheEstimateUsesItsExtension) {
@@ -430,11 +471,16 @@ TEST(LiveEstimator, GivenACanReferenceThenTheSnapshotCarriesItAndTheEstimateUses
   }
   const bl::Snapshot s = live.snapshot();
   ASSERT_TRUE(s.reference.valid);
-  EXPECT_NEAR(s.reference.q2_deg, 21.0, 1e-9);
-  EXPECT_DOUBLE_EQ(s.reference.q4_m, 3.4);
+  EXPECT_NEAR(s.reference.q.q2_rad, ref.q.q2_rad, 1e-12);
+  EXPECT_DOUBLE_EQ(s.reference.q.q4_m, 3.4);
   EXPECT_EQ(s.reference_samples, 1u);
   ASSERT_TRUE(s.estimate.valid);
-  EXPECT_DOUBLE_EQ(s.estimate.q4_m, 3.4);
+  EXPECT_DOUBLE_EQ(s.estimate.q.q4_m, 3.4);
+  // The reference is 1.5 s old: q4 is no longer the ECU's.
+  EXPECT_EQ(s.estimate.quality.q4, bl::JointQuality::kAssumed);
+  ref.t_s = static_cast<double>(clock.realtime_us()) * 1e-6 - 0.1;
+  live.push_reference(ref);
+  EXPECT_EQ(live.snapshot().estimate.quality.q4, bl::JointQuality::kReference);
 }
 
 TEST(LiveEstimator, GivenNoPoseCalibrationThenNoEstimateIsPublishedButUnitsAre) {
@@ -448,7 +494,7 @@ TEST(LiveEstimator, GivenNoPoseCalibrationThenNoEstimateIsPublishedButUnitsAre) 
   const bl::Snapshot s = live.snapshot();
   EXPECT_FALSE(s.estimate.valid);
   EXPECT_FALSE(s.pose_calibrated);
-  EXPECT_EQ(s.latency_count, 0u);
+  EXPECT_EQ(s.latency.count, 0u);
   EXPECT_TRUE(s.units[4].seen);
   std::string text;
   for (const auto& line : bl::render_terminal(s)) text += line + "\n";

@@ -35,7 +35,7 @@ TEST(Sparkplug, GivenABirthThenEveryMetricHasItsDatatypeAndUnitAndNullImpactsBef
   s.now_s = 1'700'000'000.5;
   s.estimate.valid = true;
   s.estimate.t_s = 1'700'000'000.25;
-  s.estimate.q2_deg = 23.5;
+  s.estimate.q.q2_rad = 23.5 * 3.14159265358979323846 / 180.0;  // the contract is SI; the channel says deg
   std::vector<sp::Metric> boom = sp::boom_pose_metrics(s);
   for (auto& m : sp::boom_impact_metrics(nullptr)) boom.push_back(m);
   const auto d = sp::decode(sp::encode(1'700'000'000'500, 1, boom, true));
@@ -46,7 +46,7 @@ TEST(Sparkplug, GivenABirthThenEveryMetricHasItsDatatypeAndUnitAndNullImpactsBef
   ASSERT_TRUE(m.count("Pose/q2 lift"));
   EXPECT_EQ(m.at("Pose/q2 lift").type, sp::DataType::kDouble);
   EXPECT_EQ(m.at("Pose/q2 lift").unit, "deg");
-  EXPECT_EQ(std::get<double>(m.at("Pose/q2 lift").value), 23.5);
+  EXPECT_NEAR(std::get<double>(m.at("Pose/q2 lift").value), 23.5, 1e-12);
   EXPECT_EQ(m.at("Pose/q2 lift").timestamp_ms, 1'700'000'000'250u);  // the estimate's time
   EXPECT_EQ(m.at("Pose/q4 extension").unit, "m");
   EXPECT_EQ(m.at("Pose/still").type, sp::DataType::kBoolean);
@@ -59,7 +59,7 @@ TEST(Sparkplug, GivenABirthThenEveryMetricHasItsDatatypeAndUnitAndNullImpactsBef
 }
 
 TEST(Sparkplug, GivenAnImpactThenItsMetricsCarryItsTimeAndValues) {
-  bl::ImpactRecord r;
+  bl::ImpactEstimate r;
   r.id = 7;
   r.t_s = 1'700'000'001.125;
   r.span = 2;

@@ -47,13 +47,13 @@ class BusSink final : public bl::CanFrameSink {
   std::vector<bc::CanFrame>* bus_;
 };
 
-bl::AngleView estimate_at(double t_s) {
-  bl::AngleView v;
+bl::PoseEstimate estimate_at(double t_s) {
+  bl::PoseEstimate v;
   v.valid = true;
   v.t_s = t_s;
-  v.q2_deg = 20;
-  v.q3_deg = -100;
-  v.q4_m = 3;
+  v.q.q2_rad = 20 * kDeg;
+  v.q.q3_rad = -100 * kDeg;
+  v.q.q4_m = 3;
   return v;
 }
 
@@ -217,17 +217,15 @@ TEST(SegmentSensors, GivenAUnitTiltedAboutItsSegmentAndTurningThenRollRatesAndAc
     m.accel_mps2 = 9.81 * m.up;
     m.samples = 10;
   }
-  bl::AngleView e;
+  bl::PoseEstimate e;
   e.valid = true;
   e.t_s = 99.99;
-  e.q2_deg = q.q2_rad / kDeg;
-  e.q3_deg = q.q3_rad / kDeg;
-  bl::JointFlags flags;
-  flags.q3_extrapolated = true;
-  const auto r = sensors.read(100.005, e, flags, motion);
+  e.q = q;
+  e.quality.q3 = bl::JointQuality::kExtrapolated;
+  const auto r = sensors.read(100.005, e, motion);
   ASSERT_EQ(r.size(), 2u);
-  EXPECT_NEAR(*r[0].slope.pitch_deg, e.q2_deg, 1e-9);
-  EXPECT_NEAR(*r[1].slope.pitch_deg, e.q2_deg + e.q3_deg + 90, 1e-9);
+  EXPECT_NEAR(*r[0].slope.pitch_deg, q.q2_rad / kDeg, 1e-9);
+  EXPECT_NEAR(*r[1].slope.pitch_deg, (q.q2_rad + q.q3_rad) / kDeg + 90, 1e-9);
   EXPECT_EQ(r[0].slope.pitch_fom, bc::FigureOfMerit::kFullyFunctional);
   EXPECT_EQ(r[1].slope.pitch_fom, bc::FigureOfMerit::kDegraded);  // q3 outside the envelope
   EXPECT_NEAR(r[0].slope.latency_s, 0.015, 1e-9);
@@ -242,7 +240,14 @@ TEST(SegmentSensors, GivenAUnitTiltedAboutItsSegmentAndTurningThenRollRatesAndAc
     EXPECT_LT(*x.accel.lateral_mps2, 0);  // right side down: gravity's up leans left
   }
   // A unit silent for longer than the age limit: not fresh (its sensor stops).
-  const auto later = sensors.read(100.5, e, flags, motion);
+  const auto later = sensors.read(100.5, e, motion);
   EXPECT_FALSE(later[0].unit_fresh);
   EXPECT_FALSE(later[0].slope.pitch_deg.has_value());  // the estimate is old too
+  // q2 stale (unit 4 or 5 silent): both pitches lose their merit, roll keeps its own.
+  e.quality.q2 = bl::JointQuality::kStale;
+  e.quality.q3 = bl::JointQuality::kOk;
+  const auto stale = sensors.read(100.005, e, motion);
+  EXPECT_NE(stale[0].slope.pitch_fom, bc::FigureOfMerit::kFullyFunctional);
+  EXPECT_NE(stale[1].slope.pitch_fom, bc::FigureOfMerit::kFullyFunctional);
+  EXPECT_EQ(stale[0].slope.roll_fom, bc::FigureOfMerit::kFullyFunctional);
 }

@@ -17,7 +17,7 @@
 #include "boomsense/client/metrics.hpp"
 #include "boomsense/daemon/notify.hpp"
 #include "boomsense/daemon/prometheus.hpp"
-#include "boomsense/live/live_estimator.hpp"
+#include "boomsense/live/latency_histogram.hpp"
 
 namespace {
 

@@ -4,6 +4,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cmath>
 #include <cstring>
 #include <stdexcept>
 
@@ -14,7 +15,9 @@
 #include "boomsense/daemon/log.hpp"
 #include "boomsense/daemon/net.hpp"
 #include "boomsense/live/page.hpp"
+#include "boomsense/live/page_payload.hpp"
 #include "boomsense/live/telemetry.hpp"
+#include "boomsense/live/terminal_text.hpp"
 #include "boomsense/pipeline/calibration_files.hpp"
 
 namespace boomsense::live {
@@ -83,13 +86,7 @@ LiveSide::LiveSide(const LiveOptions& o, const daemon::Clock& clock)
         std::array<UnitMotion, 7> motion{};
         for (const auto& s : segments_->sensors())
           motion[static_cast<size_t>(s.unit)] = estimator_.take_unit_motion(s.unit);
-        const auto stale = [&](int unit) { return now_s - estimator_.pipeline().unit(unit).last_t_s > 1.0; };
-        JointFlags flags;
-        flags.q2_stale = stale(4) || stale(5);
-        flags.q3_stale = stale(3) || stale(4) || stale(5);
-        // q2_extrapolated / q3_extrapolated: the estimator's envelope flags
-        // are not on this branch's pipeline::AngleOutput yet (false).
-        return segments_->read(now_s, estimator_.estimate(), flags, motion);
+        return segments_->read(now_s, estimator_.estimate_at(std::llround(now_s * 1e6)), motion);
       };
     }
     can_out_.emplace(out, o.can_out_hz, std::move(sink), 0.2, std::move(reader));
@@ -123,12 +120,16 @@ std::optional<uint16_t> LiveSide::http_port() const {
 void LiveSide::tick(const ServerMetricsSource& server_metrics) {
   read_can();
   const int64_t now_us = clock_.monotonic_us();
-  if (can_out_) can_out_->tick(clock_.realtime_us(), estimator_.estimate());
+  say_counter_restarts();
+  if (can_out_) {
+    const int64_t now_rt_us = clock_.realtime_us();
+    can_out_->tick(now_rt_us, estimator_.estimate_at(now_rt_us));
+  }
   if (mqtt_) {
-    for (const ImpactRecord& r : estimator_.take_impact_records()) mqtt_->publish_impact(impact_payload(r));
+    for (const ImpactEstimate& i : estimator_.take_impact_records()) mqtt_->publish_impact(impact_payload(i));
   }
   if (sparkplug_) {
-    for (const ImpactRecord& r : estimator_.take_impact_records()) sparkplug_->publish_impact(r);
+    for (const ImpactEstimate& i : estimator_.take_impact_records()) sparkplug_->publish_impact(i);
   }
   const bool page_due = publish_schedule_.due(now_us);
   const bool mqtt_due = (mqtt_ || sparkplug_) && mqtt_schedule_.due(now_us);
@@ -159,7 +160,7 @@ void LiveSide::tick(const ServerMetricsSource& server_metrics) {
   // one snapshot.
   publish_schedule_.advance(now_us);
   update_metrics(snap, servers);
-  if (http_) http_->publish(to_json(snap));
+  if (http_) http_->publish(page_payload(snap));
   if (view_ && now_us >= next_view_us_) {
     next_view_us_ = now_us + 200'000;
     std::vector<std::string> lines = render_terminal(snap);
@@ -168,6 +169,19 @@ void LiveSide::tick(const ServerMetricsSource& server_metrics) {
                                   http_->stats().connections));
     lines.emplace_back("type 'quit' or press Ctrl-C to stop");
     view_->show(lines);
+  }
+}
+
+void LiveSide::say_counter_restarts() {
+  for (int unit = 1; unit <= pipeline::kUnits; ++unit) {
+    const pipeline::UnitState& st = estimator_.pipeline().unit(unit);
+    uint64_t& said = restarts_said_[static_cast<size_t>(unit)];
+    if (st.counter_restarts == said) continue;
+    // Said once per restart: the operator sees why the unit's clock offset moved.
+    said = st.counter_restarts;
+    daemon::log(daemon::LogLevel::kWarning,
+                "unit {} (serial {}): device counter restarted (power cycle?); clock alignment re-locking, restart {}",
+                unit, st.serial, said);
   }
 }
 
@@ -219,7 +233,7 @@ void LiveSide::report() const {
 void LiveSide::update_metrics(const Snapshot& snap, const std::vector<client::ServerMetrics>& servers) {
   client::EstimatorMetrics e;
   e.running = true;
-  for (const UnitView& u : snap.units) {
+  for (const UnitStatus& u : snap.units) {
     client::UnitMetrics m;
     m.unit = u.unit;
     m.serial = u.serial;
@@ -230,9 +244,9 @@ void LiveSide::update_metrics(const Snapshot& snap, const std::vector<client::Se
     m.rate_hz = u.rate_hz;
     m.temp_degC = u.temp_degC;
     m.clock_offset_s = u.clock_offset_s;
-    m.clock_offset_change_s = u.clock_offset_change_ms * 1e-3;
+    m.clock_offset_change_s = u.clock_offset_change_s;
     m.clock_drift_ppm = u.drift_ppm;
-    m.path_delay_s = u.path_delay_ms * 1e-3;
+    m.path_delay_s = u.path_delay_s;
     m.at_rest = u.at_rest;
     e.units.push_back(std::move(m));
   }

@@ -24,7 +24,6 @@
 namespace boomsense::live {
 
 namespace {
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
 constexpr int64_t kReopen_us = 200'000;  // a FIFO without a reader is tried again this often
 }  // namespace
 
@@ -271,7 +270,7 @@ bool PoseCanOutput::send_claims(int64_t now_us) {
   return all;
 }
 
-void PoseCanOutput::tick(int64_t now_us, const AngleView& estimate) {
+void PoseCanOutput::tick(int64_t now_us, const PoseEstimate& estimate) {
   sink_->service(now_us);
   hear(now_us);
   bool any_voice = false;
@@ -287,12 +286,7 @@ void PoseCanOutput::tick(int64_t now_us, const AngleView& estimate) {
     if (!estimate.valid || now_us - t_us > max_age_us_) {
       ++stats_.skipped_no_estimate;
     } else {
-      crane::JointState q;
-      q.q1_rad = estimate.q1_deg * kDeg;
-      q.q2_rad = estimate.q2_deg * kDeg;
-      q.q3_rad = estimate.q3_deg * kDeg;
-      q.q4_m = estimate.q4_m;
-      const SendResult r = sink_->send(can::encode_pose_frame(config_.layout, q, now_us));
+      const SendResult r = sink_->send(can::encode_pose_frame(config_.layout, estimate.q, now_us));
       if (r == SendResult::kSent) ++stats_.sent;
       count(r);
       if (r != SendResult::kSent) return;

@@ -8,6 +8,7 @@ namespace boomsense::live {
 
 namespace {
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
+constexpr double kQuarterTurn = 3.14159265358979323846 / 2.0;  // the telescope across the outer boom (q2 + q3 + 90 deg)
 }  // namespace
 
 SegmentAxes segment_axes(const crane::Kinematics& kinematics, int unit) {
@@ -38,8 +39,11 @@ SegmentSensors::SegmentSensors(const crane::Kinematics& kinematics, std::vector<
   for (const auto& s : sensors_) axes_.push_back(segment_axes(kinematics, s.unit));
 }
 
-std::vector<SensorReadings> SegmentSensors::read(double now_s, const AngleView& estimate, const JointFlags& flags,
+std::vector<SensorReadings> SegmentSensors::read(double now_s, const PoseEstimate& estimate,
                                                  const std::array<UnitMotion, 7>& motion) const {
+  const JointQualities& q = estimate.quality;
+  const bool q2_stale = q.q2 == JointQuality::kStale, q3_stale = q.q3 == JointQuality::kStale;
+  const bool q2_out = q.q2 == JointQuality::kExtrapolated, q3_out = q.q3 == JointQuality::kExtrapolated;
   std::vector<SensorReadings> out;
   const bool estimate_fresh = estimate.valid && now_s - estimate.t_s <= max_age_s_;
   for (size_t i = 0; i < sensors_.size(); ++i) {
@@ -52,10 +56,10 @@ std::vector<SensorReadings> SegmentSensors::read(double now_s, const AngleView& 
     // Pitch: the estimator's segment angle.
     if (estimate_fresh) {
       const bool main_boom = unit == 4;
-      r.slope.pitch_deg = main_boom ? estimate.q2_deg : estimate.q2_deg + estimate.q3_deg + 90.0;
-      const bool stale = main_boom ? flags.q2_stale : flags.q2_stale || flags.q3_stale;
-      const bool extrapolated =
-          main_boom ? flags.q2_extrapolated : flags.q2_extrapolated || flags.q3_extrapolated;
+      const double pitch_rad = main_boom ? estimate.q.q2_rad : estimate.q.q2_rad + estimate.q.q3_rad + kQuarterTurn;
+      r.slope.pitch_deg = pitch_rad / kDeg;
+      const bool stale = main_boom ? q2_stale : q2_stale || q3_stale;
+      const bool extrapolated = main_boom ? q2_out : q2_out || q3_out;
       r.slope.pitch_fom = can::figure_of_merit(true, stale, extrapolated);
       r.slope.latency_s = now_s - estimate.t_s;
     } else {

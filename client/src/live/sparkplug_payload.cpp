@@ -5,7 +5,6 @@
 #include <nlohmann/json.hpp>
 
 #include "boomsense/crane/config.hpp"
-#include "boomsense/live/telemetry.hpp"
 #include "sparkplug_b.pb.h"
 
 namespace boomsense::live::sparkplug {
@@ -150,53 +149,53 @@ std::vector<Metric> ndeath_metrics(uint64_t bd_seq) {
 }
 
 std::vector<Metric> boom_pose_metrics(const Snapshot& s) {
-  const AngleView& e = s.estimate;
+  const PoseEstimate& e = s.estimate;
+  constexpr double kDeg = 3.14159265358979323846 / 180.0;
   const auto num = [&](double x) -> Value {
     if (!e.valid) return std::monostate{};
     return fin(x);
   };
-  const PoseQuality q = pose_quality(s);
   const uint64_t t_ms = e.valid ? static_cast<uint64_t>(std::llround(e.t_s * 1e3)) : 0;
-  const auto str = [&](const std::string& v) -> Value {
+  const auto word = [&](JointQuality q) -> Value {
     if (!e.valid) return std::monostate{};
-    return v;
+    return std::string(to_string(q));
   };
-  return {Metric{"Pose/q1 slew", DataType::kDouble, num(e.q1_deg), "deg", t_ms},
-          Metric{"Pose/q2 lift", DataType::kDouble, num(e.q2_deg), "deg", t_ms},
-          Metric{"Pose/q3 transfer", DataType::kDouble, num(e.q3_deg), "deg", t_ms},
-          Metric{"Pose/q4 extension", DataType::kDouble, num(e.q4_m), "m", t_ms},
-          Metric{"Pose/slew rate", DataType::kDouble, num(e.q1_rate_degps), "deg/s", t_ms},
-          Metric{"Pose/tool x", DataType::kDouble, num(e.tool_m[0]), "m", t_ms},
-          Metric{"Pose/tool y", DataType::kDouble, num(e.tool_m[1]), "m", t_ms},
-          Metric{"Pose/tool z", DataType::kDouble, num(e.tool_m[2]), "m", t_ms},
+  return {Metric{"Pose/q1 slew", DataType::kDouble, num(e.q.q1_rad / kDeg), "deg", t_ms},
+          Metric{"Pose/q2 lift", DataType::kDouble, num(e.q.q2_rad / kDeg), "deg", t_ms},
+          Metric{"Pose/q3 transfer", DataType::kDouble, num(e.q.q3_rad / kDeg), "deg", t_ms},
+          Metric{"Pose/q4 extension", DataType::kDouble, num(e.q.q4_m), "m", t_ms},
+          Metric{"Pose/slew rate", DataType::kDouble, num(e.q1_rate_radps / kDeg), "deg/s", t_ms},
+          Metric{"Pose/tool x", DataType::kDouble, num(e.tool_m.x()), "m", t_ms},
+          Metric{"Pose/tool y", DataType::kDouble, num(e.tool_m.y()), "m", t_ms},
+          Metric{"Pose/tool z", DataType::kDouble, num(e.tool_m.z()), "m", t_ms},
           Metric{"Pose/still", DataType::kBoolean, e.valid ? Value{e.still} : Value{}, "", t_ms},
-          Metric{"Quality/q1", DataType::kString, str(q.q1), "", t_ms},
-          Metric{"Quality/q2", DataType::kString, str(q.q2), "", t_ms},
-          Metric{"Quality/q3", DataType::kString, str(q.q3), "", t_ms},
-          Metric{"Quality/q4", DataType::kString, str(q.q4), "", t_ms}};
+          Metric{"Quality/q1", DataType::kString, word(e.quality.q1), "", t_ms},
+          Metric{"Quality/q2", DataType::kString, word(e.quality.q2), "", t_ms},
+          Metric{"Quality/q3", DataType::kString, word(e.quality.q3), "", t_ms},
+          Metric{"Quality/q4", DataType::kString, word(e.quality.q4), "", t_ms}};
 }
 
-std::vector<Metric> boom_impact_metrics(const ImpactRecord* r) {
+std::vector<Metric> boom_impact_metrics(const ImpactEstimate* r) {
   const auto v = [&](auto x) -> Value {
     if (r == nullptr) return std::monostate{};
     return x;
   };
   const uint64_t t_ms = r != nullptr ? static_cast<uint64_t>(std::llround(r->t_s * 1e3)) : 0;
-  const ImpactRecord z{};
-  const ImpactRecord& i = r != nullptr ? *r : z;
+  const ImpactEstimate z{};
+  const ImpactEstimate& i = r != nullptr ? *r : z;
   return {Metric{"Impact/id", DataType::kUInt64, v(i.id), "", t_ms},
           Metric{"Impact/span", DataType::kInt32, v(static_cast<int64_t>(i.span)), "", t_ms},
           Metric{"Impact/position", DataType::kDouble, v(fin(i.position)), "", t_ms},
-          Metric{"Impact/x", DataType::kDouble, v(fin(i.at_m[0])), "m", t_ms},
-          Metric{"Impact/y", DataType::kDouble, v(fin(i.at_m[1])), "m", t_ms},
-          Metric{"Impact/z", DataType::kDouble, v(fin(i.at_m[2])), "m", t_ms},
+          Metric{"Impact/x", DataType::kDouble, v(fin(i.at_m.x())), "m", t_ms},
+          Metric{"Impact/y", DataType::kDouble, v(fin(i.at_m.y())), "m", t_ms},
+          Metric{"Impact/z", DataType::kDouble, v(fin(i.at_m.z())), "m", t_ms},
           Metric{"Impact/magnitude", DataType::kDouble, v(fin(i.magnitude_mps2)), "m/s^2", t_ms},
           Metric{"Impact/primary unit", DataType::kInt32, v(static_cast<int64_t>(i.primary_unit)), "", t_ms},
           Metric{"Impact/units detected", DataType::kInt32, v(static_cast<int64_t>(i.units_detected)), "", t_ms},
           Metric{"Impact/fit cost", DataType::kDouble, v(fin(i.fit_cost)), "", t_ms}};
 }
 
-std::vector<Metric> unit_metrics(const UnitView& u) {
+std::vector<Metric> unit_metrics(const UnitStatus& u) {
   return {Metric{"serial", DataType::kUInt32, static_cast<uint64_t>(u.serial), "", 0},
           Metric{"seen", DataType::kBoolean, u.seen, "", 0},
           Metric{"stale", DataType::kBoolean, u.stale, "", 0},

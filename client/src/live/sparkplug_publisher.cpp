@@ -54,11 +54,11 @@ struct SparkplugPublisher::Shared {
   // Handed over by the client's loop (newest only for pose and units).
   std::optional<std::vector<sp::Metric>> pose;
   std::optional<std::vector<std::vector<sp::Metric>>> units;
-  std::deque<ImpactRecord> impacts;
+  std::deque<ImpactEstimate> impacts;
   // The values the next births declare.
   std::vector<sp::Metric> last_pose = sp::boom_pose_metrics(Snapshot{});
   std::vector<std::vector<sp::Metric>> last_units;
-  std::optional<ImpactRecord> last_impact;
+  std::optional<ImpactEstimate> last_impact;
   bool stopping = false;
   bool finished = false;
   std::condition_variable finished_cv;
@@ -154,7 +154,7 @@ SparkplugPublisher::SparkplugPublisher(MqttSettings mqtt, SparkplugSettings spar
   shared_->mqtt = mqtt_;
   shared_->sp = sparkplug_;
   for (int u = 1; u <= 6; ++u) {
-    UnitView v;
+    UnitStatus v;
     v.unit = u;
     shared_->last_units.push_back(sp::unit_metrics(v));
   }
@@ -193,9 +193,9 @@ void SparkplugPublisher::publish_pose(const Snapshot& s) {
 void SparkplugPublisher::publish_units(const Snapshot& s) {
   std::vector<std::vector<sp::Metric>> all;
   for (int u = 1; u <= 6; ++u) {
-    UnitView v;
+    UnitStatus v;
     v.unit = u;
-    for (const UnitView& x : s.units)
+    for (const UnitStatus& x : s.units)
       if (x.unit == u) v = x;
     all.push_back(sp::unit_metrics(v));
   }
@@ -205,7 +205,7 @@ void SparkplugPublisher::publish_units(const Snapshot& s) {
   shared_->wake();
 }
 
-void SparkplugPublisher::publish_impact(const ImpactRecord& r) {
+void SparkplugPublisher::publish_impact(const ImpactEstimate& r) {
   std::lock_guard lock(shared_->mutex);
   if (shared_->impacts.size() >= shared_->mqtt.impact_capacity) {
     shared_->impacts.pop_front();
@@ -271,7 +271,7 @@ void SparkplugPublisher::run_thread(Shared& sh) {
   auto births = [&](bool requested) {
     std::vector<sp::Metric> pose;
     std::vector<std::vector<sp::Metric>> units;
-    std::optional<ImpactRecord> impact;
+    std::optional<ImpactEstimate> impact;
     {
       std::lock_guard lock(sh.mutex);
       pose = sh.last_pose;
@@ -374,7 +374,7 @@ void SparkplugPublisher::run_thread(Shared& sh) {
     }
     std::optional<std::vector<sp::Metric>> pose;
     std::optional<std::vector<std::vector<sp::Metric>>> units;
-    std::deque<ImpactRecord> impacts;
+    std::deque<ImpactEstimate> impacts;
     bool stopping = false;
     {
       std::lock_guard lock(sh.mutex);
@@ -407,8 +407,8 @@ void SparkplugPublisher::run_thread(Shared& sh) {
         }
       }
     }
-    std::optional<ImpactRecord> last_impact;
-    for (const ImpactRecord& r : impacts) {
+    std::optional<ImpactEstimate> last_impact;
+    for (const ImpactEstimate& r : impacts) {
       // Births have been sent on this connection: the host knows the metrics.
       publish(boom_data, sp::encode(t, next_seq(), sp::boom_impact_metrics(&r), false));
       ++impacts_sent;

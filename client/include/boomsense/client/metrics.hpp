@@ -39,7 +39,7 @@ struct ServerMetrics {
   bool command_connected = false;
 };
 
-// One unit as the online estimator sees it (live_estimator.hpp UnitView).
+// One unit as the online estimator sees it (live/estimate.hpp UnitStatus).
 struct UnitMetrics {
   int unit = 0;
   uint32_t serial = 0;

@@ -6,6 +6,7 @@
 // The client's loop calls tick() between turns; nothing here blocks.
 #pragma once
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -87,10 +88,12 @@ class LiveSide {
 
  private:
   void read_can();
+  void say_counter_restarts();
   void update_metrics(const Snapshot& snap, const std::vector<client::ServerMetrics>& servers);
 
   const daemon::Clock& clock_;
   LiveEstimator estimator_;
+  std::array<uint64_t, pipeline::kUnits + 1> restarts_said_{};  // counter restarts already logged, by unit
   client::MetricsRegistry metrics_;
   std::optional<TerminalView> view_;
   std::string http_bind_;

@@ -20,7 +20,7 @@
 
 #include "boomsense/can/frame.hpp"
 #include "boomsense/can/pose_output.hpp"
-#include "boomsense/live/live_estimator.hpp"
+#include "boomsense/live/estimate.hpp"
 #include "boomsense/live/rate_schedule.hpp"
 #include "boomsense/live/segment_sensors.hpp"
 
@@ -140,7 +140,7 @@ class PoseCanOutput {
   // Claimed, contested claims), sends the claims first, then the messages
   // when due. now_us: the cabin clock (CLOCK_REALTIME, the frames' stamps).
   // Never waits for the sink; what it drops is counted and said once.
-  void tick(int64_t now_us, const AngleView& estimate);
+  void tick(int64_t now_us, const PoseEstimate& estimate);
   const PoseCanStats& stats() const { return stats_; }
   std::string describe() const { return sink_->describe(); }
   void abandon() { sink_->abandon(); }

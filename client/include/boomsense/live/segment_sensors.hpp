@@ -27,22 +27,22 @@
 //   accelerations: the calibrated accelerometer (specific force, +g on the
 //     vertical axis of a level segment at rest) on forward, right and up,
 //     averaged since the last message.
-// Figures of merit (can::figure_of_merit): pitch from the joint's quality
-// (stale when one of its units fell silent for a second: q2 units 4, 5;
-// q3 units 3, 4, 5; extrapolated: the estimator's flag for the joint, not
-// yet on main: the callers pass false), roll, rates and accelerations from
-// the sensor's own unit. Latency: the estimate's age (pitch and roll), the
+// Figures of merit (can::figure_of_merit): pitch from the joints' quality in
+// the estimate (stale when one of its units fell silent for a second: q2
+// units 4, 5; q3 units 3, 4, 5; extrapolated: outside the calibration
+// drive), roll, rates and accelerations from the sensor's own unit. Latency: the estimate's age (pitch and roll), the
 // newest sample's (rates).
 #pragma once
 
 #include <Eigen/Core>
 
+#include <array>
 #include <vector>
 
 #include "boomsense/can/pose_output.hpp"
 #include "boomsense/can/standard_output.hpp"
 #include "boomsense/crane/kinematics.hpp"
-#include "boomsense/live/live_estimator.hpp"
+#include "boomsense/live/estimate.hpp"
 
 namespace boomsense::live {
 
@@ -59,18 +59,13 @@ struct SensorReadings {
   bool unit_fresh = false;  // the unit's newest sample is recent: the sensor may speak
 };
 
-struct JointFlags {
-  bool q2_stale = false, q3_stale = false;
-  bool q2_extrapolated = false, q3_extrapolated = false;  // the estimator's envelope flags (false until it has them)
-};
-
 class SegmentSensors {
  public:
   SegmentSensors(const crane::Kinematics& kinematics, std::vector<can::SlopeSensorConfig> sensors,
                  double max_age_s = 0.2);
   // One reading per sensor (in the configuration's order). `motion[u]` is
   // unit u's (index 1..6); `now_s` the cabin clock.
-  std::vector<SensorReadings> read(double now_s, const AngleView& estimate, const JointFlags& flags,
+  std::vector<SensorReadings> read(double now_s, const PoseEstimate& estimate,
                                    const std::array<UnitMotion, 7>& motion) const;
   const std::vector<can::SlopeSensorConfig>& sensors() const { return sensors_; }
 

@@ -17,7 +17,7 @@
 #include <variant>
 #include <vector>
 
-#include "boomsense/live/live_estimator.hpp"
+#include "boomsense/live/estimate.hpp"
 
 namespace boomsense::live::sparkplug {
 
@@ -76,13 +76,13 @@ std::string topic(std::string_view group, std::string_view type, std::string_vie
                   std::string_view device = {});
 std::string state_topic(std::string_view host_id);
 
-// The metrics of each message, from the live estimator's views.
+// The metrics of each message, from the output contract (estimate.hpp).
 std::vector<Metric> node_birth_metrics(uint64_t bd_seq, std::string_view crane_id);
 std::vector<Metric> ndeath_metrics(uint64_t bd_seq);
 // The boom device: pose (q1..q4, slew rate, tool, still, quality) and the
 // last impact's metrics (null before the first one).
 std::vector<Metric> boom_pose_metrics(const Snapshot& s);
-std::vector<Metric> boom_impact_metrics(const ImpactRecord* r);  // nullptr: all null (the birth's)
-std::vector<Metric> unit_metrics(const UnitView& u);
+std::vector<Metric> boom_impact_metrics(const ImpactEstimate* r);  // nullptr: all null (the birth's)
+std::vector<Metric> unit_metrics(const UnitStatus& u);
 
 }  // namespace boomsense::live::sparkplug

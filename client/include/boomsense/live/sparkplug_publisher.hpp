@@ -32,7 +32,7 @@
 #include <thread>
 #include <vector>
 
-#include "boomsense/live/live_estimator.hpp"
+#include "boomsense/live/estimate.hpp"
 #include "boomsense/live/mqtt_publisher.hpp"
 #include "boomsense/live/sparkplug_payload.hpp"
 
@@ -66,7 +66,7 @@ class SparkplugPublisher {
   void publish_pose(const Snapshot& s);
   // The units' DDATA (once a second).
   void publish_units(const Snapshot& s);
-  void publish_impact(const ImpactRecord& r);
+  void publish_impact(const ImpactEstimate& r);
 
   SparkplugStats stats() const;
   std::string edge_node() const { return mqtt_.crane_id; }
