@@ -7,6 +7,7 @@ add_library(boomsense_offline STATIC
   src/csv_table.cpp
   src/csv_files.cpp
   src/replay.cpp
+  src/replay_csv.cpp
   src/pose_drive.cpp
   src/pose_heldout.cpp
   src/pose_flow.cpp
@@ -21,3 +22,11 @@ target_link_libraries(boomsense_offline
   PRIVATE boomsense_warnings)
 add_library(boomsense::offline ALIAS boomsense_offline)
 boomsense_tool_link(boomsense::offline)
+
+# The CSV files of `boomsense attitude` (reader and writer), apart from the
+# offline library so that the attitude benchmarks link the filter and this only.
+add_library(boomsense_attitude_csv STATIC src/attitude_csv.cpp)
+target_include_directories(boomsense_attitude_csv PUBLIC include)
+target_link_libraries(boomsense_attitude_csv PUBLIC boomsense::attitude PRIVATE boomsense_warnings)
+add_library(boomsense::attitude_csv ALIAS boomsense_attitude_csv)
+boomsense_tool_link(boomsense::attitude_csv)

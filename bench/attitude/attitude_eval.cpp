@@ -22,7 +22,7 @@
 #include <utility>
 #include <vector>
 
-#include "boomsense/attitude/attitude_csv.hpp"
+#include "boomsense/offline/attitude_csv.hpp"
 #include "boomsense/attitude/dcm_ekf.hpp"
 
 namespace att = boomsense::attitude;
@@ -133,7 +133,7 @@ int main(int argc, char** argv) {
   }
   try {
     std::vector<std::string> names;
-    std::vector<att::ImuCsv> inputs;
+    std::vector<boomsense::offline::ImuCsv> inputs;
     std::vector<Truth> truths;
     std::vector<std::string> paths;
     for (const auto& e : std::filesystem::directory_iterator(argv[arg])) {
@@ -142,8 +142,8 @@ int main(int argc, char** argv) {
     }
     std::sort(paths.begin(), paths.end());
     for (const auto& p : paths) {
-      inputs.push_back(att::read_imu_csv_file(p));
-      for (att::ImuSample& s : inputs.back().samples) {
+      inputs.push_back(boomsense::offline::read_imu_csv_file(p));
+      for (boomsense::offline::ImuSample& s : inputs.back().samples) {
         if (clip_accel_mps2 > 0.0) s.accel_mps2 = s.accel_mps2.cwiseMax(-clip_accel_mps2).cwiseMin(clip_accel_mps2);
         if (clip_gyro_radps > 0.0) s.gyro_radps = s.gyro_radps.cwiseMax(-clip_gyro_radps).cwiseMin(clip_gyro_radps);
       }

@@ -10,7 +10,7 @@
 #include <exception>
 #include <string>
 
-#include "boomsense/attitude/attitude_csv.hpp"
+#include "boomsense/offline/attitude_csv.hpp"
 #include "boomsense/attitude/dcm_ekf.hpp"
 
 namespace att = boomsense::attitude;
@@ -47,13 +47,13 @@ int main(int argc, char** argv) {
   params.accel_saturation_mps2 = 0.98 * accel_range_g * params.gravity_mps2;
   try {
     for (int f = arg + 2; f < argc; ++f) {
-      const att::ImuCsv input = att::read_imu_csv_file(argv[f]);
+      const boomsense::offline::ImuCsv input = boomsense::offline::read_imu_csv_file(argv[f]);
       double best_s = 1e300;
       double checksum = 0.0;  // keeps the optimiser from dropping the loop
       for (int r = 0; r < repeats; ++r) {
         att::DcmEkf filter(params);
         const auto start = std::chrono::steady_clock::now();
-        for (const att::ImuSample& s : input.samples)
+        for (const boomsense::offline::ImuSample& s : input.samples)
           checksum += filter.update(s.t_s, s.gyro_radps, s.accel_mps2).up.z();
         const double elapsed_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
         if (elapsed_s < best_s) best_s = elapsed_s;

@@ -12,11 +12,3 @@ elseif(CMAKE_BUILD_TYPE STREQUAL "Debug")
   target_compile_options(boomsense_attitude PRIVATE -O1)
 endif()
 add_library(boomsense::attitude ALIAS boomsense_attitude)
-
-# The attitude CSV reader/writer used by `boomsense attitude` and the tests.
-add_library(boomsense_attitude_csv STATIC src/attitude_csv.cpp)
-target_include_directories(boomsense_attitude_csv PUBLIC include)
-target_link_libraries(boomsense_attitude_csv PUBLIC boomsense_attitude PRIVATE boomsense_warnings)
-add_library(boomsense::attitude_csv ALIAS boomsense_attitude_csv)
-
-boomsense_tool_link(boomsense::attitude_csv)

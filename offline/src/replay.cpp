@@ -5,7 +5,7 @@
 #include <stdexcept>
 
 #include "boomsense/protocol/files.hpp"
-#include "boomsense/timing/output_csv.hpp"
+#include "boomsense/offline/replay_csv.hpp"
 
 namespace boomsense::offline {
 
@@ -102,9 +102,9 @@ ReplayResult run_replay(const pipeline::PipelineInputs& in, const std::filesyste
     throw std::runtime_error(pipeline::impact_calibration_path(calib_dir).string() +
                              ": missing (run `boomsense calib impacts` first); --impacts needs it");
   protocol::refuse_shared_outputs({{"the angles output", job.angles_csv}, {"the impacts output", job.impacts_csv}});
-  std::optional<timing::CsvOutputFile> angles, impacts;
-  if (!job.angles_csv.empty()) angles.emplace(job.angles_csv, timing::kAnglesCsvHeader, job.inputs);
-  if (!job.impacts_csv.empty()) impacts.emplace(job.impacts_csv, timing::kImpactsCsvHeader, job.inputs);
+  std::optional<CsvOutputFile> angles, impacts;
+  if (!job.angles_csv.empty()) angles.emplace(job.angles_csv, kAnglesCsvHeader, job.inputs);
+  if (!job.impacts_csv.empty()) impacts.emplace(job.impacts_csv, kImpactsCsvHeader, job.inputs);
 
   pipeline::PipelineParams params = job.params;
   params.detect_impacts = in.impacts.has_value();
@@ -119,7 +119,7 @@ ReplayResult run_replay(const pipeline::PipelineInputs& in, const std::filesyste
     result.q2_max_deg = std::max(result.q2_max_deg, o.q2_rad * kDegPerRad);
     result.q3_min_deg = std::min(result.q3_min_deg, o.q3_rad * kDegPerRad);
     result.q3_max_deg = std::max(result.q3_max_deg, o.q3_rad * kDegPerRad);
-    if (angles) angles->write_row(timing::format_angles_row(timing::nearest_us(o.t_s), o.q2_rad, o.q3_rad));
+    if (angles) angles->write_row(format_angles_row(nearest_us(o.t_s), o.q2_rad, o.q3_rad));
     if (job.reference != nullptr) {
       if (const auto r = job.reference->at(o.t_s)) {
         result.q2_error_deg.push_back((o.q2_rad - r->q2_rad) * kDegPerRad);
@@ -130,7 +130,7 @@ ReplayResult run_replay(const pipeline::PipelineInputs& in, const std::filesyste
   pipe.on_impact = [&](const pipeline::ImpactOutput& o) {
     ++result.impact_rows;
     if (impacts)
-      impacts->write_row(timing::format_impact_row(timing::nearest_us(o.event.time_s), o.event.primary_unit,
+      impacts->write_row(format_impact_row(nearest_us(o.event.time_s), o.event.primary_unit,
                                                    o.location.span, o.location.position, o.event.magnitude_mps2));
   };
   result.run = replay_recording(pipe, job.recording, job.reference, progress);

@@ -1,6 +1,6 @@
 // The CSV side of `boomsense attitude`: parsing errors name file and line; the
 // golden output for the committed input.
-#include "boomsense/attitude/attitude_csv.hpp"
+#include "boomsense/offline/attitude_csv.hpp"
 
 #include <gtest/gtest.h>
 
@@ -12,7 +12,13 @@
 #include <string>
 #include <vector>
 
-namespace boomsense::attitude {
+namespace boomsense::offline {
+
+using attitude::DcmEkf;
+using attitude::State;
+using attitude::Variant;
+using attitude::improved_params;
+using attitude::paper_params;
 namespace {
 
 const std::string kData = BOOMSENSE_ATTITUDE_TEST_DATA;
@@ -139,4 +145,4 @@ TEST_P(Golden, GoldenOutputFollowsSimulatedTruth) {
 }
 
 }  // namespace
-}  // namespace boomsense::attitude
+}  // namespace boomsense::offline

@@ -10,7 +10,7 @@
 #include <stdexcept>
 #include <string>
 
-#include "boomsense/attitude/attitude_csv.hpp"
+#include "boomsense/offline/attitude_csv.hpp"
 #include "boomsense/attitude/dcm_ekf.hpp"
 #include "boomsense/cli/numeric.hpp"
 #include "command_registry.hpp"
@@ -39,12 +39,12 @@ double range_for(double peak, std::initializer_list<double> settings) {
 // sample above it would be taken as clipped (issue 24: BROAD's trials,
 // beyond +-8 g / +-500 deg/s, scored 5.09 deg instead of 0.75 with their
 // ranges). Said once, naming the ranges to pass.
-void warn_beyond_range(const att::ImuCsv& input, const AttitudeOptions& opt, double gravity_mps2) {
+void warn_beyond_range(const boomsense::offline::ImuCsv& input, const AttitudeOptions& opt, double gravity_mps2) {
   constexpr double kRadToDeg = 57.29577951308232;
   constexpr double kSlack = 1.01;  // unit conversions (g = 9.81 or 9.80665) stay well inside 1 %
   double gyro_peak_dps = 0.0, accel_peak_g = 0.0;
   uint64_t beyond = 0;
-  for (const att::ImuSample& s : input.samples) {
+  for (const boomsense::offline::ImuSample& s : input.samples) {
     const double g = s.gyro_radps.cwiseAbs().maxCoeff() * kRadToDeg;
     const double a = s.accel_mps2.cwiseAbs().maxCoeff() / gravity_mps2;
     if (!std::isfinite(g) || !std::isfinite(a)) continue;  // rejected and counted by the filter
@@ -81,10 +81,10 @@ void run_attitude(const AttitudeOptions& opt) {
   params.gyro_saturation_radps = 0.98 * opt.gyro_range_dps * 0.017453292519943295;
   params.accel_saturation_mps2 = 0.98 * opt.accel_range_g * params.gravity_mps2;
 
-  const att::ImuCsv input = att::read_imu_csv_file(opt.input);
+  const boomsense::offline::ImuCsv input = boomsense::offline::read_imu_csv_file(opt.input);
   warn_beyond_range(input, opt, params.gravity_mps2);
   att::DcmEkf filter(params);
-  const att::State end = att::write_up_csv(input, filter, stdout);
+  const att::State end = boomsense::offline::write_up_csv(input, filter, stdout);
   if (std::fflush(stdout) != 0) throw std::runtime_error("stdout: write failed");
   if (end.rejected_non_finite > 0) {
     std::fprintf(stderr, "boomsense: warning: %s: %llu samples with NaN/inf rejected (previous estimate repeated)\n",

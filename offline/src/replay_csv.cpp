@@ -1,11 +1,11 @@
-#include "boomsense/timing/output_csv.hpp"
+#include "boomsense/offline/replay_csv.hpp"
 
 #include <cerrno>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
 
-namespace boomsense::timing {
+namespace boomsense::offline {
 namespace {
 constexpr double kDegPerRad = 180.0 / 3.14159265358979323846;
 
@@ -68,4 +68,4 @@ void CsvOutputFile::write_row(std::string_view row) {
 
 void CsvOutputFile::commit() { file_.commit(); }
 
-}  // namespace boomsense::timing
+}  // namespace boomsense::offline

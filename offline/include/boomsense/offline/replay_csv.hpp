@@ -14,7 +14,7 @@
 
 #include "boomsense/protocol/files.hpp"
 
-namespace boomsense::timing {
+namespace boomsense::offline {
 
 inline constexpr std::string_view kAnglesCsvHeader = "time_s,q2_deg,q3_deg";
 inline constexpr std::string_view kImpactsCsvHeader = "time_s,primary_unit,span,position,magnitude_ms2";
@@ -54,4 +54,4 @@ class CsvOutputFile {
   uint64_t rows_ = 0;
 };
 
-}  // namespace boomsense::timing
+}  // namespace boomsense::offline

@@ -1,4 +1,4 @@
-#include "boomsense/attitude/attitude_csv.hpp"
+#include "boomsense/offline/attitude_csv.hpp"
 
 #include <array>
 #include <charconv>
@@ -7,7 +7,7 @@
 #include <stdexcept>
 #include <string_view>
 
-namespace boomsense::attitude {
+namespace boomsense::offline {
 
 namespace {
 
@@ -106,7 +106,7 @@ State write_up_csv(const ImuCsv& input, DcmEkf& filter, std::FILE* out) {
   char buf[160];
   for (std::size_t i = 0; i < input.samples.size(); ++i) {
     const ImuSample& s = input.samples[i];
-    const Output o = filter.update(s.t_s, s.gyro_radps, s.accel_mps2);
+    const attitude::Output o = filter.update(s.t_s, s.gyro_radps, s.accel_mps2);
     const int n = std::snprintf(buf, sizeof buf, ",%.7f,%.7f,%.7f\n", o.up.x(), o.up.y(), o.up.z());
     std::fputs(input.t_text[i].c_str(), out);
     std::fwrite(buf, 1, static_cast<std::size_t>(n), out);
@@ -114,4 +114,4 @@ State write_up_csv(const ImuCsv& input, DcmEkf& filter, std::FILE* out) {
   return filter.state();
 }
 
-}  // namespace boomsense::attitude
+}  // namespace boomsense::offline

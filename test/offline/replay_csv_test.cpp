@@ -1,4 +1,4 @@
-#include "boomsense/timing/output_csv.hpp"
+#include "boomsense/offline/replay_csv.hpp"
 
 #include <gtest/gtest.h>
 #include <unistd.h>
@@ -7,7 +7,7 @@
 #include <fstream>
 #include <sstream>
 
-namespace bt = boomsense::timing;
+namespace bt = boomsense::offline;
 namespace fs = std::filesystem;
 
 namespace {

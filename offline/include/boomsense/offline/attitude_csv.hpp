@@ -1,4 +1,5 @@
-// The CSV files of `boomsense attitude` (INTERFACES.md section 5):
+// The CSV files of `boomsense attitude` (INTERFACES.md section 5), a file
+// format beside the I/O-free filter (estimator/attitude):
 // input header `t,gx,gy,gz,ax,ay,az` (s, rad/s, m/s^2), output `t,ux,uy,uz`.
 #pragma once
 
@@ -9,7 +10,11 @@
 #include <string>
 #include <vector>
 
-namespace boomsense::attitude {
+namespace boomsense::offline {
+
+using attitude::DcmEkf;
+using attitude::State;
+using attitude::Vector3;
 
 struct ImuSample {
   double t_s = 0.0;
@@ -36,4 +41,4 @@ ImuCsv read_imu_csv_file(const std::string& path);
 // samples were rejected or saturated).
 State write_up_csv(const ImuCsv& input, DcmEkf& filter, std::FILE* out);
 
-}  // namespace boomsense::attitude
+}  // namespace boomsense::offline
