@@ -1,7 +1,8 @@
 # IMU package firmware: the portable core (freestanding C++), the simulated
-# MPU-6050, and per target: host virtual package, QEMU Cortex-M4 image,
+# MPU-6050, and per target: QEMU Cortex-M4 image,
 # Teensy 3.2 image (cross-builds: BOOMSENSE_FIRMWARE_ONLY with
-# BOOMSENSE_FIRMWARE_BOARD), and the flasher (host only).
+# BOOMSENSE_FIRMWARE_BOARD), and the flasher (host only). The virtual
+# package that runs the core on the host is a tool: tools/virtual-imu.
 
 # Freestanding rules are enforced on the host build too, so a heap, throw or
 # typeid in the core fails every build, not only the cross-build.
@@ -49,7 +50,7 @@ if(BOOMSENSE_FIRMWARE_ONLY)
   return()
 endif()
 
-foreach(part host flasher)
+foreach(part flasher)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
     add_subdirectory(${part})
   endif()

@@ -12,10 +12,12 @@
 #include <stdexcept>
 
 #include "boomsense/firmware/mpu6050.hpp"
-#include "boomsense/firmware/virtual_package.hpp"
+#include "boomsense/virtual_imu/virtual_package.hpp"
 
 namespace boomsense::firmware {
 namespace {
+
+using namespace boomsense::virtual_imu;
 
 TEST(VirtualPackage, GivenSerialThenFactoryOffsetsReproduceItThroughEquation1) {
   for (uint32_t serial : {0u, 1u, 4660u, 1193046u, 0xFFFFFFu}) {

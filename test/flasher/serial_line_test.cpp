@@ -6,7 +6,7 @@
 
 #include <thread>
 
-#include "boomsense/firmware/virtual_package.hpp"
+#include "boomsense/virtual_imu/virtual_package.hpp"
 #include "boomsense/flasher/libusb_transport.hpp"
 #include "boomsense/protocol/frame.hpp"
 
@@ -14,7 +14,7 @@ namespace boomsense::flasher {
 namespace {
 
 TEST(PosixUnitSerialLine, WhenBootloaderRequestedThenPortIsSetTo134Baud) {
-  firmware::PtySerial pty("");
+  virtual_imu::PtySerial pty("");
   PosixUnitSerialLine line;
   line.request_bootloader(pty.slave_path());
   // Teensyduino reboots into HalfKay when the host sets 134 baud; the pty
@@ -38,7 +38,7 @@ TEST(PosixUnitSerialLine, GivenMissingPortThenErrorNamesIt) {
 }
 
 TEST(PosixUnitSerialLine, GivenUnitStreamingThenCountsValidFramesOnly) {
-  firmware::PtySerial pty("");
+  virtual_imu::PtySerial pty("");
   std::thread writer([&pty] {
     uint8_t bytes[protocol::kFrameSize];
     for (int i = 0; i < 300; ++i) {
@@ -61,7 +61,7 @@ TEST(PosixUnitSerialLine, GivenUnitStreamingThenCountsValidFramesOnly) {
 }
 
 TEST(PosixUnitSerialLine, GivenOkLineAmongTheFramesThenReadBackHasItsVersion) {
-  firmware::PtySerial pty("");
+  virtual_imu::PtySerial pty("");
   std::thread writer([&pty] {
     uint8_t bytes[protocol::kFrameSize];
     for (int i = 0; i < 200; ++i) {

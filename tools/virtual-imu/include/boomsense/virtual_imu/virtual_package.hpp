@@ -13,7 +13,7 @@
 #include "boomsense/firmware/sim_mpu6050.hpp"
 #include "boomsense/sim/motion_source.hpp"
 
-namespace boomsense::firmware {
+namespace boomsense::virtual_imu {
 
 // Factory offsets that make equation 1 yield `serial` exactly (each offset
 // one byte of the serial, all non-negative): the virtual unit of serial N
@@ -25,10 +25,10 @@ FactoryOffsets offsets_for_serial(uint32_t serial);
 
 // The crane simulator's truth for one unit, as the simulated sensor's motion
 // source. Times: device microseconds since power-on -> simulator seconds.
-class SimUnitMotion final : public MotionSource {
+class SimUnitMotion final : public firmware::MotionSource {
  public:
   SimUnitMotion(sim::UnitMotionSource& source, int unit) : source_(source), unit_(unit) {}
-  MotionSample sample(uint64_t t_us) noexcept override;
+  firmware::MotionSample sample(uint64_t t_us) noexcept override;
 
  private:
   sim::UnitMotionSource& source_;
@@ -50,7 +50,7 @@ FaultEvent parse_fault(const std::string& text);
 // discipline never echoes and a reader may come and go); frames are written
 // whole to the master or dropped when the reader lags by more than one
 // tty buffer.
-class PtySerial final : public SerialOut {
+class PtySerial final : public firmware::SerialOut {
  public:
   // Creates the pty; `link` (may be empty) becomes a symlink to the slave. An
   // existing path that is not a symlink is never replaced (throws).
@@ -75,7 +75,7 @@ class PtySerial final : public SerialOut {
 };
 
 // Writes to a file descriptor (stdout, a pipe), blocking.
-class FdSerial final : public SerialOut {
+class FdSerial final : public firmware::SerialOut {
  public:
   explicit FdSerial(int fd) : fd_(fd) {}
   bool can_write(size_t) noexcept override { return !broken_; }
@@ -88,4 +88,4 @@ class FdSerial final : public SerialOut {
   bool broken_ = false;
 };
 
-}  // namespace boomsense::firmware
+}  // namespace boomsense::virtual_imu

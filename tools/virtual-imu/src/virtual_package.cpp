@@ -1,4 +1,4 @@
-#include "boomsense/firmware/virtual_package.hpp"
+#include "boomsense/virtual_imu/virtual_package.hpp"
 
 #include <fcntl.h>
 #include <sys/ioctl.h>
@@ -11,7 +11,9 @@
 #include <cstring>
 #include <stdexcept>
 
-namespace boomsense::firmware {
+namespace boomsense::virtual_imu {
+
+using firmware::MotionSample;
 
 FactoryOffsets offsets_for_serial(uint32_t serial) {
   if (serial > 0xFFFFFFu) throw std::invalid_argument("serial " + std::to_string(serial) + " does not fit 24 bits");
@@ -162,4 +164,4 @@ void FdSerial::write(const uint8_t* data, size_t size) noexcept {
   }
 }
 
-}  // namespace boomsense::firmware
+}  // namespace boomsense::virtual_imu

@@ -11,7 +11,7 @@
 #include <thread>
 
 #include "boomsense/cli/stop_signals.hpp"
-#include "boomsense/firmware/virtual_package.hpp"
+#include "boomsense/virtual_imu/virtual_package.hpp"
 
 #if defined(BOOMSENSE_HAVE_SIM)
 #include "boomsense/crane/config.hpp"
@@ -23,7 +23,7 @@
 
 namespace {
 
-using boomsense::firmware::FaultEvent;
+using boomsense::virtual_imu::FaultEvent;
 
 struct Options {
   uint32_t serial = 0x123456;  // 1193046
@@ -45,6 +45,7 @@ struct Options {
 
 int run(const Options& o) {
   using namespace boomsense::firmware;
+  using namespace boomsense::virtual_imu;
   std::vector<FaultEvent> faults;
   for (const auto& f : o.faults) faults.push_back(parse_fault(f));
 
