@@ -29,7 +29,7 @@ set_target_properties(boomsense_sparkplug_proto PROPERTIES POSITION_INDEPENDENT_
 
 add_library(boomsense_live STATIC
   src/live/latency_histogram.cpp src/live/live_estimator.cpp src/live/page_payload.cpp src/live/terminal_text.cpp
-  src/live/status_json.cpp src/live/http_server.cpp src/live/can_follower.cpp src/live/terminal_view.cpp
+  src/live/status_json.cpp src/live/channel_metrics.cpp src/live/http_server.cpp src/live/can_follower.cpp src/live/terminal_view.cpp
   src/live/live_side.cpp src/live/telemetry.cpp src/live/mqtt_publisher.cpp src/live/pose_can_output.cpp
   src/live/segment_sensors.cpp src/live/sparkplug_payload.cpp src/live/sparkplug_publisher.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/live_page.cpp)

@@ -55,6 +55,11 @@ std::string prometheus_number(double value) {
   return fmt::format("{}", value);
 }
 
+void PrometheusText::scalar(std::string_view name, Type type, std::string_view help, uint64_t value) {
+  family(name, type, help);
+  sample(name, {}, value);
+}
+
 void PrometheusText::family(std::string_view name, Type type, std::string_view help) {
   if (!valid_name(name)) throw std::logic_error(fmt::format("bad metric name '{}'", name));
   text_ += fmt::format("# HELP {} {}\n# TYPE {} {}\n", name, escape(help, false), name, type_name(type));

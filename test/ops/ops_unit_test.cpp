@@ -17,6 +17,7 @@
 #include "boomsense/client/metrics.hpp"
 #include "boomsense/daemon/notify.hpp"
 #include "boomsense/daemon/prometheus.hpp"
+#include "boomsense/live/channel_metrics.hpp"
 #include "boomsense/live/latency_histogram.hpp"
 
 namespace {
@@ -58,22 +59,24 @@ TEST(PrometheusText, HistogramEndsInInfEqualToCount) {
 }
 
 TEST(ClientMetrics, MqttFieldsAreZeroUntilAPublisherCounts) {
+  namespace bl = boomsense::live;
   boomsense::client::MetricsRegistry r;
-  std::string text = boomsense::client::format_metrics(r.snapshot());
+  r.set_section("mqtt", [](PrometheusText& m) { bl::write_mqtt_metrics(m, bl::MqttMetrics{}); });
+  std::string text = r.exposition();
   EXPECT_NE(text.find("\nboomsense_client_mqtt_connected 0\n"), std::string::npos);
   EXPECT_NE(text.find("\nboomsense_client_mqtt_messages_dropped_total 0\n"), std::string::npos);
   EXPECT_NE(text.find("# TYPE boomsense_client_mqtt_messages_published_total counter\n"), std::string::npos);
   EXPECT_EQ(text.find("boomsense_client_mqtt_messages_published_total{"), std::string::npos);
   // WHEN the loop copies a publisher's figures
-  boomsense::client::MqttMetrics q;
+  bl::MqttMetrics q;
   q.enabled = true;
   q.connected = true;
   q.connects = 2;
   q.published_by_topic = {{"boomsense/crane1/pose", 25}, {"boomsense/crane1/impact", 1}};
   q.dropped = 3;
   q.impacts_pending = 4;
-  r.set_mqtt(q);
-  text = boomsense::client::format_metrics(r.snapshot());
+  r.set_section("mqtt", [q](PrometheusText& m) { bl::write_mqtt_metrics(m, q); });
+  text = r.exposition();
   EXPECT_NE(text.find("\nboomsense_client_mqtt_enabled 1\n"), std::string::npos);
   EXPECT_NE(text.find("\nboomsense_client_mqtt_connected 1\n"), std::string::npos);
   EXPECT_NE(text.find("\nboomsense_client_mqtt_connects_total 2\n"), std::string::npos);
@@ -83,6 +86,28 @@ TEST(ClientMetrics, MqttFieldsAreZeroUntilAPublisherCounts) {
             std::string::npos);
   EXPECT_NE(text.find("\nboomsense_client_mqtt_messages_dropped_total 3\n"), std::string::npos);
   EXPECT_NE(text.find("\nboomsense_client_mqtt_impacts_pending 4\n"), std::string::npos);
+}
+
+TEST(ClientMetrics, GivenChannelSectionsThenEachIsWrittenOnceInItsFirstOrderWithItsNewestValues) {
+  boomsense::client::MetricsRegistry r;
+  const auto gauge = [](const char* name, uint64_t v) {
+    return [name, v](PrometheusText& m) { m.scalar(name, PrometheusText::Type::kGauge, "test", v); };
+  };
+  r.set_section("a", gauge("section_a", 1));
+  r.set_section("b", gauge("section_b", 2));
+  r.set_section("a", gauge("section_a", 3));  // newer values, same place
+  const std::string text = r.exposition(gauge("scrape_extra", 4));
+  EXPECT_EQ(text.find("\nsection_a 1\n"), std::string::npos) << text;
+  const size_t servers = text.find("# TYPE boomsense_client_datagrams_total counter");
+  const size_t a = text.find("\nsection_a 3\n"), b = text.find("\nsection_b 2\n"), x = text.find("\nscrape_extra 4\n");
+  ASSERT_NE(servers, std::string::npos);
+  ASSERT_NE(a, std::string::npos);
+  ASSERT_NE(b, std::string::npos);
+  ASSERT_NE(x, std::string::npos);
+  EXPECT_LT(servers, a);
+  EXPECT_LT(a, b);
+  EXPECT_LT(b, x);
+  EXPECT_EQ(text.find("section_a", a + 2), std::string::npos) << "written once";
 }
 
 TEST(ClientMetrics, StatusLineOncePerSecond) {

@@ -13,6 +13,7 @@
 #include "boomsense/can/filter.hpp"
 #include "boomsense/can/socketcan.hpp"
 #include "boomsense/daemon/log.hpp"
+#include "boomsense/live/channel_metrics.hpp"
 #include "boomsense/daemon/net.hpp"
 #include "boomsense/live/page.hpp"
 #include "boomsense/live/page_payload.hpp"
@@ -43,14 +44,14 @@ LiveSide::LiveSide(const LiveOptions& o, const daemon::Clock& clock)
     if (!bind) throw std::runtime_error(fmt::format("--http-bind '{}' is not an IPv4 address", o.http_bind));
     http_.emplace(*bind, static_cast<uint16_t>(o.http_port), page_html(), HttpServer::kIdleTimeout_ms,
                   [this](const HttpStats& st) {  // on the page server's thread
-                    client::MetricsSnapshot s = metrics_.snapshot();
-                    s.page.clients_connected = st.open_connections;
-                    s.page.event_streams = st.event_streams;
-                    s.page.connections_total = st.connections;
-                    s.page.events_sent = st.events_sent;
-                    s.page.events_dropped = st.events_dropped;
-                    s.page.timed_out = st.timed_out;
-                    return client::format_metrics(s);
+                    PageMetrics p;
+                    p.clients_connected = st.open_connections;
+                    p.event_streams = st.event_streams;
+                    p.connections_total = st.connections;
+                    p.events_sent = st.events_sent;
+                    p.events_dropped = st.events_dropped;
+                    p.timed_out = st.timed_out;
+                    return metrics_.exposition([p](daemon::PrometheusText& m) { write_page_metrics(m, p); });
                   });
     http_bind_ = o.http_bind;
     daemon::log(daemon::LogLevel::kNotice, "live page on http://{}:{}/", o.http_bind, http_->port());
@@ -101,6 +102,10 @@ LiveSide::LiveSide(const LiveOptions& o, const daemon::Clock& clock)
                   s.unit, s.source, o.can_out_hz, can_out_->describe());
   }
   if (o.terminal_fd >= 0) view_.emplace(o.terminal_fd);
+  // The channels' sections, zero until the first publication (every family
+  // is there from the first scrape; MQTT's zero without a publisher).
+  metrics_.set_section("estimator", [](daemon::PrometheusText& m) { write_estimator_metrics(m, EstimatorMetrics{}); });
+  metrics_.set_section("mqtt", [](daemon::PrometheusText& m) { write_mqtt_metrics(m, MqttMetrics{}); });
   can_log_ = o.can_log;
 }
 
@@ -231,10 +236,10 @@ void LiveSide::report() const {
 }
 
 void LiveSide::update_metrics(const Snapshot& snap, const std::vector<client::ServerMetrics>& servers) {
-  client::EstimatorMetrics e;
+  EstimatorMetrics e;
   e.running = true;
   for (const UnitStatus& u : snap.units) {
-    client::UnitMetrics m;
+    UnitMetrics m;
     m.unit = u.unit;
     m.serial = u.serial;
     if (u.server_index >= 0 && static_cast<size_t>(u.server_index) < servers.size())
@@ -265,10 +270,10 @@ void LiveSide::update_metrics(const Snapshot& snap, const std::vector<client::Se
   e.reference_samples = snap.reference_samples;
   e.unknown_serial = snap.unknown_serial;
   metrics_.set_servers(servers);
-  metrics_.set_estimator(std::move(e));
+  metrics_.set_section("estimator", [e = std::move(e)](daemon::PrometheusText& m) { write_estimator_metrics(m, e); });
   if (mqtt_) {
     const MqttStats st = mqtt_->stats();
-    client::MqttMetrics q;
+    MqttMetrics q;
     q.enabled = true;
     q.connected = st.connected;
     q.connects = st.connections;
@@ -277,7 +282,7 @@ void LiveSide::update_metrics(const Snapshot& snap, const std::vector<client::Se
                             {mqtt_->topic("impact"), st.impacts_published}};
     q.dropped = st.pose_dropped + st.units_dropped + st.impacts_dropped;
     q.impacts_pending = st.impacts_pending;
-    metrics_.set_mqtt(std::move(q));
+    metrics_.set_section("mqtt", [q = std::move(q)](daemon::PrometheusText& m) { write_mqtt_metrics(m, q); });
   }
 }
 

@@ -1,11 +1,11 @@
 // The client's metrics (issue 15, item 3): what GET /metrics on the page
 // server answers, in the Prometheus text format 0.0.4
 // (daemon/prometheus.hpp). A MetricsRegistry holds the latest values under a
-// mutex: the client's loop sets its parts (per server, per unit, the
-// estimator) a few times a second, a publisher thread (MQTT) counts its
-// messages into it at any time, and the page server's thread takes a
-// snapshot() per scrape and adds its own connection counts. Nothing here
-// blocks for longer than a copy of the snapshot.
+// mutex: the client's loop sets the per-server part a few times a second,
+// and each channel above this library registers its own section (issue 25:
+// this library knows none of them); the page server's thread formats the
+// exposition per scrape and adds its own connection counts. Nothing here
+// blocks for longer than a copy of the sections.
 //
 // Names: boomsense_client_*, counters end in _total, times in seconds.
 // Families without data (no estimator, no MQTT publisher) still get their
@@ -14,6 +14,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <map>
 #include <mutex>
 #include <optional>
@@ -24,6 +25,7 @@
 
 #include "boomsense/client/row_ingest.hpp"
 #include "boomsense/client/status_board.hpp"
+#include "boomsense/daemon/prometheus.hpp"
 
 namespace boomsense::client {
 
@@ -39,81 +41,32 @@ struct ServerMetrics {
   bool command_connected = false;
 };
 
-// One unit as the online estimator sees it (live/estimate.hpp UnitStatus).
-struct UnitMetrics {
-  int unit = 0;
-  uint32_t serial = 0;
-  std::string server;  // "IP:PORT" of the server it arrives from ("" not seen yet)
-  bool seen = false;
-  uint64_t frames = 0;  // rows the estimator took
-  double rate_hz = 0;   // frames in the last second
-  double temp_degC = 0;
-  double clock_offset_s = 0;         // cabin - device (the device's power-on time on the cabin clock)
-  double clock_offset_change_s = 0;  // since the unit's first estimate
-  double clock_drift_ppm = 0;        // the device clock against the cabin clock
-  double path_delay_s = 0;           // the path's measured minimum delay (0: unknown)
-  bool at_rest = false;
-};
+// One part of the exposition that a channel above this library registers
+// (the live estimator, the page server, the MQTT publisher: live/channel_metrics.hpp):
+// it writes its families. A section holds copies of its values, so that the
+// page server's thread can run it while the loop sets the next one.
+using MetricsSection = std::function<void(daemon::PrometheusText&)>;
 
-// A histogram as the exposition format wants it: cumulative counts of the
-// observations at or below each bound (ascending, seconds).
-struct HistogramMetrics {
-  std::vector<double> upper_bounds_s;
-  std::vector<uint64_t> cumulative;
-  double sum_s = 0;
-  uint64_t count = 0;
-};
-
-struct EstimatorMetrics {
-  bool running = false;  // --calib: the online estimator runs
-  std::vector<UnitMetrics> units;
-  HistogramMetrics frame_to_angle;  // kernel receive stamp -> joint angle published
-  uint64_t rows = 0, angle_outputs = 0, impacts_detected = 0, reference_samples = 0, unknown_serial = 0;
-};
-
-// Filled by the page server at each scrape.
-struct PageMetrics {
-  uint64_t clients_connected = 0;  // open connections now
-  uint64_t event_streams = 0;      // of which /events streams
-  uint64_t connections_total = 0;
-  uint64_t events_sent = 0, events_dropped = 0, timed_out = 0;
-};
-
-// The MQTT publisher's part (--mqtt, live/mqtt_publisher.hpp's MqttStats,
-// copied by the client's loop): zero without a publisher.
-struct MqttMetrics {
-  bool enabled = false;
-  bool connected = false;
-  std::map<std::string, uint64_t, std::less<>> published_by_topic;  // topic leaf: pose, units, impact
-  uint64_t dropped = 0;          // pose and units messages dropped, impacts beyond the queue
-  uint64_t connects = 0;         // successful (re)connections
-  uint64_t impacts_pending = 0;  // impacts not yet acknowledged by the broker
-};
-
-struct MetricsSnapshot {
-  std::vector<ServerMetrics> servers;
-  EstimatorMetrics estimator;
-  PageMetrics page;
-  MqttMetrics mqtt;
-};
-
-// The whole exposition (Prometheus text format 0.0.4).
-std::string format_metrics(const MetricsSnapshot& s);
+// The client's own families: per server, the recording side.
+void format_server_metrics(daemon::PrometheusText& m, const std::vector<ServerMetrics>& servers);
 
 class MetricsRegistry {
  public:
   // The client's loop.
   void set_servers(std::vector<ServerMetrics> servers);
-  void set_estimator(EstimatorMetrics estimator);
+  // A channel's section under `name`: added, or replaced with newer values.
+  // Sections are written in the order they were first added.
+  void set_section(const std::string& name, MetricsSection section);
 
-  void set_mqtt(MqttMetrics mqtt);
-
-  // Any thread (the page server's).
-  MetricsSnapshot snapshot() const;
+  // Any thread (the page server's): the whole exposition (Prometheus text
+  // 0.0.4): the servers, every section, then `extra` (the caller's own part,
+  // made at the scrape).
+  std::string exposition(const MetricsSection& extra = {}) const;
 
  private:
   mutable std::mutex mutex_;
-  MetricsSnapshot latest_;
+  std::vector<ServerMetrics> servers_;
+  std::vector<std::pair<std::string, MetricsSection>> sections_;
 };
 
 // systemd's STATUS= line for the client (`systemctl status`), at most once

@@ -34,6 +34,8 @@ class PrometheusText {
   // name plus _bucket, _sum or _count).
   void sample(std::string_view name, const PrometheusLabels& labels, double value);
   void sample(std::string_view name, const PrometheusLabels& labels, uint64_t value);
+  // A family of one unlabelled sample.
+  void scalar(std::string_view name, Type type, std::string_view help, uint64_t value);
   // A histogram in one go: cumulative counts for each upper bound (seconds,
   // ascending), then +Inf = count, _sum and _count.
   void histogram(std::string_view name, const PrometheusLabels& labels, const std::vector<double>& upper_bounds,
