@@ -27,17 +27,37 @@ target_include_directories(boomsense_sparkplug_proto SYSTEM PUBLIC ${CMAKE_CURRE
 target_link_libraries(boomsense_sparkplug_proto PUBLIC protobuf::libprotobuf-lite)
 set_target_properties(boomsense_sparkplug_proto PROPERTIES POSITION_INDEPENDENT_CODE ON)
 
+# The live rooms (issue 25, docs/architecture.md):
+# - the live model: the estimator pipeline fed row by row, the output
+#   contract (live/estimate.hpp) and its latency; no I/O, the clock an argument;
+add_library(boomsense_live_model STATIC src/live/latency_histogram.cpp src/live/live_estimator.cpp)
+target_include_directories(boomsense_live_model PUBLIC include)
+target_link_libraries(boomsense_live_model
+  PUBLIC boomsense::pipeline boomsense::pipeline_files boomsense::daemon
+  PRIVATE boomsense_warnings)
+add_library(boomsense::live_model ALIAS boomsense_live_model)
+# - egress: each channel formats the contract at its own edge (terminal,
+#   page and its HTTP/SSE server, MQTT JSON and Sparkplug B, the CAN output,
+#   the metrics sections); it knows the contract's types, not the model;
+add_library(boomsense_egress STATIC
+  src/live/page_payload.cpp src/live/terminal_text.cpp src/live/status_json.cpp src/live/channel_metrics.cpp
+  src/live/http_server.cpp src/live/terminal_view.cpp src/live/telemetry.cpp src/live/mqtt_publisher.cpp
+  src/live/sparkplug_payload.cpp src/live/sparkplug_publisher.cpp src/live/pose_can_output.cpp
+  src/live/segment_sensors.cpp)
+target_include_directories(boomsense_egress PUBLIC include)
+target_link_libraries(boomsense_egress
+  PUBLIC boomsense::crane boomsense::can boomsense::socketcan boomsense::daemon Threads::Threads
+  PRIVATE nlohmann_json::nlohmann_json fmt::fmt PkgConfig::MOSQUITTO boomsense_sparkplug_proto boomsense_warnings)
+add_library(boomsense::egress ALIAS boomsense_egress)
+# - the client's online side that composes them (LiveSide), with the CAN
+#   reference's ingest (a growing candump file, SocketCAN) and the page.
 add_library(boomsense_live STATIC
-  src/live/latency_histogram.cpp src/live/live_estimator.cpp src/live/page_payload.cpp src/live/terminal_text.cpp
-  src/live/status_json.cpp src/live/channel_metrics.cpp src/live/http_server.cpp src/live/can_follower.cpp src/live/terminal_view.cpp
-  src/live/live_side.cpp src/live/telemetry.cpp src/live/mqtt_publisher.cpp src/live/pose_can_output.cpp
-  src/live/segment_sensors.cpp src/live/sparkplug_payload.cpp src/live/sparkplug_publisher.cpp
-  ${CMAKE_CURRENT_BINARY_DIR}/live_page.cpp)
+  src/live/live_side.cpp src/live/can_follower.cpp ${CMAKE_CURRENT_BINARY_DIR}/live_page.cpp)
 target_include_directories(boomsense_live PUBLIC include)
 target_link_libraries(boomsense_live
-  PUBLIC boomsense::pipeline boomsense::pipeline_files boomsense::can boomsense::socketcan boomsense::daemon
+  PUBLIC boomsense::live_model boomsense::egress boomsense::can boomsense::socketcan boomsense::daemon
          boomsense::recording boomsense::client Threads::Threads
-  PRIVATE nlohmann_json::nlohmann_json fmt::fmt PkgConfig::MOSQUITTO boomsense_sparkplug_proto boomsense_warnings)
+  PRIVATE fmt::fmt boomsense_warnings)
 add_library(boomsense::live ALIAS boomsense_live)
 
 add_executable(boomsense-client main.cpp)

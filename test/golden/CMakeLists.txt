@@ -10,6 +10,6 @@ target_compile_definitions(test_golden_replay PRIVATE BOOMSENSE_GOLDEN_DIR="${CM
 # the replay's reviewed files (issue 25, item 4).
 boomsense_add_test(test_golden_live
   SOURCES live_replay_test.cpp
-  LIBS boomsense::live boomsense::can)
+  LIBS boomsense::live_model boomsense::can)
 target_compile_definitions(test_golden_live PRIVATE BOOMSENSE_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
                                                     BOOMSENSE_CRANE_TOML="${PROJECT_SOURCE_DIR}/config/crane.toml")

@@ -26,7 +26,7 @@ boomsense_add_script_test(NAME integration_egress TIMEOUT 180 TOOLS mosquitto mo
           ${CMAKE_CURRENT_SOURCE_DIR}/data/calib ${CMAKE_CURRENT_SOURCE_DIR}/data/impacts.json
           $<TARGET_FILE:can_out_check> $<$<BOOL:${BOOMSENSE_SANITIZE}>:--sanitized>
   PROPERTIES RUN_SERIAL TRUE)
-boomsense_add_test(test_egress SOURCES egress_unit_test.cpp standard_can_test.cpp sparkplug_unit_test.cpp LIBS boomsense::live boomsense::can)
+boomsense_add_test(test_egress SOURCES egress_unit_test.cpp standard_can_test.cpp sparkplug_unit_test.cpp LIBS boomsense::egress boomsense::can)
 target_link_libraries(test_egress PRIVATE nlohmann_json::nlohmann_json)
 # TLS, password and option errors against a real mosquitto (no simulator).
 boomsense_add_script_test(NAME integration_mqtt_tls TIMEOUT 120 TOOLS mosquitto mosquitto_sub mosquitto_passwd openssl

@@ -14,4 +14,4 @@ foreach(case units notify_server notify_client)
             $<TARGET_FILE_DIR:boomsense-client> ${PROJECT_SOURCE_DIR}/deploy ${case})
 endforeach()
 
-boomsense_add_test(test_ops SOURCES ops_unit_test.cpp LIBS boomsense::client boomsense::live boomsense::daemon)
+boomsense_add_test(test_ops SOURCES ops_unit_test.cpp LIBS boomsense::client boomsense::egress boomsense::live_model boomsense::daemon)

@@ -10,24 +10,6 @@ constexpr int64_t kRateWindow_us = 1'000'000;
 constexpr double kReferenceFresh_s = 1.0;  // q4 is the ECU's while its reference is this recent
 }  // namespace
 
-std::string_view to_string(JointQuality q) {
-  switch (q) {
-    case JointQuality::kOk:
-      return "ok";
-    case JointQuality::kExtrapolated:
-      return "extrapolated";
-    case JointQuality::kStale:
-      return "stale";
-    case JointQuality::kRelative:
-      return "relative";
-    case JointQuality::kReference:
-      return "reference";
-    case JointQuality::kAssumed:
-      return "assumed";
-  }
-  return "unknown";
-}
-
 LiveEstimator::LiveEstimator(pipeline::PipelineInputs inputs, const daemon::Clock& clock, LiveSettings settings)
     : clock_(clock),
       settings_(settings),

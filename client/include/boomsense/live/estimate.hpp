@@ -26,7 +26,23 @@ enum class JointQuality : uint8_t {
   kAssumed,       // q4: the calibration's default extension (no ECU on the bus)
 };
 // "ok", "extrapolated", "stale", "relative", "reference", "assumed".
-std::string_view to_string(JointQuality q);
+constexpr std::string_view to_string(JointQuality q) {
+  switch (q) {
+    case JointQuality::kOk:
+      return "ok";
+    case JointQuality::kExtrapolated:
+      return "extrapolated";
+    case JointQuality::kStale:
+      return "stale";
+    case JointQuality::kRelative:
+      return "relative";
+    case JointQuality::kReference:
+      return "reference";
+    case JointQuality::kAssumed:
+      return "assumed";
+  }
+  return "unknown";
+}
 
 struct JointQualities {
   JointQuality q1 = JointQuality::kRelative;

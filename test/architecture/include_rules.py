@@ -1,0 +1,71 @@
+#!/usr/bin/env python3
+"""The rooms of docs/architecture.md, checked on the sources' #include lines.
+
+Each rule names a room (files by glob) and the includes it must not have:
+the live model does no I/O and knows no channel; the channels (egress) know
+the output contract, not the model, the pipeline or the client library; the
+client library knows no channel; firmware/ does not reach into the simulator;
+the estimator's timing and attitude libraries open no files. Prints one line
+per breach (FILE:LINE: what) and exits 1, or prints the count checked.
+
+usage: include_rules.py SOURCE_ROOT
+"""
+import re
+import sys
+from pathlib import Path
+
+EGRESS = [
+    "client/src/live/page_payload.cpp", "client/src/live/terminal_text.cpp", "client/src/live/status_json.*",
+    "client/src/live/channel_metrics.cpp", "client/src/live/http_server.cpp", "client/src/live/terminal_view.cpp",
+    "client/src/live/telemetry.cpp", "client/src/live/mqtt_publisher.cpp", "client/src/live/sparkplug_*.cpp",
+    "client/src/live/pose_can_output.cpp", "client/src/live/segment_sensors.cpp",
+    "client/include/boomsense/live/page_payload.hpp", "client/include/boomsense/live/terminal_text.hpp",
+    "client/include/boomsense/live/channel_metrics.hpp", "client/include/boomsense/live/http_server.hpp",
+    "client/include/boomsense/live/terminal_view.hpp", "client/include/boomsense/live/telemetry.hpp",
+    "client/include/boomsense/live/mqtt_publisher.hpp", "client/include/boomsense/live/sparkplug_*.hpp",
+    "client/include/boomsense/live/pose_can_output.hpp", "client/include/boomsense/live/segment_sensors.hpp",
+    "client/include/boomsense/live/estimate.hpp",
+]
+MODEL = [
+    "client/src/live/live_estimator.cpp", "client/src/live/latency_histogram.cpp",
+    "client/include/boomsense/live/live_estimator.hpp", "client/include/boomsense/live/latency_histogram.hpp",
+]
+IO = r'<(fstream|iostream|cstdio|sys/socket\.h|netinet/in\.h|mosquitto\.h)>|"boomsense/daemon/(log|net)\.hpp"'
+
+RULES = [
+    ("the live model", MODEL,
+     IO + r'|"boomsense/live/(?!estimate|latency_histogram|live_estimator)[a-z_]+\.hpp"|"boomsense/client/'),
+    ("a channel (egress)", EGRESS,
+     r'"boomsense/live/(live_estimator|live_side|can_follower)\.hpp"|"boomsense/(pipeline|client)/'),
+    ("the client library", ["client/src/*.cpp", "client/include/boomsense/client/*.hpp"], r'"boomsense/live/'),
+    ("firmware", ["firmware/**/*.cpp", "firmware/**/*.hpp", "firmware/**/*.h"], r'"boomsense/sim/'),
+    ("estimator/timing", ["estimator/timing/**/*.cpp", "estimator/timing/**/*.hpp"], IO),
+    ("estimator/attitude", ["estimator/attitude/**/*.cpp", "estimator/attitude/**/*.hpp"], IO),
+]
+
+
+def main() -> int:
+    root = Path(sys.argv[1])
+    include = re.compile(r'^\s*#\s*include\s*([<"][^>"]+[>"])')
+    breaches, checked = [], 0
+    for room, globs, forbidden in RULES:
+        files = sorted({p for g in globs for p in root.glob(g) if p.is_file()})
+        if not files:
+            breaches.append(f"{room}: no file matches {globs}: the rule checks nothing")
+        pattern = re.compile(forbidden)
+        for path in files:
+            checked += 1
+            for n, line in enumerate(path.read_text(errors="replace").splitlines(), 1):
+                m = include.match(line)
+                if m and pattern.search(m.group(1)):
+                    breaches.append(f"{path.relative_to(root)}:{n}: {room} must not include {m.group(1)}")
+    for b in breaches:
+        print(b)
+    if breaches:
+        return 1
+    print(f"include rules: {checked} files of {len(RULES)} rooms, no breach")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
