@@ -42,7 +42,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   FUZZ_CHECK(whole_in(p.impacts.strikes_per_span, 1, 1e6), "impacts.strikes_per_span");
   FUZZ_CHECK(whole_in(p.impacts.baits_per_series, 0, 1e6), "impacts.baits_per_series");
   FUZZ_CHECK(whole_in(p.calibration.poses, 1, 99), "calibration.poses");
-  FUZZ_CHECK(whole_in(p.dataset.spare_unit, 0, 1), "dataset.spare_unit");
+  // Every parameter within the limits its descriptor states (sim/params.cpp).
+  FUZZ_CHECK(bs::limits_problem(p).empty(), "a parameter outside its limits");
   FUZZ_CHECK(positive(p.dataset.pose_s) && positive(p.dataset.cal_drive_s) && positive(p.dataset.eval_drive_s),
              "dataset durations");
   FUZZ_CHECK(positive(p.calibration.pose_duration_s), "calibration.pose_duration_s");

@@ -39,7 +39,7 @@ CraneInstance draw_crane_instance(const SimParams& p, uint64_t hardware_seed) {
             kDeg;
       }
       for (int k = 0; k < 3; ++k) u.offset_m[k] = rng.normal(0.0, m.position_sigma_m);
-      if (m.enabled == 0.0) u = UnitMounting{};
+      if (!m.enabled) u = UnitMounting{};
     }
   }
   {
@@ -54,7 +54,7 @@ CraneInstance draw_crane_instance(const SimParams& p, uint64_t hardware_seed) {
     b.column_stiffness_nm_per_rad = draw(rng, d.column_stiffness_nm_per_rad);
     b.telescope_play_rad = draw(rng, d.telescope_play_deg) * kDeg;
     b.telescope_play_moment_nm = d.telescope_play_moment_nm;
-    b.enabled = d.enabled != 0.0;
+    b.enabled = d.enabled;
   }
   {
     Rng rng(stream_seed(hardware_seed, kStreamHydraulics));
@@ -64,7 +64,7 @@ CraneInstance draw_crane_instance(const SimParams& p, uint64_t hardware_seed) {
     for (size_t j = 0; j < 4; ++j) {
       c.hydraulics[j].frequency_hz = draw(rng, *freq[j]);
       c.hydraulics[j].damping_ratio = draw(rng, h.damping_ratio);
-      if (h.enabled == 0.0) c.hydraulics[j].frequency_hz = 0.0;
+      if (!h.enabled) c.hydraulics[j].frequency_hz = 0.0;
     }
   }
   {
@@ -84,7 +84,7 @@ CraneInstance draw_crane_instance(const SimParams& p, uint64_t hardware_seed) {
     Rng rng(stream_seed(hardware_seed, kStreamEngine));
     const auto& en = p.engine;
     auto& e = c.engine;
-    e.enabled = en.enabled != 0.0;
+    e.enabled = en.enabled;
     e.chassis_rms_mps2 = draw(rng, en.chassis_rms_mps2);
     e.pump_rms_mps2 = draw(rng, en.pump_rms_mps2);
     for (auto& ph : e.phase_rad) ph = rng.uniform(0.0, 2.0 * std::numbers::pi);

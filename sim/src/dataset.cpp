@@ -122,7 +122,7 @@ SessionSummary run_dataset(const SimParams& base, const crane::CraneConfig& cran
                            uint64_t hardware_seed) {
   SessionSummary sum;
   SimParams params = base;
-  params.session.hardware_seed = static_cast<double>(hardware_seed);
+  params.session.hardware_seed = hardware_seed;
   const auto& ds = params.dataset;
   const std::filesystem::path root = o.out_dir;
   prepare_dir(root);
@@ -183,7 +183,7 @@ SessionSummary run_dataset(const SimParams& base, const crane::CraneConfig& cran
   {
     const Session s = session("calibration", 0, t_calib);
     Hardware hw = draw_hardware(s.params, crane, s.seed);
-    if (ds.spare_unit != 0.0) hw.spares.push_back(draw_spare_unit(s.params, 7, serials[6], s.seed));
+    if (ds.spare_unit) hw.spares.push_back(draw_spare_unit(s.params, 7, serials[6], s.seed));
     const size_t n_units = 6 + hw.spares.size();
     Rng rng(stream_seed(s.seed, kStreamPoses));
     std::vector<std::array<int, 8>> faces(n_units);

@@ -86,7 +86,7 @@ void write_level_readings(const std::filesystem::path& path, const Scene& scene,
     const auto [a, b] = rests[i];
     const double t = std::min(b - 0.3, a + 1.2 + rng.uniform(0.0, std::max(0.0, b - a - 1.5)));
     for (int segment : {2, 3}) {
-      const double deg = level_reading_deg(scene, kin, segment, t, ds.level_against_gravity != 0.0) +
+      const double deg = level_reading_deg(scene, kin, segment, t, ds.level_against_gravity) +
                          rng.normal(0.0, ds.level_sigma_deg);
       io::put(f.get(), fmt::format("{},{},{:.3f}\n", io::epoch_text(epoch_us + std::llround(t * 1e6)), segment, deg));
     }

@@ -3,6 +3,7 @@
 #include "boomsense/protocol/files.hpp"
 
 #include <cmath>
+#include <limits>
 #include <fstream>
 #include <span>
 #include <sstream>
@@ -15,7 +16,33 @@
 namespace boomsense::sim {
 namespace {
 
-using Target = std::variant<double*, std::string*, std::span<double>, Range*>;
+using Target = std::variant<double*, int*, uint64_t*, bool*, std::string*, std::span<double>, Range*>;
+
+// What values a parameter takes: every number of it (each end of a range,
+// each element of an array) within [lo, hi], an open end excluded. Checked
+// where the file sets it (FILE:LINE), and for every default by the tests.
+struct Limits {
+  double lo = -std::numeric_limits<double>::infinity();
+  double hi = std::numeric_limits<double>::infinity();
+  bool lo_open = false, hi_open = false;
+
+  bool holds(double v) const { return (lo_open ? v > lo : v >= lo) && (hi_open ? v < hi : v <= hi); }
+  bool unbounded() const { return std::isinf(lo) && std::isinf(hi); }
+  std::string text() const {
+    if (unbounded()) return "";
+    if (std::isinf(hi)) return fmt::format("{} {}", lo_open ? ">" : ">=", lo);
+    if (std::isinf(lo)) return fmt::format("{} {}", hi_open ? "<" : "<=", hi);
+    return fmt::format("{}{}, {}{}", lo_open ? "(" : "[", lo, hi, hi_open ? ")" : "]");
+  }
+};
+constexpr Limits kAny{};
+constexpr Limits kPositive{0.0, std::numeric_limits<double>::infinity(), true, false};
+constexpr Limits kNonNegative{0.0, std::numeric_limits<double>::infinity(), false, false};
+constexpr Limits kRatio{0.0, 1.0, true, true};        // a damping ratio: (0, 1)
+constexpr Limits kProbability{0.0, 1.0, false, true};  // [0, 1)
+constexpr Limits kShare{0.0, 1.0, false, false};       // [0, 1]
+constexpr Limits within(double lo, double hi) { return {lo, hi, false, false}; }
+constexpr Limits at_least(double lo) { return {lo, std::numeric_limits<double>::infinity(), false, false}; }
 
 struct Binding {
   const char* section;
@@ -23,6 +50,7 @@ struct Binding {
   const char* unit;
   const char* reason;
   Target target;
+  Limits limits = kAny;
 };
 
 std::vector<Binding> bindings(SimParams& p) {
@@ -85,7 +113,7 @@ std::vector<Binding> bindings(SimParams& p) {
       {"motion", "pause_range_s", "s", "pauses between motions (issue 12: a real drive rests for 2 to 4 s)",
        &m.pause_range_s},
       {"motion", "pause_share", "1", "share of motions followed by a pause; the others run straight into the next",
-       &m.pause_share},
+       &m.pause_share, kShare},
       {"motion", "constant_slew_degps", "deg/s",
        "rates of the constant-rate slews of a drive (above the 5.7 deg/s of crane_eval's slew phases, below the ~40 "
        "deg/s of a forestry crane)",
@@ -99,7 +127,7 @@ std::vector<Binding> bindings(SimParams& p) {
        &m.joint_step_scale},
       {"tool", "pendulum_length_m", "m",
        "equivalent length of the tool as a physical pendulum (pole longer than the 0.8 m to unit 1); ~0.5 Hz sway",
-       &t.pendulum_length_m},
+       &t.pendulum_length_m, kPositive},
       {"tool", "sway_damping_ratio", "1", "free pivot with friction; sway visibly rings for tens of seconds",
        &t.sway_damping_ratio},
       {"chassis", "roll0_deg", "deg", "ground not level; gives unit 6 a non-trivial gravity direction", &c.roll0_deg},
@@ -167,9 +195,9 @@ std::vector<Binding> bindings(SimParams& p) {
        &h.self_heating_min_degC},
       {"thermal", "self_heating_max_degC", "degC", "see self_heating_min_degC", &h.self_heating_max_degC},
       {"thermal", "time_constant_min_s", "s",
-       "first-order thermal time constant of an aluminium enclosure, assumed; units differ", &h.time_constant_min_s},
+       "first-order thermal time constant of an aluminium enclosure, assumed; units differ", &h.time_constant_min_s, kPositive},
       {"thermal", "time_constant_max_s", "s", "see time_constant_min_s", &h.time_constant_max_s},
-      {"timing", "sample_rate_hz", "Hz", "1 kHz per unit (thesis 3.3.1; INTERFACES section 5)", &tm.sample_rate_hz},
+      {"timing", "sample_rate_hz", "Hz", "1 kHz per unit (thesis 3.3.1; INTERFACES section 5)", &tm.sample_rate_hz, kPositive},
       {"timing", "crystal_ppm_max", "ppm",
        "Teensy 3.2 16 MHz crystal at 25 degC: tens of ppm (issue 3); uniform in +-max", &tm.crystal_ppm_max},
       {"timing", "crystal_tempco_max_ppm_per_degC", "ppm/degC",
@@ -196,11 +224,11 @@ std::vector<Binding> bindings(SimParams& p) {
        &tm.ethernet_jitter_mean_s},
       {"timing", "burst_rate_per_s", "1/s", "rate of congestion bursts on the boom's switch (Poisson), assumed",
        &tm.burst_rate_per_s},
-      {"timing", "burst_duration_s", "s", "length of a burst", &tm.burst_duration_s},
+      {"timing", "burst_duration_s", "s", "length of a burst", &tm.burst_duration_s, kPositive},
       {"timing", "burst_extra_delay_max_s", "s", "queueing delay at a burst's start, draining linearly",
        &tm.burst_extra_delay_max_s},
       {"timing", "burst_loss_probability", "1", "per frame during a burst: the client's socket buffer overflows",
-       &tm.burst_loss_probability},
+       &tm.burst_loss_probability, kProbability},
       {"timing", "stall_rate_per_s", "1/s",
        "a server (mini PC or cabin computer) stops reading its USB ports for a while (scheduling, USB hub), Poisson; "
        "assumed",
@@ -210,10 +238,10 @@ std::vector<Binding> bindings(SimParams& p) {
       {"timing", "loopback_delay_s", "s", "units 5-6: server and client on the cabin computer (loopback UDP)",
        &tm.loopback_delay_s},
       {"timing", "loss_probability", "1", "occasional lost frames (checksum errors, UDP drops), per frame",
-       &tm.loss_probability},
-      {"timing", "random_power_on", "0/1",
-       "1: each unit's 32-bit us counter starts anywhere (it wraps after 71.6 min); 0: at 0", &tm.random_power_on},
-      {"mounting", "enabled", "0/1", "1: each unit's clamp is rotated and offset against Table 2", &mo.enabled},
+       &tm.loss_probability, kProbability},
+      {"timing", "random_power_on", "flag",
+       "true: each unit's 32-bit us counter starts anywhere (it wraps after 71.6 min); false: at 0", &tm.random_power_on},
+      {"mounting", "enabled", "flag", "true: each unit's clamp is rotated and offset against Table 2", &mo.enabled},
       {"mounting", "misalignment_sigma_deg", "deg",
        "per axis (x, y, z of the unit): packages clamped by hand to welded profiles are not square, a few degrees "
        "(issue 12); normal, clipped at misalignment_max_deg",
@@ -222,8 +250,8 @@ std::vector<Binding> bindings(SimParams& p) {
       {"mounting", "position_sigma_m", "m",
        "per axis: where the clamp sits against the Table 2 point, assumed (a tape measure on a boom)",
        &mo.position_sigma_m},
-      {"deflection", "enabled", "0/1",
-       "1: the booms bend under their own weight and the tool's (Euler-Bernoulli cantilevers), the column tilts",
+      {"deflection", "enabled", "flag",
+       "true: the booms bend under their own weight and the tool's (Euler-Bernoulli cantilevers), the column tilts",
        &de.enabled},
       {"deflection", "inner_mass_kg_per_m", "kg/m",
        "inner (lift) boom: steel box ~200x200x8 mm is 48 kg/m, plus cylinders and hoses", &de.inner_mass_kg_per_m},
@@ -232,47 +260,47 @@ std::vector<Binding> bindings(SimParams& p) {
        &de.outer_mass_kg_per_m},
       {"deflection", "inner_ei_nm2", "N m^2",
        "bending stiffness E I of the inner boom: E = 210 GPa, I of a 200x200x8 mm box 3.8e-5 m^4 gives 7.9e6",
-       &de.inner_ei_nm2},
+       &de.inner_ei_nm2, kPositive},
       {"deflection", "outer_ei_nm2", "N m^2",
-       "outer boom and extension: a 150x150x8 mm box gives 3.2e6, the telescope's overlap less", &de.outer_ei_nm2},
+       "outer boom and extension: a 150x150x8 mm box gives 3.2e6, the telescope's overlap less", &de.outer_ei_nm2, kPositive},
       {"deflection", "tool_mass_kg", "kg",
        "tool at the tip: thesis 3.1, a passive steel weight at the end of a one metre pole, with rotator and link",
        &de.tool_mass_kg},
       {"deflection", "column_stiffness_nm_per_rad", "N m/rad",
        "rotational stiffness of the slew column's foot (slew bearing, its bolts and the crane frame), assumed",
-       &de.column_stiffness_nm_per_rad},
+       &de.column_stiffness_nm_per_rad, kPositive},
       {"deflection", "telescope_play_deg", "deg",
        "the extension slides on wear pads with clearance (about 0.5-1 mm over a ~0.4 m overlap); gravity takes up the "
        "play",
        &de.telescope_play_deg},
       {"deflection", "telescope_play_moment_nm", "N m",
        "bending moment at the housing at which the play is half taken up (tanh), assumed",
-       &de.telescope_play_moment_nm},
-      {"hydraulics", "enabled", "0/1",
-       "1: joints follow the commanded trajectory through a lightly damped second-order response", &hy.enabled},
+       &de.telescope_play_moment_nm, kPositive},
+      {"hydraulics", "enabled", "flag",
+       "true: joints follow the commanded trajectory through a lightly damped second-order response", &hy.enabled},
       {"hydraulics", "slew_frequency_hz", "Hz",
        "hydraulic natural frequency w_h = sqrt(4 beta A^2 / (V m)) (Merritt, Hydraulic Control Systems, 1967, ch. 6); "
        "the slew drives the largest inertia, so lowest",
-       &hy.slew_frequency_hz},
+       &hy.slew_frequency_hz, kPositive},
       {"hydraulics", "lift_frequency_hz", "Hz",
-       "lift cylinder, see slew_frequency_hz; a few Hz for a boom of this size", &hy.lift_frequency_hz},
+       "lift cylinder, see slew_frequency_hz; a few Hz for a boom of this size", &hy.lift_frequency_hz, kPositive},
       {"hydraulics", "transfer_frequency_hz", "Hz", "transfer cylinder (smaller inertia than lift)",
-       &hy.transfer_frequency_hz},
-      {"hydraulics", "extension_frequency_hz", "Hz", "telescope cylinder", &hy.extension_frequency_hz},
+       &hy.transfer_frequency_hz, kPositive},
+      {"hydraulics", "extension_frequency_hz", "Hz", "telescope cylinder", &hy.extension_frequency_hz, kPositive},
       {"hydraulics", "damping_ratio", "1",
-       "valve-controlled actuators are lightly damped, zeta ~0.05..0.2 (Merritt); per joint", &hy.damping_ratio},
+       "valve-controlled actuators are lightly damped, zeta ~0.05..0.2 (Merritt); per joint", &hy.damping_ratio, kRatio},
       {"waves", "flexural_kappa_m_per_sqrt_s", "m/s^0.5",
        "(E I / rho A)^(1/4) of the booms: flexural phase speed c = kappa sqrt(w), group speed 2c (Euler-Bernoulli; "
        "Cremer, Heckl, Petersson: Structure-Borne Sound); 150-200 mm steel boxes with hoses give 13..18",
-       &w.flexural_kappa_m_per_sqrt_s},
+       &w.flexural_kappa_m_per_sqrt_s, kPositive},
       {"waves", "band_hz", "Hz", "band of the synthesised wave components (log-spaced), below the 500 Hz Nyquist rate",
-       &w.band_hz},
+       &w.band_hz, kPositive},
       {"waves", "components", "count",
        "wave components per strike and unit (each a causal damped sine arriving at its own group delay)",
-       &w.components},
+       &w.components, within(1, 64)},
       {"waves", "attenuation_length_m", "m",
        "amplitude falls by e per this distance along the centre line (radiation into hoses, friction), per crane",
-       &w.attenuation_length_m},
+       &w.attenuation_length_m, kPositive},
       {"waves", "joint_transmission", "1",
        "share of the amplitude passed by each pinned joint, the telescope's pads, the tool's pivot and the slew "
        "bearing (impedance change at a junction, Cremer-Heckl ch. 6), per crane and joint",
@@ -283,16 +311,16 @@ std::vector<Binding> bindings(SimParams& p) {
       {"waves", "loss_factor", "1",
        "structural loss factor eta of a bolted, pinned steel boom (Cremer-Heckl: built-up structures 0.01..0.1); a "
        "component at f rings with decay rate pi f eta",
-       &w.loss_factor},
+       &w.loss_factor, kPositive},
       {"waves", "max_ring_s", "s",
        "longest decay time of a component (thesis 4.4.1: most vibration is over within the 0.27 s window)",
-       &w.max_ring_s},
+       &w.max_ring_s, kPositive},
       {"waves", "mount_frequency_hz", "Hz",
        "resonance of each unit's package on its clamp, per crane and unit (an enclosure on a bracket: tens to hundreds "
        "of Hz), assumed",
-       &w.mount_frequency_hz},
+       &w.mount_frequency_hz, kPositive},
       {"waves", "mount_damping_ratio", "1", "damping of that resonance (rubber-free metal clamp: a few per cent)",
-       &w.mount_damping_ratio},
+       &w.mount_damping_ratio, kRatio},
       {"waves", "unit_gain", "1",
        "per unit 1..6: coupling of the package to the boom; unit 5 sits on the damped laser-scanner mount (thesis "
        "4.4.1, 62.5 % threshold); unit 6 on the chassis",
@@ -300,7 +328,7 @@ std::vector<Binding> bindings(SimParams& p) {
       {"waves", "contact_time_s", "s",
        "contact time of a strike (hammer or log on steel: 1..4 ms); the half-sine force pulse's spectrum sets the high "
        "frequencies",
-       &w.contact_time_s},
+       &w.contact_time_s, kPositive},
       {"waves", "source_spectrum_exponent", "1",
        "acceleration spectrum of a point-driven beam grows as f^0.5 per relative band (mobility ~ 1/sqrt(w), "
        "Cremer-Heckl)",
@@ -309,12 +337,12 @@ std::vector<Binding> bindings(SimParams& p) {
        "mode conversion at joints turns the motion's direction: per unit, the strike direction plus this much of a "
        "random vector",
        &w.polarisation_spread},
-      {"engine", "enabled", "0/1",
-       "1: the tractor's engine and hydraulic pump vibrate the chassis and, through the slew bearing, the boom (thesis "
+      {"engine", "enabled", "flag",
+       "true: the tractor's engine and hydraulic pump vibrate the chassis and, through the slew bearing, the boom (thesis "
        "4.2: heavy resonant vibration through the chassis from the boom hydraulics or the engine)",
        &en.enabled},
       {"engine", "rpm", "rpm", "engine speed while working the crane (the EEC1 frames on the bus say the same)",
-       &en.rpm},
+       &en.rpm, kPositive},
       {"engine", "rpm_wander", "rpm", "the governor lets the speed wander by this much (sinusoidal), assumed",
        &en.rpm_wander},
       {"engine", "rpm_wander_period_s", "s", "period of that wander", &en.rpm_wander_period_s},
@@ -327,13 +355,13 @@ std::vector<Binding> bindings(SimParams& p) {
        std::span<double>(en.order_weights)},
       {"engine", "pump_pistons", "count",
        "axial-piston pump on the engine's shaft: its pressure ripple at pistons x shaft frequency (9 x 25 Hz)",
-       &en.pump_pistons},
+       &en.pump_pistons, at_least(1)},
       {"engine", "pump_rms_mps2", "m/s^2",
        "pump ripple at the slew column at full flow, per crane, assumed; it reaches the boom through the hoses and "
        "cylinders",
        &en.pump_rms_mps2},
       {"engine", "pump_idle_share", "1", "ripple with no joint moving (stand-by pressure), as a share of full flow's",
-       &en.pump_idle_share},
+       &en.pump_idle_share, kShare},
       {"engine", "pump_full_flow_degps", "deg/s",
        "sum of the joints' commanded rates at which the pump delivers full flow", &en.pump_full_flow_degps},
       {"impacts", "soft_peak_mps2", "m/s^2",
@@ -353,14 +381,14 @@ std::vector<Binding> bindings(SimParams& p) {
       {"impacts", "series", "count",
        "strike series per session, each at its own pose and extension (thesis 3.4.3 struck from the tool to the slew "
        "axis)",
-       &im.series},
+       &im.series, at_least(1)},
       {"impacts", "strikes_per_span", "count",
-       "strikes per span and series, at random positions stratified along the span (spans 1..5)", &im.strikes_per_span},
+       "strikes per span and series, at random positions stratified along the span (spans 1..5)", &im.strikes_per_span, at_least(1)},
       {"impacts", "interval_s", "s", "time between strikes (thesis 3.4.3: one person striking along the boom)",
-       &im.interval_s},
-      {"impacts", "moving_share", "1", "share of strikes made while a joint moves slowly", &im.moving_share},
+       &im.interval_s, kPositive},
+      {"impacts", "moving_share", "1", "share of strikes made while a joint moves slowly", &im.moving_share, kShare},
       {"impacts", "baits_per_series", "count",
-       "transients per series that are not strikes on the boom (valve slams, chassis knocks)", &im.baits_per_series},
+       "transients per series that are not strikes on the boom (valve slams, chassis knocks)", &im.baits_per_series, kNonNegative},
       {"bait", "valve_slam_peak_mps2", "m/s^2",
        "structure-borne knock at the cylinder when a valve closes abruptly (pressure spike, Joukowsky dp = rho c v), "
        "at the source",
@@ -368,19 +396,19 @@ std::vector<Binding> bindings(SimParams& p) {
       {"bait", "valve_slam_rise_s", "s",
        "rise time of that knock: a pressure spike is slower than a metal-on-metal contact, so it is poorer in high "
        "frequencies",
-       &ba.valve_slam_rise_s},
+       &ba.valve_slam_rise_s, kPositive},
       {"bait", "chassis_knock_peak_mps2", "m/s^2",
        "something knocks the tractor (a door, a log against the frame), at the source beyond unit 6",
        &ba.chassis_knock_peak_mps2},
       {"bait", "tool_touch_peak_mps2", "m/s^2", "the tool set down on the ground during a drive",
        &ba.tool_touch_peak_mps2},
       {"reference", "scan_rate_hz", "Hz",
-       "laser scanner rate, thesis 4.4.1: about 75 Hz; reference time is a scan time", &r.scan_rate_hz},
+       "laser scanner rate, thesis 4.4.1: about 75 Hz; reference time is a scan time", &r.scan_rate_hz, kPositive},
       {"reference", "position_noise_m", "m", "where the striking object crosses the scan plane, assumed",
        &r.position_noise_m},
       {"reference", "time_jitter_s", "s",
        "scanner time stamp jitter on the laptop, assumed (INTERFACES: within about 20 ms)", &r.time_jitter_s},
-      {"can", "rate_hz", "Hz", "INTERFACES section 3: about 100 Hz", &cn.rate_hz},
+      {"can", "rate_hz", "Hz", "INTERFACES section 3: about 100 Hz", &cn.rate_hz, kPositive},
       {"can", "ecu_crystal_ppm_max", "ppm", "ECU clock error, uniform in +-max", &cn.ecu_crystal_ppm_max},
       {"can", "latency_s", "s", "8-byte extended frame at 250 kbit/s (~0.5 ms) plus the adapter", &cn.latency_s},
       {"can", "jitter_s", "s", "adapter/USB time-stamp jitter, uniform 0..jitter", &cn.jitter_s},
@@ -421,9 +449,9 @@ std::vector<Binding> bindings(SimParams& p) {
        "the USB-CAN adapter drops frames for a while (receive overrun), Poisson; assumed", &cn.dropout_rate_per_s},
       {"can", "dropout_s", "s", "length of a dropout", &cn.dropout_s},
       {"calibration", "poses", "count", "still poses per session, >= 8 (INTERFACES calib imu needs 6 or more)",
-       &cb.poses},
+       &cb.poses, within(1, 99)},
       {"calibration", "pose_duration_s", "s", "length of each pose's recording; the sweep is compressed in time",
-       &cb.pose_duration_s},
+       &cb.pose_duration_s, kPositive},
       {"calibration", "start_temp_degC", "degC", "thesis 3.4.1: cooled to about -25 degC in a freezer",
        &cb.start_temp_degC},
       {"calibration", "end_temp_degC", "degC", "thesis 3.4.1: heated to over 50 degC with a hot air gun",
@@ -432,18 +460,18 @@ std::vector<Binding> bindings(SimParams& p) {
        &cb.start_spread_degC},
       {"dataset", "pose_s", "s",
        "length of each still calibration pose (crane-dev's have 60 s; shorter keeps a crane's data set quick to make)",
-       &ds.pose_s},
+       &ds.pose_s, kPositive},
       {"dataset", "pose_start_degC", "degC",
        "units start each pose cold (out of a freezer or a cold morning), per unit", &ds.pose_start_degC},
       {"dataset", "pose_end_degC", "degC", "and warm to about this by the pose's end", &ds.pose_end_degC},
-      {"dataset", "cal_drive_s", "s", "calibration drive (crane-dev README: about 140 s with pauses)", &ds.cal_drive_s},
-      {"dataset", "eval_drive_s", "s", "evaluation drive (about 210 s), another trajectory", &ds.eval_drive_s},
+      {"dataset", "cal_drive_s", "s", "calibration drive (crane-dev README: about 140 s with pauses)", &ds.cal_drive_s, kPositive},
+      {"dataset", "eval_drive_s", "s", "evaluation drive (about 210 s), another trajectory", &ds.eval_drive_s, kPositive},
       {"dataset", "session_ambient_degC", "degC",
        "outdoor temperature of a motion or strike session, per session (thesis 3.1: 20..30 degC in its experiments; a "
        "forestry crane also works on cool days); the die adds its self-heating, inside the calibration sweep",
        &ds.session_ambient_degC},
-      {"dataset", "spare_unit", "0/1",
-       "1: a seventh unit (a spare, not in crane.toml) lies in the calibration fixture too", &ds.spare_unit},
+      {"dataset", "spare_unit", "flag",
+       "true: a seventh unit (a spare, not in crane.toml) lies in the calibration fixture too", &ds.spare_unit},
       {"dataset", "reference_time_sigma_s", "s",
        "an operator notes the strike time (crane-dev README: within about 20 ms)", &ds.reference_time_sigma_s},
       {"dataset", "reference_time_max_s", "s", "the note's time error is clipped here", &ds.reference_time_max_s},
@@ -452,22 +480,22 @@ std::vector<Binding> bindings(SimParams& p) {
       {"dataset", "cal_drive_range_share", "1",
        "a hurried operator: the calibration drive keeps lift and transfer each within this share of their working "
        "range (a sub-interval drawn per crane); the evaluation drive uses all of it (issue 22)",
-       &ds.cal_drive_range_share},
+       &ds.cal_drive_range_share, within(0.4, 1.0)},
       {"dataset", "cal_drive_pause_share", "1",
        "the calibration drive pauses (motion.pause_range_s) after this share of its motions: the procedure asks for a "
        "pause after each (docs/pose.md); crane-dev's rests seven times in 140 s",
-       &ds.cal_drive_pause_share},
+       &ds.cal_drive_pause_share, kShare},
       {"dataset", "cal_drive_step_scale", "1",
        "the calibration drive's lift and transfer moves are this many times a work drive's (docs/pose.md: each joint "
        "by 20 deg or more)",
        &ds.cal_drive_step_scale},
       {"dataset", "level_rests", "count",
        "rests of the calibration drive at which a digital level is read on segments 2 and 3 (cal_levels.csv)",
-       &ds.level_rests},
+       &ds.level_rests, within(0.0, 50.0)},
       {"dataset", "level_sigma_deg", "deg", "the digital level's error (a 360-degree level: about 0.05 deg)",
        &ds.level_sigma_deg},
-      {"dataset", "level_against_gravity", "0/1",
-       "1: the level reads against gravity (INTERFACES 5: from the horizontal; the chassis' tilt is in it); 0: against "
+      {"dataset", "level_against_gravity", "flag",
+       "true: the level reads against gravity (INTERFACES 5: from the horizontal; the chassis' tilt is in it); false: against "
        "the crane's column (a level zeroed on the crane), as crane-dev's readings are",
        &ds.level_against_gravity},
   };
@@ -475,6 +503,9 @@ std::vector<Binding> bindings(SimParams& p) {
 
 std::string format_default(const Target& t) {
   if (const auto* d = std::get_if<double*>(&t)) return fmt::format("{}", **d);
+  if (const auto* i = std::get_if<int*>(&t)) return fmt::format("{}", **i);
+  if (const auto* u = std::get_if<uint64_t*>(&t)) return fmt::format("{}", **u);
+  if (const auto* b = std::get_if<bool*>(&t)) return **b ? "true" : "false";
   if (const auto* s = std::get_if<std::string*>(&t)) return fmt::format("\"{}\"", **s);
   if (const auto* r = std::get_if<Range*>(&t)) return fmt::format("[{}, {}]", (**r)[0], (**r)[1]);
   const auto span = std::get<std::span<double>>(t);
@@ -492,9 +523,38 @@ double as_number(std::string_view source, const toml::node& n, const std::string
   fail(source, n.source(), name + " must be a finite number");
 }
 
+// An integer: TOML's integer, or a float with no fraction (4.0, as the
+// files before the typed fields wrote counts).
+int64_t as_integer(std::string_view source, const toml::node& n, const std::string& name) {
+  if (auto v = n.value_exact<int64_t>()) return *v;
+  if (auto v = n.value_exact<double>(); v && std::isfinite(*v) && std::floor(*v) == *v && std::abs(*v) < 9e15)
+    return static_cast<int64_t>(*v);
+  fail(source, n.source(), name + " must be a whole number");
+}
+
 void assign(std::string_view source, const toml::node& n, const std::string& name, const Target& t) {
   if (auto* d = std::get_if<double*>(&t)) {
     **d = as_number(source, n, name);
+  } else if (auto* i = std::get_if<int*>(&t)) {
+    const int64_t v = as_integer(source, n, name);
+    if (v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max())
+      fail(source, n.source(), name + " is out of range");
+    **i = static_cast<int>(v);
+  } else if (auto* u = std::get_if<uint64_t*>(&t)) {
+    const int64_t v = as_integer(source, n, name);
+    if (v < 0) fail(source, n.source(), name + " must be >= 0");
+    **u = static_cast<uint64_t>(v);
+  } else if (auto* b = std::get_if<bool*>(&t)) {
+    // true/false; 1 and 0 as the files before the typed flags wrote them.
+    if (auto v = n.value_exact<bool>()) {
+      **b = *v;
+    } else if (auto w = n.value_exact<int64_t>(); w && (*w == 0 || *w == 1)) {
+      **b = *w == 1;
+    } else if (auto x = n.value_exact<double>(); x && (*x == 0.0 || *x == 1.0)) {
+      **b = *x == 1.0;
+    } else {
+      fail(source, n.source(), name + " must be true or false");
+    }
   } else if (auto* s = std::get_if<std::string*>(&t)) {
     auto v = n.value<std::string>();
     if (!v) fail(source, n.source(), name + " must be a string");
@@ -515,61 +575,33 @@ void assign(std::string_view source, const toml::node& n, const std::string& nam
   }
 }
 
+// Every number of the target (nothing for strings and flags).
+std::vector<double> numbers(const Target& t) {
+  if (const auto* d = std::get_if<double*>(&t)) return {**d};
+  if (const auto* i = std::get_if<int*>(&t)) return {static_cast<double>(**i)};
+  if (const auto* u = std::get_if<uint64_t*>(&t)) return {static_cast<double>(**u)};
+  if (const auto* r = std::get_if<Range*>(&t)) return {(**r)[0], (**r)[1]};
+  if (const auto* sp = std::get_if<std::span<double>>(&t)) return {sp->begin(), sp->end()};
+  return {};
+}
+
+// Why the binding's value is outside its limits, or empty.
+std::string limits_problem(const Binding& b) {
+  for (const double v : numbers(b.target))
+    if (!b.limits.holds(v)) {
+      const std::string name = *b.section ? std::string(b.section) + "." + b.key : std::string(b.key);
+      const auto& l = b.limits;
+      if (std::isinf(l.hi)) return fmt::format("{} must be {} {}", name, l.lo_open ? ">" : ">=", l.lo);
+      if (std::isinf(l.lo)) return fmt::format("{} must be {} {}", name, l.hi_open ? "<" : "<=", l.hi);
+      return fmt::format("{} must lie in {}", name, l.text());
+    }
+  return {};
+}
+
+// What no single parameter's limits say: relations between them.
 void validate(std::string_view source, const SimParams& p) {
-  auto positive = [&](double v, const char* name) {
-    if (!(v > 0.0)) throw protocol::ParseError(std::string(source), 0, fmt::format("{} must be > 0", name));
-  };
-  positive(p.timing.sample_rate_hz, "timing.sample_rate_hz");
-  positive(p.can.rate_hz, "can.rate_hz");
-  positive(p.waves.flexural_kappa_m_per_sqrt_s[0], "waves.flexural_kappa_m_per_sqrt_s");
-  positive(p.waves.band_hz[0], "waves.band_hz");
-  positive(p.waves.max_ring_s, "waves.max_ring_s");
-  positive(p.waves.mount_frequency_hz[0], "waves.mount_frequency_hz");
-  positive(p.waves.attenuation_length_m[0], "waves.attenuation_length_m");
-  positive(p.waves.contact_time_s[0], "waves.contact_time_s");
-  positive(p.waves.loss_factor[0], "waves.loss_factor");
-  positive(p.bait.valve_slam_rise_s[0], "bait.valve_slam_rise_s");
-  positive(p.hydraulics.slew_frequency_hz[0], "hydraulics.slew_frequency_hz");
-  positive(p.hydraulics.lift_frequency_hz[0], "hydraulics.lift_frequency_hz");
-  positive(p.hydraulics.transfer_frequency_hz[0], "hydraulics.transfer_frequency_hz");
-  positive(p.hydraulics.extension_frequency_hz[0], "hydraulics.extension_frequency_hz");
-  positive(p.deflection.inner_ei_nm2[0], "deflection.inner_ei_nm2");
-  positive(p.deflection.outer_ei_nm2[0], "deflection.outer_ei_nm2");
-  positive(p.deflection.column_stiffness_nm_per_rad[0], "deflection.column_stiffness_nm_per_rad");
-  positive(p.deflection.telescope_play_moment_nm, "deflection.telescope_play_moment_nm");
-  positive(p.dataset.pose_s, "dataset.pose_s");
-  positive(p.dataset.cal_drive_s, "dataset.cal_drive_s");
-  positive(p.dataset.eval_drive_s, "dataset.eval_drive_s");
-  if (!(p.dataset.cal_drive_range_share[0] >= 0.4 && p.dataset.cal_drive_range_share[1] <= 1.0))
-    throw protocol::ParseError(std::string(source), 0,
-                               "dataset.cal_drive_range_share must lie in [0.4, 1] (the drive keeps 10-20 deg margins)");
-  if (!(p.dataset.level_rests[0] >= 0.0 && p.dataset.level_rests[1] <= 50.0))
-    throw protocol::ParseError(std::string(source), 0, "dataset.level_rests must lie in [0, 50]");
-  positive(p.impacts.interval_s[0], "impacts.interval_s");
-  auto ratio = [&](const Range& r, const char* name) {
-    if (!(r[0] > 0.0 && r[1] < 1.0))
-      throw protocol::ParseError(std::string(source), 0, fmt::format("{} must lie in (0, 1)", name));
-  };
-  ratio(p.hydraulics.damping_ratio, "hydraulics.damping_ratio");
-  ratio(p.waves.mount_damping_ratio, "waves.mount_damping_ratio");
-  if (p.waves.components < 1 || p.waves.components > 64) {
-    throw protocol::ParseError(std::string(source), 0, "waves.components must be in 1..64");
-  }
   if (p.waves.band_hz[1] >= p.timing.sample_rate_hz / 2.0) {
     throw protocol::ParseError(std::string(source), 0, "waves.band_hz must stay below half of timing.sample_rate_hz");
-  }
-  if (p.impacts.strikes_per_span < 1 || p.impacts.series < 1) {
-    throw protocol::ParseError(std::string(source), 0, "impacts.series and impacts.strikes_per_span must be >= 1");
-  }
-  positive(p.tool.pendulum_length_m, "tool.pendulum_length_m");
-  positive(p.reference.scan_rate_hz, "reference.scan_rate_hz");
-  positive(p.calibration.pose_duration_s, "calibration.pose_duration_s");
-  positive(p.thermal.time_constant_min_s, "thermal.time_constant_min_s");
-  if (p.calibration.poses < 1 || p.calibration.poses > 99) {
-    throw protocol::ParseError(std::string(source), 0, "calibration.poses must be in 1..99");
-  }
-  if (p.timing.loss_probability < 0 || p.timing.loss_probability >= 1) {
-    throw protocol::ParseError(std::string(source), 0, "timing.loss_probability must be in [0, 1)");
   }
 }
 
@@ -579,9 +611,16 @@ std::vector<ParamInfo> describe_params() {
   SimParams defaults;
   std::vector<ParamInfo> out;
   for (const auto& b : bindings(defaults)) {
-    out.push_back({b.section, b.key, b.unit, b.reason, format_default(b.target)});
+    out.push_back({b.section, b.key, b.unit, b.reason, format_default(b.target), b.limits.text()});
   }
   return out;
+}
+
+std::string limits_problem(const SimParams& p) {
+  SimParams copy = p;  // bindings() points into its argument
+  for (const auto& b : bindings(copy))
+    if (std::string why = limits_problem(b); !why.empty()) return why;
+  return {};
 }
 
 SimParams parse_sim_params(std::string_view text, std::string_view source) {
@@ -613,12 +652,14 @@ SimParams parse_sim_params(std::string_view text, std::string_view source) {
         const Binding* b = find(key, sk.str());
         if (b == nullptr) fail(source, sv.source(), "unknown key '" + key + "." + std::string(sk.str()) + "'");
         assign(source, sv, key + "." + std::string(sk.str()), b->target);
+        if (const std::string why = limits_problem(*b); !why.empty()) fail(source, sv.source(), why);
       }
       continue;
     }
     const Binding* b = find("", key);
     if (b == nullptr) fail(source, v.source(), "unknown key '" + key + "'");
     assign(source, v, key, b->target);
+    if (const std::string why = limits_problem(*b); !why.empty()) fail(source, v.source(), why);
   }
   if (!have_version) throw protocol::ParseError(std::string(source), 0, "missing 'version = 1'");
   validate(source, p);

@@ -473,7 +473,7 @@ void strike_series(Builder& b, bool reversed) {
   // slew column (from unit 5 down to the column's foot), not the chassis.
   const auto q = b.pose();
   const auto arc = line_arcs(b);
-  const auto n = static_cast<int>(std::round(im.strikes_per_span));
+  const auto n = im.strikes_per_span;
   std::vector<double> arcs;
   for (int span = 1; span <= 5; ++span) {
     const double s0 = b.k().unit_arc_m(span, q);
@@ -487,7 +487,7 @@ void strike_series(Builder& b, bool reversed) {
   if (reversed) std::reverse(arcs.begin(), arcs.end());
   // Bait slots: after which strikes a bait comes.
   std::vector<size_t> bait_after;
-  for (int k = 0; k < static_cast<int>(std::round(im.baits_per_series)); ++k) {
+  for (int k = 0; k < im.baits_per_series; ++k) {
     bait_after.push_back(static_cast<size_t>(b.rng().uniform() * static_cast<double>(arcs.size())));
   }
   for (size_t i = 0; i < arcs.size(); ++i) {
@@ -613,7 +613,7 @@ Programme build_programme(ProgrammeKind kind, const SimParams& params, const cra
       b.label("pause");
       b.pause(params.motion.pause_s);
       do {
-        for (int s = 0; s < static_cast<int>(std::round(params.impacts.series)); ++s) strike_series(b, s % 2 == 1);
+        for (int s = 0; s < params.impacts.series; ++s) strike_series(b, s % 2 == 1);
         marker(b);
       } while (duration_s > 0 && b.now() < duration_s);
       break;

@@ -56,7 +56,7 @@ Scene::Scene(crane::Kinematics kinematics, const SimParams& params, Programme pr
     t.start_degC = th.ambient_degC + rng.uniform(0.0, 1.0) * heat;  // powered a while already
     t.time_constant_s = rng.uniform(th.time_constant_min_s, th.time_constant_max_s);
   }
-  instance_ = draw_crane_instance(params_, static_cast<uint64_t>(params_.session.hardware_seed));
+  instance_ = draw_crane_instance(params_, params_.session.hardware_seed);
   for (size_t u = 0; u < 6; ++u) mount_[u] = instance_.mounting[u].transform();
   for (size_t j = 0; j < 4; ++j) {
     compliance_[j] = JointCompliance(programme_.joints[j], instance_.hydraulics[j].frequency_hz,

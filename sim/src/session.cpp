@@ -155,7 +155,7 @@ Hardware draw_hardware(const SimParams& p, const crane::CraneConfig& crane, uint
   const auto& tm = p.timing;
   // The units themselves (crystal, IMU errors) come from the hardware seed;
   // what differs per power-on (counter offset, sample phase) from --seed.
-  const auto hardware_seed = static_cast<uint64_t>(p.session.hardware_seed);
+  const auto hardware_seed = p.session.hardware_seed;
   for (int u = 1; u <= 6; ++u) {
     Rng rng(stream_seed(hardware_seed, kStreamUnit + static_cast<uint64_t>(u)));
     Rng power_on(stream_seed(seed, kStreamUnit + 100u + static_cast<uint64_t>(u)));
@@ -164,7 +164,7 @@ Hardware draw_hardware(const SimParams& p, const crane::CraneConfig& crane, uint
     const auto it = crane.serial_by_unit.find(u);
     d.serial = it != crane.serial_by_unit.end() ? it->second : 0x123456u + static_cast<uint32_t>(u - 1);
     d.crystal_ppm = rng.uniform(-tm.crystal_ppm_max, tm.crystal_ppm_max);
-    d.counter0_us = tm.random_power_on != 0.0 ? static_cast<uint32_t>(power_on.next_u64() >> 32) : 0u;
+    d.counter0_us = tm.random_power_on ? static_cast<uint32_t>(power_on.next_u64() >> 32) : 0u;
     d.phase_s = power_on.uniform(0.0, 1.0 / tm.sample_rate_hz);
     d.server = u <= 2 ? 1 : (u <= 4 ? 2 : 0);  // thesis 3.2.4 cabling
     d.errors = draw_imu_errors(p.imu, rng);
@@ -184,14 +184,14 @@ Hardware draw_hardware(const SimParams& p, const crane::CraneConfig& crane, uint
 
 UnitDevice draw_spare_unit(const SimParams& p, int unit, uint32_t serial, uint64_t seed) {
   const auto& tm = p.timing;
-  const auto hardware_seed = static_cast<uint64_t>(p.session.hardware_seed);
+  const auto hardware_seed = p.session.hardware_seed;
   Rng rng(stream_seed(hardware_seed, kStreamUnit + static_cast<uint64_t>(unit)));
   Rng power_on(stream_seed(seed, kStreamUnit + 100u + static_cast<uint64_t>(unit)));
   UnitDevice d;
   d.unit = unit;
   d.serial = serial;
   draw_crystal(tm, rng, d);
-  d.counter0_us = tm.random_power_on != 0.0 ? static_cast<uint32_t>(power_on.next_u64() >> 32) : 0u;
+  d.counter0_us = tm.random_power_on ? static_cast<uint32_t>(power_on.next_u64() >> 32) : 0u;
   d.phase_s = power_on.uniform(0.0, 1.0 / tm.sample_rate_hz);
   d.server = 0;  // on the bench: the laptop's USB
   d.errors = draw_imu_errors(p.imu, rng);
@@ -511,7 +511,7 @@ SessionSummary run_calibration(const SimParams& params, const crane::CraneConfig
   const Hardware hw = draw_hardware(params, crane, o.seed);
   const auto& cp = params.calibration;
   const double pose_s = o.duration_s > 0 ? o.duration_s : cp.pose_duration_s;
-  const int poses = static_cast<int>(cp.poses);
+  const int poses = cp.poses;
   Rng rng(stream_seed(o.seed, kStreamCalib));
   const auto epoch0_us = static_cast<int64_t>(std::llround(params.session.start_epoch_s * 1e6));
   for (int k = 0; k < poses; ++k) {
@@ -542,7 +542,7 @@ SessionSummary run_calibration(const SimParams& params, const crane::CraneConfig
     sum.lost += gen.frames_lost();
   }
   write_units_json(o.out_dir / "units.json", hw, o, nullptr,
-                   draw_crane_instance(params, static_cast<uint64_t>(params.session.hardware_seed)), sum.files);
+                   draw_crane_instance(params, params.session.hardware_seed), sum.files);
   sum.duration_s = pose_s * poses;
   return sum;
 }

@@ -21,7 +21,7 @@ double half_sine_spectrum(double f_hz, double contact_s) {
 ImpactWaves::ImpactWaves(const WaveSource& src, const WavePath& path, const WaveParams& p, const WaveGeometry& geo,
                          Rng& rng)
     : t0_s_(src.t_s), kappa_(path.kappa_m_per_sqrt_s) {
-  const auto n = static_cast<size_t>(std::max(1.0, std::round(p.components)));
+  const auto n = static_cast<size_t>(std::max(1, p.components));
   // Log-spaced band centres and the source's weights, normalised to sum 1 so
   // that the components add up to about the peak at the source.
   std::vector<double> f(n), weight(n);

@@ -49,6 +49,16 @@ TEST(SimParams, GivenCommittedSimTomlWhenLoadedThenEveryParameterIsStatedAndEqua
   EXPECT_EQ(loaded.timing.sample_rate_hz, 1000.0);
 }
 
+TEST(SimParams, GivenTheDefaultsThenEachLiesWithinItsLimitsAndTheLimitsAreListed) {
+  EXPECT_EQ(bs::limits_problem(bs::SimParams{}), "");
+  bs::SimParams bad;
+  bad.waves.components = 0;
+  EXPECT_EQ(bs::limits_problem(bad), "waves.components must lie in [1, 64]");
+  size_t limited = 0;
+  for (const auto& p : bs::describe_params()) limited += !p.limits_text.empty();
+  EXPECT_GE(limited, 40u);
+}
+
 TEST(SimParams, GivenBadTomlWhenParsedThenOneLineErrorNamesKeyAndLine) {
   auto err = [](const std::string& text) {
     try {
@@ -70,7 +80,21 @@ TEST(SimParams, GivenBadTomlWhenParsedThenOneLineErrorNamesKeyAndLine) {
   EXPECT_EQ(err("version = 1\n[waves]\nloss_factor = 0.03\n"),
             "sim.toml:3: waves.loss_factor must be an array [min, max]");
   EXPECT_EQ(err("version = 1\n[can]\nrate_hz = \"fast\"\n"), "sim.toml:3: can.rate_hz must be a finite number");
-  EXPECT_EQ(err("version = 1\n[can]\nrate_hz = 0\n"), "sim.toml: can.rate_hz must be > 0");
+  EXPECT_EQ(err("version = 1\n[can]\nrate_hz = 0\n"), "sim.toml:3: can.rate_hz must be > 0");
+  // Typed counts and flags (issue 25): a count is a whole number within its
+  // limits, a flag true or false (1 and 0 as older files wrote them).
+  EXPECT_EQ(err("version = 1\n[waves]\ncomponents = 2.5\n"), "sim.toml:3: waves.components must be a whole number");
+  EXPECT_EQ(err("version = 1\n[waves]\ncomponents = 65\n"), "sim.toml:3: waves.components must lie in [1, 64]");
+  EXPECT_EQ(err("version = 1\n[engine]\nenabled = 2\n"), "sim.toml:3: engine.enabled must be true or false");
+  EXPECT_EQ(err("version = 1\n[engine]\nenabled = \"yes\"\n"), "sim.toml:3: engine.enabled must be true or false");
+  EXPECT_EQ(err("version = 1\n[session]\nhardware_seed = -1\n"), "sim.toml:3: session.hardware_seed must be >= 0");
+  EXPECT_EQ(err("version = 1\n[hydraulics]\ndamping_ratio = [0.2, 1.0]\n"),
+            "sim.toml:3: hydraulics.damping_ratio must lie in (0, 1)");
+  EXPECT_EQ(err("version = 1\n[waves]\nband_hz = [20, 600]\n"),
+            "sim.toml: waves.band_hz must stay below half of timing.sample_rate_hz");
+  EXPECT_EQ(bs::parse_sim_params("version = 1\n[engine]\nenabled = 0\n[impacts]\nseries = 3.0\n", "s").engine.enabled,
+            false);
+  EXPECT_EQ(bs::parse_sim_params("version = 1\n[impacts]\nseries = 3.0\n", "s").impacts.series, 3);
   EXPECT_EQ(err("[can]\nrate_hz = 10\n"), "sim.toml: missing 'version = 1'");
   EXPECT_EQ(err("version = 3\n"), "sim.toml:1: version must be 1");
 }

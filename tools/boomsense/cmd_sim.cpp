@@ -153,10 +153,11 @@ void run_live(const SimArgs& a, const boomsense::sim::SimParams& params, const b
 }
 
 void print_params() {
-  std::printf("| parameter | default | unit | source or reason |\n|---|---|---|---|\n");
+  std::printf("| parameter | default | unit | limits | source or reason |\n|---|---|---|---|---|\n");
   for (const auto& p : boomsense::sim::describe_params()) {
     const std::string name = p.section.empty() ? p.key : p.section + "." + p.key;
-    std::printf("| `%s` | %s | %s | %s |\n", name.c_str(), p.default_text.c_str(), p.unit.c_str(), p.reason.c_str());
+    std::printf("| `%s` | %s | %s | %s | %s |\n", name.c_str(), p.default_text.c_str(), p.unit.c_str(),
+                p.limits_text.c_str(), p.reason.c_str());
   }
 }
 
@@ -169,7 +170,7 @@ void run_sim(const SimArgs& a, const std::string& command_line) {
   if (a.out.empty() && !a.live) throw std::runtime_error("sim: --out DIR is required");
   if (a.duration_s < 0) throw std::runtime_error("sim: --duration must be >= 0");
   bs::SimParams params = bs::load_sim_params(a.config);
-  if (a.hardware_seed >= 0) params.session.hardware_seed = static_cast<double>(a.hardware_seed);
+  if (a.hardware_seed >= 0) params.session.hardware_seed = static_cast<uint64_t>(a.hardware_seed);
   std::filesystem::path crane_path = a.crane;
   if (crane_path.empty()) {
     crane_path = std::filesystem::path(params.crane_config);
@@ -189,7 +190,7 @@ void run_sim(const SimArgs& a, const std::string& command_line) {
   if (a.programme == "calibration") {
     sum = bs::run_calibration(params, crane, o);
   } else if (a.programme == "dataset") {
-    sum = bs::run_dataset(params, crane, o, static_cast<uint64_t>(params.session.hardware_seed));
+    sum = bs::run_dataset(params, crane, o, params.session.hardware_seed);
   } else {
     try {
       o.kind = bs::parse_programme_kind(a.programme);

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <string_view>
@@ -22,7 +23,7 @@ struct SessionParams {
   // mounting, the boom's stiffness and masses, the hydraulics, the wave
   // paths and the ECU's errors. A calibration session then fits the crane
   // that a motion session of another --seed records.
-  double hardware_seed = 1.0;
+  uint64_t hardware_seed = 1;
 };
 
 struct MotionParams {
@@ -113,12 +114,12 @@ struct TimingParams {
   Range stall_s{0.05, 0.3};
   double loopback_delay_s = 0.00005;
   double loss_probability = 1e-4;
-  double random_power_on = 1.0;  // 1: counter starts anywhere in 0..2^32-1; 0: at 0
+  bool random_power_on = true;  // true: counter starts anywhere in 0..2^32-1; false: at 0
 };
 
 // Mounting of the units on the boom: clamps are not square.
 struct MountingParams {
-  double enabled = 1.0;
+  bool enabled = true;
   double misalignment_sigma_deg = 1.5;  // per axis
   double misalignment_max_deg = 4.0;    // per axis, the draw is clipped
   double position_sigma_m = 0.02;       // per axis, in the unit's frame
@@ -127,7 +128,7 @@ struct MountingParams {
 // Cantilever bending of the inner (lift) and outer (transfer + extension)
 // booms under their own weight and the tool's, and the slew column's tilt.
 struct DeflectionParams {
-  double enabled = 1.0;
+  bool enabled = true;
   Range inner_mass_kg_per_m{40.0, 70.0};
   Range outer_mass_kg_per_m{25.0, 45.0};
   Range inner_ei_nm2{4e6, 9e6};
@@ -141,7 +142,7 @@ struct DeflectionParams {
 // Oil-column compliance of the joints: a lightly damped second-order
 // response of each joint around its commanded trajectory.
 struct HydraulicsParams {
-  double enabled = 1.0;
+  bool enabled = true;
   Range slew_frequency_hz{0.8, 2.0};
   Range lift_frequency_hz{1.5, 3.5};
   Range transfer_frequency_hz{2.0, 4.5};
@@ -153,7 +154,7 @@ struct HydraulicsParams {
 struct WaveParams {
   Range flexural_kappa_m_per_sqrt_s{13.0, 18.0};  // (EI / rho A)^(1/4): c_phase = kappa sqrt(omega)
   Range band_hz{20.0, 400.0};                     // synthesis band (log-spaced components)
-  double components = 16;
+  int components = 16;
   Range attenuation_length_m{3.0, 6.0};
   Range joint_transmission{0.4, 0.8};  // amplitude passed per joint crossed
   double telescope_housing_m = 1.0;
@@ -170,13 +171,13 @@ struct WaveParams {
 // The running tractor: engine orders and the hydraulic pump's ripple,
 // through the chassis and the slew bearing into the boom.
 struct EngineParams {
-  double enabled = 1.0;
+  bool enabled = true;
   double rpm = 1500.0;
   double rpm_wander = 20.0;
   double rpm_wander_period_s = 30.0;
   Range chassis_rms_mps2{0.05, 0.3};
   std::array<double, 3> order_weights{0.3, 1.0, 0.4};  // engine orders 1, 2, 4
-  double pump_pistons = 9;
+  int pump_pistons = 9;
   Range pump_rms_mps2{0.05, 0.3};
   double pump_idle_share = 0.2;
   double pump_full_flow_degps = 10.0;
@@ -188,11 +189,11 @@ struct ImpactParams {
   double rigid_rad_per_mps2 = 4e-5;
   double rigid_frequency_hz = 1.6;
   double rigid_decay_s = 0.5;
-  double series = 2;
-  double strikes_per_span = 4;
+  int series = 2;
+  int strikes_per_span = 4;
   Range interval_s{2.0, 3.5};
   double moving_share = 0.15;
-  double baits_per_series = 2;
+  int baits_per_series = 2;
 };
 
 // Transients that are not strikes on the boom.
@@ -231,7 +232,7 @@ struct CanParams {
 };
 
 struct CalibrationParams {
-  double poses = 8;
+  int poses = 8;
   double pose_duration_s = 60.0;
   double start_temp_degC = -25.0;
   double end_temp_degC = 50.0;
@@ -246,7 +247,7 @@ struct DatasetParams {
   double cal_drive_s = 140.0;
   double eval_drive_s = 210.0;
   Range session_ambient_degC{5.0, 30.0};
-  double spare_unit = 1;
+  bool spare_unit = true;
   double reference_time_sigma_s = 0.007;
   double reference_time_max_s = 0.02;
   double reference_position_sigma_m = 0.04;
@@ -263,7 +264,7 @@ struct DatasetParams {
   // 1: the level reads against gravity (INTERFACES section 5: from the
   // horizontal), the chassis' tilt in it; 0: against the crane's column (a
   // level zeroed on the crane), as crane-dev's readings are.
-  double level_against_gravity = 1;
+  bool level_against_gravity = true;
 };
 
 struct SimParams {
@@ -295,8 +296,12 @@ struct ParamInfo {
   std::string unit;
   std::string reason;
   std::string default_text;
+  std::string limits_text;  // "> 0", "[1, 64]", "[0, 1)"; empty: any value of its type
 };
 std::vector<ParamInfo> describe_params();
+// Why a parameter of `p` lies outside its limits (the first one), or empty:
+// what parse_sim_params checks for the values a file sets.
+std::string limits_problem(const SimParams& p);
 
 // Strict: unknown sections/keys, wrong types, version != 1 are one-line errors
 // "FILE:LINE: what", thrown as protocol::ParseError (line 0: the file as a
