@@ -74,21 +74,47 @@ void compare(const fs::path& got, const fs::path& expected, const std::vector<do
   EXPECT_EQ(bad, 0u);
 }
 
-}  // namespace
-
-TEST(GoldenReplay, GivenTheCommittedRecordingWhenReplayedThenAnglesAndImpactsMatchTheReviewedFiles) {
-  const fs::path out = fs::temp_directory_path() / ("bs_golden_" + std::to_string(::getpid()));
-  fs::create_directories(out);
+// `recording` and its CAN log through offline::run_replay into a fresh
+// folder: A.csv and E.csv there.
+struct GoldenRun {
+  fs::path out;
+  bo::ReplayResult result;
+};
+GoldenRun replay_golden(const std::string& recording, const std::string& can_log) {
+  GoldenRun g;
+  g.out = fs::temp_directory_path() / ("bs_golden_" + recording + "_" + std::to_string(::getpid()));
+  fs::create_directories(g.out);
   const auto inputs = boomsense::pipeline::load_pipeline_inputs(BOOMSENSE_CRANE_TOML, kDir / "calib");
-  const auto reference = boomsense::can::load_reference_log(kDir / "can.log");
+  const auto reference = boomsense::can::load_reference_log(kDir / can_log);
   bo::ReplayJob job;
-  job.recording = kDir / "recording.tsv";
-  job.angles_csv = out / "A.csv";
-  job.impacts_csv = out / "E.csv";
+  job.recording = kDir / recording;
+  job.angles_csv = g.out / "A.csv";
+  job.impacts_csv = g.out / "E.csv";
   job.reference = &reference.series;
   job.inputs = {job.recording};
   job.params = bo::offline_pipeline_params(bo::AttitudeVariant::kCrane, true);
-  const bo::ReplayResult r = bo::run_replay(inputs, kDir / "calib", job);
+  g.result = bo::run_replay(inputs, kDir / "calib", job);
+  return g;
+}
+
+// Compares with the reviewed files, or (BOOMSENSE_REGENERATE_GOLDEN) writes them.
+void compare_or_regenerate(const GoldenRun& g, const std::string& angles, const std::string& impacts) {
+  if (std::getenv("BOOMSENSE_REGENERATE_GOLDEN") != nullptr) {
+    fs::copy_file(g.out / "A.csv", kDir / angles, fs::copy_options::overwrite_existing);
+    fs::copy_file(g.out / "E.csv", kDir / impacts, fs::copy_options::overwrite_existing);
+    fs::remove_all(g.out);
+    GTEST_SKIP() << "regenerated " << kDir / angles << " and " << impacts << ": review the diff";
+  }
+  compare(g.out / "A.csv", kDir / angles, {0.5e-6, 0.002, 0.002});
+  compare(g.out / "E.csv", kDir / impacts, {1.5e-6, 0, 0, 0.002, 0.01});
+  fs::remove_all(g.out);
+}
+
+}  // namespace
+
+TEST(GoldenReplay, GivenTheCommittedRecordingWhenReplayedThenAnglesAndImpactsMatchTheReviewedFiles) {
+  const GoldenRun g = replay_golden("recording.tsv", "can.log");
+  const bo::ReplayResult& r = g.result;
 
   // The reviewed outputs are themselves right: the strike found on the tool
   // (span 1, position 0, 1700000199.766667 s in the simulator's truth; checked
@@ -103,15 +129,26 @@ TEST(GoldenReplay, GivenTheCommittedRecordingWhenReplayedThenAnglesAndImpactsMat
     ASSERT_LT(std::abs(r.q2_error_deg[i]), 0.5) << i;
     ASSERT_LT(std::abs(r.q3_error_deg[i]), 0.5) << i;
   }
+  compare_or_regenerate(g, "expected_angles.csv", "expected_impacts.csv");
+}
 
-  if (std::getenv("BOOMSENSE_REGENERATE_GOLDEN") != nullptr) {
-    fs::copy_file(out / "A.csv", kDir / "expected_angles.csv", fs::copy_options::overwrite_existing);
-    fs::copy_file(out / "E.csv", kDir / "expected_impacts.csv", fs::copy_options::overwrite_existing);
-    fs::remove_all(out);
-    GTEST_SKIP() << "regenerated " << kDir / "expected_angles.csv"
-                 << " and expected_impacts.csv: review the diff";
+// Several impacts (issue 25, item 4): strikes.tsv, three strikes on two spans
+// while the boom rests (make_strikes.sh).
+TEST(GoldenReplay, GivenTheStrikeRecordingWhenReplayedThenEveryStrikeIsOnItsSpanAndTheFilesMatch) {
+  const GoldenRun g = replay_golden("strikes.tsv", "strikes_can.log");
+  const bo::ReplayResult& r = g.result;
+  EXPECT_EQ(r.run.rows, 41978u);
+  // Right in themselves: each of the truth's three strikes found once, on its
+  // span, within 15 ms of its time (the truth: make_strikes.sh).
+  ASSERT_EQ(r.impact_rows, 3u);
+  std::string header;
+  const auto rows = read_csv(g.out / "E.csv", header);
+  ASSERT_EQ(rows.size(), 3u);
+  const double truth_s[] = {1700000045.786503, 1700000048.199504, 1700000050.363310};
+  const int truth_span[] = {2, 3, 3};
+  for (size_t i = 0; i < 3; ++i) {
+    EXPECT_NEAR(std::stod(rows[i][0]), truth_s[i], 0.015) << i;
+    EXPECT_EQ(std::stoi(rows[i][2]), truth_span[i]) << i;
   }
-  compare(out / "A.csv", kDir / "expected_angles.csv", {0.5e-6, 0.002, 0.002});
-  compare(out / "E.csv", kDir / "expected_impacts.csv", {1.5e-6, 0, 0, 0.002, 0.01});
-  fs::remove_all(out);
+  compare_or_regenerate(g, "expected_strikes_angles.csv", "expected_strikes_impacts.csv");
 }

@@ -53,8 +53,11 @@ std::vector<std::vector<double>> read_csv(const fs::path& p) {
 
 }  // namespace
 
-TEST(GoldenLive, GivenTheGoldenRecordingThroughTheLiveModelThenAnglesAndImpactsAreReplays) {
-  const auto reference = boomsense::can::load_reference_log(kDir / "can.log");
+namespace {
+// `recording` through the live model against the replay's reviewed files.
+void check_live_against_replay(const std::string& recording, const std::string& can_log, uint64_t expected_rows,
+                               const std::string& angles_csv, const std::string& impacts_csv) {
+  const auto reference = boomsense::can::load_reference_log(kDir / can_log);
   boomsense::daemon::ManualClock clock;
   bl::LiveEstimator live(boomsense::pipeline::load_pipeline_inputs(BOOMSENSE_CRANE_TOML, kDir / "calib"), clock);
   live.keep_impact_records(100);
@@ -67,7 +70,7 @@ TEST(GoldenLive, GivenTheGoldenRecordingThroughTheLiveModelThenAnglesAndImpactsA
   std::vector<bl::ImpactEstimate> got;
   std::vector<bl::PoseEstimate> pose_then;  // the latest estimate when each impact came out
 
-  boomsense::protocol::RecordingReader reader(kDir / "recording.tsv");
+  boomsense::protocol::RecordingReader reader(kDir / recording);
   reader.set_path_delay_sink([&](const boomsense::protocol::PathDelayComment& c) {
     live.set_path_delay(c.serial, static_cast<double>(c.min_delay_us) * 1e-6);
   });
@@ -85,11 +88,11 @@ TEST(GoldenLive, GivenTheGoldenRecordingThroughTheLiveModelThenAnglesAndImpactsA
       pose_then.push_back(latest);
     }
   }
-  ASSERT_EQ(rows, 23395u) << "the whole golden recording";
+  ASSERT_EQ(rows, expected_rows) << "the whole golden recording";
 
   // Angles: every reviewed row the live model reached (it has no end of
   // input: the replay's last grid points come from finish()).
-  const auto expected = read_csv(kDir / "expected_angles.csv");
+  const auto expected = read_csv(kDir / angles_csv);
   ASSERT_GT(expected.size(), 300u);
   size_t compared = 0, bad = 0;
   for (const auto& e : expected) {
@@ -105,7 +108,7 @@ TEST(GoldenLive, GivenTheGoldenRecordingThroughTheLiveModelThenAnglesAndImpactsA
   EXPECT_EQ(by_time_us.size(), compared) << "the live model made grid times the replay has not";
 
   // Impacts: the same events, where the replay put them.
-  const auto expected_impacts = read_csv(kDir / "expected_impacts.csv");
+  const auto expected_impacts = read_csv(kDir / impacts_csv);
   ASSERT_EQ(got.size(), expected_impacts.size());
   for (size_t i = 0; i < got.size(); ++i) {
     EXPECT_NEAR(got[i].t_s, expected_impacts[i][0], 1.5e-6);
@@ -122,4 +125,14 @@ TEST(GoldenLive, GivenTheGoldenRecordingThroughTheLiveModelThenAnglesAndImpactsA
     }
     EXPECT_NEAR(got[i].slew_rad, pose_then[i].q.q1_rad, 1e-9);
   }
+}
+}  // namespace
+
+TEST(GoldenLive, GivenTheGoldenRecordingThroughTheLiveModelThenAnglesAndImpactsAreReplays) {
+  check_live_against_replay("recording.tsv", "can.log", 23395, "expected_angles.csv", "expected_impacts.csv");
+}
+
+TEST(GoldenLive, GivenTheStrikeRecordingThroughTheLiveModelThenItsThreeImpactsAreReplays) {
+  check_live_against_replay("strikes.tsv", "strikes_can.log", 41978, "expected_strikes_angles.csv",
+                            "expected_strikes_impacts.csv");
 }
