@@ -189,11 +189,3 @@ TEST(Pipeline, GivenAReferenceWithoutPoseCalibrationThenItsJointsDriveTheCurrent
   EXPECT_DOUBLE_EQ(pipe.current_pose().q3_rad, r.q.q3_rad);
 }
 
-TEST(Pipeline, GivenATopologyTheEquationsCannotServeThenConstructionFailsNamingIt) {
-  auto config = boomsense::testing::synthetic_crane_config();
-  config.topology.slew_unit = 4;
-  EXPECT_THROW(bp::Pipeline(config, {}, std::nullopt, std::nullopt), std::invalid_argument);
-  config = boomsense::testing::synthetic_crane_config();
-  config.topology.required_angle_units = {2, 4, 5};
-  EXPECT_THROW(bp::Pipeline(config, {}, std::nullopt, std::nullopt), std::invalid_argument);
-}

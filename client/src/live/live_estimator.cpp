@@ -22,7 +22,7 @@ LiveEstimator::LiveEstimator(pipeline::PipelineInputs inputs, const daemon::Cloc
               return p;
             }()),
       q4_m_(pipeline::PipelineParams{}.default_extension_m) {
-  sources_.q1 = {inputs.crane.topology.slew_unit};
+  sources_.q1 = {crane::kTopology.slew_unit};
   for (const auto& [unit, serial] : inputs.crane.serial_by_unit) unit_by_serial_.emplace_back(serial, unit);
   server_of_unit_.fill(-1);
   pipe_.on_angles = [this](const pipeline::AngleOutput& o) {

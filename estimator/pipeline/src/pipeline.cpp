@@ -17,27 +17,6 @@ Eigen::Vector3d to_eigen(const calibration::Vec3& v) { return {v[0], v[1], v[2]}
 
 bool in_range(int unit) { return unit >= 1 && unit <= kUnits; }
 
-// The equations the pipeline implements fix what a topology may say: the
-// slew axis is constant only in unit 5's frame, the slew acceleration and
-// the plane axes are derived for units 2..5, and the joint angles (eqs. 8,
-// 9) take the gammas of units 3, 4, 5 (2 optional).
-void check_topology(const crane::CraneTopology& t) {
-  const auto fail = [](const std::string& what) { throw std::invalid_argument("crane topology: " + what); };
-  // Only unit 5's frame holds the slew axis fixed (pose::slew_axis_in_unit5).
-  if (t.slew_unit != 5) fail("slew_unit must be unit 5 (the slew axis is derived in its frame)");
-  for (int u : t.boom_units)
-    if (u < 2 || u > 5 || u == t.slew_unit) fail("boom units must be units 2..5 other than the slew unit");
-  for (int u : t.angle_units)
-    if (u < 2 || u > 5) fail("angle units must be units 2..5");
-  if (t.required_angle_units != std::vector<int>{3, 4, 5}) fail("the joint angles (eqs. 8, 9) need units 3, 4, 5");
-  for (int u : t.required_angle_units)
-    if (std::find(t.angle_units.begin(), t.angle_units.end(), u) == t.angle_units.end())
-      fail("every required angle unit must be an angle unit");
-  for (int u : t.still_units)
-    if (std::find(t.angle_units.begin(), t.angle_units.end(), u) == t.angle_units.end())
-      fail("still units must be angle units");
-}
-
 }  // namespace
 
 std::unique_ptr<impacts::EventDetector> make_detector(DetectorKind kind, const impacts::BandDetectorParams& band,
@@ -74,8 +53,7 @@ Pipeline::Pipeline(crane::CraneConfig crane, calibration::CalibrationSet imu_cal
                     ? make_detector(impact_cal_->detector, impact_cal_->band, impact_cal_->design_document_detector)
                     : make_detector(params_.detector, params_.band_detector, params_.design_document_detector)),
       span2_(impact_cal_ ? impact_cal_->locator.span2_reference_s() : 0.0) {
-  const crane::CraneTopology& topo = crane_.topology;
-  check_topology(topo);
+  const crane::CraneTopology& topo = crane::kTopology;
   for (int k = 1; k <= kUnits; ++k) {
     Unit& u = units_[static_cast<size_t>(k - 1)];
     // A gyro without a temperature calibration keeps the filter's own

@@ -39,7 +39,10 @@ namespace boomsense::crane {
 // the gravity angles of units 3, 4 and 5, with unit 2 averaged in when it
 // streams; the boom is still when units 3-5 rest. The tables of the geometry
 // fix these roles (units 2-5 are the ends of its chains), so the crane TOML
-// has no keys for them; the pipeline takes them from here, not from literals.
+// has no keys for them, and the equations (the slew axis in unit 5's frame,
+// eqs. 8, 9 on units 3, 4, 5) admit no other: one constant, not a knob
+// (issue 25: a configurable topology had one legal value). The pipeline
+// takes the roles from here, not from literals.
 struct CraneTopology {
   int slew_unit = 5;
   std::vector<int> boom_units{2, 3, 4};            // compensated for the slew's acceleration
@@ -47,11 +50,11 @@ struct CraneTopology {
   std::vector<int> required_angle_units{3, 4, 5};  // no joint angles without these
   std::vector<int> still_units{3, 4, 5};           // the boom is still when these rest
 };
+inline const CraneTopology kTopology{};
 
 struct CraneConfig {
   std::map<int, uint32_t> serial_by_unit;  // unit 1..6 -> 24-bit serial
   Geometry geometry = default_geometry();
-  CraneTopology topology;
   // [telemetry] crane_id: names the crane beyond the cabin (MQTT topics
   // boomsense/<crane_id>/...); empty when the file has none.
   std::string crane_id;
