@@ -1,0 +1,25 @@
+// Span 2's travel time while the crane works (the telescope's extension).
+#pragma once
+
+#include <vector>
+
+namespace boomsense::impacts {
+
+// Tracks span 2's travel time (the telescope's extension) from the events
+// that cross span 2 whole; its scale goes into LocatorContext. Without such
+// events it stays at the calibration's (1).
+class Span2Tracker {
+ public:
+  explicit Span2Tracker(double reference_travel_s = 0, int window = 5);
+  void observe(double travel_s);
+  double scale() const;
+  int observations() const { return count_; }
+
+ private:
+  double reference_s_;
+  int window_;
+  std::vector<double> recent_;
+  int count_ = 0;
+};
+
+}  // namespace boomsense::impacts
