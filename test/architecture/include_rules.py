@@ -38,7 +38,7 @@ RULES = [
     ("a channel (egress)", EGRESS,
      r'"boomsense/live/(live_estimator|live_side|can_follower)\.hpp"|"boomsense/(pipeline|client)/'),
     ("the client library", ["client/src/*.cpp", "client/include/boomsense/client/*.hpp"], r'"boomsense/live/'),
-    ("firmware", ["firmware/**/*.cpp", "firmware/**/*.hpp", "firmware/**/*.h"], r'"boomsense/sim/'),
+    ("firmware", ["firmware/**/*.cpp", "firmware/**/*.hpp"], r'"boomsense/sim/'),
     ("estimator/timing", ["estimator/timing/**/*.cpp", "estimator/timing/**/*.hpp"], IO),
     ("estimator/attitude", ["estimator/attitude/**/*.cpp", "estimator/attitude/**/*.hpp"], IO),
 ]
@@ -49,9 +49,13 @@ def main() -> int:
     include = re.compile(r'^\s*#\s*include\s*([<"][^>"]+[>"])')
     breaches, checked = [], 0
     for room, globs, forbidden in RULES:
-        files = sorted({p for g in globs for p in root.glob(g) if p.is_file()})
-        if not files:
-            breaches.append(f"{room}: no file matches {globs}: the rule checks nothing")
+        files = set()
+        for g in globs:
+            matched = [p for p in root.glob(g) if p.is_file()]
+            if not matched:
+                breaches.append(f"{room}: no file matches {g}: a file moved or was renamed, the rule checks nothing there")
+            files.update(matched)
+        files = sorted(files)
         pattern = re.compile(forbidden)
         for path in files:
             checked += 1

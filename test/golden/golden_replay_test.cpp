@@ -139,7 +139,10 @@ TEST(GoldenReplay, GivenTheStrikeRecordingWhenReplayedThenEveryStrikeIsOnItsSpan
   const bo::ReplayResult& r = g.result;
   EXPECT_EQ(r.run.rows, 41978u);
   // Right in themselves: each of the truth's three strikes found once, on its
-  // span, within 15 ms of its time (the truth: make_strikes.sh).
+  // span, within 15 ms of its time (the truth: make_strikes.sh). The
+  // positions are the committed calibration's locator's, errors and all
+  // (0.88 for 0.85; 0.10 and 0.27 for 0.27 and 0.41 on span 3): the file
+  // locks them as a regression, it does not claim them.
   ASSERT_EQ(r.impact_rows, 3u);
   std::string header;
   const auto rows = read_csv(g.out / "E.csv", header);

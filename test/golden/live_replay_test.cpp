@@ -116,14 +116,19 @@ void check_live_against_replay(const std::string& recording, const std::string& 
     EXPECT_EQ(got[i].span, static_cast<int>(expected_impacts[i][2]));
     EXPECT_NEAR(got[i].position, expected_impacts[i][3], 0.002);
     EXPECT_NEAR(got[i].magnitude_mps2, expected_impacts[i][4], 0.01);
-    // The contract's point is on the boom the estimate then drew: for
-    // position 0 the span's first unit (span 1: unit 1, the centre line's
-    // first point), with that estimate's slew.
+    // The contract's point is on the boom the estimate then drew, at the
+    // located arc length, with that estimate's slew.
     ASSERT_TRUE(pose_then[i].valid);
-    if (got[i].position == 0.0 && got[i].span == 1) {
-      EXPECT_LT((got[i].at_m - pose_then[i].centre_line_m.front()).norm(), 0.01);
+    const auto& k = live.pipeline().kinematics();
+    const auto& q = pose_then[i].q;
+    const Eigen::Vector3d on_boom = k.point_at_arc(k.span_arc_m(got[i].span, got[i].position, q), q);
+    // (1 mm: the pipeline's pose then may carry a newer ECU extension than
+    // the estimate's, 0.1 mm here.)
+    EXPECT_LT((got[i].at_m - on_boom).norm(), 1e-3) << i;
+    if (got[i].span == 1 && got[i].position < 1e-9) {
+      EXPECT_LT((got[i].at_m - pose_then[i].centre_line_m.front()).norm(), 0.01) << "the tool: unit 1";
     }
-    EXPECT_NEAR(got[i].slew_rad, pose_then[i].q.q1_rad, 1e-9);
+    EXPECT_NEAR(got[i].slew_rad, q.q1_rad, 1e-9);
   }
 }
 }  // namespace

@@ -456,6 +456,36 @@ TEST(LiveEstimator, GivenRowsOfAStillCraneWhenSnapshottedThenEstimateUnitsRatesA
   EXPECT_EQ(live.estimate_at(clock.realtime_us()).quality.q3, bl::JointQuality::kStale);
 }
 
+TEST(LiveEstimator, GivenOneUnitSilentThenOnlyTheJointsComputedFromItAreStale) {
+  const SyntheticCrane crane;
+  boomsense::daemon::ManualClock clock;
+  bl::LiveEstimator live(live_inputs(crane, true), clock);
+  const uint32_t unit3 = crane.config.serial_by_unit.at(3), unit4 = crane.config.serial_by_unit.at(4);
+  const int64_t silent_from_us = crane.epoch_us + 1'500'000;
+  // GIVEN 3 s of rows in which unit 3 falls silent after 1.5 s (eq. 6: q3 only)
+  for (const auto& r : crane.rows(3.0, [](double) { return boomsense::testing::pose_deg(22, -45); })) {
+    clock.set(r.recv_time_us, r.recv_time_us);
+    if (r.frame.serial == unit3 && r.recv_time_us > silent_from_us) continue;
+    live.push(0, r);
+  }
+  bl::PoseEstimate e = live.estimate_at(clock.realtime_us());
+  ASSERT_TRUE(e.valid);
+  EXPECT_EQ(e.quality.q3, bl::JointQuality::kStale);
+  EXPECT_EQ(e.quality.q2, bl::JointQuality::kOk) << "q2 (eq. 5) takes units 4 and 5 only";
+  EXPECT_EQ(e.quality.q1, bl::JointQuality::kRelative);
+  // AND unit 4 silent too: q2 as well; the slew unit (5) still streams
+  bl::LiveEstimator second(live_inputs(crane, true), clock);
+  for (const auto& r : crane.rows(3.0, [](double) { return boomsense::testing::pose_deg(22, -45); })) {
+    clock.set(r.recv_time_us, r.recv_time_us);
+    if ((r.frame.serial == unit3 || r.frame.serial == unit4) && r.recv_time_us > silent_from_us) continue;
+    second.push(0, r);
+  }
+  e = second.estimate_at(clock.realtime_us());
+  EXPECT_EQ(e.quality.q2, bl::JointQuality::kStale);
+  EXPECT_EQ(e.quality.q3, bl::JointQuality::kStale);
+  EXPECT_EQ(e.quality.q1, bl::JointQuality::kRelative);
+}
+
 TEST(LiveEstimator, GivenACanReferenceThenTheSnapshotCarriesItAndTheEstimateUsesItsExtension) {
   const SyntheticCrane crane;
   boomsense::daemon::ManualClock clock;

@@ -40,11 +40,11 @@ LiveEstimator::LiveEstimator(pipeline::PipelineInputs inputs, const daemon::Cloc
     e.quality.q3 = o.q3_extrapolated ? JointQuality::kExtrapolated : JointQuality::kOk;
     estimate_ = std::move(e);
     ++angle_outputs_;
-    if (on_estimate) on_estimate(estimate_);
     // Published: the angle is in the state the channels read.
     const int64_t now_us = clock_.realtime_us();
     latency_.add_us(now_us - current_recv_us_);
     processing_.add_us(now_us - current_read_us_);
+    if (on_estimate) on_estimate(estimate_);  // after the measurement: not the estimator's latency
   };
   pipe_.on_impact = [this](const pipeline::ImpactOutput& o) {
     ++impacts_total_;
@@ -69,8 +69,8 @@ PoseEstimate LiveEstimator::pose_of(const crane::JointState& q) const {
   return e;
 }
 
-// The one place an impact is put on the boom: at its detection, on the pose
-// the pipeline held then.
+// The one place an impact is put on the boom: when it comes out, on the pose
+// the pipeline holds then (its latest estimate, 0.1-0.3 s after the onset).
 ImpactEstimate LiveEstimator::impact_of(const pipeline::ImpactOutput& o) const {
   ImpactEstimate i;
   i.id = impacts_total_;

@@ -39,6 +39,10 @@ LiveSide::LiveSide(const LiveOptions& o, const daemon::Clock& clock)
     socketcan_ = std::make_unique<can::SocketCanSource>(o.can_interface, can::reference_filters(decoder_.layout()));
     daemon::log(daemon::LogLevel::kNotice, "CAN reference from {}", socketcan_->describe());
   }
+  // The channels' sections, zero until the first publication (every family
+  // is there from the first scrape: before the page server starts; MQTT's zero without a publisher).
+  metrics_.set_section("estimator", [](daemon::PrometheusText& m) { write_estimator_metrics(m, EstimatorMetrics{}); });
+  metrics_.set_section("mqtt", [](daemon::PrometheusText& m) { write_mqtt_metrics(m, MqttMetrics{}); });
   if (o.http_port >= 0) {
     const auto bind = daemon::parse_ipv4(o.http_bind);
     if (!bind) throw std::runtime_error(fmt::format("--http-bind '{}' is not an IPv4 address", o.http_bind));
@@ -102,10 +106,6 @@ LiveSide::LiveSide(const LiveOptions& o, const daemon::Clock& clock)
                   s.unit, s.source, o.can_out_hz, can_out_->describe());
   }
   if (o.terminal_fd >= 0) view_.emplace(o.terminal_fd);
-  // The channels' sections, zero until the first publication (every family
-  // is there from the first scrape; MQTT's zero without a publisher).
-  metrics_.set_section("estimator", [](daemon::PrometheusText& m) { write_estimator_metrics(m, EstimatorMetrics{}); });
-  metrics_.set_section("mqtt", [](daemon::PrometheusText& m) { write_mqtt_metrics(m, MqttMetrics{}); });
   can_log_ = o.can_log;
 }
 
@@ -182,7 +182,8 @@ void LiveSide::say_counter_restarts() {
     const pipeline::UnitState& st = estimator_.pipeline().unit(unit);
     uint64_t& said = restarts_said_[static_cast<size_t>(unit)];
     if (st.counter_restarts == said) continue;
-    // Said once per restart: the operator sees why the unit's clock offset moved.
+    // Said when the count moves (restarts between two turns: one line with the
+    // count): the operator sees why the unit's clock offset moved.
     said = st.counter_restarts;
     daemon::log(daemon::LogLevel::kWarning,
                 "unit {} (serial {}): device counter restarted (power cycle?); clock alignment re-locking, restart {}",

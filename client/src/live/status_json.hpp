@@ -1,6 +1,6 @@
 // JSON pieces two channels share (the page's snapshot and MQTT's units):
 // one unit's status, numbers finite (JSON has no NaN). Internal to
-// boomsense_live.
+// boomsense_egress.
 #pragma once
 
 #include <cmath>

@@ -16,7 +16,9 @@
 
 namespace boomsense::live {
 
-// How far a joint's value can be trusted.
+// How far a joint's value can be trusted. One word per joint: stale wins
+// over extrapolated (a joint whose units fell silent is not worth its
+// envelope flag).
 enum class JointQuality : uint8_t {
   kOk,            // q2, q3: from fresh units, inside what the calibration drive showed
   kExtrapolated,  // q2, q3: outside the drive's poses or slew rates (pose::check_envelope)
@@ -79,8 +81,11 @@ struct ImpactEstimate {
   int primary_unit = 0;
   int span = 0;
   double position = 0;  // along the span, 0..1
-  Eigen::Vector3d at_m = Eigen::Vector3d::Zero();  // on the boom as estimated at t_s, base frame
-  double slew_rad = 0;                             // q1 at t_s: the boom's vertical plane then
+  // On the boom as the pipeline held it when the impact came out (its pose
+  // then: 0.1-0.3 s after t_s, the detector's window and the grid's wait),
+  // base frame; and that pose's slew: the boom's vertical plane then.
+  Eigen::Vector3d at_m = Eigen::Vector3d::Zero();
+  double slew_rad = 0;
   double magnitude_mps2 = 0;
   int units_detected = 0;  // units whose onset was found
   double fit_cost = 0;     // the locator's cost per detecting unit (1: one sigma)

@@ -261,9 +261,9 @@ struct DatasetParams {
   // 2 and 3 at this many of the calibration drive's rests (motion/cal_levels.csv).
   Range level_rests{4.0, 6.0};
   double level_sigma_deg = 0.05;  // a 360-degree digital level's error
-  // 1: the level reads against gravity (INTERFACES section 5: from the
-  // horizontal), the chassis' tilt in it; 0: against the crane's column (a
-  // level zeroed on the crane), as crane-dev's readings are.
+  // true: the level reads against gravity (INTERFACES section 5: from the
+  // horizontal), the chassis' tilt in it; false: against the crane's column
+  // (a level zeroed on the crane), as crane-dev's readings are.
   bool level_against_gravity = true;
 };
 
