@@ -1,7 +1,10 @@
 #include "boomsense/impacts/wave_model.hpp"
 
+#include <Eigen/Dense>
+
 #include <map>
 #include <stdexcept>
+
 #include "locator_internal.hpp"
 
 namespace boomsense::impacts {
@@ -9,9 +12,38 @@ namespace boomsense::impacts {
 using detail::huber;
 using detail::kInf;
 using detail::median;
-using detail::irls;
 using detail::span_features;
 using detail::ui;
+
+namespace {
+
+// Iteratively reweighted least squares with Huber weights on residuals
+// scaled by `sigma` (per row); `prior` adds a small ridge on the first
+// `n_prior` unknowns (spans no strike crossed stay near 0), as a fraction of
+// the mean diagonal of the normal matrix.
+Eigen::VectorXd irls(const Eigen::MatrixXd& a, const Eigen::VectorXd& b, const Eigen::VectorXd& sigma, int n_prior,
+                     double prior, double huber_k, int iterations) {
+  const Eigen::Index n = a.cols();
+  Eigen::VectorXd w = sigma.array().inverse().square();
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(n);
+  for (int it = 0; it < iterations; ++it) {
+    Eigen::MatrixXd ata = a.transpose() * w.asDiagonal() * a;
+    // The prior is relative to the data's own weight, so it only decides
+    // directions the data leave undetermined.
+    const double scale = ata.diagonal().mean();
+    for (int j = 0; j < n_prior; ++j) ata(j, j) += prior * scale;
+    ata.diagonal().array() += 1e-12 * scale;
+    x = ata.ldlt().solve(a.transpose() * w.asDiagonal() * b);
+    const Eigen::VectorXd r = a * x - b;
+    for (Eigen::Index k = 0; k < r.size(); ++k) {
+      const double z = std::abs(r(k)) / sigma(k);
+      w(k) = (z <= huber_k ? 1.0 : huber_k / z) / (sigma(k) * sigma(k));
+    }
+  }
+  return x;
+}
+
+}  // namespace
 
 // The calibration of the wave model (its run time: wave_model.cpp).
 WaveModel WaveModel::fit(const std::vector<CalibrationStrike>& strikes, const Params& params) {
