@@ -81,6 +81,7 @@ set(BOOMSENSE_MODULES
   can
   firmware
   estimator
+  calibration_files
   sim
   report
   offline

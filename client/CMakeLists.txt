@@ -33,7 +33,7 @@ set_target_properties(boomsense_sparkplug_proto PROPERTIES POSITION_INDEPENDENT_
 add_library(boomsense_live_model STATIC src/live/latency_histogram.cpp src/live/live_estimator.cpp)
 target_include_directories(boomsense_live_model PUBLIC include)
 target_link_libraries(boomsense_live_model
-  PUBLIC boomsense::pipeline boomsense::pipeline_files boomsense::daemon
+  PUBLIC boomsense::pipeline boomsense::calibration_files boomsense::daemon
   PRIVATE boomsense_warnings)
 add_library(boomsense::live_model ALIAS boomsense_live_model)
 # - egress: each channel formats the contract at its own edge (terminal,

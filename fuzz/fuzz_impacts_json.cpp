@@ -1,4 +1,4 @@
-// The impact calibration, impacts.json (pipeline/calibration_files.hpp), on
+// The impact calibration, impacts.json (calibration_files/calibration_files.hpp), on
 // arbitrary bytes.
 // Properties:
 //  * every error is a one-line ParseError naming the file, its line (if
@@ -11,11 +11,12 @@
 #include <stdexcept>
 #include <string>
 
-#include "boomsense/pipeline/calibration_files.hpp"
+#include "boomsense/calibration_files/calibration_files.hpp"
 #include "boomsense/protocol/files.hpp"
 #include "fuzz_support.hpp"
 
 namespace bpl = boomsense::pipeline;
+namespace cf = boomsense::calibration_files;
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   static boomsense::fuzz::ScratchFile input("impacts", ".json");
@@ -23,7 +24,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string_view text = boomsense::fuzz::as_text(data, size);
   bpl::ImpactCalibration cal;
   try {
-    cal = bpl::read_impact_calibration(input.write(text));
+    cal = cf::read_impact_calibration(input.write(text));
   } catch (const boomsense::protocol::ParseError& e) {
     boomsense::fuzz::check_parse_error(e, input.path().string(), text);
     return 0;
@@ -42,9 +43,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   for (const double v : d.trigger_threshold_mps2) FUZZ_CHECK(std::isfinite(v), "trigger_threshold_mps2 not finite");
   for (const double v : d.tau_min_mps2) FUZZ_CHECK(std::isfinite(v), "tau_min_mps2 not finite");
 
-  bpl::write_impact_calibration(cal, output.path());
+  cf::write_impact_calibration(cal, output.path());
   const std::string first = output.read();
-  bpl::write_impact_calibration(bpl::read_impact_calibration(output.path()), output.path());
+  cf::write_impact_calibration(cf::read_impact_calibration(output.path()), output.path());
   FUZZ_CHECK(output.read() == first, "a calibration written back reads as another");
   return 0;
 }

@@ -12,11 +12,13 @@
 #include <cstdint>
 #include <string>
 
+#include "boomsense/calibration_files/imu_calibration_file.hpp"
 #include "boomsense/calibration/imu_calibration.hpp"
 #include "boomsense/protocol/files.hpp"
 #include "fuzz_support.hpp"
 
 namespace bcal = boomsense::calibration;
+namespace cf = boomsense::calibration_files;
 
 namespace {
 bool finite3(const bcal::Vec3& v) { return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]); }
@@ -28,7 +30,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string_view text = boomsense::fuzz::as_text(data, size);
   bcal::ImuCalibration cal;
   try {
-    cal = bcal::read_calibration(input.write(text));
+    cal = cf::read_calibration(input.write(text));
   } catch (const boomsense::protocol::ParseError& e) {
     boomsense::fuzz::check_parse_error(e, input.path().string(), text);
     return 0;
@@ -51,9 +53,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     FUZZ_CHECK(finite3(cal.accel_mps2(s, t)) && finite3(cal.gyro_radps(s, t)), "calibrated values not finite");
   }
 
-  bcal::write_calibration(cal, output.path());
+  cf::write_calibration(cal, output.path());
   const std::string first = output.read();
-  bcal::write_calibration(bcal::read_calibration(output.path()), output.path());
+  cf::write_calibration(cf::read_calibration(output.path()), output.path());
   FUZZ_CHECK(output.read() == first, "a calibration written back reads as another");
   return 0;
 }

@@ -1,4 +1,4 @@
-// The joint-angle calibration, pose.json (pipeline/calibration_files.hpp),
+// The joint-angle calibration, pose.json (calibration_files/calibration_files.hpp),
 // on arbitrary bytes.
 // Properties:
 //  * an error is a one-line ParseError naming the file, its line (if any)
@@ -15,11 +15,12 @@
 
 #include <nlohmann/json.hpp>
 
-#include "boomsense/pipeline/calibration_files.hpp"
+#include "boomsense/calibration_files/calibration_files.hpp"
 #include "boomsense/protocol/files.hpp"
 #include "fuzz_support.hpp"
 
 namespace bpl = boomsense::pipeline;
+namespace cf = boomsense::calibration_files;
 
 namespace {
 // Equal up to the last bits of a number: reading normalises the axes
@@ -50,7 +51,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const std::string_view text = boomsense::fuzz::as_text(data, size);
   boomsense::pose::PoseCalibration cal;
   try {
-    cal = bpl::read_pose_calibration(input.write(text));
+    cal = cf::read_pose_calibration(input.write(text));
   } catch (const boomsense::protocol::ParseError& e) {
     boomsense::fuzz::check_parse_error(e, input.path().string(), text);
     return 0;
@@ -68,9 +69,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
                "a gyro gain not finite");
   }
 
-  bpl::write_pose_calibration(cal, output.path());
+  cf::write_pose_calibration(cal, output.path());
   const std::string first = output.read();
-  bpl::write_pose_calibration(bpl::read_pose_calibration(output.path()), output.path());
+  cf::write_pose_calibration(cf::read_pose_calibration(output.path()), output.path());
   FUZZ_CHECK(close(nlohmann::json::parse(output.read()), nlohmann::json::parse(first)),
              "a calibration written back reads as another");
   return 0;

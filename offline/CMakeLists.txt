@@ -17,7 +17,7 @@ add_library(boomsense_offline STATIC
   src/report_files.cpp)
 target_include_directories(boomsense_offline PUBLIC include)
 target_link_libraries(boomsense_offline
-  PUBLIC boomsense::pipeline boomsense::pipeline_files boomsense::can boomsense::report boomsense::recording
+  PUBLIC boomsense::pipeline boomsense::calibration_files boomsense::can boomsense::report boomsense::recording
          boomsense::timing
   PRIVATE boomsense_warnings)
 add_library(boomsense::offline ALIAS boomsense_offline)

@@ -14,10 +14,12 @@
 #include <cstdio>
 #include <filesystem>
 
+#include "boomsense/calibration_files/imu_calibration_file.hpp"
 #include "boomsense/calibration/fit.hpp"
 #include "synthetic_session.hpp"
 
 namespace cal = boomsense::calibration;
+namespace cf = boomsense::calibration_files;
 namespace synth = boomsense::calibration::synth;
 
 namespace {
@@ -134,7 +136,7 @@ int main(int argc, char** argv) {
   Errors worst;
   std::string chosen;
   for (size_t u = 0; u < units; ++u) {
-    const auto c = cal::calibrate_unit(truth[u].serial, reduced[u], files, {}, cal::warn_to_stderr);
+    const auto c = cal::calibrate_unit(truth[u].serial, reduced[u], files, {}, cf::warn_to_stderr);
     const auto e = max_errors(c, truth[u]);
     worst.bias_mps2 = std::max(worst.bias_mps2, e.bias_mps2);
     worst.gain = std::max(worst.gain, e.gain);

@@ -18,9 +18,11 @@
 #include <cstdio>
 #include <fstream>
 
+#include "boomsense/calibration_files/imu_calibration_file.hpp"
 #include "boomsense/calibration/imu_calibration.hpp"
 
 namespace cal = boomsense::calibration;
+namespace cf = boomsense::calibration_files;
 
 int main(int argc, char** argv) {
   if (argc != 3) {
@@ -38,8 +40,8 @@ int main(int argc, char** argv) {
               "gyro deg/s", "cross mrad");
   for (const auto& u : j.at("units")) {
     const auto serial = u.at("serial").get<uint32_t>();
-    const auto path = cal::calibration_file_name(argv[2], serial);
-    const cal::ImuCalibration c = cal::read_calibration(path);
+    const auto path = cf::calibration_file_name(argv[2], serial);
+    const cal::ImuCalibration c = cf::read_calibration(path);
     Eigen::Matrix3d M;
     for (int r = 0; r < 3; ++r)
       for (int k = 0; k < 3; ++k)

@@ -15,9 +15,10 @@
 
 #include "boomsense/can/reference.hpp"
 #include "boomsense/offline/replay.hpp"
-#include "boomsense/pipeline/calibration_files.hpp"
+#include "boomsense/calibration_files/calibration_files.hpp"
 
 namespace bp = boomsense::pipeline;
+namespace cf = boomsense::calibration_files;
 
 int main(int argc, char** argv) {
   CLI::App app{"per-grid-point dump of the pipeline (benchmark helper)"};
@@ -31,7 +32,7 @@ int main(int argc, char** argv) {
   app.add_option("out", out)->required();
   CLI11_PARSE(app, argc, argv);
   try {
-    auto in = bp::load_pipeline_inputs(config, calib, {true, false});
+    auto in = cf::load_pipeline_inputs(config, calib, {true, false});
     std::optional<boomsense::can::ReferenceLog> ref;
     if (!can.empty()) ref = boomsense::can::load_reference_log(can, boomsense::can::load_reference_layout(config));
     if (calibrating && in.pose) in.pose->angles_fitted = false;

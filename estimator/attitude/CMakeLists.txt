@@ -1,5 +1,5 @@
 # DCM-based attitude EKF (Hyyti & Visala 2015), design document section 4.2.
-add_library(boomsense_attitude STATIC src/dcm_ekf.cpp)
+add_library(boomsense_attitude STATIC src/dcm_ekf.cpp src/saturation_model.cpp)
 target_include_directories(boomsense_attitude PUBLIC include)
 target_link_libraries(boomsense_attitude PUBLIC Eigen3::Eigen PRIVATE boomsense_warnings)
 # The per-sample path is small fixed-size Eigen algebra: -O3 lets the

@@ -245,7 +245,7 @@ namespace {
 
 // Issue 12's fit: every term, the betas by per-rest medians (also the
 // design document's pipeline, with its means).
-PoseDriveReport fit_pose_drive_all_terms(const pipeline::PipelineInputs& in, const std::filesystem::path& recording,
+PoseDriveReport fit_pose_drive_all_terms(const calibration_files::PipelineInputs& in, const std::filesystem::path& recording,
                                          const crane::JointReferenceSeries& reference, const std::string& reference_name,
                                          const PoseDriveParams& params, const pipeline::PipelineParams& pipeline_params,
                                          const std::function<void(const std::string&)>& warn,
@@ -311,7 +311,7 @@ PoseDriveReport fit_pose_drive_all_terms(const pipeline::PipelineInputs& in, con
 
 }  // namespace
 
-PoseDriveReport fit_pose_drive(const pipeline::PipelineInputs& in, const std::filesystem::path& recording,
+PoseDriveReport fit_pose_drive(const calibration_files::PipelineInputs& in, const std::filesystem::path& recording,
                                const crane::JointReferenceSeries& reference, const std::string& reference_name,
                                const PoseDriveParams& params, const pipeline::PipelineParams& pipeline_params,
                                const std::function<void(const std::string&)>& warn, const ReplayProgress& progress) {

@@ -71,7 +71,7 @@ double UnitLog::last_s() const {
   return t;
 }
 
-void run_pass1(const pipeline::PipelineInputs& in, const std::filesystem::path& recording,
+void run_pass1(const calibration_files::PipelineInputs& in, const std::filesystem::path& recording,
                const crane::JointReferenceSeries* reference, const pipeline::PipelineParams& pp,
                const ReplayProgress& progress, UnitLog& log,
                const std::function<void(pipeline::Pipeline&)>& attach) {
@@ -88,7 +88,7 @@ void run_pass1(const pipeline::PipelineInputs& in, const std::filesystem::path& 
 
 namespace {
 
-std::vector<GridPoint> run_pass2(const pipeline::PipelineInputs& in, const std::filesystem::path& recording,
+std::vector<GridPoint> run_pass2(const calibration_files::PipelineInputs& in, const std::filesystem::path& recording,
                                  const crane::JointReferenceSeries* reference, const pose::PoseCalibration& cal,
                                  const pipeline::PipelineParams& pp, const ReplayProgress& progress,
                                  pipeline::PipelineStats* stats) {
@@ -104,7 +104,7 @@ std::vector<GridPoint> run_pass2(const pipeline::PipelineInputs& in, const std::
 
 }  // namespace
 
-Runs run_passes(const pipeline::PipelineInputs& in, const std::filesystem::path& recording,
+Runs run_passes(const calibration_files::PipelineInputs& in, const std::filesystem::path& recording,
                 const crane::JointReferenceSeries* reference, const pose::PoseCalibration& base,
                 const pipeline::PipelineParams& pp, const PoseDriveParams& params, const ReplayProgress& progress) {
   const auto with_offsets = [&](const Eigen::Vector2d& dir) {
@@ -144,7 +144,7 @@ double joint_turn(int unit, const crane::JointState& q) {
   return 0.0;
 }
 
-void refine_accelerometers(const pipeline::PipelineInputs& in, const crane::Kinematics& kin, const UnitLog& log,
+void refine_accelerometers(const calibration_files::PipelineInputs& in, const crane::Kinematics& kin, const UnitLog& log,
                            const std::vector<DriveRest>& rests,
                            const std::function<std::optional<double>(int, size_t)>& theta,
                            const std::function<std::array<double, 2>(size_t)>& bend, const PoseDriveParams& params,

@@ -44,7 +44,7 @@ class UnitLog {
 // Pass 1: the recording through the pipeline with the IMU calibration alone,
 // every sample of units 2..5 into the log (and to `also`, e.g. the ECU's gyro
 // fit).
-void run_pass1(const pipeline::PipelineInputs& in, const std::filesystem::path& recording,
+void run_pass1(const calibration_files::PipelineInputs& in, const std::filesystem::path& recording,
                const crane::JointReferenceSeries* reference, const pipeline::PipelineParams& pp,
                const ReplayProgress& progress, UnitLog& log,
                const std::function<void(pipeline::Pipeline&)>& attach = {});
@@ -63,7 +63,7 @@ struct Runs {
 };
 // The four pass-2 runs of `base` (angles not fitted; with a reference, it
 // drives the motion compensation).
-Runs run_passes(const pipeline::PipelineInputs& in, const std::filesystem::path& recording,
+Runs run_passes(const calibration_files::PipelineInputs& in, const std::filesystem::path& recording,
                 const crane::JointReferenceSeries* reference, const pose::PoseCalibration& base,
                 const pipeline::PipelineParams& pp, const PoseDriveParams& params, const ReplayProgress& progress);
 // The lever gradients of grid point i (from the probes).
@@ -77,7 +77,7 @@ double joint_turn(int unit, const crane::JointState& q);
 // poses (accel_refinement.hpp). theta(unit, rest): the unit's angle relation
 // at the rest (RestObservation::theta_rad), nullopt where unknown;
 // bend(rest): the bending regressors there.
-void refine_accelerometers(const pipeline::PipelineInputs& in, const crane::Kinematics& kin, const UnitLog& log,
+void refine_accelerometers(const calibration_files::PipelineInputs& in, const crane::Kinematics& kin, const UnitLog& log,
                            const std::vector<DriveRest>& rests,
                            const std::function<std::optional<double>(int, size_t)>& theta,
                            const std::function<std::array<double, 2>(size_t)>& bend, const PoseDriveParams& params,

@@ -41,7 +41,7 @@ double median(std::vector<double> v) {
 
 }  // namespace
 
-PoseDriveReport fit_pose_levels(const pipeline::PipelineInputs& in, const std::filesystem::path& recording,
+PoseDriveReport fit_pose_levels(const calibration_files::PipelineInputs& in, const std::filesystem::path& recording,
                                 const std::vector<LevelReading>& readings, const std::string& levels_name,
                                 const PoseDriveParams& params, const pipeline::PipelineParams& pipeline_params,
                                 const std::function<void(const std::string&)>& warn, const ReplayProgress& progress) {

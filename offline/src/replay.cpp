@@ -93,13 +93,13 @@ namespace {
 constexpr double kDegPerRad = 180.0 / 3.14159265358979323846;
 }  // namespace
 
-ReplayResult run_replay(const pipeline::PipelineInputs& in, const std::filesystem::path& calib_dir,
+ReplayResult run_replay(const calibration_files::PipelineInputs& in, const std::filesystem::path& calib_dir,
                         const ReplayJob& job, const ReplayProgress& progress) {
   if (!job.angles_csv.empty() && !in.pose)
-    throw std::runtime_error(pipeline::pose_calibration_path(calib_dir).string() +
+    throw std::runtime_error(calibration_files::pose_calibration_path(calib_dir).string() +
                              ": missing (run `boomsense calib pose` first); --angles needs it");
   if (!job.impacts_csv.empty() && !in.impacts)
-    throw std::runtime_error(pipeline::impact_calibration_path(calib_dir).string() +
+    throw std::runtime_error(calibration_files::impact_calibration_path(calib_dir).string() +
                              ": missing (run `boomsense calib impacts` first); --impacts needs it");
   protocol::refuse_shared_outputs({{"the angles output", job.angles_csv}, {"the impacts output", job.impacts_csv}});
   std::optional<CsvOutputFile> angles, impacts;

@@ -5,8 +5,10 @@ Each rule names a room (files by glob) and the includes it must not have:
 the live model does no I/O and knows no channel; the channels (egress) know
 the output contract, not the model, the pipeline or the client library; the
 client library knows no channel; firmware/ does not reach into the simulator;
-the estimator's timing and attitude libraries open no files. Prints one line
-per breach (FILE:LINE: what) and exits 1, or prints the count checked.
+no estimator library opens a file or writes to the terminal (the
+calibration files are calibration_files/: their includes, and the code's
+stderr, stdout, fopen and printf). Prints one line per breach (FILE:LINE:
+what) and exits 1, or prints the count checked.
 
 usage: include_rules.py SOURCE_ROOT
 """
@@ -31,6 +33,10 @@ MODEL = [
     "client/include/boomsense/live/live_estimator.hpp", "client/include/boomsense/live/latency_histogram.hpp",
 ]
 IO = r'<(fstream|iostream|cstdio|sys/socket\.h|netinet/in\.h|mosquitto\.h)>|"boomsense/daemon/(log|net)\.hpp"'
+# The estimator formats numbers (snprintf, so <cstdio>) but opens nothing.
+FILE_IO = (r'<(fstream|iostream|filesystem|sys/socket\.h|netinet/in\.h|mosquitto\.h)>'
+           r'|"boomsense/(daemon|calibration_files|offline)/|"boomsense/protocol/files\.hpp"')
+TERMINAL = r'\b(stderr|stdout|std::cout|std::cerr|std::clog|fopen|printf|puts|std::ofstream|std::ifstream)\b'
 
 RULES = [
     ("the live model", MODEL,
@@ -41,6 +47,7 @@ RULES = [
     ("firmware", ["firmware/**/*.cpp", "firmware/**/*.hpp"], r'"boomsense/sim/'),
     ("estimator/timing", ["estimator/timing/**/*.cpp", "estimator/timing/**/*.hpp"], IO),
     ("estimator/attitude", ["estimator/attitude/**/*.cpp", "estimator/attitude/**/*.hpp"], IO),
+    ("the estimator", ["estimator/**/*.cpp", "estimator/**/*.hpp"], FILE_IO, TERMINAL),
 ]
 
 
@@ -48,7 +55,7 @@ def main() -> int:
     root = Path(sys.argv[1])
     include = re.compile(r'^\s*#\s*include\s*([<"][^>"]+[>"])')
     breaches, checked = [], 0
-    for room, globs, forbidden in RULES:
+    for room, globs, forbidden, *code in RULES:
         files = set()
         for g in globs:
             matched = [p for p in root.glob(g) if p.is_file()]
@@ -57,12 +64,16 @@ def main() -> int:
             files.update(matched)
         files = sorted(files)
         pattern = re.compile(forbidden)
+        code_pattern = re.compile(code[0]) if code else None
         for path in files:
             checked += 1
             for n, line in enumerate(path.read_text(errors="replace").splitlines(), 1):
                 m = include.match(line)
                 if m and pattern.search(m.group(1)):
                     breaches.append(f"{path.relative_to(root)}:{n}: {room} must not include {m.group(1)}")
+                statement = line.split("//", 1)[0]
+                if code_pattern and not m and (c := code_pattern.search(statement)):
+                    breaches.append(f"{path.relative_to(root)}:{n}: {room} must not use {c.group(1)}")
     for b in breaches:
         print(b)
     if breaches:

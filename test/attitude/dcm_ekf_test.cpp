@@ -72,7 +72,7 @@ TEST_P(EachVariant, StillUnitConvergesToTrueUpFromAnyStart) {
     // WHEN the filter starts from an arbitrary up vector (state overwritten)
     State st = filter.state();
     st.up = start;
-    filter.setState(st);
+    filter.set_state(st);
     Output out;
     // 100 Hz: this test runs 12 starts x 2 variants, also under ASan.
     for (int i = 1; i <= static_cast<int>(60.0 / 0.01); ++i) {
@@ -406,7 +406,7 @@ TEST_P(EachVariant, RunInTwoHalvesWithStateRestoredEqualsOneRun) {
     first.update(samples[i].t_s, samples[i].gyro_radps, samples[i].accel_mps2);
   }
   DcmEkf second(params_for(GetParam()));
-  second.setState(first.state());
+  second.set_state(first.state());
   // THEN every output of the second half is bit-for-bit the one-run output
   for (std::size_t i = samples.size() / 2; i < samples.size(); ++i) {
     const Output o = second.update(samples[i].t_s, samples[i].gyro_radps, samples[i].accel_mps2);
@@ -463,7 +463,7 @@ TEST_P(EachVariant, StateRestoredInsideAClippedEpisodeContinuesExactly) {
     DcmEkf first(params_for(GetParam()));
     for (std::size_t i = 0; i <= cut; ++i) first.update(samples[i].t_s, samples[i].gyro_radps, samples[i].accel_mps2);
     DcmEkf second(params_for(GetParam()));
-    second.setState(first.state());
+    second.set_state(first.state());
     // THEN every later output is bit-for-bit the one-run output
     for (std::size_t i = cut + 1; i < samples.size(); ++i) {
       const Output o = second.update(samples[i].t_s, samples[i].gyro_radps, samples[i].accel_mps2);

@@ -5,11 +5,11 @@ target_link_libraries(boomsense_calibration_synth PUBLIC boomsense::calibration 
 
 boomsense_add_test(test_calibration
   SOURCES preprocess_test.cpp imu_calibration_test.cpp fit_test.cpp
-  LIBS boomsense_calibration_synth boomsense::calibration)
+  LIBS boomsense_calibration_synth boomsense::calibration boomsense::calibration_files)
 
 # Process level: the real `boomsense calib imu` on real files.
 add_executable(test_calib_imu_cli calib_imu_cli_test.cpp)
-target_link_libraries(test_calib_imu_cli PRIVATE boomsense_calibration_synth GTest::gtest GTest::gtest_main boomsense_warnings)
+target_link_libraries(test_calib_imu_cli PRIVATE boomsense_calibration_synth boomsense::calibration_files GTest::gtest GTest::gtest_main boomsense_warnings)
 target_compile_definitions(test_calib_imu_cli PRIVATE BOOMSENSE_TOOL="$<TARGET_FILE:boomsense>")
 add_dependencies(test_calib_imu_cli boomsense)
 boomsense_add_script_test(NAME test_calib_imu_cli TIMEOUT 300 COMMAND test_calib_imu_cli)

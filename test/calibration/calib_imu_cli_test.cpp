@@ -7,10 +7,12 @@
 #include <fstream>
 #include <sstream>
 
+#include "boomsense/calibration_files/imu_calibration_file.hpp"
 #include "boomsense/calibration/imu_calibration.hpp"
 #include "synthetic_session.hpp"
 
 namespace cal = boomsense::calibration;
+namespace cf = boomsense::calibration_files;
 namespace synth = boomsense::calibration::synth;
 namespace fs = std::filesystem;
 
@@ -73,9 +75,9 @@ TEST_F(CalibImuCli, GivenEightPoseRecordings_WhenCalibrated_ThenOneFilePerSerial
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(slurp(first_files_[0]), before);  // input untouched
   for (const auto& truth : units_) {
-    const auto path = cal::calibration_file_name(out_dir, truth.serial);
+    const auto path = cf::calibration_file_name(out_dir, truth.serial);
     ASSERT_TRUE(fs::exists(path)) << path;
-    const auto c = cal::read_calibration(path);
+    const auto c = cf::read_calibration(path);
     EXPECT_EQ(c.pose_files.size(), 8u);
     EXPECT_EQ(c.scores.size(), 4u);
     for (double t = c.min_degC; t <= c.max_degC; t += 0.5) {
@@ -86,7 +88,7 @@ TEST_F(CalibImuCli, GivenEightPoseRecordings_WhenCalibrated_ThenOneFilePerSerial
     EXPECT_NE(r.out.find(std::to_string(truth.serial)), std::string::npos);
   }
   // The replay side: the whole directory loads by serial.
-  const auto set = cal::CalibrationSet::load_directory(out_dir);
+  const auto set = cf::load_calibration_directory(out_dir);
   EXPECT_EQ(set.size(), 2u);
 }
 
@@ -97,7 +99,7 @@ TEST_F(CalibImuCli, GivenFivePoses_WhenCalibrated_ThenNonZeroExitAndOneLineError
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("serial 1193046: only 5 distinct still poses"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("pose0.tsv"), std::string::npos) << r.err;
-  EXPECT_FALSE(fs::exists(cal::calibration_file_name(dir_ / "c5", 1193046)));
+  EXPECT_FALSE(fs::exists(cf::calibration_file_name(dir_ / "c5", 1193046)));
 }
 
 TEST_F(CalibImuCli, GivenMalformedRecording_ThenErrorNamesFileAndLine) {

@@ -4,9 +4,11 @@
 #include <filesystem>
 #include <fstream>
 
+#include "boomsense/calibration_files/imu_calibration_file.hpp"
 #include "boomsense/calibration/imu_calibration.hpp"
 
 namespace cal = boomsense::calibration;
+namespace cf = boomsense::calibration_files;
 namespace fs = std::filesystem;
 
 namespace {
@@ -81,8 +83,8 @@ TEST(CalibrationSet, GivenTemperaturesOutsideRange_WhenAppliedManyTimes_ThenWarn
   set = cal::CalibrationSet();
   // load_directory is the path with a sink; here via a directory.
   const auto dir = temp_dir("range");
-  cal::write_calibration(two_knot_calibration(42), cal::calibration_file_name(dir, 42));
-  set = cal::CalibrationSet::load_directory(dir, [&](const std::string& m) { warnings.push_back(m); });
+  cf::write_calibration(two_knot_calibration(42), cf::calibration_file_name(dir, 42));
+  set = cf::load_calibration_directory(dir, nullptr, [&](const std::string& m) { warnings.push_back(m); });
   boomsense::protocol::RecordingRow row;
   row.frame.serial = 42;
   row.frame.accel_raw[0] = 4096;
@@ -101,7 +103,7 @@ TEST(CalibrationSet, GivenTemperaturesOutsideRange_WhenAppliedManyTimes_ThenWarn
 TEST(CalibrationSet, GivenUnknownSerial_WhenApplied_ThenScaledValuesAndOneWarning) {
   std::vector<std::string> warnings;
   const auto dir = temp_dir("unknown");
-  auto set = cal::CalibrationSet::load_directory(dir, [&](const std::string& m) { warnings.push_back(m); });
+  auto set = cf::load_calibration_directory(dir, nullptr, [&](const std::string& m) { warnings.push_back(m); });
   boomsense::protocol::RecordingRow row;
   row.frame.serial = 9;
   row.frame.accel_raw[2] = 4096;
@@ -121,10 +123,10 @@ TEST(CalibrationFile, GivenWrittenCalibration_WhenRead_ThenIdentical) {
   c.pose_files = {"a.tsv", "b.tsv"};
   c.pose_rms_mps2 = {0.01, 0.02};
   c.scores.push_back({"joint", 0.0123, 0.001, 8});
-  const auto path = cal::calibration_file_name(dir, c.serial);
+  const auto path = cf::calibration_file_name(dir, c.serial);
   EXPECT_EQ(path.filename(), "imu-1193046.json");
-  cal::write_calibration(c, path);
-  const auto r = cal::read_calibration(path);
+  cf::write_calibration(c, path);
+  const auto r = cf::read_calibration(path);
   EXPECT_EQ(r.serial, c.serial);
   EXPECT_EQ(r.version, cal::kCalibrationFileVersion);
   EXPECT_EQ(r.method, "joint");
@@ -143,15 +145,15 @@ TEST(CalibrationFile, GivenBadFiles_WhenRead_ThenErrorNamesThePath) {
   const auto p = dir / "imu-5.json";
   { std::ofstream(p) << "{\"format\": \"boomsense-imu-calibration\", \"version\": 99}"; }
   try {
-    cal::read_calibration(p);
+    cf::read_calibration(p);
     FAIL();
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find(p.string()), std::string::npos) << e.what();
     EXPECT_NE(std::string(e.what()).find("version"), std::string::npos) << e.what();
   }
   { std::ofstream(p) << "{ not json"; }
-  EXPECT_THROW(cal::read_calibration(p), std::runtime_error);
-  EXPECT_THROW(cal::CalibrationSet::load_directory(dir), std::runtime_error);
-  EXPECT_THROW(cal::CalibrationSet::load_directory(dir / "missing"), std::runtime_error);
+  EXPECT_THROW(cf::read_calibration(p), std::runtime_error);
+  EXPECT_THROW(cf::load_calibration_directory(dir), std::runtime_error);
+  EXPECT_THROW(cf::load_calibration_directory(dir / "missing"), std::runtime_error);
   fs::remove_all(dir);
 }

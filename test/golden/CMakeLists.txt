@@ -13,3 +13,10 @@ boomsense_add_test(test_golden_live
   LIBS boomsense::live_model boomsense::can)
 target_compile_definitions(test_golden_live PRIVATE BOOMSENSE_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
                                                     BOOMSENSE_CRANE_TOML="${PROJECT_SOURCE_DIR}/config/crane.toml")
+
+# The whole Pipeline saved and restored mid-recording (issue 25, item 3).
+boomsense_add_test(test_pipeline_resume
+  SOURCES resume_test.cpp
+  LIBS boomsense::offline boomsense::can)
+target_compile_definitions(test_pipeline_resume PRIVATE BOOMSENSE_GOLDEN_DIR="${CMAKE_CURRENT_SOURCE_DIR}"
+                                                        BOOMSENSE_CRANE_TOML="${PROJECT_SOURCE_DIR}/config/crane.toml")

@@ -21,7 +21,7 @@
 
 #include "boomsense/can/reference.hpp"
 #include "boomsense/offline/replay.hpp"
-#include "boomsense/pipeline/calibration_files.hpp"
+#include "boomsense/calibration_files/calibration_files.hpp"
 
 #ifndef BOOMSENSE_GOLDEN_DIR
 #error "BOOMSENSE_GOLDEN_DIR must name test/golden"
@@ -84,7 +84,7 @@ GoldenRun replay_golden(const std::string& recording, const std::string& can_log
   GoldenRun g;
   g.out = fs::temp_directory_path() / ("bs_golden_" + recording + "_" + std::to_string(::getpid()));
   fs::create_directories(g.out);
-  const auto inputs = boomsense::pipeline::load_pipeline_inputs(BOOMSENSE_CRANE_TOML, kDir / "calib");
+  const auto inputs = boomsense::calibration_files::load_pipeline_inputs(BOOMSENSE_CRANE_TOML, kDir / "calib");
   const auto reference = boomsense::can::load_reference_log(kDir / can_log);
   bo::ReplayJob job;
   job.recording = kDir / recording;

@@ -18,7 +18,7 @@
 #include "boomsense/can/reference.hpp"
 #include "boomsense/daemon/clock.hpp"
 #include "boomsense/live/live_estimator.hpp"
-#include "boomsense/pipeline/calibration_files.hpp"
+#include "boomsense/calibration_files/calibration_files.hpp"
 #include "boomsense/protocol/recording.hpp"
 
 #ifndef BOOMSENSE_GOLDEN_DIR
@@ -59,7 +59,7 @@ void check_live_against_replay(const std::string& recording, const std::string& 
                                const std::string& angles_csv, const std::string& impacts_csv) {
   const auto reference = boomsense::can::load_reference_log(kDir / can_log);
   boomsense::daemon::ManualClock clock;
-  bl::LiveEstimator live(boomsense::pipeline::load_pipeline_inputs(BOOMSENSE_CRANE_TOML, kDir / "calib"), clock);
+  bl::LiveEstimator live(boomsense::calibration_files::load_pipeline_inputs(BOOMSENSE_CRANE_TOML, kDir / "calib"), clock);
   live.keep_impact_records(100);
   std::map<int64_t, bl::PoseEstimate> by_time_us;  // every estimate, by its grid time
   bl::PoseEstimate latest;

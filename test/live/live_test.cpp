@@ -398,8 +398,8 @@ namespace {
 using boomsense::testing::SyntheticCrane;
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
-boomsense::pipeline::PipelineInputs live_inputs(const SyntheticCrane& crane, bool with_pose) {
-  boomsense::pipeline::PipelineInputs in;
+boomsense::calibration_files::PipelineInputs live_inputs(const SyntheticCrane& crane, bool with_pose) {
+  boomsense::calibration_files::PipelineInputs in;
   in.crane = crane.config;
   if (with_pose) in.pose = boomsense::testing::calibrate(crane);
   return in;

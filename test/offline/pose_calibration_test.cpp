@@ -10,7 +10,7 @@
 
 #include "boomsense/offline/csv_files.hpp"
 #include "boomsense/offline/drive_parts.hpp"
-#include "boomsense/pipeline/calibration_files.hpp"
+#include "boomsense/calibration_files/calibration_files.hpp"
 #include "boomsense/protocol/files.hpp"
 
 namespace bo = boomsense::offline;
@@ -132,8 +132,8 @@ TEST(PoseJson, GivenAVersion3CalibrationThenItReadsBackWithItsModelAccelerometer
   cal.envelope.slew_rate_max_radps = 25 * kDeg;
   cal.notes = {"7 rests"};
   const fs::path dir = temp_dir();
-  boomsense::pipeline::write_pose_calibration(cal, dir / "pose.json");
-  const bp::PoseCalibration back = boomsense::pipeline::read_pose_calibration(dir / "pose.json");
+  boomsense::calibration_files::write_pose_calibration(cal, dir / "pose.json");
+  const bp::PoseCalibration back = boomsense::calibration_files::read_pose_calibration(dir / "pose.json");
   ASSERT_TRUE(back.model);
   EXPECT_TRUE(back.model->terms.lever_arms && back.model->terms.bend_inner && !back.model->terms.unit2);
   EXPECT_NEAR(back.model->offset_m[3].x(), 0.05, 1e-12);
@@ -157,7 +157,7 @@ TEST(PoseJson, GivenAVersion3CalibrationThenItReadsBackWithItsModelAccelerometer
     t.replace(t.find(from), from.size(), to);
     std::ofstream(dir / "bad.json") << t;
     try {
-      (void)boomsense::pipeline::read_pose_calibration(dir / "bad.json");
+      (void)boomsense::calibration_files::read_pose_calibration(dir / "bad.json");
     } catch (const boomsense::protocol::ParseError& e) {
       return std::string(e.what());
     }
@@ -173,7 +173,7 @@ TEST(PoseJson, GivenAVersion3CalibrationThenItReadsBackWithItsModelAccelerometer
   g.correction = 1.25 * Eigen::Matrix3d::Identity();
   wrong.gyro[2] = g;
   try {
-    boomsense::pipeline::write_pose_calibration(wrong, dir / "pose.json");
+    boomsense::calibration_files::write_pose_calibration(wrong, dir / "pose.json");
     ADD_FAILURE() << "a pose.json its reader refuses was written";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("not near a rotation"), std::string::npos) << e.what();

@@ -10,6 +10,7 @@
 #include <sstream>
 #include <string>
 
+#include "boomsense/calibration_files/calibration_files.hpp"
 #include "boomsense/offline/csv_files.hpp"
 #include "boomsense/offline/impact_session.hpp"
 #include "boomsense/offline/pose_drive.hpp"
@@ -18,6 +19,7 @@
 
 namespace bo = boomsense::offline;
 namespace bp = boomsense::pipeline;
+namespace cf = boomsense::calibration_files;
 namespace fs = std::filesystem;
 using boomsense::crane::JointReference;
 using boomsense::crane::JointReferenceSeries;
@@ -50,8 +52,8 @@ JointState pose_at(double q2_deg, double q3_deg, double q4_m = 2.5) {
   return q;
 }
 
-bp::PipelineInputs synthetic_inputs(bool with_pose) {
-  bp::PipelineInputs in;
+cf::PipelineInputs synthetic_inputs(bool with_pose) {
+  cf::PipelineInputs in;
   in.crane = boomsense::testing::synthetic_crane_config();
   if (with_pose) in.pose = boomsense::pose::PoseCalibration{};
   return in;
@@ -287,7 +289,7 @@ TEST(CalibrationFiles, GivenAJsonSyntaxErrorThenTheTypedErrorNamesFileAndLine) {
   const fs::path dir = temp_dir();
   { std::ofstream(dir / "pose.json") << "{\n  \"version\": 1,\n  \"method\": robust\n}\n"; }
   try {
-    bp::read_pose_calibration(dir / "pose.json");
+    cf::read_pose_calibration(dir / "pose.json");
     FAIL();
   } catch (const boomsense::protocol::ParseError& e) {
     EXPECT_EQ(e.line(), 3u) << e.what();
@@ -295,7 +297,7 @@ TEST(CalibrationFiles, GivenAJsonSyntaxErrorThenTheTypedErrorNamesFileAndLine) {
   }
   { std::ofstream(dir / "pose.json") << "{\"version\": 1, \"method\": \"robust\"}\n"; }
   try {
-    bp::read_pose_calibration(dir / "pose.json");
+    cf::read_pose_calibration(dir / "pose.json");
     FAIL();
   } catch (const boomsense::protocol::ParseError& e) {
     EXPECT_EQ(e.line(), 0u) << "a missing key has no line";

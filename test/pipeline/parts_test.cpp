@@ -12,6 +12,7 @@
 #include "boomsense/pipeline/output_grid.hpp"
 #include "boomsense/pipeline/pipeline.hpp"
 #include "boomsense/pipeline/stillness.hpp"
+#include "boomsense/pipeline/unit_front_end.hpp"
 
 namespace bp = boomsense::pipeline;
 
@@ -191,4 +192,91 @@ TEST(JointRateEstimator, GivenARateRampThenTheAccelerationSettlesOnItsSlopeWitho
   // THEN its derivative is the slope, its noise far under the bare
   // difference's (0.003 / 0.02 s = 0.15 rad/s^2 per step)
   EXPECT_LT(std::sqrt(sq / n), 0.05);
+}
+
+namespace {
+// A unit's rows: 1 kHz, a slowly turning gyro and a warming sensor, device
+// counter starting near its wrap, receive times with a jittered path delay.
+std::vector<boomsense::protocol::RecordingRow> front_end_rows(size_t n, uint32_t serial = 101) {
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<int> jitter_us(300, 2500);
+  std::vector<boomsense::protocol::RecordingRow> rows(n);
+  for (size_t i = 0; i < n; ++i) {
+    auto& r = rows[i];
+    r.frame.serial = serial;
+    r.frame.device_us = 0xFFFF0000u + static_cast<uint32_t>(i * 1000);  // wraps after 65 ms
+    r.frame.accel_raw[2] = 4096;
+    r.frame.accel_raw[0] = static_cast<int16_t>(100.0 * std::sin(static_cast<double>(i) * 1e-3));
+    r.frame.gyro_raw[1] = static_cast<int16_t>(200 + static_cast<int>(i % 50));
+    r.frame.temp_raw = static_cast<int16_t>(-2000 + static_cast<int>(i / 100));
+    r.recv_time_us = static_cast<int64_t>(kT0 * 1e6) + static_cast<int64_t>(i) * 1000 + jitter_us(rng);
+    r.send_time_us = r.recv_time_us - 200;
+  }
+  return rows;
+}
+
+struct FrontOut {
+  bp::Intake intake;
+  bool restarted;
+  double t_s;
+  double a0, a2, g1;
+  bool operator==(const FrontOut&) const = default;
+};
+std::vector<FrontOut> run_front(bp::UnitFrontEnd& f, boomsense::calibration::CalibrationSet& cal,
+                                const std::vector<boomsense::protocol::RecordingRow>& rows, size_t from, size_t to) {
+  std::vector<FrontOut> out;
+  for (size_t i = from; i < to; ++i) {
+    const bp::IntakeResult r = f.push(rows[i], cal);
+    out.push_back({r.intake, r.restarted, r.t_s, r.accel_mps2.x(), r.accel_mps2.z(), r.gyro_radps.y()});
+  }
+  return out;
+}
+}  // namespace
+
+TEST(UnitFrontEnd, GivenNRowsWhenRunInOneGoOrSplitAndRestoredThenOutputsAreIdentical) {
+  const auto rows = front_end_rows(4000);
+  bp::UnitFrontEndParams params;
+  params.gyro_correction = Eigen::Matrix3d::Identity() * 1.01;
+  boomsense::calibration::CalibrationSet cal_a, cal_b;
+  bp::UnitFrontEnd whole(params);
+  whole.set_path_delay(400e-6);
+  const auto expected = run_front(whole, cal_a, rows, 0, rows.size());
+  bp::UnitFrontEnd first(params);
+  first.set_path_delay(400e-6);
+  auto got = run_front(first, cal_b, rows, 0, 2500);
+  bp::UnitFrontEnd second(params);
+  second.set_state(first.state());
+  const auto rest = run_front(second, cal_b, rows, 2500, rows.size());
+  got.insert(got.end(), rest.begin(), rest.end());
+  EXPECT_EQ(got, expected);
+  EXPECT_EQ(second.status().frames, whole.status().frames);
+  EXPECT_DOUBLE_EQ(second.status().path_delay_s, 400e-6) << "the path delay is part of the state";
+  // Without the state the clock alignment starts over: other times.
+  bp::UnitFrontEnd fresh(params);
+  EXPECT_NE(run_front(fresh, cal_b, rows, 2500, rows.size()), rest);
+}
+
+TEST(UnitFrontEnd, GivenARepeatedAnOlderAndARestartedRowThenEachIsNamedAndTheRestartStartsOver) {
+  auto rows = front_end_rows(3000);
+  boomsense::calibration::CalibrationSet cal;
+  bp::UnitFrontEnd f;
+  run_front(f, cal, rows, 0, 2000);
+  EXPECT_EQ(f.push(rows[1999], cal).intake, bp::Intake::kDuplicate);
+  EXPECT_EQ(f.push(rows[1990], cal).intake, bp::Intake::kOutOfOrder);
+  // A power cycle: the counter starts near 0 while the receive time goes on.
+  auto restarted = rows[2000];
+  restarted.frame.device_us = 5000;
+  const bp::IntakeResult r = f.push(restarted, cal);
+  EXPECT_TRUE(r.restarted);
+  EXPECT_EQ(r.intake, bp::Intake::kSample);
+  EXPECT_EQ(f.status().counter_restarts, 1u);
+  EXPECT_NEAR(r.t_s, static_cast<double>(restarted.recv_time_us) * 1e-6, 0.01) << "cabin time goes on";
+  // A receive clock stepped back maps a new frame before the newest sample.
+  bp::UnitFrontEnd g;
+  run_front(g, cal, rows, 0, 100);
+  auto stepped = rows[100];
+  stepped.recv_time_us -= 5'000'000;
+  const bp::IntakeResult s = g.push(stepped, cal);
+  EXPECT_FALSE(s.restarted) << "the counter went on";
+  EXPECT_EQ(s.intake, bp::Intake::kRejectedTime);
 }

@@ -32,9 +32,9 @@ const char* mode_name(bi::PositionMode m) {
 void run_calib_impacts(const CalibImpactsArgs& a) {
   // impacts.json is not loaded: this replaces it, and a stale or broken one
   // must never block a new fit.
-  const auto in = boomsense::pipeline::load_pipeline_inputs(a.config, a.calib, {true, false});
+  const auto in = boomsense::calibration_files::load_pipeline_inputs(a.config, a.calib, {true, false});
   // Every input, refused as the output before the fit runs (and again when written).
-  const auto path = boomsense::pipeline::impact_calibration_path(a.calib);
+  const auto path = boomsense::calibration_files::impact_calibration_path(a.calib);
   std::vector<std::filesystem::path> inputs = in.files;
   inputs.insert(inputs.end(), {a.recording, a.reference});
   if (!a.can.empty()) inputs.emplace_back(a.can);
@@ -61,7 +61,7 @@ void run_calib_impacts(const CalibImpactsArgs& a) {
       [](const std::string& w) { std::fprintf(stderr, "calib impacts: warning: %s\n", w.c_str()); },
       boomsense::tool::progress_line(a.recording));
   std::filesystem::create_directories(a.calib);
-  boomsense::pipeline::write_impact_calibration(rep.calibration, path, inputs);
+  boomsense::calibration_files::write_impact_calibration(rep.calibration, path, inputs);
 
   const bi::LocatorSelection& sel = rep.selection;
   std::printf("calib impacts: %s: %zu strikes paired in %d series, %d missed, %zu events detected (%s detector)\n",

@@ -14,6 +14,7 @@
 #include <thread>
 #include <vector>
 
+#include "boomsense/calibration_files/imu_calibration_file.hpp"
 #include "boomsense/calibration/fit.hpp"
 #include "boomsense/calibration/imu_calibration.hpp"
 #include "boomsense/calibration/preprocess.hpp"
@@ -23,6 +24,7 @@
 
 namespace {
 namespace cal = boomsense::calibration;
+namespace cf = boomsense::calibration_files;
 namespace fs = std::filesystem;
 
 struct CalibImuArgs {
@@ -110,7 +112,7 @@ void run_calib_imu(const CalibImuArgs& args) {
       const auto series = cal::preprocess_unit(serial, unit_rows, pre);
       std::vector<boomsense::protocol::RecordingRow>().swap(unit_rows);
       if (series.timestamps_manufactured)
-        cal::warn_to_stderr(f + ": serial " + std::to_string(serial) + ": no device counter, timestamps manufactured");
+        cf::warn_to_stderr(f + ": serial " + std::to_string(serial) + ": no device counter, timestamps manufactured");
       per_file[i].emplace(serial, cal::reduce_pose(series, f));
     }
   });
@@ -125,7 +127,7 @@ void run_calib_imu(const CalibImuArgs& args) {
   parallel_for(units.size(), jobs, [&](size_t i) {
     try {
       results[i] =
-          cal::calibrate_unit(units[i].first, std::move(units[i].second), args.files, options, cal::warn_to_stderr);
+          cal::calibrate_unit(units[i].first, std::move(units[i].second), args.files, options, cf::warn_to_stderr);
     } catch (const std::runtime_error& e) {
       unit_error[i] = e.what();
     }
@@ -140,8 +142,8 @@ void run_calib_imu(const CalibImuArgs& args) {
       std::error_code ec;
       fs::create_directories(dir, ec);
       if (!fs::is_directory(dir)) throw std::runtime_error(args.dir + ": cannot create calibration directory");
-      const fs::path out = cal::calibration_file_name(dir, serial);
-      cal::write_calibration(result, out, std::vector<fs::path>(args.files.begin(), args.files.end()));
+      const fs::path out = cf::calibration_file_name(dir, serial);
+      cf::write_calibration(result, out, std::vector<fs::path>(args.files.begin(), args.files.end()));
       std::printf("serial %u: %zu poses, %.1f..%.1f degC, method %s -> %s\n", serial, result.pose_files.size(),
                   result.min_degC, result.max_degC, result.method.c_str(), out.string().c_str());
       for (const auto& sc : result.scores)
@@ -163,7 +165,7 @@ void run_calib_imu(const CalibImuArgs& args) {
                         "with the attitude): record more oblique poses; calib pose refines it from the drive's rests "
                         "(docs/calibration.md)",
                         serial, worst * 1e3, worst * 180.0 / 3.14159265358979323846);
-          cal::warn_to_stderr(msg);
+          cf::warn_to_stderr(msg);
         }
       } else if (result.method == "joint-cross-axis") {
         std::printf("  non-orthogonality cxy %+.1f, cxz %+.1f, cyz %+.1f mrad (uncertainty unknown: no held-out "

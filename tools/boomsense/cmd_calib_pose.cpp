@@ -75,9 +75,9 @@ void print_heldout(const bo::HeldOutReport& ho) {
 void run_calib_pose(const CalibPoseArgs& a) {
   // pose.json and impacts.json are not loaded: this replaces the one, and a
   // stale or broken one must never block a new fit.
-  const auto in = boomsense::pipeline::load_pipeline_inputs(a.config, a.calib, {false, false});
+  const auto in = boomsense::calibration_files::load_pipeline_inputs(a.config, a.calib, {false, false});
   // Every input, refused as the output before the fit runs (and again when written).
-  const auto path = boomsense::pipeline::pose_calibration_path(a.calib);
+  const auto path = boomsense::calibration_files::pose_calibration_path(a.calib);
   std::vector<std::filesystem::path> inputs = in.files;
   inputs.insert(inputs.end(), {a.recording, a.can.empty() ? a.levels : a.can});
   boomsense::protocol::refuse_input_as_output(path, inputs);
@@ -123,7 +123,7 @@ void run_calib_pose(const CalibPoseArgs& a) {
   }
   const pose::PoseCalibration& cal = rep.fit.calibration;
   std::filesystem::create_directories(a.calib);
-  boomsense::pipeline::write_pose_calibration(cal, path, inputs);
+  boomsense::calibration_files::write_pose_calibration(cal, path, inputs);
   if (rep.gyros_fitted) {
     std::printf("calib pose: ECU latency %.0f ms (the one the gyros fit best)\n", rep.gyros.latency_s * 1e3);
     const boomsense::crane::Kinematics kinematics(in.crane.geometry);

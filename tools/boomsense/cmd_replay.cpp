@@ -26,7 +26,7 @@ struct ReplayArgs {
 void run_replay(const ReplayArgs& a) {
   // Two outputs that are one file are refused before anything is read or written.
   boomsense::protocol::refuse_shared_outputs({{"--angles", a.angles}, {"--impacts", a.impacts}});
-  const auto in = boomsense::pipeline::load_pipeline_inputs(a.config, a.calib);
+  const auto in = boomsense::calibration_files::load_pipeline_inputs(a.config, a.calib);
   std::optional<boomsense::can::ReferenceLog> ref;
   if (!a.can.empty())
     ref = boomsense::tool::load_reference(a.can, boomsense::can::load_reference_layout(a.config), "replay");

@@ -19,13 +19,13 @@
 #include "boomsense/live/page_payload.hpp"
 #include "boomsense/live/telemetry.hpp"
 #include "boomsense/live/terminal_text.hpp"
-#include "boomsense/pipeline/calibration_files.hpp"
+#include "boomsense/calibration_files/calibration_files.hpp"
 
 namespace boomsense::live {
 
 LiveSide::LiveSide(const LiveOptions& o, const daemon::Clock& clock)
     : clock_(clock),
-      estimator_(pipeline::load_pipeline_inputs(o.config, o.calib), clock),
+      estimator_(calibration_files::load_pipeline_inputs(o.config, o.calib), clock),
       decoder_(can::load_reference_layout(o.config)),
       follower_(decoder_.layout()) {
   if (!o.can_log.empty()) {

@@ -52,71 +52,6 @@ constexpr double kMinVariance = 1e-12;
 // (backward Euler: stable and rate-consistent for any step, no exp()).
 double lowpass_gain(double dt_s, double tau_s) { return dt_s / (tau_s + dt_s); }
 
-// What a finished clipped episode hid: the signed area between the true
-// signal and the clip level (units * s) and the variance of that estimate.
-struct ClipLoss {
-  double area = 0.0;
-  double var = 0.0;
-};
-
-// Follows one axis through clipped episodes (improved variant's saturation
-// model, docs/attitude.md). Inside an episode the true signal is beyond the
-// level, with the clip's sign. The crossings into and out of the clip are
-// placed by extrapolating the last sample before and the first sample after
-// it with their slopes s_in, s_out (towards the clip, >= 0), and the hidden
-// part is taken as the cubic through both crossings with those slopes,
-// x(u) = u (T - u) (a + b u), whose area is (s_in + s_out) T^2 / 12.
-// Returns it one sample after the episode ends (the exit slope needs it),
-// with the variance (rel_sd * area)^2. The slopes come from the two samples
-// beside each crossing; for a steep signal (an accelerometer struck: it may
-// jump into the clip within one sample) each is at least the jump over the
-// crossing step divided by that step. A body's rotation rate is smooth at
-// the sample rate, and for the gyroscope that bound made BROAD worse.
-// x_prev, x_prev2: the two samples before x, dt_prev_s the step between them.
-ClipLoss track_clip(ClipTrack& c, double t_s, double dt_s, double x, double x_prev, double x_prev2, double dt_prev_s,
-                    double threshold, double rel_sd, bool steep) {
-  const double bound = steep ? 1.0 : 0.0;
-  ClipLoss loss;
-  if (c.exit_sign != 0) {
-    const double sgn = c.exit_sign;
-    // steep: the signal left the level within the exit step, so its slope
-    // there was at least d_out / dt_exit.
-    const double s_out = std::max({0.0, sgn * (x_prev - x) / dt_s, bound * c.d_out / c.dt_exit_s});
-    const double back = s_out > 0.0 ? std::min(c.d_out / s_out, c.dt_exit_s) : 0.5 * c.dt_exit_s;
-    const double T = std::max(0.0, c.t_exit_s - back - c.t_in_s);
-    // A long episode with steep crossings would extrapolate without bound;
-    // the hidden peak is taken as at most the level again (the true signal
-    // within twice the range), i.e. at most the area of that parabola.
-    loss.area = sgn * std::min((c.slope_in + s_out) * T * T / 12.0, 2.0 / 3.0 * c.level * T);
-    const double sd = rel_sd * loss.area;
-    loss.var = sd * sd;
-    c.exit_sign = 0;
-  }
-  const std::int8_t sign_now = x >= threshold ? 1 : (x <= -threshold ? -1 : 0);
-  if (c.sign != 0 && sign_now != c.sign) {
-    c.exit_sign = c.sign;
-    c.t_exit_s = t_s;
-    c.dt_exit_s = dt_s;
-    c.d_out = std::max(0.0, c.level - c.sign * x);
-    c.sign = 0;
-  }
-  if (c.sign == 0 && sign_now != 0) {
-    const double sgn = sign_now;
-    c.sign = sign_now;
-    c.level = sgn * x;
-    // steep: it crossed the level within this step, so its slope there was
-    // at least d_in / dt.
-    const double d_in = std::max(0.0, c.level - sgn * x_prev);
-    const double slope_prev = dt_prev_s > 0.0 ? (x_prev - x_prev2) / dt_prev_s : 0.0;
-    c.slope_in = std::max({0.0, sgn * slope_prev, bound * d_in / dt_s});
-    const double fwd = c.slope_in > 0.0 ? std::min(d_in / c.slope_in, dt_s) : 0.5 * dt_s;
-    c.t_in_s = t_s - dt_s + fwd;
-  } else if (c.sign != 0) {
-    c.level = std::max(c.level, c.sign * x);
-  }
-  return loss;
-}
-
 }  // namespace
 
 std::string_view to_string(Variant variant) {
@@ -198,18 +133,11 @@ void DcmEkf::initialise(double t_s, const Vector3& gyro_radps, const Vector3& ac
   state_.rest_gyro_lp_radps = gyro_radps;
   state_.rest_accel_lp_mps2 = accel_mps2;
   state_.rest_time_s = 0.0;
-  state_.gyro_clip.fill(GyroClipTrack{});
-  state_.accel_clip.fill(ClipTrack{});
-  state_.gyro_prev_radps = gyro_radps;
-  state_.gyro_prev2_radps = gyro_radps;
-  state_.accel_prev_mps2 = accel_mps2;
-  state_.accel_prev2_mps2 = accel_mps2;
-  state_.dt_prev_s = 0.0;
-  state_.lp_error_var.setZero();
-  state_.lp_error_cov.setZero();
-  state_.lp_error_rate_var.setZero();
-  state_.lp_error = false;
-  state_.clip_tracking = false;
+  // The saturation model starts over, the new sample as the previous ones.
+  state_.saturation = SaturationState{};
+  state_.saturation.gyro_prev_radps = state_.saturation.gyro_prev2_radps = gyro_radps;
+  state_.saturation.accel_prev_mps2 = state_.saturation.accel_prev2_mps2 = accel_mps2;
+  state_.lp_error = LowpassError{};
 }
 
 // Prediction (Hyyti & Visala 2015, section 3, state model): the bottom row of
@@ -412,48 +340,11 @@ Output DcmEkf::update(double t_s, const Vector3& gyro_radps, const Vector3& acce
 
   // Improved variant. Saturation model: what finished clipped episodes hid
   // is estimated per axis and put back, with its uncertainty.
-  Vector3 accel_lost_mps = Vector3::Zero();
-  Vector3 accel_lost_var = Vector3::Zero();
-  if (gyro_saturated || accel_saturated || state_.clip_tracking) {
-    state_.clip_tracking = false;
-    Vector3 gyro_lost_rad = Vector3::Zero();
-    Matrix3 gyro_lost_cov = Matrix3::Zero();
-    for (std::size_t i = 0; i < 3; ++i) {
-      const auto e = static_cast<Eigen::Index>(i);
-      GyroClipTrack& gc = state_.gyro_clip[i];
-      if (gc.clip.sign != 0 || gc.clip.exit_sign != 0 || std::abs(gyro_radps[e]) >= params_.gyro_saturation_radps) {
-        const bool was_clipped = gc.clip.sign != 0;
-        const ClipLoss lg =
-            track_clip(gc.clip, t_s, dt_s, gyro_radps[e], state_.gyro_prev_radps[e], state_.gyro_prev2_radps[e],
-                       state_.dt_prev_s, params_.gyro_saturation_radps, params_.clip_rel_sd, false);
-        if (!was_clipped && gc.clip.sign != 0) gc.R_lp_sensor_in = R;
-        state_.clip_tracking |= gc.clip.sign != 0 || gc.clip.exit_sign != 0;
-        if (lg.var > 0.0) {
-          // The hidden rotation is spread over the episode: take it about the
-          // axis as it was half-way, expressed in today's sensor frame.
-          const Eigen::AngleAxisd since_in(Matrix3(R.transpose() * gc.R_lp_sensor_in));
-          const Vector3 axis = Eigen::AngleAxisd(0.5 * since_in.angle(), since_in.axis()) * Vector3::Unit(e);
-          gyro_lost_rad += lg.area * axis;
-          gyro_lost_cov += lg.var * (axis * axis.transpose());
-        }
-      }
-      ClipTrack& ac = state_.accel_clip[i];
-      if (ac.sign != 0 || ac.exit_sign != 0 || std::abs(accel_mps2[e]) >= params_.accel_saturation_mps2) {
-        const ClipLoss la =
-            track_clip(ac, t_s, dt_s, accel_mps2[e], state_.accel_prev_mps2[e], state_.accel_prev2_mps2[e],
-                       state_.dt_prev_s, params_.accel_saturation_mps2, params_.clip_rel_sd, true);
-        state_.clip_tracking |= ac.sign != 0 || ac.exit_sign != 0;
-        accel_lost_mps[e] = la.area;
-        accel_lost_var[e] = la.var;
-      }
-    }
-    if (gyro_lost_cov.trace() > 0.0) apply_missed_rotation(gyro_lost_rad, gyro_lost_cov);
-  }
-  state_.gyro_prev2_radps = state_.gyro_prev_radps;
-  state_.gyro_prev_radps = gyro_radps;
-  state_.accel_prev2_mps2 = state_.accel_prev_mps2;
-  state_.accel_prev_mps2 = accel_mps2;
-  state_.dt_prev_s = dt_s;
+  const ClipLosses lost = track_clips(
+      state_.saturation,
+      SaturationParams{params_.accel_saturation_mps2, params_.gyro_saturation_radps, params_.clip_rel_sd}, t_s, dt_s,
+      gyro_radps, accel_mps2, R);
+  if (lost.rotation_cov_rad2.trace() > 0.0) apply_missed_rotation(lost.rotation_rad, lost.rotation_cov_rad2);
 
   const double tau_s = params_.accel_lowpass_tau_s;
   // No gating of large samples here: the low-pass removes a transient
@@ -469,40 +360,18 @@ Output DcmEkf::update(double t_s, const Vector3& gyro_radps, const Vector3& acce
     const double w = 1.4142135623730951 / tau_s;
     const double w2 = w * w;
     const double zeta = params_.accel_lowpass_damping;
-    if (accel_lost_var.sum() > 0.0) {
+    LowpassError& lp_error = state_.lp_error;
+    if (lost.accel_area_var.sum() > 0.0) {
       // An input impulse of area A moves the derivative by w^2 A.
-      state_.accel_lp_rate_mps3 += w2 * (R * accel_lost_mps);
-      state_.lp_error_rate_var += (w2 * w2) * (R * accel_lost_var.asDiagonal() * R.transpose());
-      state_.lp_error = true;
+      state_.accel_lp_rate_mps3 += w2 * (R * lost.accel_area_mps);
+      lp_error.rate_var += (w2 * w2) * (R * lost.accel_area_var.asDiagonal() * R.transpose());
+      lp_error.active = true;
     }
     state_.accel_lp_rate_mps3 +=
         dt_s * (w2 * (a_lp - state_.accel_lp_mps2) - 2.0 * zeta * w * state_.accel_lp_rate_mps3);
     state_.accel_lp_mps2 += dt_s * state_.accel_lp_rate_mps3;
-    if (state_.lp_error) {
-      // The error the clips left evolves as the filter's homogeneous part,
-      // per axis: e_rate' = a e_rate - w^2 dt e, e' = e + dt e_rate',
-      // a = 1 - 2 zeta w dt.
-      const double a = 1.0 - 2.0 * zeta * w * dt_s;
-      const double f00 = 1.0 - w2 * dt_s * dt_s;
-      const double f01 = dt_s * a;
-      const double f10 = -w2 * dt_s;
-      const double f11 = a;
-      const Matrix3 s00 = state_.lp_error_var;
-      const Matrix3 s01 = state_.lp_error_cov;
-      const Matrix3 s11 = state_.lp_error_rate_var;
-      state_.lp_error_var = f00 * f00 * s00 + (2.0 * f00 * f01) * s01 + f01 * f01 * s11;
-      state_.lp_error_cov = f00 * f10 * s00 + (f00 * f11 + f01 * f10) * s01 + f01 * f11 * s11;
-      state_.lp_error_rate_var = f10 * f10 * s00 + (2.0 * f10 * f11) * s01 + f11 * f11 * s11;
-      // Once it (and what its rate would still add over a time constant) is
-      // below a thousandth of the sample's own R, it no longer matters.
-      if (state_.lp_error_var.trace() + tau_s * tau_s * state_.lp_error_rate_var.trace() <
-          1e-3 * params_.accel_var_mps2sq_s / dt_s) {
-        state_.lp_error_var.setZero();
-        state_.lp_error_cov.setZero();
-        state_.lp_error_rate_var.setZero();
-        state_.lp_error = false;
-      }
-    }
+    // Once it is below a thousandth of the sample's own R, it no longer matters.
+    propagate_lowpass_error(lp_error, w, zeta, dt_s, tau_s, 1e-3 * params_.accel_var_mps2sq_s / dt_s);
   } else {
     state_.accel_lp_mps2 = a_lp;
   }
@@ -512,9 +381,9 @@ Output DcmEkf::update(double t_s, const Vector3& gyro_radps, const Vector3& acce
   // R = accel_var / dt * (1 + (|z - g c3| / transient_ref)^2), plus the
   // covariance of the low-pass error the clips left (sensor frame).
   const double ref2 = params_.transient_ref_mps2 * params_.transient_ref_mps2;
-  const bool lp_error = state_.lp_error;
+  const bool lp_error = state_.lp_error.active;
   Matrix3 lp_error_sensor;
-  if (lp_error) lp_error_sensor = R.transpose() * state_.lp_error_var * R;
+  if (lp_error) lp_error_sensor = R.transpose() * state_.lp_error.var * R;
   const double tr2 = (z - g * state_.up).squaredNorm() / ref2;
   const double r = params_.accel_var_mps2sq_s / dt_s * (1.0 + tr2);
   if (params_.raw_accel_var_mps2sq_s > 0.0 && !accel_saturated) {
@@ -566,8 +435,8 @@ void DcmEkf::apply_missed_rotation(const Vector3& angle_rad, const Matrix3& angl
   P.bottomLeftCorner<3, 3>() = Pcb.transpose();
   if (params_.accel_lowpass_tau_s > 0.0) {
     const Matrix3& R = state_.R_lp_sensor;
-    state_.lp_error_var += (params_.gravity_mps2 * params_.gravity_mps2) * (R * up_cov * R.transpose());
-    state_.lp_error = true;
+    state_.lp_error.var += (params_.gravity_mps2 * params_.gravity_mps2) * (R * up_cov * R.transpose());
+    state_.lp_error.active = true;
   }
 }
 

@@ -188,19 +188,19 @@ std::vector<double> gaussian_smooth_zero_delay(std::span<const double> x, const 
 }
 
 double CausalTemperatureSmoother::update(double t_s, double temp_degC) {
-  if (std::isnan(temp_degC)) return started_ ? level() : kNaN;
-  if (!started_) {
-    started_ = true;
-    first_t_s_ = last_t_s_ = t_s;
-    s1_ = s2_ = temp_degC;
+  if (std::isnan(temp_degC)) return state_.started ? level() : kNaN;
+  if (!state_.started) {
+    state_.started = true;
+    state_.first_t_s = state_.last_t_s = t_s;
+    state_.s1 = state_.s2 = temp_degC;
     return temp_degC;
   }
-  const double dt_s = std::max(0.0, t_s - last_t_s_);
-  last_t_s_ = std::max(last_t_s_, t_s);
+  const double dt_s = std::max(0.0, t_s - state_.last_t_s);
+  state_.last_t_s = std::max(state_.last_t_s, t_s);
   // alpha from the elapsed time, so the filter means the same at any rate.
   const double alpha = 1.0 - std::exp(-dt_s / params_.tau_s);
-  s1_ += alpha * (temp_degC - s1_);
-  s2_ += alpha * (s1_ - s2_);
+  state_.s1 += alpha * (temp_degC - state_.s1);
+  state_.s2 += alpha * (state_.s1 - state_.s2);
   return level();
 }
 

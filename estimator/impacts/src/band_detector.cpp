@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 
 namespace boomsense::impacts {
 namespace {
@@ -21,12 +22,12 @@ BandDetector::BandDetector(const BandDetectorParams& params) : params_(params) {
     coeff_[s] = {(1.0 + c) / 2.0 / a0, -(1.0 + c) / a0, (1.0 + c) / 2.0 / a0, -2.0 * c / a0, (1.0 - alpha) / a0};
   }
   const auto capacity = static_cast<size_t>(std::ceil(params_.buffer_s * params_.sample_rate_hz * 1.5)) + 16;
-  for (auto& u : units_) u.ring.resize(capacity);
+  for (auto& u : memory_.units) u.ring.resize(capacity);
 }
 
 double BandDetector::noise_floor_mps2(int unit) const {
   if (unit < 1 || unit > kUnitCount) return 0.0;
-  return std::sqrt(units_[static_cast<size_t>(unit - 1)].floor2);
+  return std::sqrt(memory_.units[static_cast<size_t>(unit - 1)].floor2);
 }
 
 double BandDetector::highpass(Unit& u, size_t axis, double x) const {
@@ -74,7 +75,7 @@ void BandDetector::push(const UnitSample& sample) {
     ++stats_.samples_rejected;
     return;
   }
-  Unit& u = units_[static_cast<size_t>(unit - 1)];
+  Unit& u = memory_.units[static_cast<size_t>(unit - 1)];
   if (sample.t_s <= u.last_t_s) {
     ++stats_.samples_rejected;
     return;
@@ -113,39 +114,39 @@ void BandDetector::push(const UnitSample& sample) {
     u.head = (u.head + 1) % u.ring.size();
     --u.size;
   }
-  newest_s_ = std::max(newest_s_, sample.t_s);
+  memory_.newest_s = std::max(memory_.newest_s, sample.t_s);
 
   const double m = std::sqrt(e);
   const bool armed = sample.t_s >= u.first_t_s + params_.warmup_s && sample.t_s >= u.settled_after_s;
-  if (armed && m > params_.trigger_snr * floor && sample.t_s > last_trigger_s_ + params_.merge_s &&
+  if (armed && m > params_.trigger_snr * floor && sample.t_s > memory_.last_trigger_s + params_.merge_s &&
       m > params_.rise_ratio * background_rms(u, u.size - 1)) {
-    pending_triggers_s_.push_back(sample.t_s);
-    last_trigger_s_ = sample.t_s;
+    memory_.pending_triggers_s.push_back(sample.t_s);
+    memory_.last_trigger_s = sample.t_s;
     ++stats_.triggers;
   }
-  maybe_close(newest_s_);
+  maybe_close(memory_.newest_s);
 }
 
 void BandDetector::maybe_close(double now_s) {
   const double span_s = params_.search_after_s + params_.peak_window_s + params_.magnitude_window_s;
-  while (!pending_triggers_s_.empty()) {
-    const double trigger_s = pending_triggers_s_.front();
+  while (!memory_.pending_triggers_s.empty()) {
+    const double trigger_s = memory_.pending_triggers_s.front();
     const double window_end_s = trigger_s + span_s;
     bool all_in = true;
-    for (const Unit& u : units_) {
+    for (const Unit& u : memory_.units) {
       const bool streaming = u.size > 0 && u.last_t_s > now_s - params_.stale_unit_s;
       if (streaming && u.last_t_s < window_end_s) all_in = false;
     }
     if (!all_in && now_s < window_end_s + params_.max_wait_s) return;
-    pending_triggers_s_.erase(pending_triggers_s_.begin());
+    memory_.pending_triggers_s.erase(memory_.pending_triggers_s.begin());
     close_event(trigger_s);
   }
 }
 
 void BandDetector::flush() {
-  while (!pending_triggers_s_.empty()) {
-    const double trigger_s = pending_triggers_s_.front();
-    pending_triggers_s_.erase(pending_triggers_s_.begin());
+  while (!memory_.pending_triggers_s.empty()) {
+    const double trigger_s = memory_.pending_triggers_s.front();
+    memory_.pending_triggers_s.erase(memory_.pending_triggers_s.begin());
     close_event(trigger_s);
   }
 }
@@ -209,7 +210,7 @@ void BandDetector::close_event(double trigger_s) {
   ImpactEvent event;
   event.trigger_s = trigger_s;
   for (int k = 0; k < kUnitCount; ++k)
-    event.units[static_cast<size_t>(k)] = analyse_unit(units_[static_cast<size_t>(k)], trigger_s);
+    event.units[static_cast<size_t>(k)] = analyse_unit(memory_.units[static_cast<size_t>(k)], trigger_s);
   if (event.detected_count() < params_.min_units) {
     ++stats_.single_unit_discarded;
     return;
@@ -229,15 +230,15 @@ void BandDetector::close_event(double trigger_s) {
   const UnitOnset& p = event.units[static_cast<size_t>(primary)];
   event.primary_unit = primary + 1;
   event.time_s = p.onset_s;
-  if (std::abs(event.time_s - last_event_onset_s_) < params_.duplicate_s) {
+  if (std::abs(event.time_s - memory_.last_event_onset_s) < params_.duplicate_s) {
     ++stats_.duplicates_merged;
     return;
   }
-  if (event.time_s - last_event_onset_s_ < params_.aftershock_s) {
+  if (event.time_s - memory_.last_event_onset_s < params_.aftershock_s) {
     bool strong = false;
     for (size_t k = 0; k < kUnitCount; ++k)
       strong = strong || (event.units[k].detected &&
-                          event.units[k].peak_mps2 >= params_.aftershock_ratio * last_event_peak_mps2_[k]);
+                          event.units[k].peak_mps2 >= params_.aftershock_ratio * memory_.last_event_peak_mps2[k]);
     if (!strong) {
       ++stats_.duplicates_merged;
       return;
@@ -245,18 +246,29 @@ void BandDetector::close_event(double trigger_s) {
   }
   // Section 4.4.3: the magnitude is the primary unit's largest transient
   // acceleration after its onset.
-  const Unit& u = units_[static_cast<size_t>(primary)];
+  const Unit& u = memory_.units[static_cast<size_t>(primary)];
   for (size_t i = 0; i < u.size; ++i) {
     const Sample& s = u.at(i);
     if (s.t_s < p.onset_s) continue;
     if (s.t_s > p.onset_s + params_.magnitude_window_s) break;
     event.magnitude_mps2 = std::max(event.magnitude_mps2, s.transient_mps2);
   }
-  last_event_onset_s_ = event.time_s;
+  memory_.last_event_onset_s = event.time_s;
   for (size_t k = 0; k < kUnitCount; ++k)
-    last_event_peak_mps2_[k] = event.units[k].detected ? event.units[k].peak_mps2 : 0.0;
+    memory_.last_event_peak_mps2[k] = event.units[k].detected ? event.units[k].peak_mps2 : 0.0;
   ++stats_.events;
   events_.push_back(event);
+}
+
+BandDetector::State BandDetector::state() const { return {memory_, events_, stats_}; }
+
+void BandDetector::set_state(const State& state) {
+  for (size_t k = 0; k < memory_.units.size(); ++k)
+    if (state.memory.units[k].ring.size() != memory_.units[k].ring.size())
+      throw std::invalid_argument("BandDetector::set_state: a state of a detector with another buffer length");
+  memory_ = state.memory;
+  events_ = state.events;
+  stats_ = state.stats;
 }
 
 }  // namespace boomsense::impacts

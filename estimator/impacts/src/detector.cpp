@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <stdexcept>
 
 namespace boomsense::impacts {
 
@@ -14,7 +15,7 @@ int ImpactEvent::detected_count() const {
 DesignDocumentDetector::DesignDocumentDetector(const DesignDocumentDetectorParams& params) : params_(params) {
   // 1 kHz units: room for buffer_s of samples with a safety factor for jitter.
   const auto capacity = static_cast<size_t>(std::ceil(params_.buffer_s * 1500.0)) + 16;
-  for (auto& ring : rings_) ring.data.resize(capacity);
+  for (auto& ring : memory_.rings) ring.data.resize(capacity);
 }
 
 void DesignDocumentDetector::push(const UnitSample& sample) {
@@ -25,7 +26,7 @@ void DesignDocumentDetector::push(const UnitSample& sample) {
     return;
   }
   const auto index = static_cast<size_t>(unit - 1);
-  Ring& ring = rings_[index];
+  Ring& ring = memory_.rings[index];
   if (t_s <= ring.last_t_s) {
     ++stats_.samples_rejected;
     return;
@@ -42,45 +43,45 @@ void DesignDocumentDetector::push(const UnitSample& sample) {
     ring.head = (ring.head + 1) % ring.data.size();
     --ring.size;
   }
-  newest_s_ = std::max(newest_s_, t_s);
+  memory_.newest_s = std::max(memory_.newest_s, t_s);
   // Section 4.4.1: the magnitude crossing the threshold opens an event.
   const double threshold = params_.trigger_threshold_mps2[index];
   const bool rising = m > threshold && ring.previous_mps2 <= threshold;
-  if (rising && t_s >= ring.first_t_s + params_.warmup_s && t_s > last_trigger_s_ + params_.merge_s) {
-    pending_triggers_s_.push_back(t_s);
-    last_trigger_s_ = t_s;
+  if (rising && t_s >= ring.first_t_s + params_.warmup_s && t_s > memory_.last_trigger_s + params_.merge_s) {
+    memory_.pending_triggers_s.push_back(t_s);
+    memory_.last_trigger_s = t_s;
     ++stats_.triggers;
   }
   ring.previous_mps2 = m;
-  maybe_close(newest_s_);
+  maybe_close(memory_.newest_s);
 }
 
 void DesignDocumentDetector::maybe_close(double now_s) {
-  while (!pending_triggers_s_.empty()) {
-    const double trigger_s = pending_triggers_s_.front();
+  while (!memory_.pending_triggers_s.empty()) {
+    const double trigger_s = memory_.pending_triggers_s.front();
     const double window_end_s = trigger_s + (1.0 - params_.pre_fraction) * params_.window_s;
     bool all_in = true;
-    for (const Ring& ring : rings_) {
+    for (const Ring& ring : memory_.rings) {
       const bool streaming = ring.size > 0 && ring.last_t_s > now_s - params_.stale_unit_s;
       if (streaming && ring.last_t_s < window_end_s) all_in = false;
     }
     if (!all_in && now_s < window_end_s + params_.max_wait_s) return;
-    pending_triggers_s_.erase(pending_triggers_s_.begin());
+    memory_.pending_triggers_s.erase(memory_.pending_triggers_s.begin());
     close_event(trigger_s);
   }
 }
 
 void DesignDocumentDetector::flush() {
-  while (!pending_triggers_s_.empty()) {
-    const double trigger_s = pending_triggers_s_.front();
-    pending_triggers_s_.erase(pending_triggers_s_.begin());
+  while (!memory_.pending_triggers_s.empty()) {
+    const double trigger_s = memory_.pending_triggers_s.front();
+    memory_.pending_triggers_s.erase(memory_.pending_triggers_s.begin());
     close_event(trigger_s);
   }
 }
 
 UnitOnset DesignDocumentDetector::analyse_unit(int index, double trigger_s) const {
   UnitOnset onset;
-  const Ring& ring = rings_[static_cast<size_t>(index)];
+  const Ring& ring = memory_.rings[static_cast<size_t>(index)];
   const double window_start_s = trigger_s - params_.pre_fraction * params_.window_s;
   const double window_end_s = window_start_s + params_.window_s;
   const double search_start_s = trigger_s - params_.onset_range_s;
@@ -145,6 +146,17 @@ void DesignDocumentDetector::close_event(double trigger_s) {
   event.magnitude_mps2 = event.units[static_cast<size_t>(primary)].peak_mps2;
   ++stats_.events;
   events_.push_back(event);
+}
+
+DesignDocumentDetector::State DesignDocumentDetector::state() const { return {memory_, events_, stats_}; }
+
+void DesignDocumentDetector::set_state(const State& state) {
+  for (size_t k = 0; k < memory_.rings.size(); ++k)
+    if (state.memory.rings[k].data.size() != memory_.rings[k].data.size())
+      throw std::invalid_argument("DesignDocumentDetector::set_state: a state of a detector with another buffer length");
+  memory_ = state.memory;
+  events_ = state.events;
+  stats_ = state.stats;
 }
 
 }  // namespace boomsense::impacts

@@ -14,16 +14,16 @@ Span2Tracker::Span2Tracker(double reference_travel_s, int window)
 
 void Span2Tracker::observe(double travel_s) {
   if (!std::isfinite(travel_s) || travel_s <= 0) return;
-  recent_.push_back(travel_s);
-  if (static_cast<int>(recent_.size()) > window_) recent_.erase(recent_.begin());
-  ++count_;
+  state_.recent.push_back(travel_s);
+  if (static_cast<int>(state_.recent.size()) > window_) state_.recent.erase(state_.recent.begin());
+  ++state_.count;
 }
 
 double Span2Tracker::scale() const {
-  if (recent_.empty() || !(reference_s_ > 0)) return 1.0;
+  if (state_.recent.empty() || !(reference_s_ > 0)) return 1.0;
   // The telescope's stroke is about 1.5 m on a 1.8 m span: scales outside
   // 0.4..2.5 are picks, not extensions.
-  return std::clamp(median(recent_) / reference_s_, 0.4, 2.5);
+  return std::clamp(median(state_.recent) / reference_s_, 0.4, 2.5);
 }
 
 }  // namespace boomsense::impacts

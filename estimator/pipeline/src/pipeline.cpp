@@ -5,17 +5,22 @@
 #include <cstdlib>
 #include <limits>
 #include <stdexcept>
+#include <type_traits>
 
-#include "boomsense/protocol/frame.hpp"
 
 namespace boomsense::pipeline {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-Eigen::Vector3d to_eigen(const calibration::Vec3& v) { return {v[0], v[1], v[2]}; }
-
 bool in_range(int unit) { return unit >= 1 && unit <= kUnits; }
+
+std::variant<impacts::BandDetector, impacts::DesignDocumentDetector> make_detector_value(
+    DetectorKind kind, const impacts::BandDetectorParams& band,
+    const impacts::DesignDocumentDetectorParams& design_document) {
+  if (kind == DetectorKind::kDesignDocument) return impacts::DesignDocumentDetector(design_document);
+  return impacts::BandDetector(band);
+}
 
 }  // namespace
 
@@ -49,9 +54,10 @@ Pipeline::Pipeline(crane::CraneConfig crane, calibration::CalibrationSet imu_cal
       lift_({params_.joint_rate_tau_s, params_.attitude.max_gap_s}),
       transfer_({params_.joint_rate_tau_s, params_.attitude.max_gap_s}),
       grid_(params_.grid),
-      detector_(impact_cal_
-                    ? make_detector(impact_cal_->detector, impact_cal_->band, impact_cal_->design_document_detector)
-                    : make_detector(params_.detector, params_.band_detector, params_.design_document_detector)),
+      detector_(make_detector_value(impact_cal_ ? impact_cal_->detector : params_.detector,
+                                    impact_cal_ ? impact_cal_->band : params_.band_detector,
+                                    impact_cal_ ? impact_cal_->design_document_detector
+                                                : params_.design_document_detector)),
       span2_(impact_cal_ ? impact_cal_->locator.span2_reference_s() : 0.0) {
   const crane::CraneTopology& topo = crane::kTopology;
   for (int k = 1; k <= kUnits; ++k) {
@@ -66,6 +72,7 @@ Pipeline::Pipeline(crane::CraneConfig crane, calibration::CalibrationSet imu_cal
     u.filter = attitude::DcmEkf(ap);
     u.stillness = StillnessDetector(params_.still);
   }
+  std::array<UnitFrontEndParams, kUnits> front{};
   const auto unit = [this](int k) -> Unit& { return units_[static_cast<size_t>(k - 1)]; };
   unit(topo.slew_unit).slew = true;
   for (int k : topo.boom_units) unit(k).boom = true;
@@ -82,13 +89,13 @@ Pipeline::Pipeline(crane::CraneConfig crane, calibration::CalibrationSet imu_cal
     for (int k = 2; k <= 5; ++k) {
       const auto& g = pose_cal_->gyro[static_cast<size_t>(k)];
       if (!g) continue;
-      unit(k).gyro_correction = g->correction;
+      front[static_cast<size_t>(k - 1)].gyro_correction = g->correction;
       if (g->joint_axis && unit(k).angle) unit(k).axes = pose::plane_axes_about(*g->joint_axis, unit(k).axes);
       if (k == topo.slew_unit && g->slew_travel_rad > 0) slew_axis_ = g->slew_axis;
     }
     for (int k = 2; k <= 5; ++k) {
       Unit& u = unit(k);
-      u.accel_correction = pose_cal_->accel[static_cast<size_t>(k)];
+      front[static_cast<size_t>(k - 1)].accel_correction = pose_cal_->accel[static_cast<size_t>(k)];
       // The clamp's offset in the unit's joint plane (calib pose), in its frame.
       if (pose_cal_->model) {
         const Eigen::Vector2d& p = pose_cal_->model->offset_m[static_cast<size_t>(k)];
@@ -96,6 +103,7 @@ Pipeline::Pipeline(crane::CraneConfig crane, calibration::CalibrationSet imu_cal
       }
     }
   }
+  for (size_t i = 0; i < kUnits; ++i) units_[i].front = UnitFrontEnd(front[i]);
   angles_calibrated_ = pose_cal_ && pose_cal_->angles_fitted;
   q_current_.q4_m = params_.default_extension_m;
 }
@@ -112,9 +120,7 @@ void Pipeline::push_reference(const crane::JointReference& ref) {
 void Pipeline::set_path_delay(uint32_t serial, double min_delay_s) {
   const auto unit_no = crane_.unit_of_serial(serial);
   if (!unit_no || !in_range(*unit_no)) return;
-  Unit& u = units_[static_cast<size_t>(*unit_no - 1)];
-  u.clock.set_min_delay_s(min_delay_s);
-  u.state.path_delay_s = min_delay_s;
+  units_[static_cast<size_t>(*unit_no - 1)].front.set_path_delay(min_delay_s);
 }
 
 void Pipeline::push(const protocol::RecordingRow& row) {
@@ -125,76 +131,22 @@ void Pipeline::push(const protocol::RecordingRow& row) {
     return;
   }
   Unit& u = units_[static_cast<size_t>(*unit_no - 1)];
-  int64_t device_us = u.unwrap.unwrap(row.frame.device_us, row.recv_time_us);
-  const auto restart_threshold_us = static_cast<int64_t>(u.clock.params().reset_threshold_s * 1e6);
-  // The unit restarted (power cycle): its counter starts again near 0, which
-  // the unwrapper reads as a step back, or, after an hour's run, as a leap
-  // forward across a wrap. Everything keyed on the old counter starts over at
-  // once (the aligner alone sees a step back only reset_after_s later, and
-  // maps those frames seconds back); the filters keep their state, the cabin
-  // time goes on. Not a restart: a stalled link (receive time runs ahead of
-  // the counter, then frames come in a burst) or frames dropped at the
-  // source while it was stalled (the counter then runs ahead by the stall):
-  // both are seconds, a wrap's leap is minutes. A step back must also be one
-  // against the receive time.
-  constexpr int64_t kWrapLeapMin_us = 60'000'000;
-  const auto restarted = [&] {
-    const int64_t device_step_us = device_us - u.last_device_us;
-    const int64_t recv_step_us = row.recv_time_us - u.state.last_recv_us;
-    const int64_t disagreement_us = device_step_us - recv_step_us;
-    // A row that is old on both clocks (a line moved back in a file) is out
-    // of order, not a restart.
-    return (device_step_us < -restart_threshold_us && disagreement_us < -restart_threshold_us) ||
-           disagreement_us > kWrapLeapMin_us;
-  };
-  if (u.last_device_us != INT64_MIN && restarted()) {
-    ++u.state.counter_restarts;
-    ++stats_.counter_restarts;
-    u.unwrap = timing::CounterUnwrapper{};
-    u.clock = timing::ClockAligner(u.clock.params());
-    device_us = u.unwrap.unwrap(row.frame.device_us, row.recv_time_us);
-    u.last_device_us = INT64_MIN;
+  const IntakeResult in = u.front.push(row, imu_cal_);
+  if (in.restarted) ++stats_.counter_restarts;
+  switch (in.intake) {
+    case Intake::kDuplicate: ++stats_.duplicates; return;
+    case Intake::kOutOfOrder: ++stats_.out_of_order; return;
+    case Intake::kRejectedTime: ++stats_.rejected_time; return;
+    case Intake::kSample: break;
   }
-  if (u.last_device_us != INT64_MIN && device_us <= u.last_device_us) {
-    // A frame received twice, or out of order: the filters need time order.
-    if (device_us == u.last_device_us)
-      ++stats_.duplicates;
-    else
-      ++stats_.out_of_order;
-    return;
-  }
-  u.last_device_us = device_us;
-  const int64_t t_us = u.clock.push(row.frame.device_us, row.recv_time_us);
-  const double t_s = static_cast<double>(t_us) * 1e-6;
-  if (!(t_s > u.last_sample_s)) {
-    ++stats_.rejected_time;
-    return;
-  }
-  u.last_sample_s = t_s;
-
-  // Temperature: causal smoothing (the zero-delay filter needs the future).
-  const double temp_raw_degC = protocol::temp_raw_to_degC(row.frame.temp_raw);
-  const double temp_degC = u.temp.update(t_s, temp_raw_degC);
-  const calibration::CalibratedSample cal = imu_cal_.apply(row, temp_degC);
-
-  UnitState& st = u.state;
-  st.serial = row.frame.serial;
-  ++st.frames;
-  st.last_recv_us = row.recv_time_us;
-  st.temp_degC = temp_degC;
-  st.clock_offset_s = static_cast<double>(t_us - device_us) * 1e-6;
-  st.clock_drift_ppm = u.clock.estimate().drift_ppm;
-  st.seen = true;
-  const Eigen::Vector3d gyro = u.gyro_correction * to_eigen(cal.gyro_radps);
-  Eigen::Vector3d accel = to_eigen(cal.accel_mps2);
-  if (u.accel_correction) accel = u.accel_correction->apply(accel);
-  if (on_unit_sample) on_unit_sample(*unit_no, t_s, accel, gyro);
-  process_unit_sample(*unit_no, u, t_s, accel, gyro);
+  u.attitude.seen = true;
+  if (on_unit_sample) on_unit_sample(*unit_no, in.t_s, in.accel_mps2, in.gyro_radps);
+  process_unit_sample(*unit_no, u, in.t_s, in.accel_mps2, in.gyro_radps);
 }
 
 void Pipeline::process_unit_sample(int unit, Unit& u, double t_s, const Eigen::Vector3d& accel,
                                    const Eigen::Vector3d& gyro) {
-  UnitState& st = u.state;
+  UnitAttitudeStatus& st = u.attitude;
   Eigen::Vector3d accel_used = accel;
   // The joints' rates from the gyros about their axes (bias-corrected): the
   // slew unit turns with the slew column, unit 4 with the lift, unit 3 with
@@ -219,19 +171,20 @@ void Pipeline::process_unit_sample(int unit, Unit& u, double t_s, const Eigen::V
     }
     accel_used -= pose::rigid_body_acceleration_in_unit(kinematics_, unit, q_current_, m, u.position_offset_m);
   }
-  if (!u.filter_started) {
+  FilterStart& start = u.start;
+  if (!start.started) {
     // The filter's first update only initialises it (c3 from the
     // accelerometer): give it the mean of a still start.
-    if (u.start_n == 0) u.start_t_s = t_s;
+    if (start.n == 0) start.t_s = t_s;
     const bool still = gyro.norm() < params_.filter_start_rate_radps;
-    if (still && t_s - u.start_t_s < params_.filter_start_s) {
-      u.start_accel_sum += accel_used;
-      u.start_gyro_sum += gyro;
-      ++u.start_n;
+    if (still && t_s - start.t_s < params_.filter_start_s) {
+      start.accel_sum += accel_used;
+      start.gyro_sum += gyro;
+      ++start.n;
       return;
     }
-    if (u.start_n > 0) u.filter.update(u.start_t_s, u.start_gyro_sum / u.start_n, u.start_accel_sum / u.start_n);
-    u.filter_started = true;
+    if (start.n > 0) u.filter.update(start.t_s, start.gyro_sum / start.n, start.accel_sum / start.n);
+    start.started = true;
   }
   const attitude::Output out = u.filter.update(t_s, gyro, accel_used);
   if (out.status == attitude::Status::kRejectedTime) {
@@ -259,7 +212,7 @@ void Pipeline::process_unit_sample(int unit, Unit& u, double t_s, const Eigen::V
     sample.t_s = t_s;
     sample.accel_mps2 = {accel.x(), accel.y(), accel.z()};
     sample.transient_mps2 = out.transient_accel_mps2.norm();
-    detector_->push(sample);
+    detector().push(sample);
     handle_events();
   }
   emit_grid();
@@ -353,7 +306,7 @@ std::optional<double> Pipeline::span2_length_m() const {
 }
 
 void Pipeline::handle_events() {
-  auto& events = detector_->events();
+  auto& events = detector().events();
   if (events.empty()) return;
   for (const auto& e : events) {
     const auto length = span2_length_m();
@@ -383,10 +336,72 @@ void Pipeline::handle_events() {
 
 void Pipeline::finish() {
   if (params_.detect_impacts) {
-    detector_->flush();
+    detector().flush();
     handle_events();
   }
   emit_grid();
+}
+
+impacts::EventDetector& Pipeline::detector() {
+  return std::visit([](auto& d) -> impacts::EventDetector& { return d; }, detector_);
+}
+
+UnitState Pipeline::unit(int unit) const {
+  const Unit& u = units_[static_cast<size_t>(unit - 1)];
+  UnitState s;
+  static_cast<UnitIntakeStatus&>(s) = u.front.status();
+  static_cast<UnitAttitudeStatus&>(s) = u.attitude;
+  return s;
+}
+
+PipelineState Pipeline::state() const {
+  PipelineState s;
+  for (size_t i = 0; i < kUnits; ++i) {
+    const Unit& u = units_[i];
+    s.units[i] = {u.front.state(), u.start, u.filter.state(), u.stillness.state(), u.attitude, u.gammas};
+  }
+  s.slew = slew_.state();
+  s.lift = lift_.state();
+  s.transfer = transfer_.state();
+  s.grid = grid_.state();
+  std::visit([&s](const auto& d) { s.detector = d.state(); }, detector_);
+  s.span2 = span2_.state();
+  s.have_reference = have_reference_;
+  s.q_current = q_current_;
+  s.newest_s = newest_s_;
+  s.stats = stats_;
+  return s;
+}
+
+void Pipeline::set_state(const PipelineState& state) {
+  // The detector first: it is the part that can refuse.
+  std::visit(
+      [&state](auto& d) {
+        using Kind = std::decay_t<decltype(d)>;
+        const auto* s = std::get_if<typename Kind::State>(&state.detector);
+        if (s == nullptr) throw std::invalid_argument("Pipeline::set_state: a state of a pipeline with another detector");
+        d.set_state(*s);
+      },
+      detector_);
+  for (size_t i = 0; i < kUnits; ++i) {
+    Unit& u = units_[i];
+    const UnitPipelineState& us = state.units[i];
+    u.front.set_state(us.front);
+    u.start = us.start;
+    u.filter.set_state(us.filter);
+    u.stillness.set_state(us.stillness);
+    u.attitude = us.attitude;
+    u.gammas = us.gammas;
+  }
+  slew_.set_state(state.slew);
+  lift_.set_state(state.lift);
+  transfer_.set_state(state.transfer);
+  grid_.set_state(state.grid);
+  span2_.set_state(state.span2);
+  have_reference_ = state.have_reference;
+  q_current_ = state.q_current;
+  newest_s_ = state.newest_s;
+  stats_ = state.stats;
 }
 
 }  // namespace boomsense::pipeline

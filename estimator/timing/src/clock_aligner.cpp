@@ -58,67 +58,68 @@ EnvelopeLine fit_lower_envelope(std::span<const EnvelopePoint> points, double x_
 }
 
 ClockAligner::ClockAligner(ClockAlignerParams params) : params_(params) {
+  state_.min_delay_s = params_.min_delay_s;
   bin_us_ = std::max<int64_t>(1000, round_to_i64(params_.bin_s * 1e6));
 }
 
 void ClockAligner::restart(int64_t device_ext_us, int64_t recv_us) {
-  origin_device_us_ = device_ext_us;
-  origin_host_us_ = recv_us;
-  bins_.clear();
-  have_fit_ = false;
-  bin_open_ = false;
-  above_since_s_ = -1.0;
-  line_ = {};
+  state_.origin_device_us = device_ext_us;
+  state_.origin_host_us = recv_us;
+  state_.bins.clear();
+  state_.have_fit = false;
+  state_.bin_open = false;
+  state_.above_since_s = -1.0;
+  state_.line = {};
 }
 
 int64_t ClockAligner::to_cabin(int64_t device_ext_us) const {
-  const int64_t x_us = device_ext_us - origin_device_us_;
+  const int64_t x_us = device_ext_us - state_.origin_device_us;
   const double x_s = static_cast<double>(x_us) * 1e-6;
   double r_us = 0.0;
-  if (have_fit_)
+  if (state_.have_fit)
     r_us = line_at(x_s);
-  else if (bin_open_)
-    r_us = bin_min_.r_us;  // first bin: offset only
-  return origin_host_us_ + x_us + round_to_i64(r_us - params_.min_delay_s * 1e6);
+  else if (state_.bin_open)
+    r_us = state_.bin_min.r_us;  // first bin: offset only
+  return state_.origin_host_us + x_us + round_to_i64(r_us - params_.min_delay_s * 1e6);
 }
 
 void ClockAligner::close_bin() {
-  bins_.push_back(bin_min_);
-  while (bins_.size() > 1 && bins_.back().x_s - bins_.front().x_s > params_.window_s) bins_.pop_front();
+  state_.bins.push_back(state_.bin_min);
+  while (state_.bins.size() > 1 && state_.bins.back().x_s - state_.bins.front().x_s > params_.window_s) state_.bins.pop_front();
   double mean_x = 0.0;
-  for (const EnvelopePoint& p : bins_) mean_x += p.x_s;
-  mean_x /= static_cast<double>(bins_.size());
-  const std::vector<EnvelopePoint> pts(bins_.begin(), bins_.end());
-  line_ = fit_lower_envelope(pts, mean_x, have_fit_ ? line_.b_ppm : 0.0, params_.max_drift_ppm);
-  have_fit_ = true;
+  for (const EnvelopePoint& p : state_.bins) mean_x += p.x_s;
+  mean_x /= static_cast<double>(state_.bins.size());
+  const std::vector<EnvelopePoint> pts(state_.bins.begin(), state_.bins.end());
+  state_.line = fit_lower_envelope(pts, mean_x, state_.have_fit ? state_.line.b_ppm : 0.0, params_.max_drift_ppm);
+  state_.have_fit = true;
 }
 
 int64_t ClockAligner::push(uint32_t device_us, int64_t recv_us) {
-  ++samples_;
-  if (!started_) {
-    started_ = true;
-    restart(unwrap_.unwrap(device_us, recv_us), recv_us);
+  ++state_.samples;
+  if (!state_.started) {
+    state_.started = true;
+    restart(state_.unwrap.unwrap(device_us, recv_us), recv_us);
   }
-  int64_t ext = unwrap_.unwrap(device_us, recv_us);
-  int64_t x_us = ext - origin_device_us_;
+  int64_t ext = state_.unwrap.unwrap(device_us, recv_us);
+  int64_t x_us = ext - state_.origin_device_us;
   double x_s = static_cast<double>(x_us) * 1e-6;
-  double r_us = static_cast<double>(recv_us - origin_host_us_ - x_us);
+  double r_us = static_cast<double>(recv_us - state_.origin_host_us - x_us);
 
-  if (have_fit_ || bin_open_) {
-    const double predicted = have_fit_ ? line_at(x_s) : bin_min_.r_us;
+  if (state_.have_fit || state_.bin_open) {
+    const double predicted = state_.have_fit ? line_at(x_s) : state_.bin_min.r_us;
     const double resid_us = r_us - predicted;
     const double threshold_us = params_.reset_threshold_s * 1e6;
     bool reset = resid_us < -threshold_us;  // a delay cannot be negative
     if (resid_us > threshold_us) {
-      if (above_since_s_ < 0.0) above_since_s_ = x_s;
-      reset = reset || x_s - above_since_s_ > params_.reset_after_s;
+      if (state_.above_since_s < 0.0) state_.above_since_s = x_s;
+      reset = reset || x_s - state_.above_since_s > params_.reset_after_s;
     } else {
-      above_since_s_ = -1.0;
+      state_.above_since_s = -1.0;
     }
     if (reset) {
-      ++resets_;
-      unwrap_.reset();
-      ext = unwrap_.unwrap(device_us, recv_us);
+      ++state_.resets;
+      state_.unwrap.reset();
+      ext = state_.unwrap.unwrap(device_us, recv_us);
       restart(ext, recv_us);
       x_us = 0;
       x_s = 0.0;
@@ -128,29 +129,29 @@ int64_t ClockAligner::push(uint32_t device_us, int64_t recv_us) {
 
   const int64_t bin = floor_div(x_us, bin_us_);
   const EnvelopePoint p{x_s, r_us};
-  const double b = have_fit_ ? line_.b_ppm : 0.0;
-  if (!bin_open_) {
-    bin_open_ = true;
-    current_bin_ = bin;
-    bin_min_ = p;
-  } else if (bin > current_bin_) {
+  const double b = state_.have_fit ? state_.line.b_ppm : 0.0;
+  if (!state_.bin_open) {
+    state_.bin_open = true;
+    state_.current_bin = bin;
+    state_.bin_min = p;
+  } else if (bin > state_.current_bin) {
     close_bin();
-    current_bin_ = bin;
-    bin_min_ = p;
-  } else if (bin == current_bin_ && p.r_us - b * p.x_s < bin_min_.r_us - b * bin_min_.x_s) {
-    bin_min_ = p;
+    state_.current_bin = bin;
+    state_.bin_min = p;
+  } else if (bin == state_.current_bin && p.r_us - b * p.x_s < state_.bin_min.r_us - b * state_.bin_min.x_s) {
+    state_.bin_min = p;
   }
   // A late sample of an already closed bin only gets mapped.
   return to_cabin(ext);
 }
 
-int64_t ClockAligner::map(uint32_t device_us) const { return to_cabin(unwrap_.peek(device_us)); }
+int64_t ClockAligner::map(uint32_t device_us) const { return to_cabin(state_.unwrap.peek(device_us)); }
 
 ClockEstimate ClockAligner::estimate() const {
   ClockEstimate e;
-  e.drift_ppm = line_.b_ppm;
-  e.bins = bins_.size();
-  e.converged = bins_.size() >= 2;
+  e.drift_ppm = state_.line.b_ppm;
+  e.bins = state_.bins.size();
+  e.converged = state_.bins.size() >= 2;
   return e;
 }
 

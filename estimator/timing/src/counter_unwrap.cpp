@@ -10,31 +10,31 @@ int64_t modular_delta(int64_t from, uint32_t to) noexcept {
 }  // namespace
 
 int64_t CounterUnwrapper::peek(uint32_t device_us) const noexcept {
-  if (!started_) return static_cast<int64_t>(device_us);
-  return max_us_ + modular_delta(max_us_, device_us);
+  if (!state_.started) return static_cast<int64_t>(device_us);
+  return state_.max_us + modular_delta(state_.max_us, device_us);
 }
 
 int64_t CounterUnwrapper::unwrap(uint32_t device_us) noexcept {
   const int64_t v = peek(device_us);
-  if (!started_ || v > max_us_) max_us_ = v;
-  started_ = true;
+  if (!state_.started || v > state_.max_us) state_.max_us = v;
+  state_.started = true;
   return v;
 }
 
 int64_t CounterUnwrapper::unwrap(uint32_t device_us, int64_t host_us) noexcept {
-  if (!started_) {
-    started_ = true;
-    max_us_ = static_cast<int64_t>(device_us);
-    max_host_us_ = host_us;
-    return max_us_;
+  if (!state_.started) {
+    state_.started = true;
+    state_.max_us = static_cast<int64_t>(device_us);
+    state_.max_host_us = host_us;
+    return state_.max_us;
   }
   // Expected extended value from the host's elapsed time; the nearest value
   // congruent to device_us modulo 2^32.
-  const int64_t expected = max_us_ + (host_us - max_host_us_);
+  const int64_t expected = state_.max_us + (host_us - state_.max_host_us);
   const int64_t v = expected + modular_delta(expected, device_us);
-  if (v > max_us_) {
-    max_us_ = v;
-    max_host_us_ = host_us;
+  if (v > state_.max_us) {
+    state_.max_us = v;
+    state_.max_host_us = host_us;
   }
   return v;
 }

@@ -24,7 +24,7 @@
 #include "boomsense/daemon/clock.hpp"
 #include "boomsense/live/estimate.hpp"
 #include "boomsense/live/latency_histogram.hpp"
-#include "boomsense/pipeline/calibration_files.hpp"
+#include "boomsense/calibration_files/calibration_files.hpp"
 #include "boomsense/pipeline/pipeline.hpp"
 #include "boomsense/protocol/recording.hpp"
 
@@ -37,7 +37,7 @@ struct LiveSettings {
 
 class LiveEstimator {
  public:
-  LiveEstimator(pipeline::PipelineInputs inputs, const daemon::Clock& clock, LiveSettings settings = {});
+  LiveEstimator(calibration_files::PipelineInputs inputs, const daemon::Clock& clock, LiveSettings settings = {});
 
   // One recorded row (arrival order) from server `server_index`.
   void push(size_t server_index, const protocol::RecordingRow& row);

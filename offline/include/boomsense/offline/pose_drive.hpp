@@ -199,7 +199,7 @@ struct PoseDriveReport {
 // Errors name the recording and the reference (`reference_name`). Units whose
 // gyro could not be fitted and a fall-back to the design document's means are
 // warned about.
-PoseDriveReport fit_pose_drive(const pipeline::PipelineInputs& inputs, const std::filesystem::path& recording,
+PoseDriveReport fit_pose_drive(const calibration_files::PipelineInputs& inputs, const std::filesystem::path& recording,
                                const crane::JointReferenceSeries& reference, const std::string& reference_name,
                                const PoseDriveParams& params, const pipeline::PipelineParams& pipeline_params,
                                const std::function<void(const std::string&)>& warn = {},
@@ -209,7 +209,7 @@ PoseDriveReport fit_pose_drive(const pipeline::PipelineInputs& inputs, const std
 // level's readings at the drive's rests (INTERFACES section 5; issue 23;
 // pose_levels.cpp). Throws std::runtime_error with the reason when the
 // readings are too thin (one rest, one segment, readings at moving times).
-PoseDriveReport fit_pose_levels(const pipeline::PipelineInputs& inputs, const std::filesystem::path& recording,
+PoseDriveReport fit_pose_levels(const calibration_files::PipelineInputs& inputs, const std::filesystem::path& recording,
                                 const std::vector<LevelReading>& readings, const std::string& levels_name,
                                 const PoseDriveParams& params, const pipeline::PipelineParams& pipeline_params,
                                 const std::function<void(const std::string&)>& warn = {},

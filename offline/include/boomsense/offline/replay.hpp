@@ -19,7 +19,7 @@
 #include <vector>
 
 #include "boomsense/crane/joint_reference.hpp"
-#include "boomsense/pipeline/calibration_files.hpp"
+#include "boomsense/calibration_files/calibration_files.hpp"
 #include "boomsense/pipeline/pipeline.hpp"
 #include "boomsense/protocol/recording.hpp"
 #include "boomsense/timing/error_stats.hpp"
@@ -120,7 +120,7 @@ struct ReplayResult {
 // Throws std::runtime_error naming the file: a missing pose.json when A.csv
 // is asked for, a missing impacts.json when E.csv is, an output that is an
 // input or cannot be created, a bad recording, a missing angle unit.
-ReplayResult run_replay(const pipeline::PipelineInputs& inputs, const std::filesystem::path& calib_dir,
+ReplayResult run_replay(const calibration_files::PipelineInputs& inputs, const std::filesystem::path& calib_dir,
                         const ReplayJob& job, const ReplayProgress& progress = {});
 
 }  // namespace boomsense::offline

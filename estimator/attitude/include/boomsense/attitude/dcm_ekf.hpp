@@ -30,6 +30,8 @@
 #include <cstdint>
 #include <string_view>
 
+#include "boomsense/attitude/saturation_model.hpp"
+
 namespace boomsense::attitude {
 
 enum class Variant : std::uint8_t { kPaper, kImproved };
@@ -128,29 +130,8 @@ Params improved_params();
 using Vector3 = Eigen::Vector3d;
 using Matrix6 = Eigen::Matrix<double, 6, 6>;
 
-// One axis of one sensor followed through a clipped episode (improved
-// variant): the estimated crossing into the clip, and the exit, which waits
-// one sample for its slope.
-struct ClipTrack {
-  std::int8_t sign = 0;       // +1 / -1 while clipped, else 0
-  std::int8_t exit_sign = 0;  // the finished episode's sign while its exit slope is pending, else 0
-  double level = 0.0;         // |reading| while clipped (the clip level)
-  double t_in_s = 0.0;        // estimated time the true signal crossed the level
-  double slope_in = 0.0;      // its slope there, towards the clip (>= 0, units/s)
-  double t_exit_s = 0.0;      // time of the first sample back inside the range
-  double dt_exit_s = 0.0;     // the step that led to it
-  double d_out = 0.0;         // level - |that sample|
-};
-
-// A gyroscope axis' clip tracker, with the low-pass frame at the crossing
-// into the clip (the hidden rotation happened about the axis as it was then).
-struct GyroClipTrack {
-  ClipTrack clip;
-  Eigen::Matrix3d R_lp_sensor_in = Eigen::Matrix3d::Identity();
-};
-
 // Everything that evolves. A caller may save and restore it (state() and
-// setState()) but should not edit it.
+// set_state()) but should not edit it.
 struct State {
   bool initialised = false;
   double t_last_s = 0.0;
@@ -168,24 +149,10 @@ struct State {
   Vector3 rest_accel_lp_mps2 = Vector3::Zero();
   double rest_time_s = 0.0;
 
-  // Improved variant, saturation model: the clip trackers, and the
-  // covariance of the low-pass error that clipped samples left (error of the
-  // low-pass output in m/s^2 and of its derivative in m/s^3, in the
-  // low-pass frame).
-  bool clip_tracking = false;  // some tracker is inside an episode or its exit
-  std::array<GyroClipTrack, 3> gyro_clip{};
-  std::array<ClipTrack, 3> accel_clip{};
-  // The two samples before this one and the step between them (their slope
-  // is the one into a clip).
-  Vector3 gyro_prev_radps = Vector3::Zero();
-  Vector3 gyro_prev2_radps = Vector3::Zero();
-  Vector3 accel_prev_mps2 = Vector3::Zero();
-  Vector3 accel_prev2_mps2 = Vector3::Zero();
-  double dt_prev_s = 0.0;
-  bool lp_error = false;                                        // the three below are not zero
-  Eigen::Matrix3d lp_error_var = Eigen::Matrix3d::Zero();       // (m/s^2)^2, low-pass frame
-  Eigen::Matrix3d lp_error_cov = Eigen::Matrix3d::Zero();       // (m/s^2)(m/s^3)
-  Eigen::Matrix3d lp_error_rate_var = Eigen::Matrix3d::Zero();  // (m/s^3)^2
+  // Improved variant, saturation model (saturation_model.hpp): the clip
+  // trackers, and the error clipped samples left in the low-pass.
+  SaturationState saturation;
+  LowpassError lp_error;
 
   // Counters since construction.
   std::uint64_t samples = 0;
@@ -229,7 +196,7 @@ class DcmEkf {
 
   const Params& params() const { return params_; }
   const State& state() const { return state_; }
-  void setState(const State& state) { state_ = state; }
+  void set_state(const State& state) { state_ = state; }
   // Back to the state of a new filter (counters included).
   void reset();
 
@@ -239,7 +206,6 @@ class DcmEkf {
   void correct(const Vector3& z_mps2, double r_var_mps2sq, const Eigen::Matrix3d* extra_var_mps2sq = nullptr);
   void update_rest(double dt_s, const Vector3& gyro_radps, const Vector3& accel_mps2, bool clipped);
   void normalise();
-  void track_clips(double t_s, double dt_s, const Vector3& gyro_radps, const Vector3& accel_mps2);
   void apply_missed_rotation(const Vector3& angle_rad, const Eigen::Matrix3d& angle_cov_rad2);
 
   Params params_;

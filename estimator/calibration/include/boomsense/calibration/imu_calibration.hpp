@@ -9,7 +9,6 @@
 #pragma once
 
 #include <cstdint>
-#include <filesystem>
 #include <functional>
 #include <map>
 #include <string>
@@ -73,14 +72,6 @@ struct ImuCalibration {
   Vec3 gyro_radps(const Vec3& scaled_radps, double temp_degC) const;
 };
 
-// File: DIR/imu-<serial>.json, human-readable JSON (docs/calibration.md).
-std::filesystem::path calibration_file_name(const std::filesystem::path& dir, uint32_t serial);
-// Refuses a `path` that is one of `inputs` (protocol::OutputFile).
-void write_calibration(const ImuCalibration& cal, const std::filesystem::path& path,
-                       const std::vector<std::filesystem::path>& inputs = {});
-// Throws std::runtime_error "PATH: reason" for a bad or unsupported file.
-ImuCalibration read_calibration(const std::filesystem::path& path);
-
 // What the replay / live pipeline gets for one sample.
 struct CalibratedSample {
   Vec3 accel_mps2{};
@@ -88,9 +79,9 @@ struct CalibratedSample {
   bool calibrated = false;  // false: no calibration for this serial, SI scaling only
 };
 
+// Where the calibration set's warnings go (the tools and the client print
+// them: calibration_files::warn_to_stderr); none by default.
 using WarningSink = std::function<void(const std::string&)>;
-// Writes "boomsense: warning: ..." to stderr.
-void warn_to_stderr(const std::string& message);
 
 // All IMU calibrations of a directory, by serial. The replay and live client
 // call apply() per row with the unit's smoothed temperature (offline:
@@ -98,15 +89,11 @@ void warn_to_stderr(const std::string& message);
 class CalibrationSet {
  public:
   CalibrationSet() = default;
-  // Reads every imu-*.json in dir; throws std::runtime_error naming a bad file
-  // or a missing directory.
-  static CalibrationSet load_directory(const std::filesystem::path& dir, WarningSink warn = warn_to_stderr);
 
   void add(ImuCalibration cal);
   const ImuCalibration* find(uint32_t serial) const;
   size_t size() const { return units_.size(); }
-  // The files load_directory read (inputs a command must never overwrite).
-  const std::vector<std::filesystem::path>& files() const { return files_; }
+  void set_warning_sink(WarningSink warn) { warn_ = std::move(warn); }
 
   // SI scaling + calibration at temp_degC. Warns once per serial when the
   // temperature is outside the calibrated range, and once when a serial has
@@ -119,9 +106,8 @@ class CalibrationSet {
     bool warned_range = false;
   };
   std::map<uint32_t, Unit> units_;
-  std::vector<std::filesystem::path> files_;
   std::map<uint32_t, bool> warned_missing_;
-  WarningSink warn_ = warn_to_stderr;
+  WarningSink warn_;
 };
 
 }  // namespace boomsense::calibration

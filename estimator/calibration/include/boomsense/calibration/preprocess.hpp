@@ -93,6 +93,13 @@ class CausalTemperatureSmoother {
   struct Params {
     double tau_s = 2.0;  // of the order of the offline Gaussian's sigma (2.5 s at 1 kHz)
   };
+  struct State {
+    bool started = false;
+    double first_t_s = 0.0;
+    double last_t_s = 0.0;
+    double s1 = 0.0;  // the two cascaded low-passes (level 2 s1 - s2: no lag on a ramp)
+    double s2 = 0.0;
+  };
   CausalTemperatureSmoother() = default;
   explicit CausalTemperatureSmoother(Params params) : params_(params) {}
 
@@ -101,17 +108,15 @@ class CausalTemperatureSmoother {
   double update(double t_s, double temp_degC);
   double value() const { return level(); }
   // True once 3 time constants of data have been seen.
-  bool settled() const { return started_ && (last_t_s_ - first_t_s_) >= 3.0 * params_.tau_s; }
-  void reset() { started_ = false; }
+  bool settled() const { return state_.started && (state_.last_t_s - state_.first_t_s) >= 3.0 * params_.tau_s; }
+  void reset() { state_.started = false; }
+  const State& state() const { return state_; }
+  void set_state(const State& state) { state_ = state; }
 
  private:
-  double level() const { return 2.0 * s1_ - s2_; }
+  double level() const { return 2.0 * state_.s1 - state_.s2; }
   Params params_{};
-  bool started_ = false;
-  double first_t_s_ = 0.0;
-  double last_t_s_ = 0.0;
-  double s1_ = 0.0;
-  double s2_ = 0.0;
+  State state_{};
 };
 
 struct PreprocessParams {

@@ -85,7 +85,6 @@ class BandDetector final : public EventDetector {
   // The unit's current noise floor (m/s^2), 0 before its first sample.
   double noise_floor_mps2(int unit) const;
 
- private:
   struct Biquad {  // transposed direct form II, one axis
     double s1 = 0, s2 = 0;
   };
@@ -107,6 +106,26 @@ class BandDetector final : public EventDetector {
     const Sample& at(size_t i) const { return ring[(head + i) % ring.size()]; }
   };
 
+  // What the detector has seen (its params apart).
+  struct Memory {
+    std::array<Unit, kUnitCount> units;
+    std::vector<double> pending_triggers_s;
+    double last_trigger_s = -1e300;
+    double last_event_onset_s = -1e300;
+    PerUnit last_event_peak_mps2{};
+    double newest_s = -1e300;
+  };
+  // Restored into a detector of the same params, it goes on bit-exactly.
+  struct State {
+    Memory memory;
+    std::vector<ImpactEvent> events;  // completed, not yet taken
+    DetectorStats stats;
+  };
+  State state() const;
+  // Throws std::invalid_argument for a state of other params (ring sizes).
+  void set_state(const State& state);
+
+ private:
   double highpass(Unit& u, size_t axis, double x) const;
   void reset_filter(Unit& u, const std::array<double, 3>& accel) const;
   double background_rms(const Unit& u, size_t index) const;
@@ -117,12 +136,7 @@ class BandDetector final : public EventDetector {
   BandDetectorParams params_;
   // High-pass sections: b0, b1, b2, a1, a2 for each of two sections.
   std::array<std::array<double, 5>, 2> coeff_{};
-  std::array<Unit, kUnitCount> units_;
-  std::vector<double> pending_triggers_s_;
-  double last_trigger_s_ = -1e300;
-  double last_event_onset_s_ = -1e300;
-  PerUnit last_event_peak_mps2_{};
-  double newest_s_ = -1e300;
+  Memory memory_;
 };
 
 }  // namespace boomsense::impacts

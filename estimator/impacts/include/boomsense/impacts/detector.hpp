@@ -46,7 +46,6 @@ class DesignDocumentDetector final : public EventDetector {
   void flush() override;
   const DesignDocumentDetectorParams& params() const { return params_; }
 
- private:
   struct Sample {
     double t_s;
     double m_mps2;
@@ -61,15 +60,30 @@ class DesignDocumentDetector final : public EventDetector {
     const Sample& at(size_t i) const { return data[(head + i) % data.size()]; }
   };
 
+  // What the detector has seen (its params apart).
+  struct Memory {
+    std::array<Ring, kUnitCount> rings;
+    std::vector<double> pending_triggers_s;
+    double last_trigger_s = -1e300;
+    double newest_s = -1e300;
+  };
+  // Restored into a detector of the same params, it goes on bit-exactly.
+  struct State {
+    Memory memory;
+    std::vector<ImpactEvent> events;  // completed, not yet taken
+    DetectorStats stats;
+  };
+  State state() const;
+  // Throws std::invalid_argument for a state of other params (ring sizes).
+  void set_state(const State& state);
+
+ private:
   void maybe_close(double now_s);
   void close_event(double trigger_s);
   UnitOnset analyse_unit(int index, double trigger_s) const;
 
   DesignDocumentDetectorParams params_;
-  std::array<Ring, kUnitCount> rings_;
-  std::vector<double> pending_triggers_s_;  // oldest first
-  double last_trigger_s_ = -1e300;
-  double newest_s_ = -1e300;
+  Memory memory_;
 };
 
 }  // namespace boomsense::impacts

@@ -5,6 +5,11 @@
 
 namespace boomsense::impacts {
 
+struct Span2TrackerState {
+  std::vector<double> recent;  // the latest travel times, oldest first
+  int count = 0;               // observed so far
+};
+
 // Tracks span 2's travel time (the telescope's extension) from the events
 // that cross span 2 whole; its scale goes into LocatorContext. Without such
 // events it stays at the calibration's (1).
@@ -13,13 +18,14 @@ class Span2Tracker {
   explicit Span2Tracker(double reference_travel_s = 0, int window = 5);
   void observe(double travel_s);
   double scale() const;
-  int observations() const { return count_; }
+  int observations() const { return state_.count; }
+  const Span2TrackerState& state() const { return state_; }
+  void set_state(const Span2TrackerState& state) { state_ = state; }
 
  private:
   double reference_s_;
   int window_;
-  std::vector<double> recent_;
-  int count_ = 0;
+  Span2TrackerState state_;
 };
 
 }  // namespace boomsense::impacts

@@ -29,6 +29,7 @@
 #include <optional>
 #include <string>
 #include <string_view>
+#include <variant>
 #include <vector>
 
 #include "boomsense/attitude/dcm_ekf.hpp"
@@ -44,6 +45,7 @@
 #include "boomsense/pipeline/joint_rate.hpp"
 #include "boomsense/pipeline/output_grid.hpp"
 #include "boomsense/pipeline/stillness.hpp"
+#include "boomsense/pipeline/unit_front_end.hpp"
 #include "boomsense/pose/joint_angles.hpp"
 #include "boomsense/protocol/recording.hpp"
 #include "boomsense/timing/clock_aligner.hpp"
@@ -101,20 +103,42 @@ struct PipelineParams {
   impacts::DesignDocumentDetectorParams design_document_detector;
 };
 
-struct UnitState {
-  uint32_t serial = 0;
-  uint64_t frames = 0;
+// What the attitude side knows of a unit (the front end knows the rest).
+struct UnitAttitudeStatus {
   double last_t_s = 0;  // aligned cabin time of the latest sample
-  int64_t last_recv_us = 0;
-  double temp_degC = 0;       // smoothed
-  double clock_offset_s = 0;  // cabin - device
-  double clock_drift_ppm = 0;
-  double path_delay_s = 0;  // minimum delay of its path, as the client measured it (0: unknown)
-  uint64_t counter_restarts = 0;  // its device counter went back (a power cycle): alignment started over
   Eigen::Vector3d up = Eigen::Vector3d::UnitZ();
   Eigen::Vector3d transient_mps2 = Eigen::Vector3d::Zero();
   bool at_rest = false;
   bool seen = false;
+};
+
+// A unit as the pipeline sees it: its intake and its attitude.
+struct UnitState : UnitIntakeStatus, UnitAttitudeStatus {};
+
+// An angle unit's gravity angle at one of its samples, kept for the output
+// grid's interpolation.
+struct GammaPoint {
+  double t_s;
+  double gamma_rad;
+  bool at_rest;  // still by the pipeline's own test (filter-independent)
+};
+
+// A unit's attitude filter starts from the mean of its first samples
+// (PipelineParams::filter_start_s): the sums so far.
+struct FilterStart {
+  bool started = false;
+  double t_s = 0;
+  Eigen::Vector3d accel_sum = Eigen::Vector3d::Zero(), gyro_sum = Eigen::Vector3d::Zero();
+  int n = 0;
+};
+
+struct UnitPipelineState {
+  UnitFrontEndState front;
+  FilterStart start;
+  attitude::State filter;
+  StillnessState stillness;
+  UnitAttitudeStatus attitude;
+  std::deque<GammaPoint> gammas;
 };
 
 struct AngleOutput {
@@ -152,6 +176,22 @@ struct PipelineStats {
   uint64_t rejected_impacts = 0;
 };
 
+// Everything a Pipeline has learnt from its input, apart from what it was
+// built from (crane, calibrations, params): set_state() into a new Pipeline
+// of the same construction, and it goes on bit-exactly (what the callbacks
+// were given is theirs, not the state's).
+struct PipelineState {
+  std::array<UnitPipelineState, kUnits> units;
+  JointRateState slew, lift, transfer;
+  OutputGridState grid;
+  std::variant<impacts::BandDetector::State, impacts::DesignDocumentDetector::State> detector;
+  impacts::Span2TrackerState span2;
+  bool have_reference = false;
+  crane::JointState q_current;
+  double newest_s = -1e300;
+  PipelineStats stats;
+};
+
 class Pipeline {
  public:
   // `pose_cal` may be absent (calibration drive: gammas only, angles as
@@ -186,40 +226,28 @@ class Pipeline {
   std::function<void(int unit, double t_s, const attitude::Output&)> on_attitude;
 
   const PipelineStats& stats() const { return stats_; }
-  const UnitState& unit(int unit) const { return units_[static_cast<size_t>(unit - 1)].state; }
+  UnitState unit(int unit) const;
   const crane::Kinematics& kinematics() const { return kinematics_; }
   // Latest joint state the pipeline believes (estimate, or reference q4).
   const crane::JointState& current_pose() const { return q_current_; }
 
+  PipelineState state() const;
+  // Throws std::invalid_argument for a state of another construction (the
+  // other detector kind, or its buffers of another length).
+  void set_state(const PipelineState& state);
+
  private:
-  struct GammaPoint {
-    double t_s;
-    double gamma_rad;
-    bool at_rest;  // still by the pipeline's own test (filter-independent)
-  };
   struct Unit {
-    UnitState state;
-    timing::CounterUnwrapper unwrap;
-    timing::ClockAligner clock;
-    calibration::CausalTemperatureSmoother temp;
+    UnitFrontEnd front;
+    FilterStart start;
     attitude::DcmEkf filter;
     StillnessDetector stillness;
+    UnitAttitudeStatus attitude;
     std::deque<GammaPoint> gammas;  // recent, for the output grid (angle units)
-    int64_t last_device_us = INT64_MIN;
-    // The aligned time of the newest sample taken: a receive clock stepped
-    // back is refused here, before any consumer (the filter, on_unit_sample).
-    double last_sample_s = -std::numeric_limits<double>::infinity();
     // Its roles (crane::CraneTopology).
     bool slew = false, boom = false, angle = false, still = false, required = false;
-    pose::PlaneAxes axes;                                           // angle units
-    Eigen::Matrix3d gyro_correction = Eigen::Matrix3d::Identity();  // from the pose calibration
-    std::optional<pose::AccelCorrection> accel_correction;          // from the pose calibration
-    Eigen::Vector3d position_offset_m = Eigen::Vector3d::Zero();    // the clamp's offset (unit frame), for the compensation
-    // The filter's start: the mean of the first filter_start_s of samples.
-    bool filter_started = false;
-    double start_t_s = 0;
-    Eigen::Vector3d start_accel_sum = Eigen::Vector3d::Zero(), start_gyro_sum = Eigen::Vector3d::Zero();
-    int start_n = 0;
+    pose::PlaneAxes axes;                                         // angle units
+    Eigen::Vector3d position_offset_m = Eigen::Vector3d::Zero();  // the clamp's offset (unit frame), for the compensation
   };
 
   void process_unit_sample(int unit, Unit& u, double t_s, const Eigen::Vector3d& accel, const Eigen::Vector3d& gyro);
@@ -241,7 +269,8 @@ class Pipeline {
   // transfer (unit 3 less the lift).
   JointRateEstimator slew_, lift_, transfer_;
   OutputGrid grid_;
-  std::unique_ptr<impacts::EventDetector> detector_;
+  std::variant<impacts::BandDetector, impacts::DesignDocumentDetector> detector_;
+  impacts::EventDetector& detector();
   impacts::Span2Tracker span2_;
   bool angles_calibrated_ = false;
   bool have_reference_ = false;

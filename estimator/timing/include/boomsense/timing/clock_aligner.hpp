@@ -71,6 +71,25 @@ struct ClockEstimate {
 };
 
 // Online (causal): each sample is mapped with what is known when it arrives.
+// What a ClockAligner has learnt (its params apart): save it and restore it
+// into an aligner of the same params to go on bit-exactly.
+struct ClockAlignerState {
+  CounterUnwrapper unwrap;
+  bool started = false;
+  int64_t origin_device_us = 0;
+  int64_t origin_host_us = 0;
+  int64_t current_bin = 0;
+  bool bin_open = false;
+  EnvelopePoint bin_min{};  // minimum-delay point of the open bin
+  std::deque<EnvelopePoint> bins;
+  EnvelopeLine line{};
+  bool have_fit = false;
+  double above_since_s = -1.0;  // device time since all samples are far above the line
+  uint64_t resets = 0;
+  uint64_t samples = 0;
+  double min_delay_s = 0.0;  // the path delay set_min_delay_s gave (a measurement, not a setting)
+};
+
 class ClockAligner {
  public:
   explicit ClockAligner(ClockAlignerParams params = {});
@@ -85,32 +104,25 @@ class ClockAligner {
   ClockEstimate estimate() const;
   // The path's minimum delay, e.g. as the client measured it later in a
   // recording (`# path` lines): later samples are mapped that much earlier.
-  void set_min_delay_s(double min_delay_s) { params_.min_delay_s = min_delay_s; }
-  uint64_t resets() const { return resets_; }
-  uint64_t samples() const { return samples_; }
+  void set_min_delay_s(double min_delay_s) { params_.min_delay_s = state_.min_delay_s = min_delay_s; }
+  uint64_t resets() const { return state_.resets; }
+  uint64_t samples() const { return state_.samples; }
+  const ClockAlignerState& state() const { return state_; }
+  void set_state(const ClockAlignerState& state) {
+    state_ = state;
+    params_.min_delay_s = state.min_delay_s;
+  }
   const ClockAlignerParams& params() const { return params_; }
 
  private:
   void restart(int64_t device_ext_us, int64_t recv_us);
   void close_bin();
-  double line_at(double x_s) const { return line_.a_us + line_.b_ppm * x_s; }
+  double line_at(double x_s) const { return state_.line.a_us + state_.line.b_ppm * x_s; }
   int64_t to_cabin(int64_t device_ext_us) const;
 
   ClockAlignerParams params_;
-  CounterUnwrapper unwrap_;
-  bool started_ = false;
-  int64_t origin_device_us_ = 0;
-  int64_t origin_host_us_ = 0;
-  int64_t bin_us_ = 500000;
-  int64_t current_bin_ = 0;
-  bool bin_open_ = false;
-  EnvelopePoint bin_min_{};  // minimum-delay point of the open bin
-  std::deque<EnvelopePoint> bins_;
-  EnvelopeLine line_{};
-  bool have_fit_ = false;
-  double above_since_s_ = -1.0;  // device time since all samples are far above the line
-  uint64_t resets_ = 0;
-  uint64_t samples_ = 0;
+  int64_t bin_us_ = 500000;  // params_.bin_s in us
+  ClockAlignerState state_;
 };
 
 // Offline (two passes, for replay): the same envelope, but each bin's line is

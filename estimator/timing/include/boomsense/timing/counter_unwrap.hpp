@@ -8,6 +8,12 @@ namespace boomsense::timing {
 
 inline constexpr int64_t kCounterRange_us = int64_t{1} << 32;
 
+struct CounterUnwrapState {
+  bool started = false;
+  int64_t max_us = 0;       // largest extended value so far
+  int64_t max_host_us = 0;  // host time of that sample (second overload)
+};
+
 class CounterUnwrapper {
  public:
   // Extended value of `device_us`, taken as the 64-bit value nearest to the
@@ -24,13 +30,13 @@ class CounterUnwrapper {
   // What unwrap() would return, without changing the state.
   int64_t peek(uint32_t device_us) const noexcept;
 
-  bool started() const noexcept { return started_; }
-  void reset() noexcept { started_ = false; }
+  bool started() const noexcept { return state_.started; }
+  void reset() noexcept { state_.started = false; }
+  const CounterUnwrapState& state() const noexcept { return state_; }
+  void set_state(const CounterUnwrapState& state) noexcept { state_ = state; }
 
  private:
-  bool started_ = false;
-  int64_t max_us_ = 0;       // largest extended value so far
-  int64_t max_host_us_ = 0;  // host time of that sample (second overload)
+  CounterUnwrapState state_;
 };
 
 }  // namespace boomsense::timing

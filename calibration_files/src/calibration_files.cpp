@@ -1,7 +1,8 @@
-#include "boomsense/pipeline/calibration_files.hpp"
+#include "boomsense/calibration_files/calibration_files.hpp"
 
 #include <nlohmann/json.hpp>
 
+#include "boomsense/calibration_files/imu_calibration_file.hpp"
 #include "boomsense/protocol/files.hpp"
 
 #include <cmath>
@@ -10,7 +11,10 @@
 #include <iterator>
 #include <stdexcept>
 
-namespace boomsense::pipeline {
+namespace boomsense::calibration_files {
+// The pipeline's calibration types are what these files hold.
+using namespace boomsense::pipeline;
+
 namespace {
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
@@ -372,14 +376,15 @@ PipelineInputs load_pipeline_inputs(const std::filesystem::path& crane_toml, con
     throw std::runtime_error(crane_toml.string() + ": [units] maps no unit to a serial");
   if (!std::filesystem::is_directory(calib_dir))
     throw std::runtime_error(calib_dir.string() + ": calibration directory does not exist");
-  in.imu = calibration::CalibrationSet::load_directory(calib_dir);
+  std::vector<std::filesystem::path> imu_files;
+  in.imu = load_calibration_directory(calib_dir, &imu_files);
   if (which.pose) in.pose = load_pose_calibration(calib_dir);
   if (which.impacts) in.impacts = load_impact_calibration(calib_dir);
   in.files.push_back(crane_toml);
-  in.files.insert(in.files.end(), in.imu.files().begin(), in.imu.files().end());
+  in.files.insert(in.files.end(), imu_files.begin(), imu_files.end());
   if (in.pose) in.files.push_back(pose_calibration_path(calib_dir));
   if (in.impacts) in.files.push_back(impact_calibration_path(calib_dir));
   return in;
 }
 
-}  // namespace boomsense::pipeline
+}  // namespace boomsense::calibration_files
