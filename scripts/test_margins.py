@@ -17,17 +17,14 @@ import subprocess
 import sys
 import xml.etree.ElementTree as ET
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "test", "integration"))
+from harness import take_flag, take_option  # noqa: E402
+
 
 def main():
     args = sys.argv[1:]
-    strict = "--strict" in args
-    if strict:
-        args.remove("--strict")
-    fraction = 0.5
-    if "--fraction" in args:
-        i = args.index("--fraction")
-        fraction = float(args[i + 1])
-        del args[i:i + 2]
+    strict = take_flag(args, "--strict")
+    fraction = take_option(args, "--fraction", 0.5, float)
     if len(args) != 1:
         print(__doc__.strip().splitlines()[2].strip(), file=sys.stderr)
         return 2

@@ -12,29 +12,21 @@
 # contacts), so a real contact is not a false detection.
 # Prints the report summary of each run; docs/impacts.md quotes them.
 set -euo pipefail
-cd "$(dirname "$0")/../.."
-bin=build/release/bin
+source "$(dirname "$0")/../lib.sh"
 work=build/bench-impacts
 cal_seed=3
 eval_seeds="4 5 6"
 motion_seeds="11 12"
-while (($#)); do
-  case "$1" in
-    --bindir) bin=$2; shift 2 ;;
-    --work) work=$2; shift 2 ;;
-    --cal-seed) cal_seed=$2; shift 2 ;;
-    --eval-seeds) eval_seeds=$2; shift 2 ;;
-    --motion-seeds) motion_seeds=$2; shift 2 ;;
-    *) echo "run.sh: error: unknown option '$1'" >&2; exit 2 ;;
-  esac
-done
-B=$bin/boomsense
-crane=config/crane.toml
-mkdir -p "$work"
-sim() {  # sim PROGRAMME SEED -> $work/PROGRAMME-SEED (kept between runs)
-  local dir=$work/$1-$2
-  [[ -f $dir/recording.tsv ]] || $B sim --programme "$1" --seed "$2" --out "$dir" >/dev/null
-  echo "$dir"
+bench_options cal-seed=cal_seed eval-seeds=eval_seeds motion-seeds=motion_seeds -- "$@"
+# score METHOD SEED DIR TAG REPORT: DIR's session replayed with $work/calib
+# into $work/TAG-METHOD-SEED.csv and reported in $work/REPORT-METHOD-SEED.
+score() {
+  local method=$1 seed=$2 dir=$3 tag=$4 report=$5
+  $B replay --config $crane --calib "$work/calib" --can "$dir/can.log" --impacts "$work/$tag-$method-$seed.csv" \
+    "$dir/recording.tsv" 2>/dev/null | grep impacts
+  $B report --out "$work/$report-$method-$seed" --config $crane --can "$dir/can.log" \
+    --impacts "$work/$tag-$method-$seed.csv" --impact-reference "$dir/impacts_reference.csv" \
+    --impact-truth "$dir/impacts_truth.csv" 2>/dev/null
 }
 cal=$(sim impacts "$cal_seed")
 rm -rf "$work/calib" && mkdir -p "$work/calib"
@@ -45,20 +37,12 @@ for method in wave design-document; do
   for seed in $eval_seeds; do
     ev=$(sim impacts "$seed")
     echo "== $method: fitted on seed $cal_seed, scored on strike session seed $seed"
-    $B replay --config $crane --calib "$work/calib" --can "$ev/can.log" --impacts "$work/e-$method-$seed.csv" \
-      "$ev/recording.tsv" 2>/dev/null | grep impacts
-    $B report --out "$work/report-$method-$seed" --config $crane --can "$ev/can.log" \
-      --impacts "$work/e-$method-$seed.csv" --impact-reference "$ev/impacts_reference.csv" \
-      --impact-truth "$ev/impacts_truth.csv" 2>/dev/null
+    score "$method" "$seed" "$ev" e report
   done
   for seed in $motion_seeds; do
     mo=$(sim motion "$seed")
     echo "== $method: false detections on motion recording seed $seed"
-    $B replay --config $crane --calib "$work/calib" --can "$mo/can.log" --impacts "$work/m-$method-$seed.csv" \
-      "$mo/recording.tsv" 2>/dev/null | grep impacts
-    $B report --out "$work/motion-$method-$seed" --config $crane --can "$mo/can.log" \
-      --impacts "$work/m-$method-$seed.csv" --impact-reference "$mo/impacts_reference.csv" \
-      --impact-truth "$mo/impacts_truth.csv" 2>/dev/null
+    score "$method" "$seed" "$mo" m motion
   done
 done
 sed -i 's/"method": "[a-z-]*"/"method": "wave"/' "$work/calib/impacts.json"

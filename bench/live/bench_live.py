@@ -32,7 +32,7 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.abspath(os.path.join(HERE, "..", ".."))
 sys.path.insert(0, os.path.join(ROOT, "test", "integration"))
-from harness import free_port_block, stop_processes  # noqa: E402
+from harness import free_port_block, receive, stop_processes  # noqa: E402
 
 TICK = os.sysconf("SC_CLK_TCK")
 
@@ -45,14 +45,7 @@ def cpu_s(pid):
 def sse_reader(port, stop, counter):
     s = socket.create_connection(("127.0.0.1", port))
     s.sendall(b"GET /events HTTP/1.1\r\n\r\n")
-    s.settimeout(0.5)
-    while not stop.is_set():
-        try:
-            data = s.recv(65536)
-        except socket.timeout:
-            continue
-        if not data:
-            break
+    for data in receive(s, stop, timeout_s=0.5):
         counter[0] += data.count(b"\ndata: ") + data.startswith(b"data: ")
     s.close()
 

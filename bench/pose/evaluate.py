@@ -11,16 +11,16 @@ docs/performance.md.
 import bisect
 import csv
 import math
+import os
 import sys
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "test", "integration"))
+from harness import take_option  # noqa: E402
 
 
 def main():
     args = sys.argv[1:]
-    skip_s = 5.0
-    if "--skip-s" in args:
-        i = args.index("--skip-s")
-        skip_s = float(args[i + 1])
-        del args[i:i + 2]
+    skip_s = take_option(args, "--skip-s", 5.0, float)
     if len(args) != 3:
         sys.exit(__doc__)
     est = list(csv.DictReader(open(args[0])))

@@ -11,28 +11,11 @@
 # pipeline (improved filter, slew compensation, robust fit) and the design
 # document's (paper filter, no compensation, eq. 5-6 means) are run.
 set -euo pipefail
-cd "$(dirname "$0")/../.."
-bin=build/release/bin
+source "$(dirname "$0")/../lib.sh"
 work=build/bench-pose
 cal_seed=21
 eval_seeds="22 23 24"
-while (($#)); do
-  case "$1" in
-    --bindir) bin=$2; shift 2 ;;
-    --work) work=$2; shift 2 ;;
-    --cal-seed) cal_seed=$2; shift 2 ;;
-    --eval-seeds) eval_seeds=$2; shift 2 ;;
-    *) echo "run.sh: error: unknown option '$1'" >&2; exit 2 ;;
-  esac
-done
-B=$bin/boomsense
-crane=config/crane.toml
-mkdir -p "$work"
-sim() {
-  local dir=$work/$1-$2
-  [[ -f $dir/units.json ]] || $B sim --programme "$1" --seed "$2" --out "$dir" >/dev/null
-  echo "$dir"
-}
+bench_options cal-seed=cal_seed eval-seeds=eval_seeds -- "$@"
 calsession=$(sim calibration 20)
 drive=$(sim motion "$cal_seed")
 declare -A flags=([ours]="" [design-document]="--attitude paper --no-slew-compensation")

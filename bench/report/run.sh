@@ -11,30 +11,12 @@
 # --docs DIR: also write the two reports into DIR/impacts and DIR/motion
 # (docs/report/ holds the committed ones).
 set -euo pipefail
-cd "$(dirname "$0")/../.."
-bin=build/release/bin
+source "$(dirname "$0")/../lib.sh"
 work=build/bench-report
 cal_seed=3
 eval_seed=4
 docs=
-while (($#)); do
-  case "$1" in
-    --bindir) bin=$2; shift 2 ;;
-    --work) work=$2; shift 2 ;;
-    --cal-seed) cal_seed=$2; shift 2 ;;
-    --eval-seed) eval_seed=$2; shift 2 ;;
-    --docs) docs=$2; shift 2 ;;
-    *) echo "run.sh: error: unknown option '$1'" >&2; exit 2 ;;
-  esac
-done
-B=$bin/boomsense
-crane=config/crane.toml
-mkdir -p "$work"
-sim() {  # sim PROGRAMME SEED -> $work/PROGRAMME-SEED (kept between runs)
-  local dir=$work/$1-$2
-  [[ -f $dir/units.json ]] || $B sim --programme "$1" --seed "$2" --out "$dir" >/dev/null
-  echo "$dir"
-}
+bench_options cal-seed=cal_seed eval-seed=eval_seed docs=docs -- "$@"
 cal=$(sim impacts "$cal_seed")
 ev=$(sim impacts "$eval_seed")
 # The same seed gives the same units: IMU and pose calibration of the

@@ -31,7 +31,7 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 ROOT = os.path.abspath(os.path.join(HERE, "..", ".."))
 sys.path.insert(0, os.path.join(ROOT, "test", "integration"))
-from harness import free_port_pair, stop_processes  # noqa: E402
+from harness import free_port_pair, receive, stop_processes  # noqa: E402
 
 
 class Delay:
@@ -75,12 +75,7 @@ def relay(server_port, client_port, delay_s, stop):
     udp = Delay(delay_s, stop)
 
     def udp_loop():
-        u_in.settimeout(0.2)
-        while not stop.is_set():
-            try:
-                data = u_in.recv(65536)
-            except socket.timeout:
-                continue
+        for data in receive(u_in, stop, stream=False):
             udp.put(data, lambda d: u_out.sendto(d, ("127.0.0.1", client_port)))
 
     lst = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
@@ -89,17 +84,11 @@ def relay(server_port, client_port, delay_s, stop):
     lst.listen(4)
 
     def pump(src, dst, line):
-        src.settimeout(0.2)
-        while not stop.is_set():
-            try:
-                data = src.recv(4096)
-            except socket.timeout:
-                continue
-            except OSError:
-                break
-            if not data:
-                break
-            line.put(data, dst.sendall)
+        try:
+            for data in receive(src, stop, 4096):
+                line.put(data, dst.sendall)
+        except OSError:
+            pass  # the other side went away: the pump ends
 
     def tcp_loop():
         lst.settimeout(0.2)

@@ -25,7 +25,7 @@ import urllib.request
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(os.path.dirname(HERE))
 sys.path.insert(0, os.path.join(REPO, "test", "integration"))
-from harness import (Failure, check, tool, command, datagram, encode_frame, frame_fields,  # noqa: E402
+from harness import (Failure, cases_in, check, tool, command, datagram, encode_frame, frame_fields,  # noqa: E402
                      free_port_pair, main, only_file, read_log, read_recording)
 from acquisition_test import expect_exactly_once  # noqa: E402
 
@@ -571,16 +571,7 @@ def case_page_flood(rig):
            f"{took_page * 1e3:.1f} ms; {len(frames)} frames sent, {len(rows)} recorded, {est} into the estimator")
 
 
-CASES = {
-    "sigkill": case_sigkill,
-    "disk_full": case_disk_full,
-    "clock_step": case_clock_step,
-    "power_cycle": case_power_cycle,
-    "garbage": case_garbage,
-    "datagram_flood": case_datagram_flood,
-    "command_flood": case_command_flood,
-    "page_flood": case_page_flood,
-}
+CASES = cases_in(globals())  # every case_NAME function, as NAME
 
 if __name__ == "__main__":
     sys.exit(main(CASES))

@@ -12,10 +12,7 @@
 # the tool at 1700000199.766667 s (span 1, position 0), the slew back; all six
 # units at 1 kHz, padding blanks removed (fields may carry them or not).
 set -euo pipefail
-B=$1
-out=test/golden
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
+source "$(dirname "$0")/lib.sh"
 $B sim --programme calibration --seed 20 --out "$work/cal" >/dev/null
 $B sim --programme motion --seed 21 --out "$work/drive" >/dev/null
 $B sim --programme impacts --seed 3 --out "$work/strikes" >/dev/null
@@ -25,14 +22,8 @@ $B calib imu --calib "$out/calib" "$work"/cal/calib_pose*.tsv >/dev/null
 $B calib pose --config config/crane.toml --calib "$out/calib" --can "$work/drive/can.log" "$work/drive/recording.tsv" >/dev/null
 $B calib impacts --config config/crane.toml --calib "$out/calib" --can "$work/strikes/can.log" \
   --reference "$work/strikes/impacts_reference.csv" "$work/strikes/recording.tsv" >/dev/null
-t0=1700000198.4
-t1=1700000202.3
-{
-  echo "# boomsense sim --programme motion --seed 22, recv time $t0 .. $t1 s (test/golden/make_recording.sh)"
-  awk -F'\t' -v a=$t0 -v b=$t1 '/^#/ { next } { t = $11 + $12 * 1e-6; if (t >= a && t < b) print }' \
-    "$work/eval/recording.tsv" | tr -d ' '
-} >"$out/recording.tsv"
-awk -v a=$t0 -v b=$t1 '{ t = substr($1, 2, 17) + 0; if (t >= a - 0.1 && t < b) print }' "$work/eval/can.log" >"$out/can.log"
+slice "$work/eval" 1700000198.4 1700000202.3 "$out/recording.tsv" "$out/can.log" \
+  "boomsense sim --programme motion --seed 22" test/golden/make_recording.sh
 # The imu-*.json files name their pose files: keep only the base names.
 sed -i 's|"file": ".*/\(calib_pose[0-9]*\.tsv\)"|"file": "\1"|' "$out"/calib/imu-*.json
 echo "wrote $out/recording.tsv ($(wc -l <"$out/recording.tsv") lines), $out/can.log, $out/calib/"

@@ -12,18 +12,8 @@
 # 50.36 s in the simulator's truth) while the boom rests between them; all six
 # units at 1 kHz, padding blanks removed.
 set -euo pipefail
-B=$1
-out=test/golden
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
+source "$(dirname "$0")/lib.sh"
 $B sim --programme impacts --seed 4 --out "$work/strikes" >/dev/null
-t0=1700000044.0
-t1=1700000051.0
-{
-  echo "# boomsense sim --programme impacts --seed 4, recv time $t0 .. $t1 s (test/golden/make_strikes.sh)"
-  awk -F'\t' -v a=$t0 -v b=$t1 '/^#/ { next } { t = $11 + $12 * 1e-6; if (t >= a && t < b) print }' \
-    "$work/strikes/recording.tsv" | tr -d ' '
-} >"$out/strikes.tsv"
-awk -v a=$t0 -v b=$t1 '{ t = substr($1, 2, 17) + 0; if (t >= a - 0.1 && t < b) print }' "$work/strikes/can.log" \
-  >"$out/strikes_can.log"
+slice "$work/strikes" 1700000044.0 1700000051.0 "$out/strikes.tsv" "$out/strikes_can.log" \
+  "boomsense sim --programme impacts --seed 4" test/golden/make_strikes.sh
 echo "wrote $out/strikes.tsv ($(wc -l <"$out/strikes.tsv") lines), $out/strikes_can.log"

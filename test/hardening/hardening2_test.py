@@ -20,8 +20,8 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 REPO = os.path.dirname(os.path.dirname(HERE))
 sys.path.insert(0, os.path.join(REPO, "test", "integration"))
-from harness import (Failure, check, datagram, encode_frame, free_port_block, free_port_pair, main,  # noqa: E402
-                     only_file, read_recording, scaled, tool)
+from harness import (Failure, cases_in, check, datagram, encode_frame, free_port_block, free_port_pair,  # noqa: E402
+                     main, only_file, read_recording, scaled, tool, wait_until)
 
 CRANE = os.path.join(REPO, "config", "crane.toml")
 SIM = os.path.join(REPO, "config", "sim.toml")
@@ -58,16 +58,6 @@ def one_line_error(err, needle, what):
     lines = error_lines(err)
     check(len(lines) == 1 and needle in lines[0], f"{what}: stderr {err[-600:]!r}, want one line with {needle!r}")
     return lines[0]
-
-
-def wait_until(pred, timeout_s, what, poll_s=0.05):
-    end = time.monotonic() + scaled(timeout_s)
-    while time.monotonic() < end:
-        v = pred()
-        if v:
-            return v
-        time.sleep(poll_s)
-    raise Failure(what)
 
 
 def client_with_stdout(rig, tag, stdout, *args, stdin=subprocess.DEVNULL):
@@ -182,7 +172,7 @@ def case_can_fifo_stall(rig):
         read_some()
         return sum(1 for ln in candump_lines(got) if CANDUMP.match(ln) and not is_claim(ln))
     wait_until(lambda: client.poll() is not None or poses() >= 200, 90,
-               "no pose on the FIFO within 90 s:\n" + rig.stderr_of("client")[-800:])
+               "no pose on the FIFO within 90 s:\n" + rig.stderr_of("client")[-800:], 0.05)
     check(client.poll() is None, "client exited: " + rig.stderr_of("client")[-800:])
     t_poses = time.monotonic() - t_start
     check(is_claim(candump_lines(got)[0]), f"the first line is not the address claim: {candump_lines(got)[:2]}")
@@ -268,7 +258,7 @@ def case_can_fifo_no_reader(rig):
                                         "--calib", CALIB, "--can-out-log", fifo, "--output", rig.path("rec"),
                                         "--duration-s", str(duration), "--no-command-channel")
         rig.wait_for_text("client", "receiving from 1 server(s)", 20)
-        wait_until(lambda: log_lines(rig, "client", "pose messages are dropped"), 10, "the drop is not said")
+        wait_until(lambda: log_lines(rig, "client", "pose messages are dropped"), 10, "the drop is not said", 0.05)
         check(client.poll() is None, "client exited: " + rig.stderr_of("client")[-600:])
         claims = []
         for attempt in range(2):  # a reader, it closes; another one
@@ -407,10 +397,8 @@ def case_config_keys(rig):
         ("[can.output]\nsource_address = 0x80\n", "is the ECU's"),
     ]
     for extra, needle in cases:
-        path = rig.path("bad.toml")
         lines_before = crane.count("\n")
-        with open(path, "w") as f:
-            f.write(crane + extra)
+        path = rig.write("bad.toml", crane + extra)
         want_line = lines_before + 1 + (1 if "\n" in extra.split("\n", 1)[1] else 0)
         rc, _o, err = run(rig, "boomsense-client", "--count", "1", "--base-port", str(free_port_pair()),
                           "--config", path, "--calib", CALIB, "--can-out-log", rig.path("out.log"),
@@ -422,10 +410,8 @@ def case_config_keys(rig):
         check(not os.path.exists(rig.path("out.log")), "a refused start left its CAN output")
         check(not [n for n in os.listdir(rig.dir) if n.startswith("rec_")], "a refused start left a recording")
     # The offline tools read the same tables.
-    with open(rig.path("bad.toml"), "w") as f:
-        f.write(crane + "[can.reference.q2]\nscal = 1e-4\n")
-    rc, _o, err = run(rig, "boomsense", "replay", "--config", rig.path("bad.toml"), "--calib", CALIB, "--can", CRANE,
-                      CRANE)
+    bad = rig.write("bad.toml", crane + "[can.reference.q2]\nscal = 1e-4\n")
+    rc, _o, err = run(rig, "boomsense", "replay", "--config", bad, "--calib", CALIB, "--can", CRANE, CRANE)
     check(rc != 0, "replay took a bad [can.reference]")
     one_line_error(err, "unknown key 'can.reference.q2.scal'", "replay with a bad [can.reference]")
     # The server's config: a typo of command_address, and values that cannot work.
@@ -438,9 +424,7 @@ def case_config_keys(rig):
         ("[server]\nport = 5\n", "unknown key 'server'"),
     ]
     for text, needle in server_cases:
-        path = rig.path("server.toml")
-        with open(path, "w") as f:
-            f.write("# server\n" + text)
+        path = rig.write("server.toml", "# server\n" + text)
         rc, _o, err = run(rig, "boomsense-server", "--config", path, "127.0.0.1", "50000", "/dev/null", "115200",
                           timeout=10)
         check(rc == 1, f"server config {text!r}: exit {rc}")
@@ -609,7 +593,7 @@ def case_mqtt_takeover(rig):
     with open(conf, "w") as f:
         f.write(f"user {getpass.getuser()}\nlistener {port} 127.0.0.1\nallow_anonymous true\n")
     broker = rig.spawn("broker", [tool("mosquitto"), "-c", conf])
-    wait_until(lambda: "Opening ipv4 listen socket" in rig.stderr_of("broker"), 10, "mosquitto did not start")
+    wait_until(lambda: "Opening ipv4 listen socket" in rig.stderr_of("broker"), 10, "mosquitto did not start", 0.05)
     sub = rig.spawn("sub", [tool("mosquitto_sub"), "-h", "127.0.0.1", "-p", str(port), "-t", "boomsense/twin/status",
                             "-F", "%U %p"])
     time.sleep(0.5)
@@ -660,7 +644,7 @@ def case_http(rig):
                         "--calib", CALIB, "--http", "0", "--no-command-channel", stdin=subprocess.PIPE)
     page = int(re.search(r"live page on http://127\.0\.0\.1:(\d+)/",
                          wait_until(lambda: "live page on" in rig.stderr_of("client") and rig.stderr_of("client"),
-                                    20, "no page")).group(1))
+                                    20, "no page", 0.05)).group(1))
     r = http_exchange(page, b"POST /state HTTP/1.1\r\nHost: x\r\n\r\n")
     check(r.startswith(b"HTTP/1.1 405") and b"\r\nAllow: GET, HEAD\r\n" in r, f"POST: {r[:200]!r}")
     for target in (b"/", b"/state", b"/metrics", b"/events", b"/nope"):
@@ -745,20 +729,7 @@ def case_attitude_range(rig):
     figure(f"attitude_range: '{warn[0].split(': ', 3)[-1][:160]}'")
 
 
-CASES = {
-    "can_fifo_stall": case_can_fifo_stall,
-    "can_fifo_no_reader": case_can_fifo_no_reader,
-    "slow_terminal": case_slow_terminal,
-    "same_output": case_same_output,
-    "config_keys": case_config_keys,
-    "restart": case_restart,
-    "forged_burst": case_forged_burst,
-    "mqtt_options": case_mqtt_options,
-    "mqtt_takeover": case_mqtt_takeover,
-    "http": case_http,
-    "messages": case_messages,
-    "attitude_range": case_attitude_range,
-}
+CASES = cases_in(globals())  # every case_NAME function, as NAME
 
 if __name__ == "__main__":
     sys.exit(main(CASES))

@@ -13,7 +13,8 @@ import sys
 import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "integration"))
-from harness import Failure, check, datagram, encode_frame, free_port_pair, main, only_file, read_recording  # noqa
+from harness import (Failure, cases_in, check, datagram, encode_frame, free_port_pair, main, only_file,  # noqa
+                     read_recording, recv_all)
 
 
 def send_run(sock, port, session, seqs, serial, pause_every=50, pause_s=0.005):
@@ -37,18 +38,25 @@ def quit_client(rig, proc):
         raise Failure("client did not exit on quit")
 
 
-def case_capture(rig):
-    """GIVEN a client recording a server's session, WHEN one datagram from the
-    server's address carries the live session and a sequence 1 000 000 ahead,
-    THEN the recording goes on (every real frame recorded, the forged one
-    not, counted as suspect) and exit is 0; a real restart (new session) and a
-    real outage of 5000 frames resync with no frame of the new run lost."""
+def recording_client(rig):
+    """A client recording the one server it expects on a free port, and a UDP
+    socket to play that server from: (port, client, socket)."""
     port = free_port_pair()
     client = rig.client("client", "--server", "127.0.0.1", str(port), "--output", rig.path("rec"),
                         "--no-command-channel", stdin=subprocess.PIPE)
     rig.wait_for_text("client", "receiving from 1 server(s)")
     s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     s.bind(("127.0.0.1", 0))
+    return port, client, s
+
+
+def case_capture(rig):
+    """GIVEN a client recording a server's session, WHEN one datagram from the
+    server's address carries the live session and a sequence 1 000 000 ahead,
+    THEN the recording goes on (every real frame recorded, the forged one
+    not, counted as suspect) and exit is 0; a real restart (new session) and a
+    real outage of 5000 frames resync with no frame of the new run lost."""
+    port, client, s = recording_client(rig)
     session, real, forged = 0x1234ABCD, 0x0A0A0A, 0x0F0F0F
     send_run(s, port, session, range(0, 200), real)
     send_run(s, port, session, [1_000_199], forged)
@@ -222,12 +230,7 @@ def case_inputs(rig):
 def case_send_time(rig):
     """A frame whose server stamp is -1 us is not written (counted bad): the
     recording the client writes is one every offline tool reads."""
-    port = free_port_pair()
-    client = rig.client("client", "--server", "127.0.0.1", str(port), "--output", rig.path("rec"),
-                        "--no-command-channel", stdin=subprocess.PIPE)
-    rig.wait_for_text("client", "receiving from 1 server(s)")
-    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-    s.bind(("127.0.0.1", 0))
+    port, client, s = recording_client(rig)
     unit3 = 1193048
     s.sendto(datagram(9, 0, encode_frame(unit3, usec=1000), 1_700_000_000_000_000), ("127.0.0.1", port))
     s.sendto(datagram(9, 1, encode_frame(unit3, usec=2000), -1), ("127.0.0.1", port))
@@ -354,12 +357,7 @@ def case_devices(rig):
         time.sleep(0.2)
     check(got.count(b"pong") >= 5, f"the busy connection was not served: {got!r}")
     idle.settimeout(2)
-    data = b""
-    while True:
-        chunk = idle.recv(100)
-        if not chunk:
-            break
-        data += chunk
+    data = recv_all(idle, 100)
     check(data == b"error: idle too long; closing\n", f"the idle connection got {data!r}")
     busy.sendall(b"ping\n")
     check(busy.recv(100) == b"pong\n", "the busy connection was closed too")
@@ -398,17 +396,7 @@ def case_messages(rig):
     check("basic_filebuf" not in err and "json.exception" not in err, f"directory input: {err!r}")
 
 
-CASES = {
-    "capture": case_capture,
-    "client_write_error": case_client_write_error,
-    "outputs": case_outputs,
-    "inputs": case_inputs,
-    "send_time": case_send_time,
-    "dropped": case_dropped,
-    "numeric": case_numeric,
-    "devices": case_devices,
-    "messages": case_messages,
-}
+CASES = cases_in(globals())  # every case_NAME function, as NAME
 
 if __name__ == "__main__":
     sys.exit(main(CASES))

@@ -63,20 +63,66 @@ def check(cond, what):
         raise Failure(what)
 
 
+def wait_until(pred, timeout_s, what, poll_s=0.1, scale=True):
+    """pred()'s first true value, polled every poll_s; a Failure(what) after
+    timeout_s (scaled() unless scale is False)."""
+    end = time.monotonic() + (scaled(timeout_s) if scale else timeout_s)
+    while time.monotonic() < end:
+        v = pred()
+        if v:
+            return v
+        time.sleep(poll_s)
+    raise Failure(what)
+
+
+def take_flag(args, flag):
+    """Whether flag is among args (a list), removed from it."""
+    if flag not in args:
+        return False
+    args.remove(flag)
+    return True
+
+
+def take_option(args, option, default=None, convert=str):
+    """The value after option in args (a list), both removed; default without it."""
+    if option not in args:
+        return default
+    i = args.index(option)
+    value = convert(args[i + 1])
+    del args[i:i + 2]
+    return value
+
+
+def recv_all(sock, size=65536):
+    """Everything sock receives until the peer closes."""
+    data = b""
+    while True:
+        chunk = sock.recv(size)
+        if not chunk:
+            return data
+        data += chunk
+
+
+def receive(sock, stop, size=65536, timeout_s=0.2, stream=True):
+    """The chunks sock receives until the event stop is set, polling every
+    timeout_s; a stream also ends when the peer closes (a datagram may be empty)."""
+    sock.settimeout(timeout_s)
+    while not stop.is_set():
+        try:
+            data = sock.recv(size)
+        except socket.timeout:
+            continue
+        if stream and not data:
+            return
+        yield data
+
+
 def free_port_pair(rng=random.Random()):
     """An even UDP port P with TCP P+1 free too (ctest may run tests in parallel)."""
     for _ in range(200):
         port = rng.randrange(20000, 40000, 2)
-        try:
-            u = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-            u.bind(("0.0.0.0", port))
-            t = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
-            t.bind(("0.0.0.0", port + 1))
-            u.close()
-            t.close()
+        if _pair_free(port):
             return port
-        except OSError:
-            continue
     raise Failure("no free port pair")
 
 
@@ -112,6 +158,13 @@ class Rig:
 
     def path(self, name):
         return os.path.join(self.dir, name)
+
+    def write(self, name, text):
+        """Writes text to the scratch file name: its path."""
+        path = self.path(name)
+        with open(path, "w") as f:
+            f.write(text)
+        return path
 
     def spawn(self, tag, args, stdin=subprocess.DEVNULL, stdout=None, env=None, preexec_fn=None):
         err = open(self.path(tag + ".err"), "wb")
@@ -170,6 +223,44 @@ class Rig:
             if p.poll() is None:
                 p.kill()
                 p.wait()
+
+
+class Procs(list):
+    """The processes a script starts itself, for stop_processes()."""
+
+    def start(self, cmd, **kw):
+        p = subprocess.Popen(cmd, **kw)
+        self.append(p)
+        return p
+
+
+def start_live_chain(procs, sim, tmp, sim_toml, can_log, *sim_args, bindir=None, scale=True):
+    """Started into procs (a Procs): `SIM sim --live` (six ptys in tmp/pty, the
+    ECU's CAN on the open file can_log, stderr in tmp/sim.log) -> six
+    boomsense-server of bindir (default SIM's directory; stderr in
+    tmp/serverN.log) on a free port block. Returns (first port, the servers)."""
+    pty = os.path.join(tmp, "pty")
+    procs.start([sim, "sim", "--live", *sim_args, "--seed", "1", "--pty-dir", pty, "--duration", "0",
+                 "--config", sim_toml], stdout=can_log, stderr=open(os.path.join(tmp, "sim.log"), "wb"))
+    for i in range(1, 7):
+        link = os.path.join(pty, f"unit{i}")
+        # The simulator builds its scene before it opens the ptys: up to a
+        # minute under the sanitizers on a loaded machine.
+        wait_until(lambda: os.path.exists(link), 60, f"simulator made no {link}", 0.02, scale)
+    base = free_port_block(6)
+    servers = [procs.start([os.path.join(bindir or os.path.dirname(sim), "boomsense-server"), "127.0.0.1",
+                            str(base + 2 * (i - 1)), os.path.join(pty, f"unit{i}"), "115200"],
+                           stderr=open(os.path.join(tmp, f"server{i}.log"), "wb")) for i in range(1, 7)]
+    return base, servers
+
+
+def calib_with_impacts(tmp, pose_calib, impacts_json):
+    """tmp/calib holding POSE_CALIB's pose.json and IMPACTS_JSON as impacts.json."""
+    calib = os.path.join(tmp, "calib")
+    os.makedirs(calib)
+    shutil.copy(os.path.join(pose_calib, "pose.json"), calib)
+    shutil.copy(impacts_json, os.path.join(calib, "impacts.json"))
+    return calib
 
 
 def stop_processes(procs, within_s=5.0):
@@ -256,26 +347,36 @@ def encode_frame(serial, ax=0, ay=0, az=4096, gx=0, gy=0, gz=0, temp=-3920, usec
     return body + struct.pack(">H", sum(body) & 0xFFFF)
 
 
-def main(cases):
-    """Runs the case named on the command line: harness.py BINDIR CASE."""
-    if len(sys.argv) != 3 or sys.argv[2] not in cases:
-        print(f"usage: {sys.argv[0]} BINDIR ({'|'.join(cases)})", file=sys.stderr)
-        return 2
-    bindir, name = sys.argv[1], sys.argv[2]
-    rig = Rig(bindir, name)
+def cases_in(namespace):
+    """The case_NAME functions of a test module's globals() as {NAME: function}, in order."""
+    return {k[len("case_"):]: v for k, v in namespace.items() if k.startswith("case_") and callable(v)}
+
+
+def run_case(rig, name, case, *args, errors=(Failure,), tail=3000):
+    """Runs case(rig, *args) and prints PASS/SKIP/FAIL: the exit status. On a
+    failure, the scratch directory is kept and each process's stderr shown."""
     t0 = time.monotonic()
     try:
-        cases[name](rig)
+        case(rig, *args)
     except Skip as e:
         print(f"SKIP {name}: {e}")
         return 77
-    except Failure as e:
+    except errors as e:
         print(f"FAIL {name}: {e}\n(scratch directory kept: {rig.dir})", file=sys.stderr)
         for p in rig.procs:
-            print(f"--- {p.tag} stderr:\n{rig.stderr_of(p.tag)[-3000:]}", file=sys.stderr)
+            print(f"--- {p.tag} stderr:\n{rig.stderr_of(p.tag)[-tail:]}", file=sys.stderr)
         return 1
     finally:
         rig.cleanup()
     shutil.rmtree(rig.dir, ignore_errors=True)
     print(f"PASS {name} ({time.monotonic() - t0:.1f} s)")
     return 0
+
+
+def main(cases):
+    """Runs the case named on the command line: harness.py BINDIR CASE."""
+    if len(sys.argv) != 3 or sys.argv[2] not in cases:
+        print(f"usage: {sys.argv[0]} BINDIR ({'|'.join(cases)})", file=sys.stderr)
+        return 2
+    bindir, name = sys.argv[1], sys.argv[2]
+    return run_case(Rig(bindir, name), name, cases[name])

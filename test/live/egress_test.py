@@ -39,7 +39,8 @@ import time
 import urllib.request
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "integration"))
-from harness import Failure, check, free_port_block, free_port_pair, scaled, stop_processes, tool  # noqa: E402
+from harness import (Failure, Procs, calib_with_impacts, check, free_port_pair, start_live_chain,  # noqa: E402
+                     stop_processes, take_flag, tool, wait_until)
 
 
 def get_state(port):
@@ -48,13 +49,7 @@ def get_state(port):
 
 
 def wait_for(pred, timeout_s, what, poll_s=0.1):
-    deadline = time.time() + timeout_s
-    while time.time() < deadline:
-        v = pred()
-        if v:
-            return v
-        time.sleep(poll_s)
-    raise Failure(what)
+    return wait_until(pred, timeout_s, what, poll_s, scale=False)
 
 
 class Broker:
@@ -114,27 +109,18 @@ def retained_status(port, crane):
 
 def main():
     args = sys.argv[1:]
-    sanitized = "--sanitized" in args
-    if sanitized:
-        args.remove("--sanitized")
+    sanitized = take_flag(args, "--sanitized")
     bindir, crane_toml, pose_calib, impacts_json, can_out_check = (os.path.abspath(a) for a in args[:5])
     crane = "test-crane"
     pose_hz, can_hz = 20.0, 100.0
     tmp = tempfile.mkdtemp(prefix="boomsense-egress-")
-    procs = []
-
-    def start(cmd, **kw):
-        p = subprocess.Popen(cmd, **kw)
-        procs.append(p)
-        return p
+    procs = Procs()
+    start = procs.start
 
     broker = None
     sub = None
     try:
-        calib = os.path.join(tmp, "calib")
-        os.makedirs(calib)
-        shutil.copy(os.path.join(pose_calib, "pose.json"), calib)
-        shutil.copy(impacts_json, os.path.join(calib, "impacts.json"))
+        calib = calib_with_impacts(tmp, pose_calib, impacts_json)
         # 0. What the CAN output refuses at start: one line, non-zero exit,
         # nothing created. (An existing --can-out-log file is not refused
         # but kept, the next name written: hardening2_restart.)
@@ -156,18 +142,9 @@ def main():
         check(not os.path.exists(os.path.join(tmp, "new.log")), "a refused output was created anyway")
 
         ecu_log = os.path.join(tmp, "ecu.log")
-        start([os.path.join(bindir, "boomsense"), "sim", "--live", "--programme", "impacts", "--seed", "1",
-               "--pty-dir", os.path.join(tmp, "pty"), "--duration", "0", "--config",
-               os.path.join(os.path.dirname(crane_toml), "sim.toml")],
-              stdout=open(ecu_log, "wb"), stderr=open(os.path.join(tmp, "sim.log"), "wb"))
-        for i in range(1, 7):
-            link = os.path.join(tmp, "pty", f"unit{i}")
-            wait_for(lambda: os.path.exists(link), 60, f"simulator made no {link}", 0.02)
-        base = free_port_block(6)
-        for i in range(1, 7):
-            start([os.path.join(bindir, "boomsense-server"), "127.0.0.1", str(base + 2 * (i - 1)),
-                   os.path.join(tmp, "pty", f"unit{i}"), "115200"],
-                  stderr=open(os.path.join(tmp, f"server{i}.log"), "wb"))
+        base, _servers = start_live_chain(procs, os.path.join(bindir, "boomsense"), tmp,
+                                          os.path.join(os.path.dirname(crane_toml), "sim.toml"), open(ecu_log, "wb"),
+                                          "--programme", "impacts", scale=False)
 
         # 1. No broker at start.
         mqtt_port = free_port_pair() + 1

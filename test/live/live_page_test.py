@@ -32,7 +32,7 @@ import time
 import urllib.request
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "integration"))
-from harness import Failure, check, free_port_block, stop_processes, tool  # noqa: E402
+from harness import Failure, Procs, check, start_live_chain, stop_processes, take_flag, take_option, tool  # noqa: E402
 
 sys.path.insert(0, os.path.dirname(__file__))
 import cdp  # noqa: E402
@@ -45,25 +45,11 @@ def get_state(port):
 
 def main():
     args = sys.argv[1:]
-    screenshot = None
-    keep = None
-    if "--screenshot" in args:
-        i = args.index("--screenshot")
-        screenshot = os.path.abspath(args[i + 1])
-        del args[i:i + 2]
-    if "--keep" in args:
-        i = args.index("--keep")
-        keep = os.path.abspath(args[i + 1])
-        del args[i:i + 2]
-    sanitized = "--sanitized" in args
-    if sanitized:
-        args.remove("--sanitized")
+    screenshot = take_option(args, "--screenshot", convert=os.path.abspath)
+    keep = take_option(args, "--keep", convert=os.path.abspath)
+    sanitized = take_flag(args, "--sanitized")
     min_rate, min_updates, min_rows_per_s = (0.1, 1, 1) if sanitized else (10, 30, 4000)
-    sim = None
-    if "--sim" in args:
-        i = args.index("--sim")
-        sim = os.path.abspath(args[i + 1])
-        del args[i:i + 2]
+    sim = take_option(args, "--sim", convert=os.path.abspath)
     bindir, calib, crane = (os.path.abspath(a) for a in args[:3])
     sim = sim or os.path.join(bindir, "boomsense")
     try:
@@ -73,35 +59,12 @@ def main():
         return 1
 
     tmp = tempfile.mkdtemp(prefix="boomsense-live-")
-    procs = []
-
-    def start(cmd, **kw):
-        p = subprocess.Popen(cmd, **kw)
-        procs.append(p)
-        return p
+    procs = Procs()
+    start = procs.start
 
     try:
-        can_log = open(os.path.join(tmp, "can.log"), "wb")
-        sim_err = open(os.path.join(tmp, "sim.log"), "wb")
-        start([sim, "sim", "--live", "--seed", "1", "--pty-dir",
-               os.path.join(tmp, "pty"), "--duration", "0", "--config",
-               os.path.join(os.path.dirname(crane), "sim.toml")],
-              stdout=can_log, stderr=sim_err)
-        for i in range(1, 7):
-            link = os.path.join(tmp, "pty", f"unit{i}")
-            # The simulator builds its scene before it opens the ptys: up to a
-            # minute under the sanitizers on a loaded machine.
-            for _ in range(3000):
-                if os.path.exists(link):
-                    break
-                time.sleep(0.02)
-            check(os.path.exists(link), f"simulator made no {link}")
-        base = free_port_block(6)
-        servers = []
-        for i in range(1, 7):
-            servers.append(start([os.path.join(bindir, "boomsense-server"), "127.0.0.1", str(base + 2 * (i - 1)),
-                                  os.path.join(tmp, "pty", f"unit{i}"), "115200"],
-                                 stderr=open(os.path.join(tmp, f"server{i}.log"), "wb")))
+        base, servers = start_live_chain(procs, sim, tmp, os.path.join(os.path.dirname(crane), "sim.toml"),
+                                         open(os.path.join(tmp, "can.log"), "wb"), bindir=bindir, scale=False)
         client_err_path = os.path.join(tmp, "client.log")
         client = start([os.path.join(bindir, "boomsense-client"), "--count", "6", "--base-port", str(base),
                         "--config", crane, "--calib", calib, "--live", "--http", "0", "--can-log",

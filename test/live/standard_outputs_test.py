@@ -53,7 +53,8 @@ import threading
 import time
 
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "integration"))
-from harness import Failure, check, free_port_block, free_port_pair, scaled, stop_processes, tool  # noqa: E402
+from harness import (Failure, Procs, calib_with_impacts, check, free_port_pair, scaled, start_live_chain,  # noqa: E402
+                     stop_processes, take_flag, tool, wait_until as wait_for)
 
 GROUP, CRANE, HOST = "forestry", "test-crane", "test-host"
 DEVICES = ["boom"] + [f"unit{i}" for i in range(1, 7)]
@@ -227,16 +228,6 @@ def device(topic):
     return parts[4] if len(parts) == 5 else None
 
 
-def wait_for(pred, timeout_s, what, poll_s=0.1):
-    deadline = time.time() + scaled(timeout_s)
-    while time.time() < deadline:
-        v = pred()
-        if v:
-            return v
-        time.sleep(poll_s)
-    raise Failure(what)
-
-
 def check_session(msgs, what):
     """The host's rules over a run of messages of our node starting at an
     NBIRTH: seq 0 then +1 mod 256, DBIRTH of a device before its DDATA."""
@@ -287,25 +278,16 @@ def bits(data, byte, bit, n):
 
 def main():
     args = sys.argv[1:]
-    sanitized = "--sanitized" in args
-    if sanitized:
-        args.remove("--sanitized")
+    sanitized = take_flag(args, "--sanitized")
     bindir, crane_toml, pose_calib, impacts_json = (os.path.abspath(a) for a in args[:4])
     pose_hz, can_hz = 20.0, 50.0
     tmp = tempfile.mkdtemp(prefix="boomsense-standard-")
-    procs = []
-
-    def start(cmd, **kw):
-        p = subprocess.Popen(cmd, **kw)
-        procs.append(p)
-        return p
+    procs = Procs()
+    start = procs.start
 
     host = None
     try:
-        calib = os.path.join(tmp, "calib")
-        os.makedirs(calib)
-        shutil.copy(os.path.join(pose_calib, "pose.json"), calib)
-        shutil.copy(impacts_json, os.path.join(calib, "impacts.json"))
+        calib = calib_with_impacts(tmp, pose_calib, impacts_json)
         toml = os.path.join(tmp, "crane.toml")
         with open(toml, "w") as f:
             f.write(open(crane_toml).read() + '\n[can.output]\nmessages = ["proprietary", "standard"]\n')
@@ -322,18 +304,9 @@ def main():
         host.state(False)
 
         ecu_log = os.path.join(tmp, "ecu.log")
-        start([os.path.join(bindir, "boomsense"), "sim", "--live", "--programme", "impacts", "--seed", "1",
-               "--pty-dir", os.path.join(tmp, "pty"), "--duration", "0", "--config",
-               os.path.join(os.path.dirname(crane_toml), "sim.toml")],
-              stdout=open(ecu_log, "wb"), stderr=open(os.path.join(tmp, "sim.log"), "wb"))
-        for i in range(1, 7):
-            link = os.path.join(tmp, "pty", f"unit{i}")
-            wait_for(lambda: os.path.exists(link), 60, f"simulator made no {link}", 0.02)
-        base = free_port_block(6)
-        for i in range(1, 7):
-            start([os.path.join(bindir, "boomsense-server"), "127.0.0.1", str(base + 2 * (i - 1)),
-                   os.path.join(tmp, "pty", f"unit{i}"), "115200"],
-                  stderr=open(os.path.join(tmp, f"server{i}.log"), "wb"))
+        base, _servers = start_live_chain(procs, os.path.join(bindir, "boomsense"), tmp,
+                                          os.path.join(os.path.dirname(crane_toml), "sim.toml"), open(ecu_log, "wb"),
+                                          "--programme", "impacts")
         can_out = os.path.join(tmp, "pose-can.log")
         client_log = os.path.join(tmp, "client.log")
         client = start([os.path.join(bindir, "boomsense-client"), "--count", "6", "--base-port", str(base),

@@ -15,7 +15,8 @@ import time
 HERE = os.path.dirname(os.path.abspath(__file__))
 sys.path.insert(0, os.path.join(HERE, "..", "integration"))
 sys.path.insert(0, HERE)
-from harness import Failure, Rig, check, free_port_block, free_port_pair, only_file, read_recording  # noqa: E402
+from harness import (Failure, Rig, check, free_port_block, free_port_pair, only_file, read_recording,  # noqa: E402
+                     recv_all, run_case)
 import exposition  # noqa: E402
 
 SERIALS = [1193046 + i for i in range(6)]  # config/crane.toml [units] 1..6
@@ -42,12 +43,7 @@ def scrape(port, timeout_s=3.0):
     """GET /metrics over a real socket: (families, text, content type)."""
     with socket.create_connection(("127.0.0.1", port), timeout=timeout_s) as s:
         s.sendall(b"GET /metrics HTTP/1.1\r\nHost: localhost\r\n\r\n")
-        data = b""
-        while True:
-            chunk = s.recv(65536)
-            if not chunk:
-                break
-            data += chunk
+        data = recv_all(s)
     head, _, body = data.partition(b"\r\n\r\n")
     lines = head.decode().split("\r\n")
     check(lines[0] == "HTTP/1.1 200 OK", f"GET /metrics: {lines[0]}")
@@ -247,19 +243,8 @@ def main():
         print(f"usage: {sys.argv[0]} BINDIR CRANE_TOML CALIB_DIR ({'|'.join(CASES)})", file=sys.stderr)
         return 2
     bindir, crane, calib, name = sys.argv[1], os.path.abspath(sys.argv[2]), os.path.abspath(sys.argv[3]), sys.argv[4]
-    rig = Rig(bindir, "metrics_" + name)
-    t0 = time.monotonic()
-    try:
-        CASES[name](rig, crane, calib)
-    except (Failure, exposition.ExpositionError) as e:
-        print(f"FAIL {name}: {e}\n(scratch directory kept: {rig.dir})", file=sys.stderr)
-        for p in rig.procs:
-            print(f"--- {p.tag} stderr:\n{rig.stderr_of(p.tag)[-2000:]}", file=sys.stderr)
-        return 1
-    finally:
-        rig.cleanup()
-    print(f"PASS {name} ({time.monotonic() - t0:.1f} s)")
-    return 0
+    return run_case(Rig(bindir, "metrics_" + name), name, CASES[name], crane, calib,
+                    errors=(Failure, exposition.ExpositionError), tail=2000)
 
 
 CASES = {"parser": case_parser, "server": case_server, "client": case_client}

@@ -175,6 +175,14 @@ def check_supervised(sock, proc, rig, status_pattern):
     print(f"{proc.tag}: READY=1, {len(pings)} pings (largest gap {max(gaps):.3f} s), status '{moving[-1]}'")
 
 
+def check_never_ready(sock, proc, what, who):
+    """A daemon that cannot start exits 1 without READY=1; sock forgets what it got."""
+    check(proc.wait(timeout=5) == 1, f"{what} did not exit 1")
+    sock.collect(0.2)
+    check(not sock.with_key("READY"), f"READY=1 from {who}: {sock.messages}")
+    sock.messages.clear()
+
+
 def case_notify_server(bindir, _deploy):
     rig = Rig(bindir, "notify_server")
     try:
@@ -183,10 +191,7 @@ def case_notify_server(bindir, _deploy):
         # A device that does not exist: an error exit, never READY=1.
         p = spawn_with(rig, sock, "missing", [os.path.join(bindir, "boomsense-server"), "127.0.0.1", str(port),
                                               rig.path("no-such-tty"), "115200"])
-        check(p.wait(timeout=5) == 1, "server without its device did not exit 1")
-        sock.collect(0.2)
-        check(not sock.with_key("READY"), f"READY=1 from a server that could not open its device: {sock.messages}")
-        sock.messages.clear()
+        check_never_ready(sock, p, "server without its device", "a server that could not open its device")
         link = rig.path("tty")
         rig.replayer("replay", link, "--forever", "--rate-hz", "500")
         rig.wait_for_path(link)
@@ -208,11 +213,8 @@ def case_notify_client(bindir, _deploy):
         blocker.bind(("0.0.0.0", port))
         p = spawn_with(rig, sock, "blocked", [os.path.join(bindir, "boomsense-client"), "--server", "127.0.0.1",
                                               str(port), "--output", rig.path("blocked")])
-        check(p.wait(timeout=5) == 1, "client on a taken port did not exit 1")
+        check_never_ready(sock, p, "client on a taken port", "a client that could not bind")
         blocker.close()
-        sock.collect(0.2)
-        check(not sock.with_key("READY"), f"READY=1 from a client that could not bind: {sock.messages}")
-        sock.messages.clear()
         link = rig.path("tty")
         rig.replayer("replay", link, "--forever", "--rate-hz", "500")
         rig.wait_for_path(link)
