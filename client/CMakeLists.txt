@@ -41,7 +41,7 @@ add_library(boomsense::live_model ALIAS boomsense_live_model)
 #   the metrics sections); it knows the contract's types, not the model;
 add_library(boomsense_egress STATIC
   src/live/page_payload.cpp src/live/terminal_text.cpp src/live/status_json.cpp src/live/channel_metrics.cpp
-  src/live/http_server.cpp src/live/terminal_view.cpp src/live/telemetry.cpp src/live/mqtt_publisher.cpp
+  src/live/http_server.cpp src/live/terminal_view.cpp src/live/telemetry.cpp src/live/mqtt_common.cpp src/live/mqtt_publisher.cpp
   src/live/sparkplug_payload.cpp src/live/sparkplug_publisher.cpp src/live/pose_can_output.cpp
   src/live/segment_sensors.cpp)
 target_include_directories(boomsense_egress PUBLIC include)

@@ -34,20 +34,14 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   bc::ReferenceDecoder transported(long_layout, tp);
   std::vector<bc::CanFrame> to_send;
 
-  uint64_t frames = 0, bad = 0, first_bad = 0, line_no = 0;
-  // Lines as std::getline splits them (the reader's way).
-  for (size_t start = 0; start < text.size();) {
-    size_t end = text.find('\n', start);
-    if (end == std::string_view::npos) end = text.size();
-    const std::string_view line = text.substr(start, end - start);
-    start = end + 1;
-    ++line_no;
+  uint64_t frames = 0, bad = 0, first_bad = 0;
+  boomsense::fuzz::for_each_line(text, [&](std::string_view line, uint64_t line_no) {
     bc::CandumpRecord record;
     const bc::CandumpError error = bc::parse_candump_line(line, record);
-    if (error == bc::CandumpError::kSkip) continue;
+    if (error == bc::CandumpError::kSkip) return;
     if (error != bc::CandumpError::kOk) {
       if (bad++ == 0) first_bad = line_no;
-      continue;
+      return;
     }
     ++frames;
     const bc::CanFrame& f = record.frame;
@@ -70,7 +64,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       }
     }
     if (to_send.size() > 1024) to_send.clear();
-  }
+  });
 
   const auto& path = scratch.write(text);
   try {

@@ -12,8 +12,8 @@
 #include <cstdint>
 #include <string>
 
-#include "boomsense/calibration_files/imu_calibration_file.hpp"
 #include "boomsense/calibration/imu_calibration.hpp"
+#include "boomsense/calibration_files/imu_calibration_file.hpp"
 #include "boomsense/protocol/files.hpp"
 #include "fuzz_support.hpp"
 

@@ -29,13 +29,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   std::vector<bp::RecordingRow> accepted;
   uint64_t rejected = 0;
   uint64_t first_rejected_line = 0;
-  uint64_t line_no = 0;
-  for (size_t start = 0; start < text.size();) {
-    size_t end = text.find('\n', start);
-    if (end == std::string_view::npos) end = text.size();
-    const std::string_view line = text.substr(start, end - start);
-    start = end + 1;
-    ++line_no;
+  boomsense::fuzz::for_each_line(text, [&](std::string_view line, uint64_t line_no) {
     bp::RecordingRow row;
     bp::RowErrorDetail detail;
     const bp::RowError error = bp::parse_recording_row(line, row, &detail);
@@ -44,13 +38,13 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         const std::string again = bp::format_path_comment(*comment);
         FUZZ_CHECK(bp::parse_path_comment(again) == comment, "a path comment does not format back to itself");
       }
-      continue;
+      return;
     }
     if (error != bp::RowError::kOk) {
       const std::string why = bp::describe(detail);
       FUZZ_CHECK(!why.empty() && why.find('\n') == std::string::npos, "a row error is not one line");
       if (rejected++ == 0) first_rejected_line = line_no;
-      continue;
+      return;
     }
     FUZZ_CHECK(bp::recording_time_valid(row.send_time_us) && bp::recording_time_valid(row.recv_time_us),
                "accepted a time outside the recording range");
@@ -65,7 +59,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     FUZZ_CHECK(bp::parse_recording_row(formatted, back) == bp::RowError::kOk, "a formatted row is rejected");
     FUZZ_CHECK(back == row, "a formatted row parses to another row: " + formatted);
     accepted.push_back(row);
-  }
+  });
 
   const auto& path = scratch.write(text);
   // Blocks of 1..64 bytes (the default 1 MiB would hold any input whole):

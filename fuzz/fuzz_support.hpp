@@ -38,6 +38,20 @@ inline uint64_t line_count(std::string_view text) {
   return n;
 }
 
+// Calls each(line, line_no) for the lines of `text` as std::getline splits
+// them (a reader's way: LF ends a line, a CR before it is the parser's; no
+// empty line after a final LF), numbered from 1.
+template <class Each>
+void for_each_line(std::string_view text, Each&& each) {
+  uint64_t line_no = 0;
+  for (size_t start = 0; start < text.size();) {
+    size_t end = text.find('\n', start);
+    if (end == std::string_view::npos) end = text.size();
+    each(text.substr(start, end - start), ++line_no);
+    start = end + 1;
+  }
+}
+
 // True when `line` (1-based; 0: the file as a whole) is a line an editor
 // shows for `text`: one of its lines, or the empty line after a final LF
 // (or of an empty file) where a reader reports "unexpected end".

@@ -19,37 +19,21 @@
 #include <string>
 #include <vector>
 
+#include "boomsense/calibration_files/calibration_files.hpp"
 #include "boomsense/can/reference.hpp"
 #include "boomsense/offline/replay.hpp"
-#include "boomsense/calibration_files/calibration_files.hpp"
 
-#ifndef BOOMSENSE_GOLDEN_DIR
-#error "BOOMSENSE_GOLDEN_DIR must name test/golden"
-#endif
-#ifndef BOOMSENSE_CRANE_TOML
-#error "BOOMSENSE_CRANE_TOML must name config/crane.toml"
-#endif
+#include "golden_files.hpp"
 
 namespace fs = std::filesystem;
 namespace bo = boomsense::offline;
 
 namespace {
 
-const fs::path kDir = BOOMSENSE_GOLDEN_DIR;
+using golden::kDir;
 
 std::vector<std::vector<std::string>> read_csv(const fs::path& p, std::string& header) {
-  std::ifstream in(p);
-  EXPECT_TRUE(in) << p;
-  std::vector<std::vector<std::string>> rows;
-  std::string line;
-  std::getline(in, header);
-  while (std::getline(in, line)) {
-    std::vector<std::string> cells;
-    std::stringstream ss(line);
-    for (std::string c; std::getline(ss, c, ',');) cells.push_back(c);
-    rows.push_back(cells);
-  }
-  return rows;
+  return golden::read_csv_cells(p, header);
 }
 
 // Column tolerances: times to the microsecond (1 us for an interpolated
@@ -84,7 +68,7 @@ GoldenRun replay_golden(const std::string& recording, const std::string& can_log
   GoldenRun g;
   g.out = fs::temp_directory_path() / ("bs_golden_" + recording + "_" + std::to_string(::getpid()));
   fs::create_directories(g.out);
-  const auto inputs = boomsense::calibration_files::load_pipeline_inputs(BOOMSENSE_CRANE_TOML, kDir / "calib");
+  const auto inputs = boomsense::calibration_files::load_pipeline_inputs(golden::kCraneToml, kDir / "calib");
   const auto reference = boomsense::can::load_reference_log(kDir / can_log);
   bo::ReplayJob job;
   job.recording = kDir / recording;

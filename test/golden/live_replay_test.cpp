@@ -15,41 +15,23 @@
 #include <string>
 #include <vector>
 
+#include "boomsense/calibration_files/calibration_files.hpp"
 #include "boomsense/can/reference.hpp"
 #include "boomsense/daemon/clock.hpp"
 #include "boomsense/live/live_estimator.hpp"
-#include "boomsense/calibration_files/calibration_files.hpp"
 #include "boomsense/protocol/recording.hpp"
 
-#ifndef BOOMSENSE_GOLDEN_DIR
-#error "BOOMSENSE_GOLDEN_DIR must name test/golden"
-#endif
-#ifndef BOOMSENSE_CRANE_TOML
-#error "BOOMSENSE_CRANE_TOML must name config/crane.toml"
-#endif
+#include "golden_files.hpp"
 
 namespace fs = std::filesystem;
 namespace bl = boomsense::live;
 
 namespace {
 
-const fs::path kDir = BOOMSENSE_GOLDEN_DIR;
+using golden::kDir;
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
-std::vector<std::vector<double>> read_csv(const fs::path& p) {
-  std::ifstream in(p);
-  EXPECT_TRUE(in) << p;
-  std::vector<std::vector<double>> rows;
-  std::string line;
-  std::getline(in, line);  // header
-  while (std::getline(in, line)) {
-    std::vector<double> cells;
-    std::stringstream ss(line);
-    for (std::string c; std::getline(ss, c, ',');) cells.push_back(std::stod(c));
-    rows.push_back(cells);
-  }
-  return rows;
-}
+std::vector<std::vector<double>> read_csv(const fs::path& p) { return golden::read_csv_numbers(p); }
 
 }  // namespace
 
@@ -59,7 +41,7 @@ void check_live_against_replay(const std::string& recording, const std::string& 
                                const std::string& angles_csv, const std::string& impacts_csv) {
   const auto reference = boomsense::can::load_reference_log(kDir / can_log);
   boomsense::daemon::ManualClock clock;
-  bl::LiveEstimator live(boomsense::calibration_files::load_pipeline_inputs(BOOMSENSE_CRANE_TOML, kDir / "calib"), clock);
+  bl::LiveEstimator live(boomsense::calibration_files::load_pipeline_inputs(golden::kCraneToml, kDir / "calib"), clock);
   live.keep_impact_records(100);
   std::map<int64_t, bl::PoseEstimate> by_time_us;  // every estimate, by its grid time
   bl::PoseEstimate latest;

@@ -14,17 +14,12 @@
 #include <vector>
 
 #include "boomsense/calibration_files/calibration_files.hpp"
+#include "boomsense/calibration_files/calibration_files.hpp"
 #include "boomsense/can/reference.hpp"
 #include "boomsense/offline/replay.hpp"
-#include "boomsense/calibration_files/calibration_files.hpp"
 #include "boomsense/protocol/recording.hpp"
 
-#ifndef BOOMSENSE_GOLDEN_DIR
-#error "BOOMSENSE_GOLDEN_DIR must name test/golden"
-#endif
-#ifndef BOOMSENSE_CRANE_TOML
-#error "BOOMSENSE_CRANE_TOML must name config/crane.toml"
-#endif
+#include "golden_files.hpp"
 
 namespace fs = std::filesystem;
 namespace bp = boomsense::pipeline;
@@ -32,7 +27,7 @@ namespace cf = boomsense::calibration_files;
 
 namespace {
 
-const fs::path kDir = BOOMSENSE_GOLDEN_DIR;
+using golden::kDir;
 
 // A recording as the replay feeds it: rows, the `# path` comments where they
 // stand, and the ECU's reference samples by receive time.
@@ -191,7 +186,7 @@ void check_resume(const MakePipeline& make, const Input& in, size_t expected_imp
 
 TEST(PipelineResume, GivenTheStrikeRecordingCutAnywhereThenTheResumedPipelineGivesTheSameOutputsBitForBit) {
   const Input in = read_input("strikes.tsv", "strikes_can.log");
-  const cf::PipelineInputs inputs = cf::load_pipeline_inputs(BOOMSENSE_CRANE_TOML, kDir / "calib");
+  const cf::PipelineInputs inputs = cf::load_pipeline_inputs(golden::kCraneToml, kDir / "calib");
   ASSERT_TRUE(inputs.pose && inputs.impacts) << "the golden calibration has both";
   const MakePipeline make = [&inputs] {
     return bp::Pipeline(inputs.crane, inputs.imu, inputs.pose, inputs.impacts, bp::PipelineParams{});
@@ -201,7 +196,7 @@ TEST(PipelineResume, GivenTheStrikeRecordingCutAnywhereThenTheResumedPipelineGiv
 
 TEST(PipelineResume, GivenTheDesignDocumentDetectorThenItsStateResumesToo) {
   const Input in = read_input("strikes.tsv", "strikes_can.log");
-  const cf::PipelineInputs inputs = cf::load_pipeline_inputs(BOOMSENSE_CRANE_TOML, kDir / "calib");
+  const cf::PipelineInputs inputs = cf::load_pipeline_inputs(golden::kCraneToml, kDir / "calib");
   const auto params = boomsense::offline::offline_pipeline_params(
       boomsense::offline::AttitudeVariant::kCrane, true, boomsense::offline::PipelineChoice::kDesignDocument);
   // No impact calibration: the detector the params name runs, unlocated.
@@ -216,7 +211,7 @@ TEST(PipelineResume, GivenTheDesignDocumentDetectorThenItsStateResumesToo) {
 }
 
 TEST(PipelineResume, GivenTheStateOfAPipelineWithTheOtherDetectorThenSetStateRefusesIt) {
-  const cf::PipelineInputs inputs = cf::load_pipeline_inputs(BOOMSENSE_CRANE_TOML, kDir / "calib");
+  const cf::PipelineInputs inputs = cf::load_pipeline_inputs(golden::kCraneToml, kDir / "calib");
   bp::PipelineParams design_document;
   design_document.detector = bp::DetectorKind::kDesignDocument;
   const bp::Pipeline other(inputs.crane, inputs.imu, inputs.pose, std::nullopt, design_document);

@@ -9,14 +9,14 @@ using daemon::PrometheusText;
 using T = PrometheusText::Type;
 
 PrometheusLabels unit_labels(const UnitMetrics& u) {
-  return {{"unit", std::to_string(u.unit)}, {"serial", std::to_string(u.serial)}, {"server", u.server}};
+  return {{"unit", std::to_string(u.status.unit)}, {"serial", std::to_string(u.status.serial)}, {"server", u.server}};
 }
 
 void per_unit(PrometheusText& m, const std::vector<UnitMetrics>& units, const char* name, T type, const char* help,
               double (*value)(const UnitMetrics&)) {
   m.family(name, type, help);
   for (const auto& u : units)
-    if (u.seen) m.sample(name, unit_labels(u), value(u));
+    if (u.status.seen) m.sample(name, unit_labels(u), value(u));
 }
 
 }  // namespace
@@ -25,22 +25,22 @@ void write_estimator_metrics(PrometheusText& m, const EstimatorMetrics& e) {
   m.scalar("boomsense_client_estimator_running", T::kGauge, "1 when the online estimator runs (--calib).",
            e.running ? 1u : 0u);
   per_unit(m, e.units, "boomsense_client_unit_frames_total", T::kCounter, "Frames of the unit the estimator took.",
-           [](const UnitMetrics& u) { return static_cast<double>(u.frames); });
+           [](const UnitMetrics& u) { return static_cast<double>(u.status.frames); });
   per_unit(m, e.units, "boomsense_client_unit_rate_hertz", T::kGauge, "Frames of the unit received in the last second.",
-           [](const UnitMetrics& u) { return u.rate_hz; });
+           [](const UnitMetrics& u) { return u.status.rate_hz; });
   per_unit(m, e.units, "boomsense_client_unit_temperature_celsius", T::kGauge, "The unit's smoothed temperature.",
-           [](const UnitMetrics& u) { return u.temp_degC; });
+           [](const UnitMetrics& u) { return u.status.temp_degC; });
   per_unit(m, e.units, "boomsense_client_unit_clock_offset_seconds", T::kGauge,
            "Clock alignment: cabin time minus device time (the device's power-on on the cabin clock).",
-           [](const UnitMetrics& u) { return u.clock_offset_s; });
+           [](const UnitMetrics& u) { return u.status.clock_offset_s; });
   per_unit(m, e.units, "boomsense_client_unit_clock_offset_change_seconds", T::kGauge,
            "Clock alignment: the offset's change since the unit's first estimate.",
-           [](const UnitMetrics& u) { return u.clock_offset_change_s; });
+           [](const UnitMetrics& u) { return u.status.clock_offset_change_s; });
   per_unit(m, e.units, "boomsense_client_unit_clock_drift_ppm", T::kGauge,
            "Clock alignment: the device clock's rate error against the cabin clock, parts per million.",
-           [](const UnitMetrics& u) { return u.clock_drift_ppm; });
+           [](const UnitMetrics& u) { return u.status.drift_ppm; });
   per_unit(m, e.units, "boomsense_client_unit_at_rest", T::kGauge, "1 while the unit is at rest.",
-           [](const UnitMetrics& u) { return u.at_rest ? 1.0 : 0.0; });
+           [](const UnitMetrics& u) { return u.status.at_rest ? 1.0 : 0.0; });
   m.scalar("boomsense_client_rows_estimated_total", T::kCounter, "Recorded rows fed to the online estimator.", e.rows);
   m.scalar("boomsense_client_angle_outputs_total", T::kCounter, "Joint-angle outputs of the online estimator.",
            e.angle_outputs);

@@ -10,16 +10,16 @@
 
 #include <fmt/format.h>
 
+#include "boomsense/calibration_files/calibration_files.hpp"
 #include "boomsense/can/filter.hpp"
 #include "boomsense/can/socketcan.hpp"
 #include "boomsense/daemon/log.hpp"
-#include "boomsense/live/channel_metrics.hpp"
 #include "boomsense/daemon/net.hpp"
+#include "boomsense/live/channel_metrics.hpp"
 #include "boomsense/live/page.hpp"
 #include "boomsense/live/page_payload.hpp"
 #include "boomsense/live/telemetry.hpp"
 #include "boomsense/live/terminal_text.hpp"
-#include "boomsense/calibration_files/calibration_files.hpp"
 
 namespace boomsense::live {
 
@@ -241,19 +241,9 @@ void LiveSide::update_metrics(const Snapshot& snap, const std::vector<client::Se
   e.running = true;
   for (const UnitStatus& u : snap.units) {
     UnitMetrics m;
-    m.unit = u.unit;
-    m.serial = u.serial;
+    m.status = u;
     if (u.server_index >= 0 && static_cast<size_t>(u.server_index) < servers.size())
       m.server = servers[static_cast<size_t>(u.server_index)].server;
-    m.seen = u.seen;
-    m.frames = u.frames;
-    m.rate_hz = u.rate_hz;
-    m.temp_degC = u.temp_degC;
-    m.clock_offset_s = u.clock_offset_s;
-    m.clock_offset_change_s = u.clock_offset_change_s;
-    m.clock_drift_ppm = u.drift_ppm;
-    m.path_delay_s = u.path_delay_s;
-    m.at_rest = u.at_rest;
     e.units.push_back(std::move(m));
   }
   // Bounds around the figures of docs/performance.md (p99 0.2 .. 1.4 ms).

@@ -1,15 +1,9 @@
 #include "boomsense/live/mqtt_publisher.hpp"
 
 #include <mosquitto.h>
-#include <poll.h>
-#include <sys/eventfd.h>
-#include <unistd.h>
 
 #include <algorithm>
-#include <cerrno>
-#include <cstring>
 #include <chrono>
-#include <condition_variable>
 #include <deque>
 #include <map>
 #include <mutex>
@@ -24,14 +18,10 @@ namespace boomsense::live {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-using detail::clause;
-using detail::connect_problem;
+using detail::Clock;
 using detail::lib_init;
 
 constexpr size_t kMaxInflight = 32;             // QoS 1 messages awaiting PUBACK
-constexpr auto kConnackTimeout = std::chrono::seconds(5);
 constexpr auto kStopBudget = std::chrono::milliseconds(500);
 
 }  // namespace
@@ -99,96 +89,25 @@ std::optional<MqttEndpoint> parse_mqtt_url(std::string_view url, std::string* wh
   return e;
 }
 
-namespace detail {
-
-void lib_init() {
-  static std::once_flag once;
-  std::call_once(once, [] { mosquitto_lib_init(); });
-}
-
-// A library's message as a clause of ours: no trailing '.', no "Connection
-// Refused: " prefix (our text says "refused" already).
-std::string clause(std::string text) {
-  while (!text.empty() && (text.back() == '.' || text.back() == ' ')) text.pop_back();
-  static constexpr std::string_view kRefused = "Connection Refused: ";
-  if (text.rfind(kRefused, 0) == 0) text.erase(0, kRefused.size());
-  return text;
-}
-
-// Why mosquitto_connect failed, read at once (errno is the failed call's).
-std::string connect_problem(int rc, int err, const std::string& host) {
-  if (rc == MOSQ_ERR_EAI) return fmt::format("cannot resolve the host name '{}'", host);
-  if (rc == MOSQ_ERR_ERRNO) return err != 0 ? std::string(std::strerror(err)) : std::string("cannot connect");
-  return clause(mosquitto_strerror(rc));
-}
-
-}  // namespace detail
-
-// What the client's thread and the publisher thread share. The thread holds
-// a reference too: if it is stuck in a blocking connect (an unreachable
-// broker's TCP timeout) when the client stops, the destructor leaves it
-// behind instead of waiting, and nothing it touches is freed under it.
-struct MqttPublisher::Shared {
+// What the client's thread and the publisher thread share.
+struct MqttPublisher::Shared : detail::PublisherShared {
   MqttSettings settings;
   std::string topic_prefix;
-  std::mutex mutex;
-  int wake_fd = -1;  // eventfd: a payload was handed over, or stop
-  ~Shared() {
-    if (wake_fd >= 0) ::close(wake_fd);
-  }
-  void wake() const {
-    const uint64_t one = 1;
-    [[maybe_unused]] const ssize_t n = ::write(wake_fd, &one, sizeof one);
-  }
   std::deque<std::string> poses, units;  // newest last; bounded by queue_capacity
   std::deque<std::string> impacts;       // not yet handed to the broker; bounded
-  bool stopping = false;
-  bool finished = false;
-  std::condition_variable finished_cv;
   MqttStats stats;
 };
 
 namespace {
 
-// One connection's libmosquitto handle and what its callbacks report. Lives
-// on the publisher thread only (callbacks run inside mosquitto_loop_read /
-// _write / _misc there).
-struct Session {
-  mosquitto* mosq = nullptr;
-  bool connected = false;
-  bool failed = false;
-  std::string failure;
+// One connection, and the QoS 1 impacts it has in flight.
+struct Session : detail::Connection {
   std::map<int, std::string> inflight;  // mid -> payload, QoS 1 awaiting PUBACK
   uint64_t acknowledged = 0;
-  int loop_rc = MOSQ_ERR_SUCCESS;
-  Clock::time_point started;
-
-  ~Session() {
-    if (mosq) mosquitto_destroy(mosq);
-  }
 };
 
-void on_connect(mosquitto*, void* obj, int rc) {
-  auto* s = static_cast<Session*>(obj);
-  if (rc == 0) {
-    s->connected = true;
-  } else {
-    s->failed = true;
-    s->failure = "refused the connection: " + clause(mosquitto_connack_string(rc));
-  }
-}
-
-void on_disconnect(mosquitto*, void* obj, int rc) {
-  auto* s = static_cast<Session*>(obj);
-  if (rc != 0) {
-    s->failed = true;
-    if (s->failure.empty()) s->failure = s->connected ? "connection lost" : "connection closed";
-  }
-  s->connected = false;
-}
-
 void on_publish(mosquitto*, void* obj, int mid) {
-  auto* s = static_cast<Session*>(obj);
+  auto* s = static_cast<Session*>(static_cast<detail::Connection*>(obj));
   if (s->inflight.erase(mid) > 0) ++s->acknowledged;
 }
 
@@ -199,38 +118,6 @@ std::string configure(mosquitto* mosq, const MqttSettings& st, const std::string
 
 }  // namespace
 
-std::string detail::configure(mosquitto* mosq, const MqttSettings& st, const std::string& will_topic,
-                              std::string_view will_payload, bool will_retain) {
-  mosquitto_int_option(mosq, MOSQ_OPT_PROTOCOL_VERSION, MQTT_PROTOCOL_V311);
-  if (mosquitto_will_set(mosq, will_topic.c_str(), static_cast<int>(will_payload.size()), will_payload.data(), 1,
-                         will_retain) != MOSQ_ERR_SUCCESS)
-    return "cannot set the last will";
-  if (!st.username.empty() &&
-      mosquitto_username_pw_set(mosq, st.username.c_str(), st.password.empty() ? nullptr : st.password.c_str()) !=
-          MOSQ_ERR_SUCCESS)
-    return "--mqtt-user: refused by libmosquitto";
-  if (st.endpoint.tls) {
-    if (st.ca_file.empty() && st.ca_path.empty()) {
-      mosquitto_int_option(mosq, MOSQ_OPT_TLS_USE_OS_CERTS, 1);
-    } else {
-      const int rc = mosquitto_tls_set(mosq, st.ca_file.empty() ? nullptr : st.ca_file.c_str(),
-                                       st.ca_path.empty() ? nullptr : st.ca_path.c_str(),
-                                       st.cert_file.empty() ? nullptr : st.cert_file.c_str(),
-                                       st.key_file.empty() ? nullptr : st.key_file.c_str(), nullptr);
-      if (rc != MOSQ_ERR_SUCCESS) {
-        std::string files;
-        for (const auto& [opt, value] :
-             {std::pair{"--mqtt-cafile", &st.ca_file}, std::pair{"--mqtt-capath", &st.ca_path},
-              std::pair{"--mqtt-cert", &st.cert_file}, std::pair{"--mqtt-key", &st.key_file}})
-          if (!value->empty()) files += fmt::format("{}{} {}", files.empty() ? "" : ", ", opt, *value);
-        return fmt::format("{}: refused by libmosquitto ({}): not a readable PEM certificate or key?", files,
-                           clause(mosquitto_strerror(rc)));
-      }
-    }
-    if (st.tls_insecure) mosquitto_tls_insecure_set(mosq, true);
-  }
-  return {};
-}
 
 MqttPublisher::MqttPublisher(MqttSettings settings) : settings_(std::move(settings)), shared_(std::make_shared<Shared>()) {
   lib_init();
@@ -242,39 +129,18 @@ MqttPublisher::MqttPublisher(MqttSettings settings) : settings_(std::move(settin
     throw std::runtime_error("--mqtt-cert and --mqtt-key go together");
   // Settings libmosquitto refuses are errors at start, not at the first connection.
   {
-    Session probe;
+    detail::Connection probe;
     probe.mosq = mosquitto_new(settings_.client_id.c_str(), true, &probe);
     if (!probe.mosq) throw std::runtime_error("MQTT: cannot create a libmosquitto client");
     const std::string problem = configure(probe.mosq, settings_, topic("status"));
     if (!problem.empty()) throw std::runtime_error("MQTT: " + problem);
   }
-  shared_->wake_fd = ::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
-  if (shared_->wake_fd < 0) throw std::runtime_error(std::string("MQTT: eventfd: ") + std::strerror(errno));
   shared_->settings = settings_;
   shared_->topic_prefix = topic("");
-  thread_ = std::thread([shared = shared_] {
-    run_thread(*shared);
-    std::lock_guard lock(shared->mutex);
-    shared->finished = true;
-    shared->finished_cv.notify_all();
-  });
+  thread_ = detail::start_publisher_thread(shared_, [](Shared& sh) { run_thread(sh); });
 }
 
-MqttPublisher::~MqttPublisher() {
-  std::unique_lock lock(shared_->mutex);
-  shared_->stopping = true;
-  shared_->wake();
-  const bool done = shared_->finished_cv.wait_for(lock, kStopBudget + std::chrono::milliseconds(300),
-                                                  [this] { return shared_->finished; });
-  lock.unlock();
-  if (done) {
-    thread_.join();
-  } else {
-    daemon::log(daemon::LogLevel::kWarning, "MQTT: still connecting to {}:{} at exit; not waiting for it",
-                settings_.endpoint.host, settings_.endpoint.port);
-    thread_.detach();  // holds its own reference to the shared state
-  }
-}
+MqttPublisher::~MqttPublisher() { detail::stop_publisher_thread(*shared_, thread_, kStopBudget, settings_.endpoint); }
 
 std::string MqttPublisher::topic(std::string_view leaf) const {
   return fmt::format("boomsense/{}/{}", settings_.crane_id, leaf);
@@ -325,13 +191,10 @@ void MqttPublisher::run_thread(Shared& sh) {
   const MqttSettings& st = sh.settings;
   const std::string status_topic = sh.topic_prefix + "status", pose_topic = sh.topic_prefix + "pose",
                     units_topic = sh.topic_prefix + "units", impact_topic = sh.topic_prefix + "impact";
-  const bool v6 = st.endpoint.host.find(':') != std::string::npos;
-  const std::string where = fmt::format("{}://{}{}{}:{}", st.endpoint.tls ? "mqtts" : "mqtt", v6 ? "[" : "",
-                                        st.endpoint.host, v6 ? "]" : "", st.endpoint.port);
+  const std::string where = detail::broker_url(st.endpoint);
   std::unique_ptr<Session> session;
   std::deque<std::string> to_resend;  // impacts that were in flight on a lost connection
-  auto delay = std::chrono::duration<double>(st.retry_initial_s);
-  Clock::time_point next_attempt = Clock::now();
+  detail::Backoff backoff(st);
   bool said_down = false;
   bool ever_connected = false;
   bool announced = false;  // this session's connection was handled (status online, stats)
@@ -372,50 +235,15 @@ void MqttPublisher::run_thread(Shared& sh) {
                   where, reason, st.retry_max_s);
     }
     said_down = true;
-    next_attempt = Clock::now() + std::chrono::duration_cast<Clock::duration>(delay);
-    delay = std::min(delay * 2.0, std::chrono::duration<double>(st.retry_max_s));
+    backoff.failed();
     std::lock_guard lock(sh.mutex);
     sh.stats.connected = false;
   };
 
   while (true) {
-    // Sleep until there is work: a payload handed over (the eventfd), the
-    // broker's socket readable (or writable while a packet is half sent), the
-    // keepalive's time (mosquitto_loop_misc, at least once a second) or the
-    // next connection attempt. No polling: an idle publisher costs nothing.
-    {
-      pollfd fds[2] = {{sh.wake_fd, POLLIN, 0}, {-1, 0, 0}};
-      nfds_t n = 1;
-      int timeout_ms = 1000;
-      if (session && mosquitto_socket(session->mosq) >= 0) {
-        fds[n++] = {mosquitto_socket(session->mosq),
-                    static_cast<short>(POLLIN | (mosquitto_want_write(session->mosq) ? POLLOUT : 0)), 0};
-      } else if (!session) {
-        const auto until = std::chrono::duration_cast<std::chrono::milliseconds>(next_attempt - Clock::now());
-        timeout_ms = static_cast<int>(std::clamp<int64_t>(until.count(), 0, 1000));
-      }
-      ::poll(fds, n, timeout_ms);
-      if (fds[0].revents & POLLIN) {
-        uint64_t count = 0;
-        [[maybe_unused]] const ssize_t r = ::read(sh.wake_fd, &count, sizeof count);
-      }
-      if (session) {
-        int rc = MOSQ_ERR_SUCCESS;
-        if (n > 1 && (fds[1].revents & (POLLIN | POLLERR | POLLHUP))) rc = mosquitto_loop_read(session->mosq, 1);
-        if (rc == MOSQ_ERR_SUCCESS && n > 1 && (fds[1].revents & POLLOUT)) rc = mosquitto_loop_write(session->mosq, 1);
-        if (rc == MOSQ_ERR_SUCCESS) rc = mosquitto_loop_misc(session->mosq);
-        if (n == 1) rc = MOSQ_ERR_NO_CONN;  // the socket is gone
-        session->loop_rc = rc;
-      }
-    }
-    if (session) {
-      const int rc = session->loop_rc;
-      if (session->failed || rc != MOSQ_ERR_SUCCESS) {
-        fail(session->failed ? session->failure : clause(mosquitto_strerror(rc)));
-      } else if (!session->connected && Clock::now() - session->started > kConnackTimeout) {
-        fail("no answer to CONNECT within 5 s");
-      }
-    }
+    detail::wait_and_service(sh.wake_fd, session.get(), backoff.next_attempt());
+    if (session)
+      if (const auto problem = session->problem()) fail(*problem);
     std::deque<std::string> poses, units;
     bool stopping = false;
     {
@@ -444,7 +272,7 @@ void MqttPublisher::run_thread(Shared& sh) {
     if (up && !stable && Clock::now() - connected_at >= kStable) {
       stable = true;
       short_in_a_row = 0;
-      delay = std::chrono::duration<double>(st.retry_initial_s);
+      backoff.reset();
       if (said_taken_over) {
         said_taken_over = false;
         daemon::log(daemon::LogLevel::kNotice, "MQTT broker {}: connected again, and the connection holds", where);
@@ -503,24 +331,15 @@ void MqttPublisher::run_thread(Shared& sh) {
       }
     }
     if (stopping) break;
-    if (!session && Clock::now() >= next_attempt) {
+    if (!session && backoff.due()) {
       session = std::make_unique<Session>();
-      session->started = Clock::now();
-      session->mosq = mosquitto_new(st.client_id.c_str(), true, session.get());
-      if (!session->mosq) {
+      if (!session->create(st)) {
         fail("cannot create a libmosquitto client");
         continue;
       }
       configure(session->mosq, st, status_topic);  // checked in the constructor
-      mosquitto_connect_callback_set(session->mosq, on_connect);
-      mosquitto_disconnect_callback_set(session->mosq, on_disconnect);
       mosquitto_publish_callback_set(session->mosq, on_publish);
-      // Blocking TCP connect (mosquitto_loop needs mosquitto_connect): on
-      // this thread only; the CONNACK arrives in mosquitto_loop.
-      errno = 0;
-      const int rc = mosquitto_connect(session->mosq, st.endpoint.host.c_str(), st.endpoint.port, st.keepalive_s);
-      const int err = errno;
-      if (rc != MOSQ_ERR_SUCCESS) fail(connect_problem(rc, err, st.endpoint.host));
+      if (const auto problem = session->connect(st)) fail(*problem);
     }
   }
   // A clean stop: "offline" (retained), then what is in flight, within the budget.

@@ -1,15 +1,9 @@
 #include "boomsense/live/sparkplug_publisher.hpp"
 
 #include <mosquitto.h>
-#include <poll.h>
-#include <sys/eventfd.h>
-#include <unistd.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <chrono>
-#include <condition_variable>
-#include <cstring>
 #include <deque>
 #include <mutex>
 #include <optional>
@@ -26,8 +20,7 @@ namespace sp = sparkplug;
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-constexpr auto kConnackTimeout = std::chrono::seconds(5);
+using detail::Clock;
 constexpr auto kStopBudget = std::chrono::milliseconds(500);
 constexpr const char* kDevices[] = {"unit1", "unit2", "unit3", "unit4", "unit5", "unit6"};
 
@@ -39,18 +32,9 @@ uint64_t now_ms() {
 
 }  // namespace
 
-struct SparkplugPublisher::Shared {
+struct SparkplugPublisher::Shared : detail::PublisherShared {
   MqttSettings mqtt;
   SparkplugSettings sp;
-  std::mutex mutex;
-  int wake_fd = -1;
-  ~Shared() {
-    if (wake_fd >= 0) ::close(wake_fd);
-  }
-  void wake() const {
-    const uint64_t one = 1;
-    [[maybe_unused]] const ssize_t n = ::write(wake_fd, &one, sizeof one);
-  }
   // Handed over by the client's loop (newest only for pose and units).
   std::optional<std::vector<sp::Metric>> pose;
   std::optional<std::vector<std::vector<sp::Metric>>> units;
@@ -59,21 +43,13 @@ struct SparkplugPublisher::Shared {
   std::vector<sp::Metric> last_pose = sp::boom_pose_metrics(Snapshot{});
   std::vector<std::vector<sp::Metric>> last_units;
   std::optional<ImpactEstimate> last_impact;
-  bool stopping = false;
-  bool finished = false;
-  std::condition_variable finished_cv;
   SparkplugStats stats;
 };
 
 namespace {
 
-struct Session {
-  mosquitto* mosq = nullptr;
-  bool connected = false;
-  bool failed = false;
-  std::string failure;
-  int loop_rc = MOSQ_ERR_SUCCESS;
-  Clock::time_point started;
+// One connection, its bdSeq and what the host and commands said on it.
+struct Session : detail::Connection {
   uint64_t bd_seq = 0;
   // From the message callback.
   std::string ncmd_topic, state_topic;
@@ -81,32 +57,10 @@ struct Session {
   std::optional<bool> host_online;  // nullopt: not heard yet
   uint64_t host_timestamp_ms = 0;
   bool bad_command_said = false;
-  ~Session() {
-    if (mosq) mosquitto_destroy(mosq);
-  }
 };
 
-void on_connect(mosquitto*, void* obj, int rc) {
-  auto* s = static_cast<Session*>(obj);
-  if (rc == 0) {
-    s->connected = true;
-  } else {
-    s->failed = true;
-    s->failure = "refused the connection: " + detail::clause(mosquitto_connack_string(rc));
-  }
-}
-
-void on_disconnect(mosquitto*, void* obj, int rc) {
-  auto* s = static_cast<Session*>(obj);
-  if (rc != 0) {
-    s->failed = true;
-    if (s->failure.empty()) s->failure = s->connected ? "connection lost" : "connection closed";
-  }
-  s->connected = false;
-}
-
 void on_message(mosquitto*, void* obj, const mosquitto_message* m) {
-  auto* s = static_cast<Session*>(obj);
+  auto* s = static_cast<Session*>(static_cast<detail::Connection*>(obj));
   if (m == nullptr || m->topic == nullptr) return;
   const std::string_view payload(static_cast<const char*>(m->payload), static_cast<size_t>(std::max(0, m->payloadlen)));
   if (s->ncmd_topic == m->topic) {
@@ -149,8 +103,6 @@ SparkplugPublisher::SparkplugPublisher(MqttSettings mqtt, SparkplugSettings spar
     mosquitto_destroy(probe);
     if (!problem.empty()) throw std::runtime_error("MQTT: " + problem);
   }
-  shared_->wake_fd = ::eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
-  if (shared_->wake_fd < 0) throw std::runtime_error(std::string("MQTT: eventfd: ") + std::strerror(errno));
   shared_->mqtt = mqtt_;
   shared_->sp = sparkplug_;
   for (int u = 1; u <= 6; ++u) {
@@ -158,28 +110,11 @@ SparkplugPublisher::SparkplugPublisher(MqttSettings mqtt, SparkplugSettings spar
     v.unit = u;
     shared_->last_units.push_back(sp::unit_metrics(v));
   }
-  thread_ = std::thread([shared = shared_] {
-    run_thread(*shared);
-    std::lock_guard lock(shared->mutex);
-    shared->finished = true;
-    shared->finished_cv.notify_all();
-  });
+  thread_ = detail::start_publisher_thread(shared_, [](Shared& sh) { run_thread(sh); });
 }
 
 SparkplugPublisher::~SparkplugPublisher() {
-  std::unique_lock lock(shared_->mutex);
-  shared_->stopping = true;
-  shared_->wake();
-  const bool done = shared_->finished_cv.wait_for(lock, kStopBudget + std::chrono::milliseconds(300),
-                                                  [this] { return shared_->finished; });
-  lock.unlock();
-  if (done) {
-    thread_.join();
-  } else {
-    daemon::log(daemon::LogLevel::kWarning, "MQTT: still connecting to {}:{} at exit; not waiting for it",
-                mqtt_.endpoint.host, mqtt_.endpoint.port);
-    thread_.detach();
-  }
+  detail::stop_publisher_thread(*shared_, thread_, kStopBudget, mqtt_.endpoint);
 }
 
 void SparkplugPublisher::publish_pose(const Snapshot& s) {
@@ -230,17 +165,14 @@ void SparkplugPublisher::run_thread(Shared& sh) {
                     ncmd = sp::topic(group, "NCMD", edge), dcmd = sp::topic(group, "DCMD", edge) + "/#";
   const std::string boom_birth = sp::topic(group, "DBIRTH", edge, "boom"),
                     boom_data = sp::topic(group, "DDATA", edge, "boom");
-  const bool v6 = st.endpoint.host.find(':') != std::string::npos;
-  const std::string where = fmt::format("{}://{}{}{}:{}", st.endpoint.tls ? "mqtts" : "mqtt", v6 ? "[" : "",
-                                        st.endpoint.host, v6 ? "]" : "", st.endpoint.port);
+  const std::string where = detail::broker_url(st.endpoint);
   std::unique_ptr<Session> session;
   uint64_t next_bd_seq = 0;
   uint64_t seq = 0;
   bool born = false;
   bool announced = false;
   bool said_down = false, ever_connected = false, said_waiting = false;
-  auto delay = std::chrono::duration<double>(st.retry_initial_s);
-  Clock::time_point next_attempt = Clock::now();
+  detail::Backoff backoff(st);
 
   auto fail = [&](const std::string& reason) {
     session.reset();
@@ -252,8 +184,7 @@ void SparkplugPublisher::run_thread(Shared& sh) {
                   "(retrying with back-off up to {:.0f} s)",
                   where, reason, st.retry_max_s);
     said_down = true;
-    next_attempt = Clock::now() + std::chrono::duration_cast<Clock::duration>(delay);
-    delay = std::min(delay * 2.0, std::chrono::duration<double>(st.retry_max_s));
+    backoff.failed();
     std::lock_guard lock(sh.mutex);
     sh.stats.connected = false;
     sh.stats.born = false;
@@ -294,37 +225,9 @@ void SparkplugPublisher::run_thread(Shared& sh) {
   };
 
   while (true) {
-    {
-      pollfd fds[2] = {{sh.wake_fd, POLLIN, 0}, {-1, 0, 0}};
-      nfds_t n = 1;
-      int timeout_ms = 1000;
-      if (session && mosquitto_socket(session->mosq) >= 0) {
-        fds[n++] = {mosquitto_socket(session->mosq),
-                    static_cast<short>(POLLIN | (mosquitto_want_write(session->mosq) ? POLLOUT : 0)), 0};
-      } else if (!session) {
-        const auto until = std::chrono::duration_cast<std::chrono::milliseconds>(next_attempt - Clock::now());
-        timeout_ms = static_cast<int>(std::clamp<int64_t>(until.count(), 0, 1000));
-      }
-      ::poll(fds, n, timeout_ms);
-      if (fds[0].revents & POLLIN) {
-        uint64_t count = 0;
-        [[maybe_unused]] const ssize_t r = ::read(sh.wake_fd, &count, sizeof count);
-      }
-      if (session) {
-        int rc = MOSQ_ERR_SUCCESS;
-        if (n > 1 && (fds[1].revents & (POLLIN | POLLERR | POLLHUP))) rc = mosquitto_loop_read(session->mosq, 1);
-        if (rc == MOSQ_ERR_SUCCESS && n > 1 && (fds[1].revents & POLLOUT)) rc = mosquitto_loop_write(session->mosq, 1);
-        if (rc == MOSQ_ERR_SUCCESS) rc = mosquitto_loop_misc(session->mosq);
-        if (n == 1) rc = MOSQ_ERR_NO_CONN;
-        session->loop_rc = rc;
-      }
-    }
-    if (session) {
-      if (session->failed || session->loop_rc != MOSQ_ERR_SUCCESS)
-        fail(session->failed ? session->failure : detail::clause(mosquitto_strerror(session->loop_rc)));
-      else if (!session->connected && Clock::now() - session->started > kConnackTimeout)
-        fail("no answer to CONNECT within 5 s");
-    }
+    detail::wait_and_service(sh.wake_fd, session.get(), backoff.next_attempt());
+    if (session)
+      if (const auto problem = session->problem()) fail(*problem);
     const bool up = session && session->connected;
     if (up && !announced) {
       announced = true;
@@ -357,7 +260,7 @@ void SparkplugPublisher::run_thread(Shared& sh) {
       mosquitto_disconnect(session->mosq);
       said_down = true;  // its return is said
       fail("primary host offline");
-      delay = std::chrono::duration<double>(st.retry_initial_s);
+      backoff.reset();
       continue;
     }
     if (up && !born && session->host_online == true) {
@@ -425,28 +328,21 @@ void SparkplugPublisher::run_thread(Shared& sh) {
       if (last_impact) sh.last_impact = last_impact;
     }
     if (stopping) break;
-    if (!session && Clock::now() >= next_attempt) {
+    if (!session && backoff.due()) {
       session = std::make_unique<Session>();
-      session->started = Clock::now();
       session->bd_seq = next_bd_seq;
       next_bd_seq = (next_bd_seq + 1) % 256;
       session->ncmd_topic = ncmd;
       if (!sh.sp.primary_host.empty()) session->state_topic = sp::state_topic(sh.sp.primary_host);
-      session->mosq = mosquitto_new(st.client_id.c_str(), true, session.get());
-      if (!session->mosq) {
+      if (!session->create(st)) {
         fail("cannot create a libmosquitto client");
         continue;
       }
       // The will: this connection's NDEATH (QoS 1, not retained).
       detail::configure(session->mosq, st, ndeath,
                         sp::encode(now_ms(), std::nullopt, sp::ndeath_metrics(session->bd_seq), false), false);
-      mosquitto_connect_callback_set(session->mosq, on_connect);
-      mosquitto_disconnect_callback_set(session->mosq, on_disconnect);
       mosquitto_message_callback_set(session->mosq, on_message);
-      errno = 0;
-      const int rc = mosquitto_connect(session->mosq, st.endpoint.host.c_str(), st.endpoint.port, st.keepalive_s);
-      const int err = errno;
-      if (rc != MOSQ_ERR_SUCCESS) fail(detail::connect_problem(rc, err, st.endpoint.host));
+      if (const auto problem = session->connect(st)) fail(*problem);
     }
   }
   // A clean stop: NDEATH ourselves (the broker sends no will on DISCONNECT).

@@ -10,10 +10,7 @@
 
 namespace boomsense::impacts {
 
-using detail::huber;
-using detail::kInf;
-using detail::median;
-using detail::ui;
+using namespace detail;  // the locators' shared helpers (locator_internal.hpp)
 
 int DesignDocumentLocator::decide_span(const ImpactEvent& e) {
   const int p = e.primary_unit;

@@ -4,10 +4,7 @@
 
 namespace boomsense::impacts {
 
-using detail::huber;
-using detail::kInf;
-using detail::median;
-using detail::ui;
+using namespace detail;  // the locators' shared helpers (locator_internal.hpp)
 
 PerSpan path_shares(int span, double position, int unit) {
   PerSpan c{};

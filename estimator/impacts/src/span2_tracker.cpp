@@ -4,10 +4,7 @@
 
 namespace boomsense::impacts {
 
-using detail::huber;
-using detail::kInf;
-using detail::median;
-using detail::ui;
+using namespace detail;  // the locators' shared helpers (locator_internal.hpp)
 
 Span2Tracker::Span2Tracker(double reference_travel_s, int window)
     : reference_s_(reference_travel_s), window_(std::max(window, 1)) {}

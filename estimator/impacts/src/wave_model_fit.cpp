@@ -9,11 +9,7 @@
 
 namespace boomsense::impacts {
 
-using detail::huber;
-using detail::kInf;
-using detail::median;
-using detail::span_features;
-using detail::ui;
+using namespace detail;  // the locators' shared helpers (locator_internal.hpp)
 
 namespace {
 

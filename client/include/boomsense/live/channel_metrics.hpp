@@ -14,24 +14,15 @@
 #include <vector>
 
 #include "boomsense/daemon/prometheus.hpp"
+#include "boomsense/live/estimate.hpp"
 
 namespace boomsense::live {
 
 // One unit as the online estimator sees it (estimate.hpp UnitStatus, with
 // its server's address).
 struct UnitMetrics {
-  int unit = 0;
-  uint32_t serial = 0;
+  UnitStatus status;   // the output contract's, as the estimate said it
   std::string server;  // "IP:PORT" of the server it arrives from ("" not seen yet)
-  bool seen = false;
-  uint64_t frames = 0;  // rows the estimator took
-  double rate_hz = 0;   // frames in the last second
-  double temp_degC = 0;
-  double clock_offset_s = 0;         // cabin - device (the device's power-on time on the cabin clock)
-  double clock_offset_change_s = 0;  // since the unit's first estimate
-  double clock_drift_ppm = 0;        // the device clock against the cabin clock
-  double path_delay_s = 0;           // the path's measured minimum delay (0: unknown)
-  bool at_rest = false;
 };
 
 // A histogram as the exposition format wants it: cumulative counts of the

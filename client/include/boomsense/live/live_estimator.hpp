@@ -21,10 +21,10 @@
 #include <functional>
 #include <vector>
 
+#include "boomsense/calibration_files/calibration_files.hpp"
 #include "boomsense/daemon/clock.hpp"
 #include "boomsense/live/estimate.hpp"
 #include "boomsense/live/latency_histogram.hpp"
-#include "boomsense/calibration_files/calibration_files.hpp"
 #include "boomsense/pipeline/pipeline.hpp"
 #include "boomsense/protocol/recording.hpp"
 

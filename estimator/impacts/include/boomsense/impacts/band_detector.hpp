@@ -115,12 +115,7 @@ class BandDetector final : public EventDetector {
     PerUnit last_event_peak_mps2{};
     double newest_s = -1e300;
   };
-  // Restored into a detector of the same params, it goes on bit-exactly.
-  struct State {
-    Memory memory;
-    std::vector<ImpactEvent> events;  // completed, not yet taken
-    DetectorStats stats;
-  };
+  using State = DetectorState<Memory>;
   State state() const;
   // Throws std::invalid_argument for a state of other params (ring sizes).
   void set_state(const State& state);

@@ -51,6 +51,16 @@ struct DetectorStats {
   uint64_t triggers = 0;
 };
 
+// A detector's whole state: what it has seen (its Memory), the completed
+// events not yet taken and its counters. Restored into a detector of the
+// same params, it goes on bit-exactly.
+template <typename Memory>
+struct DetectorState {
+  Memory memory;
+  std::vector<ImpactEvent> events;
+  DetectorStats stats;
+};
+
 // A detector: samples in (each unit in time order; units interleave in any
 // order), completed events out. Purely reactive.
 class EventDetector {
