@@ -14,8 +14,8 @@
 #include <cstdio>
 #include <filesystem>
 
-#include "boomsense/calibration_files/imu_calibration_file.hpp"
 #include "boomsense/calibration/fit.hpp"
+#include "boomsense/calibration_files/imu_calibration_file.hpp"
 #include "synthetic_session.hpp"
 
 namespace cal = boomsense::calibration;

@@ -13,9 +13,9 @@
 #include <cstdio>
 #include <fstream>
 
+#include "boomsense/calibration_files/calibration_files.hpp"
 #include "boomsense/can/reference.hpp"
 #include "boomsense/offline/replay.hpp"
-#include "boomsense/calibration_files/calibration_files.hpp"
 
 namespace bp = boomsense::pipeline;
 namespace cf = boomsense::calibration_files;

@@ -4,8 +4,8 @@
 #include <cmath>
 #include <stdexcept>
 
-#include "boomsense/protocol/files.hpp"
 #include "boomsense/offline/replay_csv.hpp"
+#include "boomsense/protocol/files.hpp"
 
 namespace boomsense::offline {
 

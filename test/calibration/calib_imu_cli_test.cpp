@@ -7,8 +7,8 @@
 #include <fstream>
 #include <sstream>
 
-#include "boomsense/calibration_files/imu_calibration_file.hpp"
 #include "boomsense/calibration/imu_calibration.hpp"
+#include "boomsense/calibration_files/imu_calibration_file.hpp"
 #include "synthetic_session.hpp"
 
 namespace cal = boomsense::calibration;

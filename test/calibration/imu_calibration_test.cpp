@@ -4,8 +4,8 @@
 #include <filesystem>
 #include <fstream>
 
-#include "boomsense/calibration_files/imu_calibration_file.hpp"
 #include "boomsense/calibration/imu_calibration.hpp"
+#include "boomsense/calibration_files/imu_calibration_file.hpp"
 
 namespace cal = boomsense::calibration;
 namespace cf = boomsense::calibration_files;

@@ -8,9 +8,9 @@
 
 #include <unistd.h>
 
+#include "boomsense/calibration_files/calibration_files.hpp"
 #include "boomsense/offline/csv_files.hpp"
 #include "boomsense/offline/drive_parts.hpp"
-#include "boomsense/calibration_files/calibration_files.hpp"
 #include "boomsense/protocol/files.hpp"
 
 namespace bo = boomsense::offline;

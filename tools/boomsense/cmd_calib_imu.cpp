@@ -14,10 +14,10 @@
 #include <thread>
 #include <vector>
 
-#include "boomsense/calibration_files/imu_calibration_file.hpp"
 #include "boomsense/calibration/fit.hpp"
 #include "boomsense/calibration/imu_calibration.hpp"
 #include "boomsense/calibration/preprocess.hpp"
+#include "boomsense/calibration_files/imu_calibration_file.hpp"
 #include "boomsense/cli/numeric.hpp"
 #include "boomsense/protocol/recording.hpp"
 #include "command_registry.hpp"

@@ -18,8 +18,8 @@
 #include <string>
 #include <vector>
 
-#include "boomsense/crane/joint_reference.hpp"
 #include "boomsense/calibration_files/calibration_files.hpp"
+#include "boomsense/crane/joint_reference.hpp"
 #include "boomsense/pipeline/pipeline.hpp"
 #include "boomsense/protocol/recording.hpp"
 #include "boomsense/timing/error_stats.hpp"
