@@ -7,9 +7,9 @@
 
 #include <cmath>
 #include <fstream>
-#include <tuple>
 #include <iterator>
 #include <stdexcept>
+#include <tuple>
 
 namespace boomsense::calibration_files {
 // The pipeline's calibration types are what these files hold.
@@ -118,7 +118,8 @@ void write_pose_calibration(const pose::PoseCalibration& cal, const std::filesys
                   {"bend_q3_unit2_deg", v2(m.bend_q3_unit2_rad)}};
     // f's range on the drive: outside it the bending terms are held (pose_model.hpp).
     bool bounded = true;
-    for (size_t k = 0; k < 2; ++k) bounded = bounded && std::isfinite(m.bend_f_min[k]) && std::isfinite(m.bend_f_max[k]);
+    for (size_t k = 0; k < 2; ++k)
+      bounded = bounded && std::isfinite(m.bend_f_min[k]) && std::isfinite(m.bend_f_max[k]);
     if (bounded)
       j["model"]["bend_f_range"] = nlohmann::json::array({nlohmann::json::array({m.bend_f_min[0], m.bend_f_max[0]}),
                                                           nlohmann::json::array({m.bend_f_min[1], m.bend_f_max[1]})});
@@ -185,9 +186,11 @@ pose::PoseCalibration parse_pose_calibration(const nlohmann::json& j, const std:
         }
         if (u.contains("position_offset_m")) {
           const auto& p = u.at("position_offset_m");
-          if (!p.is_array() || p.size() != 2) throw std::runtime_error("units." + key + ".position_offset_m must hold 2 numbers");
+          if (!p.is_array() || p.size() != 2)
+            throw std::runtime_error("units." + key + ".position_offset_m must hold 2 numbers");
           const Eigen::Vector2d v(p[0].get<double>(), p[1].get<double>());
-          if (!v.allFinite() || v.norm() > 2.0) throw std::runtime_error("units." + key + ".position_offset_m out of range");
+          if (!v.allFinite() || v.norm() > 2.0)
+            throw std::runtime_error("units." + key + ".position_offset_m out of range");
           offsets[static_cast<size_t>(k)] = v;
         }
         if (!u.contains("gyro_correction")) continue;
@@ -224,24 +227,32 @@ pose::PoseCalibration parse_pose_calibration(const nlohmann::json& j, const std:
       pose::PoseModel m;
       for (const auto& t : mj.at("terms")) {
         const std::string name = t.get<std::string>();
-        if (name == "lever_arms") m.terms.lever_arms = true;
-        else if (name == "bend_inner") m.terms.bend_inner = true;
-        else if (name == "bend_outer") m.terms.bend_outer = true;
-        else if (name == "unit2") m.terms.unit2 = true;
-        else throw std::runtime_error("model.terms: unknown term \"" + name + "\"");
+        if (name == "lever_arms")
+          m.terms.lever_arms = true;
+        else if (name == "bend_inner")
+          m.terms.bend_inner = true;
+        else if (name == "bend_outer")
+          m.terms.bend_outer = true;
+        else if (name == "unit2")
+          m.terms.unit2 = true;
+        else
+          throw std::runtime_error("model.terms: unknown term \"" + name + "\"");
       }
       m.beta2_rad = cal.beta2_rad;
       m.beta3_rad = cal.beta3_rad;
       m.beta3_unit2_rad = mj.value("beta3_unit2_deg", 0.0) * kDeg;
       m.bend_q2_rad = finite2(mj.at("bend_q2_deg"), "model.bend_q2_deg");
       m.bend_q3_rad = finite2(mj.at("bend_q3_deg"), "model.bend_q3_deg");
-      if (mj.contains("bend_q3_unit2_deg")) m.bend_q3_unit2_rad = finite2(mj.at("bend_q3_unit2_deg"), "model.bend_q3_unit2_deg");
+      if (mj.contains("bend_q3_unit2_deg"))
+        m.bend_q3_unit2_rad = finite2(mj.at("bend_q3_unit2_deg"), "model.bend_q3_unit2_deg");
       if (mj.contains("bend_f_range")) {
         const auto& r = mj.at("bend_f_range");
-        if (!r.is_array() || r.size() != 2) throw std::runtime_error("model.bend_f_range must be [[min, max], [min, max]]");
+        if (!r.is_array() || r.size() != 2)
+          throw std::runtime_error("model.bend_f_range must be [[min, max], [min, max]]");
         for (size_t k = 0; k < 2; ++k) {
           const auto& e = r[k];
-          if (!e.is_array() || e.size() != 2) throw std::runtime_error("model.bend_f_range must be [[min, max], [min, max]]");
+          if (!e.is_array() || e.size() != 2)
+            throw std::runtime_error("model.bend_f_range must be [[min, max], [min, max]]");
           const double lo = e[0].get<double>(), hi = e[1].get<double>();
           // f is a cosine.
           if (!(lo >= -1.0 && lo <= hi && hi <= 1.0))
@@ -260,9 +271,11 @@ pose::PoseCalibration parse_pose_calibration(const nlohmann::json& j, const std:
       const auto& e = j.at("envelope");
       const auto range = [&](const char* key) {
         const auto& r = e.at(key);
-        if (!r.is_array() || r.size() != 2) throw std::runtime_error(std::string("envelope.") + key + " must be [min, max]");
+        if (!r.is_array() || r.size() != 2)
+          throw std::runtime_error(std::string("envelope.") + key + " must be [min, max]");
         const double lo = r[0].get<double>() * kDeg, hi = r[1].get<double>() * kDeg;
-        if (!(std::isfinite(lo) && std::isfinite(hi) && lo <= hi)) throw std::runtime_error(std::string("envelope.") + key + " is not a range");
+        if (!(std::isfinite(lo) && std::isfinite(hi) && lo <= hi))
+          throw std::runtime_error(std::string("envelope.") + key + " is not a range");
         return std::pair{lo, hi};
       };
       cal.envelope.known = true;

@@ -11,8 +11,8 @@
 namespace boomsense::calibration_files {
 
 using calibration::CalibrationKnot;
-using calibration::kCalibrationFileVersion;
 using calibration::ImuCalibration;
+using calibration::kCalibrationFileVersion;
 using calibration::MethodScore;
 using calibration::PoseEvidencePoint;
 using calibration::Vec3;
@@ -62,8 +62,8 @@ void write_calibration(const ImuCalibration& cal, const std::filesystem::path& p
       auto pts = nlohmann::ordered_json::array();
       for (const auto& pt : cal.pose_points[p]) {
         const auto r = [](double v, double s) { return std::round(v * s) / s; };
-        pts.push_back({r(pt.temp_degC, 1e4), r(pt.accel_mps2[0], 1e6), r(pt.accel_mps2[1], 1e6),
-                       r(pt.accel_mps2[2], 1e6)});
+        pts.push_back(
+            {r(pt.temp_degC, 1e4), r(pt.accel_mps2[0], 1e6), r(pt.accel_mps2[1], 1e6), r(pt.accel_mps2[2], 1e6)});
       }
       pj["points"] = pts;
     }
@@ -104,7 +104,8 @@ ImuCalibration read_calibration(const std::filesystem::path& path) {
     cal.min_degC = range.at(0).get<double>();
     cal.max_degC = range.at(1).get<double>();
     if (j.contains("accel_cross")) cal.accel_cross = vec_from(j.at("accel_cross"), "accel_cross");
-    if (j.contains("accel_cross_sigma")) cal.accel_cross_sigma = vec_from(j.at("accel_cross_sigma"), "accel_cross_sigma");
+    if (j.contains("accel_cross_sigma"))
+      cal.accel_cross_sigma = vec_from(j.at("accel_cross_sigma"), "accel_cross_sigma");
     for (const auto& kj : j.at("knots")) {
       CalibrationKnot k;
       k.temp_degC = kj.at("temp_degC").get<double>();
@@ -128,12 +129,14 @@ ImuCalibration read_calibration(const std::filesystem::path& path) {
         std::vector<PoseEvidencePoint> pts;
         if (pj.contains("points"))
           for (const auto& p : pj.at("points")) {
-            if (!p.is_array() || p.size() != 4) throw std::runtime_error("poses[].points: each point is [T, ax, ay, az]");
+            if (!p.is_array() || p.size() != 4)
+              throw std::runtime_error("poses[].points: each point is [T, ax, ay, az]");
             PoseEvidencePoint e;
             e.temp_degC = p.at(0).get<double>();
             e.accel_mps2 = {p.at(1).get<double>(), p.at(2).get<double>(), p.at(3).get<double>()};
             for (double v : {e.temp_degC, e.accel_mps2[0], e.accel_mps2[1], e.accel_mps2[2]})
-              if (!std::isfinite(v) || std::abs(v) > 1e4) throw std::runtime_error("poses[].points: a value out of range");
+              if (!std::isfinite(v) || std::abs(v) > 1e4)
+                throw std::runtime_error("poses[].points: a value out of range");
             pts.push_back(e);
           }
         cal.pose_points.push_back(std::move(pts));
@@ -157,7 +160,8 @@ ImuCalibration read_calibration(const std::filesystem::path& path) {
 
 void warn_to_stderr(const std::string& message) { std::fprintf(stderr, "boomsense: warning: %s\n", message.c_str()); }
 
-calibration::CalibrationSet load_calibration_directory(const std::filesystem::path& dir, std::vector<std::filesystem::path>* files_read,
+calibration::CalibrationSet load_calibration_directory(const std::filesystem::path& dir,
+                                                       std::vector<std::filesystem::path>* files_read,
                                                        calibration::WarningSink warn) {
   if (!std::filesystem::is_directory(dir)) throw std::runtime_error(dir.string() + ": calibration directory not found");
   calibration::CalibrationSet set;

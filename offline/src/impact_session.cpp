@@ -106,7 +106,8 @@ ImpactSessionReport fit_impacts(const DetectedEvents& detected, const std::vecto
   return rep;
 }
 
-ImpactSessionReport fit_impact_session(const calibration_files::PipelineInputs& in, const std::filesystem::path& recording,
+ImpactSessionReport fit_impact_session(const calibration_files::PipelineInputs& in,
+                                       const std::filesystem::path& recording,
                                        const std::vector<report::ReferenceStrike>& strikes,
                                        const std::filesystem::path& strikes_path,
                                        const crane::JointReferenceSeries* reference, const ImpactSessionParams& params,

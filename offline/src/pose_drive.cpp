@@ -245,9 +245,11 @@ namespace {
 
 // Issue 12's fit: every term, the betas by per-rest medians (also the
 // design document's pipeline, with its means).
-PoseDriveReport fit_pose_drive_all_terms(const calibration_files::PipelineInputs& in, const std::filesystem::path& recording,
-                                         const crane::JointReferenceSeries& reference, const std::string& reference_name,
-                                         const PoseDriveParams& params, const pipeline::PipelineParams& pipeline_params,
+PoseDriveReport fit_pose_drive_all_terms(const calibration_files::PipelineInputs& in,
+                                         const std::filesystem::path& recording,
+                                         const crane::JointReferenceSeries& reference,
+                                         const std::string& reference_name, const PoseDriveParams& params,
+                                         const pipeline::PipelineParams& pipeline_params,
                                          const std::function<void(const std::string&)>& warn,
                                          const ReplayProgress& progress) {
   pipeline::PipelineParams pp = pipeline_params;

@@ -73,8 +73,7 @@ double UnitLog::last_s() const {
 
 void run_pass1(const calibration_files::PipelineInputs& in, const std::filesystem::path& recording,
                const crane::JointReferenceSeries* reference, const pipeline::PipelineParams& pp,
-               const ReplayProgress& progress, UnitLog& log,
-               const std::function<void(pipeline::Pipeline&)>& attach) {
+               const ReplayProgress& progress, UnitLog& log, const std::function<void(pipeline::Pipeline&)>& attach) {
   pipeline::Pipeline pass1(in.crane, in.imu, std::nullopt, std::nullopt, pp);
   if (attach) attach(pass1);
   auto other = pass1.on_unit_sample;
@@ -144,8 +143,8 @@ double joint_turn(int unit, const crane::JointState& q) {
   return 0.0;
 }
 
-void refine_accelerometers(const calibration_files::PipelineInputs& in, const crane::Kinematics& kin, const UnitLog& log,
-                           const std::vector<DriveRest>& rests,
+void refine_accelerometers(const calibration_files::PipelineInputs& in, const crane::Kinematics& kin,
+                           const UnitLog& log, const std::vector<DriveRest>& rests,
                            const std::function<std::optional<double>(int, size_t)>& theta,
                            const std::function<std::array<double, 2>(size_t)>& bend, const PoseDriveParams& params,
                            pose::PoseCalibration& base, HeldOutReport& ho) {

@@ -77,8 +77,8 @@ double joint_turn(int unit, const crane::JointState& q);
 // poses (accel_refinement.hpp). theta(unit, rest): the unit's angle relation
 // at the rest (RestObservation::theta_rad), nullopt where unknown;
 // bend(rest): the bending regressors there.
-void refine_accelerometers(const calibration_files::PipelineInputs& in, const crane::Kinematics& kin, const UnitLog& log,
-                           const std::vector<DriveRest>& rests,
+void refine_accelerometers(const calibration_files::PipelineInputs& in, const crane::Kinematics& kin,
+                           const UnitLog& log, const std::vector<DriveRest>& rests,
                            const std::function<std::optional<double>(int, size_t)>& theta,
                            const std::function<std::array<double, 2>(size_t)>& bend, const PoseDriveParams& params,
                            pose::PoseCalibration& base, HeldOutReport& ho);

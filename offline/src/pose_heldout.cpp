@@ -41,7 +41,8 @@ bool inside(const std::vector<SlewPhase>& slews, double t) {
 
 }  // namespace
 
-PoseDriveReport fit_pose_drive_heldout(const calibration_files::PipelineInputs& in, const std::filesystem::path& recording,
+PoseDriveReport fit_pose_drive_heldout(const calibration_files::PipelineInputs& in,
+                                       const std::filesystem::path& recording,
                                        const crane::JointReferenceSeries& reference, const std::string& reference_name,
                                        const PoseDriveParams& params, const pipeline::PipelineParams& pipeline_params,
                                        const std::function<void(const std::string&)>& warn,

@@ -14,7 +14,6 @@
 #include <vector>
 
 #include "boomsense/calibration_files/calibration_files.hpp"
-#include "boomsense/calibration_files/calibration_files.hpp"
 #include "boomsense/can/reference.hpp"
 #include "boomsense/offline/replay.hpp"
 #include "boomsense/protocol/recording.hpp"
@@ -44,8 +43,9 @@ Input read_input(const std::string& recording, const std::string& can_log) {
   Input in;
   in.references = boomsense::can::load_reference_log(kDir / can_log).series.samples();
   boomsense::protocol::RecordingReader reader(kDir / recording);
-  reader.set_path_delay_sink(
-      [&in](const boomsense::protocol::PathDelayComment& c) { in.steps.push_back({std::nullopt, c}); });
+  reader.set_path_delay_sink([&in](const boomsense::protocol::PathDelayComment& c) {
+    in.steps.push_back({std::nullopt, c});
+  });
   while (auto row = reader.next()) in.steps.push_back({*row, std::nullopt});
   return in;
 }
@@ -197,8 +197,8 @@ TEST(PipelineResume, GivenTheStrikeRecordingCutAnywhereThenTheResumedPipelineGiv
 TEST(PipelineResume, GivenTheDesignDocumentDetectorThenItsStateResumesToo) {
   const Input in = read_input("strikes.tsv", "strikes_can.log");
   const cf::PipelineInputs inputs = cf::load_pipeline_inputs(golden::kCraneToml, kDir / "calib");
-  const auto params = boomsense::offline::offline_pipeline_params(
-      boomsense::offline::AttitudeVariant::kCrane, true, boomsense::offline::PipelineChoice::kDesignDocument);
+  const auto params = boomsense::offline::offline_pipeline_params(boomsense::offline::AttitudeVariant::kCrane, true,
+                                                                  boomsense::offline::PipelineChoice::kDesignDocument);
   // No impact calibration: the detector the params name runs, unlocated.
   const MakePipeline make = [&inputs, &params] {
     return bp::Pipeline(inputs.crane, inputs.imu, inputs.pose, std::nullopt, params);

@@ -10,7 +10,8 @@ constexpr int64_t kRateWindow_us = 1'000'000;
 constexpr double kReferenceFresh_s = 1.0;  // q4 is the ECU's while its reference is this recent
 }  // namespace
 
-LiveEstimator::LiveEstimator(calibration_files::PipelineInputs inputs, const daemon::Clock& clock, LiveSettings settings)
+LiveEstimator::LiveEstimator(calibration_files::PipelineInputs inputs, const daemon::Clock& clock,
+                             LiveSettings settings)
     : clock_(clock),
       settings_(settings),
       pose_calibrated_(inputs.pose.has_value()),

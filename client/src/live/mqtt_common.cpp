@@ -52,7 +52,7 @@ std::string clause(std::string text) {
 }
 
 std::string configure(mosquitto* mosq, const MqttSettings& st, const std::string& will_topic,
-                              std::string_view will_payload, bool will_retain) {
+                      std::string_view will_payload, bool will_retain) {
   mosquitto_int_option(mosq, MOSQ_OPT_PROTOCOL_VERSION, MQTT_PROTOCOL_V311);
   if (mosquitto_will_set(mosq, will_topic.c_str(), static_cast<int>(will_payload.size()), will_payload.data(), 1,
                          will_retain) != MOSQ_ERR_SUCCESS)
@@ -138,8 +138,8 @@ void stop_publisher_thread(PublisherShared& shared, std::thread& thread, std::ch
   std::unique_lock lock(shared.mutex);
   shared.stopping = true;
   shared.wake();
-  const bool done = shared.finished_cv.wait_for(lock, budget + std::chrono::milliseconds(300),
-                                                [&shared] { return shared.finished; });
+  const bool done =
+      shared.finished_cv.wait_for(lock, budget + std::chrono::milliseconds(300), [&shared] { return shared.finished; });
   lock.unlock();
   if (done) {
     thread.join();

@@ -21,7 +21,7 @@ namespace {
 using detail::Clock;
 using detail::lib_init;
 
-constexpr size_t kMaxInflight = 32;             // QoS 1 messages awaiting PUBACK
+constexpr size_t kMaxInflight = 32;  // QoS 1 messages awaiting PUBACK
 constexpr auto kStopBudget = std::chrono::milliseconds(500);
 
 }  // namespace
@@ -117,7 +117,6 @@ std::string configure(mosquitto* mosq, const MqttSettings& st, const std::string
 }
 
 }  // namespace
-
 
 MqttPublisher::MqttPublisher(MqttSettings settings) : settings_(std::move(settings)), shared_(std::make_shared<Shared>()) {
   lib_init();

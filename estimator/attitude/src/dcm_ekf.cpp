@@ -340,10 +340,10 @@ Output DcmEkf::update(double t_s, const Vector3& gyro_radps, const Vector3& acce
 
   // Improved variant. Saturation model: what finished clipped episodes hid
   // is estimated per axis and put back, with its uncertainty.
-  const ClipLosses lost = track_clips(
-      state_.saturation,
-      SaturationParams{params_.accel_saturation_mps2, params_.gyro_saturation_radps, params_.clip_rel_sd}, t_s, dt_s,
-      gyro_radps, accel_mps2, R);
+  const ClipLosses lost =
+      track_clips(state_.saturation,
+                  SaturationParams{params_.accel_saturation_mps2, params_.gyro_saturation_radps, params_.clip_rel_sd},
+                  t_s, dt_s, gyro_radps, accel_mps2, R);
   if (lost.rotation_cov_rad2.trace() > 0.0) apply_missed_rotation(lost.rotation_rad, lost.rotation_cov_rad2);
 
   const double tau_s = params_.accel_lowpass_tau_s;

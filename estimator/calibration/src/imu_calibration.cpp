@@ -6,7 +6,6 @@
 #include <limits>
 #include <stdexcept>
 
-
 namespace boomsense::calibration {
 namespace {
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();

@@ -153,7 +153,8 @@ DesignDocumentDetector::State DesignDocumentDetector::state() const { return {me
 void DesignDocumentDetector::set_state(const State& state) {
   for (size_t k = 0; k < memory_.rings.size(); ++k)
     if (state.memory.rings[k].data.size() != memory_.rings[k].data.size())
-      throw std::invalid_argument("DesignDocumentDetector::set_state: a state of a detector with another buffer length");
+      throw std::invalid_argument(
+          "DesignDocumentDetector::set_state: a state of a detector with another buffer length");
   memory_ = state.memory;
   events_ = state.events;
   stats_ = state.stats;

@@ -7,7 +7,6 @@
 #include <stdexcept>
 #include <type_traits>
 
-
 namespace boomsense::pipeline {
 namespace {
 
@@ -54,10 +53,10 @@ Pipeline::Pipeline(crane::CraneConfig crane, calibration::CalibrationSet imu_cal
       lift_({params_.joint_rate_tau_s, params_.attitude.max_gap_s}),
       transfer_({params_.joint_rate_tau_s, params_.attitude.max_gap_s}),
       grid_(params_.grid),
-      detector_(make_detector_value(impact_cal_ ? impact_cal_->detector : params_.detector,
-                                    impact_cal_ ? impact_cal_->band : params_.band_detector,
-                                    impact_cal_ ? impact_cal_->design_document_detector
-                                                : params_.design_document_detector)),
+      detector_(
+          make_detector_value(impact_cal_ ? impact_cal_->detector : params_.detector,
+                              impact_cal_ ? impact_cal_->band : params_.band_detector,
+                              impact_cal_ ? impact_cal_->design_document_detector : params_.design_document_detector)),
       span2_(impact_cal_ ? impact_cal_->locator.span2_reference_s() : 0.0) {
   const crane::CraneTopology& topo = crane::kTopology;
   for (int k = 1; k <= kUnits; ++k) {
@@ -379,7 +378,8 @@ void Pipeline::set_state(const PipelineState& state) {
       [&state](auto& d) {
         using Kind = std::decay_t<decltype(d)>;
         const auto* s = std::get_if<typename Kind::State>(&state.detector);
-        if (s == nullptr) throw std::invalid_argument("Pipeline::set_state: a state of a pipeline with another detector");
+        if (s == nullptr)
+          throw std::invalid_argument("Pipeline::set_state: a state of a pipeline with another detector");
         d.set_state(*s);
       },
       detector_);

@@ -85,7 +85,8 @@ int64_t ClockAligner::to_cabin(int64_t device_ext_us) const {
 
 void ClockAligner::close_bin() {
   state_.bins.push_back(state_.bin_min);
-  while (state_.bins.size() > 1 && state_.bins.back().x_s - state_.bins.front().x_s > params_.window_s) state_.bins.pop_front();
+  while (state_.bins.size() > 1 && state_.bins.back().x_s - state_.bins.front().x_s > params_.window_s)
+    state_.bins.pop_front();
   double mean_x = 0.0;
   for (const EnvelopePoint& p : state_.bins) mean_x += p.x_s;
   mean_x /= static_cast<double>(state_.bins.size());

@@ -63,7 +63,8 @@ using WarningSink = std::function<void(const std::string&)>;
 // strikes lie within it (PATH:LINE of REF.csv otherwise), warns about units
 // without frames, strikes without events, spans without strikes and a
 // missing ECU log, pairs, fits.
-ImpactSessionReport fit_impact_session(const calibration_files::PipelineInputs& inputs, const std::filesystem::path& recording,
+ImpactSessionReport fit_impact_session(const calibration_files::PipelineInputs& inputs,
+                                       const std::filesystem::path& recording,
                                        const std::vector<report::ReferenceStrike>& strikes,
                                        const std::filesystem::path& strikes_path,
                                        const crane::JointReferenceSeries* reference, const ImpactSessionParams& params,

@@ -84,10 +84,10 @@ ClipLosses track_clips(SaturationState& state, const SaturationParams& params, d
 // in m/s^2 and its derivative in m/s^3, low-pass frame): a covariance that
 // adds to the low-passed measurement's R while the low-pass forgets it.
 struct LowpassError {
-  bool active = false;                                     // the three below are not zero
-  Eigen::Matrix3d var = Eigen::Matrix3d::Zero();           // (m/s^2)^2
-  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();           // (m/s^2)(m/s^3)
-  Eigen::Matrix3d rate_var = Eigen::Matrix3d::Zero();      // (m/s^3)^2
+  bool active = false;                                 // the three below are not zero
+  Eigen::Matrix3d var = Eigen::Matrix3d::Zero();       // (m/s^2)^2
+  Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();       // (m/s^2)(m/s^3)
+  Eigen::Matrix3d rate_var = Eigen::Matrix3d::Zero();  // (m/s^3)^2
 };
 
 // One step dt_s of the low-pass (natural frequency w rad/s, damping zeta,

@@ -246,8 +246,9 @@ class Pipeline {
     std::deque<GammaPoint> gammas;  // recent, for the output grid (angle units)
     // Its roles (crane::CraneTopology).
     bool slew = false, boom = false, angle = false, still = false, required = false;
-    pose::PlaneAxes axes;                                         // angle units
-    Eigen::Vector3d position_offset_m = Eigen::Vector3d::Zero();  // the clamp's offset (unit frame), for the compensation
+    pose::PlaneAxes axes;  // angle units
+    Eigen::Vector3d position_offset_m =
+        Eigen::Vector3d::Zero();  // the clamp's offset (unit frame), for the compensation
   };
 
   void process_unit_sample(int unit, Unit& u, double t_s, const Eigen::Vector3d& accel, const Eigen::Vector3d& gyro);
