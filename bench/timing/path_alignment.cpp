@@ -108,6 +108,9 @@ int main(int argc, char** argv) try {
     mean_without.push_back(o.mean);
     worst_with = std::max(worst_with, w.max_abs);
   }
+  if (mean_with.empty() && rows > 0)
+    throw std::runtime_error("all " + std::to_string(rows) + " rows of the truth files' units fall in the first " +
+                             std::to_string(warmup_s) + " s (the warm-up left out): record longer");
   if (mean_with.empty()) throw std::runtime_error("no unit of the truth files in the recording");
   const auto spread = [](const std::vector<double>& v) {
     return *std::max_element(v.begin(), v.end()) - *std::min_element(v.begin(), v.end());

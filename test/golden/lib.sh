@@ -15,6 +15,13 @@ slice() {
     echo "# $what, recv time $t0 .. $t1 s ($script)"
     awk -F'\t' -v a="$t0" -v b="$t1" '/^#/ { next } { t = $11 + $12 * 1e-6; if (t >= a && t < b) print }' \
       "$session/recording.tsv" | tr -d ' '
-  } >"$tsv"
-  awk -v a="$t0" -v b="$t1" '{ t = substr($1, 2, 17) + 0; if (t >= a - 0.1 && t < b) print }' "$session/can.log" >"$can"
+  } >"$work/slice.tsv"
+  if ! grep -qv '^#' "$work/slice.tsv"; then
+    echo "$script: no row of $session/recording.tsv was received in [$t0, $t1) s: the window is outside the session" >&2
+    exit 1
+  fi
+  awk -v a="$t0" -v b="$t1" '{ t = substr($1, 2, 17) + 0; if (t >= a - 0.1 && t < b) print }' "$session/can.log" \
+    >"$work/slice.log"
+  mv "$work/slice.tsv" "$tsv"
+  mv "$work/slice.log" "$can"
 }
