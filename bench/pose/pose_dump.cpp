@@ -66,7 +66,7 @@ int main(int argc, char** argv) {
         << (o.still ? 1 : 0);
       for (int k = 2; k <= 5; ++k) f << ',' << (o.gamma_valid[static_cast<size_t>(k)] ? o.gamma_rad[static_cast<size_t>(k)] * kDeg : 0.0);
       for (int k = 2; k <= 5; ++k) {
-        const auto& up = pipe.unit(k).up;
+        const Eigen::Vector3d up = pipe.unit(k).up;
         f << ',' << up.x() << ',' << up.y() << ',' << up.z();
       }
       for (int k = 2; k <= 5; ++k) {

@@ -2,14 +2,14 @@
 
 #include <nlohmann/json.hpp>
 
-#include "boomsense/calibration_files/imu_calibration_file.hpp"
-#include "boomsense/protocol/files.hpp"
-
 #include <cmath>
 #include <fstream>
 #include <iterator>
 #include <stdexcept>
 #include <tuple>
+
+#include "boomsense/calibration_files/imu_calibration_file.hpp"
+#include "boomsense/protocol/files.hpp"
 
 namespace boomsense::calibration_files {
 // The pipeline's calibration types are what these files hold.

@@ -1,8 +1,9 @@
 #include "boomsense/calibration_files/imu_calibration_file.hpp"
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <cstdio>
-#include <nlohmann/json.hpp>
 #include <stdexcept>
 
 #include "boomsense/protocol/files.hpp"

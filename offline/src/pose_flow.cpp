@@ -79,7 +79,7 @@ void run_pass1(const calibration_files::PipelineInputs& in, const std::filesyste
   auto other = pass1.on_unit_sample;
   pass1.on_unit_sample = [&](int unit, double t_s, const Eigen::Vector3d& a, const Eigen::Vector3d& w) {
     if (other) other(unit, t_s, a, w);
-    log.add(unit, t_s, a, w, pass1.unit(unit).temp_degC);
+    log.add(unit, t_s, a, w, pass1.intake(unit).temp_degC);
   };
   replay_recording(pass1, recording, reference, progress);
   require_angle_units(pass1, in.crane, recording);

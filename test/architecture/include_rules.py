@@ -34,9 +34,21 @@ MODEL = [
 ]
 IO = r'<(fstream|iostream|cstdio|sys/socket\.h|netinet/in\.h|mosquitto\.h)>|"boomsense/daemon/(log|net)\.hpp"'
 # The estimator formats numbers (snprintf, so <cstdio>) but opens nothing.
-FILE_IO = (r'<(fstream|iostream|filesystem|sys/socket\.h|netinet/in\.h|mosquitto\.h)>'
+FILE_IO = (r'<(fstream|iostream|filesystem|fcntl\.h|unistd\.h|sys/socket\.h|netinet/in\.h|mosquitto\.h)>'
            r'|"boomsense/(daemon|calibration_files|offline)/|"boomsense/protocol/files\.hpp"')
-TERMINAL = r'\b(stderr|stdout|std::cout|std::cerr|std::clog|fopen|printf|puts|std::ofstream|std::ifstream)\b'
+TERMINAL = (r'\b(stderr|stdout|std::cout|std::cerr|std::clog|fopen|fdopen|freopen|popen|tmpfile|fwrite|fputs|puts|printf'
+            r'|std::print|std::ofstream|std::ifstream)\b')
+
+
+def code_lines(text):
+    """The lines with comments and string literals blanked (line numbers kept)."""
+    text = re.sub(r'/\*.*?\*/', lambda m: re.sub(r'[^\n]', ' ', m.group(0)), text, flags=re.S)
+    lines = []
+    for line in text.splitlines():
+        line = re.sub(r'"(\\.|[^"\\])*"', '""', line)
+        lines.append(line.split("//", 1)[0])
+    return lines
+
 
 RULES = [
     ("the live model", MODEL,
@@ -67,13 +79,15 @@ def main() -> int:
         code_pattern = re.compile(code[0]) if code else None
         for path in files:
             checked += 1
-            for n, line in enumerate(path.read_text(errors="replace").splitlines(), 1):
+            text = path.read_text(errors="replace")
+            for n, line in enumerate(text.splitlines(), 1):
                 m = include.match(line)
                 if m and pattern.search(m.group(1)):
                     breaches.append(f"{path.relative_to(root)}:{n}: {room} must not include {m.group(1)}")
-                statement = line.split("//", 1)[0]
-                if code_pattern and not m and (c := code_pattern.search(statement)):
-                    breaches.append(f"{path.relative_to(root)}:{n}: {room} must not use {c.group(1)}")
+            if code_pattern:
+                for n, line in enumerate(code_lines(text), 1):
+                    if not include.match(line) and (c := code_pattern.search(line)):
+                        breaches.append(f"{path.relative_to(root)}:{n}: {room} must not use {c.group(1)}")
     for b in breaches:
         print(b)
     if breaches:

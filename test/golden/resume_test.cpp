@@ -47,6 +47,17 @@ Input read_input(const std::string& recording, const std::string& can_log) {
     in.steps.push_back({std::nullopt, c});
   });
   while (auto row = reader.next()) in.steps.push_back({*row, std::nullopt});
+  // A `# path` line a third of the way in (the strike recording has none), for the
+  // first row's serial: a restored pipeline must keep subtracting it.
+  const size_t third = in.steps.size() / 3;
+  for (size_t i = 0; i < in.steps.size(); ++i)
+    if (in.steps[i].row) {
+      boomsense::protocol::PathDelayComment c;
+      c.serial = in.steps[i].row->frame.serial;
+      c.min_delay_us = 412;
+      in.steps.insert(in.steps.begin() + static_cast<std::ptrdiff_t>(third), {std::nullopt, c});
+      break;
+    }
   return in;
 }
 
@@ -94,9 +105,25 @@ void feed(bp::Pipeline& pipe, const Input& in, size_t from, size_t to, size_t& n
 }
 
 std::string stats_text(const bp::PipelineStats& s) {
-  return std::to_string(s.rows) + ' ' + std::to_string(s.duplicates) + ' ' + std::to_string(s.out_of_order) + ' ' +
-         std::to_string(s.rejected_time) + ' ' + std::to_string(s.angles) + ' ' + std::to_string(s.impacts) + ' ' +
-         std::to_string(s.rejected_impacts);
+  std::string t;
+  for (const uint64_t n : {s.rows, s.unknown_serial, s.duplicates, s.out_of_order, s.counter_restarts, s.rejected_time,
+                           s.rejected_non_finite, s.angles, s.impacts, s.rejected_impacts})
+    t += std::to_string(n) + ' ';
+  return t;
+}
+
+// What each unit's status says at the end (intake and attitude).
+std::string units_text(const bp::Pipeline& pipe) {
+  std::string t;
+  for (int k = 1; k <= bp::kUnits; ++k) {
+    const bp::UnitState u = pipe.unit(k);
+    t += std::to_string(k) + ": " + std::to_string(u.serial) + ' ' + std::to_string(u.frames) + ' ' +
+         std::to_string(u.last_recv_us) + ' ' + hex(u.temp_degC) + ' ' + hex(u.clock_offset_s) + ' ' +
+         hex(u.clock_drift_ppm) + ' ' + hex(u.path_delay_s) + ' ' + std::to_string(u.counter_restarts) + ' ' +
+         hex(u.last_t_s) + ' ' + hex(u.up.x()) + ' ' + hex(u.up.y()) + ' ' + hex(u.up.z()) + ' ' +
+         hex(u.transient_mps2.norm()) + (u.at_rest ? " rest" : "") + (u.seen ? " seen" : "") + '\n';
+  }
+  return t;
 }
 
 using MakePipeline = std::function<bp::Pipeline()>;
@@ -104,6 +131,7 @@ using MakePipeline = std::function<bp::Pipeline()>;
 struct Outputs {
   std::vector<std::string> outputs;
   std::string stats;
+  std::string units;
 };
 
 Outputs in_one_go(const MakePipeline& make, const Input& in) {
@@ -114,6 +142,7 @@ Outputs in_one_go(const MakePipeline& make, const Input& in) {
   feed(pipe, in, 0, in.steps.size(), next_ref);
   pipe.finish();
   r.stats = stats_text(pipe.stats());
+  r.units = units_text(pipe);
   return r;
 }
 
@@ -135,6 +164,7 @@ Outputs resumed(const MakePipeline& make, const Input& in, size_t cut, bool resu
   feed(second, in, cut, in.steps.size(), next_ref);
   second.finish();
   r.stats = stats_text(second.stats());
+  r.units = units_text(second);
   return r;
 }
 
@@ -153,6 +183,7 @@ double first_event_trigger_s(const std::vector<std::string>& outputs) {
 
 void expect_same(const Outputs& got, const Outputs& want, const std::string& what) {
   EXPECT_EQ(got.stats, want.stats) << what;
+  EXPECT_EQ(got.units, want.units) << what;
   ASSERT_EQ(got.outputs.size(), want.outputs.size()) << what;
   size_t differ = 0;
   for (size_t i = 0; i < got.outputs.size(); ++i)
@@ -161,6 +192,7 @@ void expect_same(const Outputs& got, const Outputs& want, const std::string& wha
   EXPECT_EQ(differ, 0u) << what;
 }
 
+// expected_impact_outputs: events plus located impacts (0: at least 3 events).
 void check_resume(const MakePipeline& make, const Input& in, size_t expected_impact_outputs) {
   const Outputs whole = in_one_go(make, in);
   size_t angles = 0, impacts = 0;
@@ -169,7 +201,10 @@ void check_resume(const MakePipeline& make, const Input& in, size_t expected_imp
     impacts += s[0] == 'I' || s[0] == 'E';
   }
   ASSERT_GT(angles, 300u);
-  ASSERT_EQ(impacts, expected_impact_outputs) << "the recording's impacts";
+  if (expected_impact_outputs > 0)
+    ASSERT_EQ(impacts, expected_impact_outputs) << "the recording's impacts";
+  else
+    ASSERT_GE(impacts, 3u) << "the detector's events of the recording's three strikes";
   const double trigger_s = first_event_trigger_s(whole.outputs);
   ASSERT_GT(trigger_s, 0);
 
@@ -203,11 +238,8 @@ TEST(PipelineResume, GivenTheDesignDocumentDetectorThenItsStateResumesToo) {
   const MakePipeline make = [&inputs, &params] {
     return bp::Pipeline(inputs.crane, inputs.imu, inputs.pose, std::nullopt, params);
   };
-  const Outputs whole = in_one_go(make, in);
-  size_t events = 0;
-  for (const auto& s : whole.outputs) events += s[0] == 'E';
-  ASSERT_GE(events, 1u) << "the design document's detector saw the strikes";
-  check_resume(make, in, events);
+  // Its events, unlocated: at least the recording's three strikes.
+  check_resume(make, in, 0);
 }
 
 TEST(PipelineResume, GivenTheStateOfAPipelineWithTheOtherDetectorThenSetStateRefusesIt) {

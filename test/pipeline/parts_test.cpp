@@ -233,27 +233,84 @@ std::vector<FrontOut> run_front(bp::UnitFrontEnd& f, boomsense::calibration::Cal
 }
 }  // namespace
 
+// The unit's calibration: biases and gains that change with temperature
+// (the rows warm by 1 degC a second), so a lost temperature state shows.
+boomsense::calibration::CalibrationSet warming_calibration(uint32_t serial) {
+  boomsense::calibration::ImuCalibration c;
+  c.serial = serial;
+  c.method = "joint";
+  c.min_degC = -100.0;
+  c.max_degC = 100.0;
+  boomsense::calibration::CalibrationKnot k0, k1;
+  k0.temp_degC = -100.0;
+  k0.accel_bias_mps2 = {0.1, -0.2, 0.3};
+  k0.accel_gain = {1.01, 0.99, 1.0};
+  k0.gyro_bias_radps = {0.01, 0.0, -0.01};
+  k1.temp_degC = 100.0;
+  k1.accel_bias_mps2 = {0.9, -0.2, -0.5};
+  k1.accel_gain = {1.05, 0.99, 1.04};
+  k1.gyro_bias_radps = {0.05, 0.02, -0.05};
+  c.knots = {k0, k1};
+  boomsense::calibration::CalibrationSet set;
+  set.add(c);
+  return set;
+}
+
+bool same_status(const bp::UnitIntakeStatus& a, const bp::UnitIntakeStatus& b) {
+  return a.serial == b.serial && a.frames == b.frames && a.last_recv_us == b.last_recv_us &&
+         a.temp_degC == b.temp_degC && a.clock_offset_s == b.clock_offset_s && a.clock_drift_ppm == b.clock_drift_ppm &&
+         a.path_delay_s == b.path_delay_s && a.counter_restarts == b.counter_restarts;
+}
+
 TEST(UnitFrontEnd, GivenNRowsWhenRunInOneGoOrSplitAndRestoredThenOutputsAreIdentical) {
-  const auto rows = front_end_rows(4000);
+  auto rows = front_end_rows(4000);
+  // Right after the cut: the last row again, an older one, one whose
+  // receive clock stepped back, then the stream goes on: each is judged by
+  // what the state remembers.
+  const size_t cut = 2500;
+  auto stepped = rows[cut];
+  stepped.recv_time_us -= 5'000'000;
+  stepped.frame.device_us += 500;
+  rows.insert(rows.begin() + static_cast<std::ptrdiff_t>(cut), {rows[cut - 1], rows[cut - 10], stepped});
   bp::UnitFrontEndParams params;
   params.gyro_correction = Eigen::Matrix3d::Identity() * 1.01;
-  boomsense::calibration::CalibrationSet cal_a, cal_b;
+  auto cal_a = warming_calibration(101), cal_b = warming_calibration(101);
   bp::UnitFrontEnd whole(params);
   whole.set_path_delay(400e-6);
   const auto expected = run_front(whole, cal_a, rows, 0, rows.size());
   bp::UnitFrontEnd first(params);
   first.set_path_delay(400e-6);
-  auto got = run_front(first, cal_b, rows, 0, 2500);
+  auto got = run_front(first, cal_b, rows, 0, cut);
   bp::UnitFrontEnd second(params);
   second.set_state(first.state());
-  const auto rest = run_front(second, cal_b, rows, 2500, rows.size());
+  const auto rest = run_front(second, cal_b, rows, cut, rows.size());
   got.insert(got.end(), rest.begin(), rest.end());
   EXPECT_EQ(got, expected);
-  EXPECT_EQ(second.status().frames, whole.status().frames);
+  EXPECT_EQ(rest[0].intake, bp::Intake::kDuplicate);
+  EXPECT_EQ(rest[1].intake, bp::Intake::kOutOfOrder);
+  EXPECT_EQ(rest[2].intake, bp::Intake::kRejectedTime);
+  EXPECT_TRUE(same_status(second.status(), whole.status()));
   EXPECT_DOUBLE_EQ(second.status().path_delay_s, 400e-6) << "the path delay is part of the state";
-  // Without the state the clock alignment starts over: other times.
+  // Without the state the clock alignment and the temperature start over:
+  // other times and other values.
   bp::UnitFrontEnd fresh(params);
-  EXPECT_NE(run_front(fresh, cal_b, rows, 2500, rows.size()), rest);
+  EXPECT_NE(run_front(fresh, cal_b, rows, cut, rows.size()), rest);
+}
+
+TEST(UnitFrontEnd, GivenAPathDelayWhenTheUnitRestartsThenTheNewAlignmentStillSubtractsIt) {
+  const auto rows = front_end_rows(3000);
+  boomsense::calibration::CalibrationSet cal;
+  bp::UnitFrontEnd with_path, without;
+  with_path.set_path_delay(400e-6);
+  run_front(with_path, cal, rows, 0, 2000);
+  run_front(without, cal, rows, 0, 2000);
+  auto restarted = rows[2000];
+  restarted.frame.device_us = 5000;  // a power cycle
+  const bp::IntakeResult a = with_path.push(restarted, cal);
+  const bp::IntakeResult b = without.push(restarted, cal);
+  ASSERT_TRUE(a.restarted && b.restarted);
+  EXPECT_NEAR(b.t_s - a.t_s, 400e-6, 1e-6) << "the restarted aligner kept the measured delay";
+  EXPECT_DOUBLE_EQ(with_path.status().path_delay_s, 400e-6);
 }
 
 TEST(UnitFrontEnd, GivenARepeatedAnOlderAndARestartedRowThenEachIsNamedAndTheRestartStartsOver) {

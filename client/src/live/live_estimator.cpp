@@ -187,7 +187,7 @@ Snapshot LiveEstimator::snapshot() {
   s.estimate = estimate_at(now_us);
   s.reference = reference_;
   for (int unit = 1; unit <= pipeline::kUnits; ++unit) {
-    const pipeline::UnitState& st = pipe_.unit(unit);
+    const pipeline::UnitState st = pipe_.unit(unit);
     UnitStatus u;
     u.unit = unit;
     for (const auto& [serial, n] : unit_by_serial_)

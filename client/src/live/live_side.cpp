@@ -179,7 +179,7 @@ void LiveSide::tick(const ServerMetricsSource& server_metrics) {
 
 void LiveSide::say_counter_restarts() {
   for (int unit = 1; unit <= pipeline::kUnits; ++unit) {
-    const pipeline::UnitState& st = estimator_.pipeline().unit(unit);
+    const pipeline::UnitState st = estimator_.pipeline().unit(unit);
     uint64_t& said = restarts_said_[static_cast<size_t>(unit)];
     if (st.counter_restarts == said) continue;
     // Said when the count moves (restarts between two turns: one line with the

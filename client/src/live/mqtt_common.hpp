@@ -7,6 +7,7 @@
 
 #include <mosquitto.h>
 
+#include <algorithm>
 #include <chrono>
 #include <condition_variable>
 #include <memory>
@@ -33,8 +34,8 @@ std::string broker_url(const MqttEndpoint& endpoint);
 
 // One connection's libmosquitto handle and what its callbacks report. Lives
 // on the publisher thread only (callbacks run inside mosquitto_loop_read /
-// _write / _misc there). A publisher's session derives from it; the handle's
-// user data is always the Connection.
+// _write / _misc there). A publisher's session derives from it; create()
+// makes the Connection the handle's user data (what the callbacks get).
 struct Connection {
   mosquitto* mosq = nullptr;
   bool connected = false;

@@ -340,11 +340,15 @@ Output DcmEkf::update(double t_s, const Vector3& gyro_radps, const Vector3& acce
 
   // Improved variant. Saturation model: what finished clipped episodes hid
   // is estimated per axis and put back, with its uncertainty.
-  const ClipLosses lost =
-      track_clips(state_.saturation,
-                  SaturationParams{params_.accel_saturation_mps2, params_.gyro_saturation_radps, params_.clip_rel_sd},
-                  t_s, dt_s, gyro_radps, accel_mps2, R);
-  if (lost.rotation_cov_rad2.trace() > 0.0) apply_missed_rotation(lost.rotation_rad, lost.rotation_cov_rad2);
+  ClipLosses lost;
+  if (gyro_saturated || accel_saturated || state_.saturation.tracking) {
+    lost = track_clips(state_.saturation,
+                       SaturationParams{params_.accel_saturation_mps2, params_.gyro_saturation_radps,
+                                        params_.clip_rel_sd},
+                       t_s, dt_s, gyro_radps, accel_mps2, R);
+    if (lost.rotation_cov_rad2.trace() > 0.0) apply_missed_rotation(lost.rotation_rad, lost.rotation_cov_rad2);
+  }
+  keep_previous_sample(state_.saturation, gyro_radps, accel_mps2, dt_s);
 
   const double tau_s = params_.accel_lowpass_tau_s;
   // No gating of large samples here: the low-pass removes a transient
@@ -371,7 +375,8 @@ Output DcmEkf::update(double t_s, const Vector3& gyro_radps, const Vector3& acce
         dt_s * (w2 * (a_lp - state_.accel_lp_mps2) - 2.0 * zeta * w * state_.accel_lp_rate_mps3);
     state_.accel_lp_mps2 += dt_s * state_.accel_lp_rate_mps3;
     // Once it is below a thousandth of the sample's own R, it no longer matters.
-    propagate_lowpass_error(lp_error, w, zeta, dt_s, tau_s, 1e-3 * params_.accel_var_mps2sq_s / dt_s);
+    if (lp_error.active)
+      propagate_lowpass_error(lp_error, w, zeta, dt_s, tau_s, 1e-3 * params_.accel_var_mps2sq_s / dt_s);
   } else {
     state_.accel_lp_mps2 = a_lp;
   }

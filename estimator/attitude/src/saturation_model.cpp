@@ -81,52 +81,42 @@ ClipLoss track_clip(ClipTrack& c, double t_s, double dt_s, double x, double x_pr
 ClipLosses track_clips(SaturationState& state, const SaturationParams& params, double t_s, double dt_s,
                        const Vector3& gyro_radps, const Vector3& accel_mps2, const Matrix3& R_lp_sensor) {
   ClipLosses losses;
-  const bool saturated = gyro_radps.cwiseAbs().maxCoeff() >= params.gyro_saturation_radps ||
-                         accel_mps2.cwiseAbs().maxCoeff() >= params.accel_saturation_mps2;
-  if (saturated || state.tracking) {
-    state.tracking = false;
-    const Matrix3& R = R_lp_sensor;
-    for (std::size_t i = 0; i < 3; ++i) {
-      const auto e = static_cast<Eigen::Index>(i);
-      GyroClipTrack& gc = state.gyro_clip[i];
-      if (gc.clip.sign != 0 || gc.clip.exit_sign != 0 || std::abs(gyro_radps[e]) >= params.gyro_saturation_radps) {
-        const bool was_clipped = gc.clip.sign != 0;
-        const ClipLoss lg =
-            track_clip(gc.clip, t_s, dt_s, gyro_radps[e], state.gyro_prev_radps[e], state.gyro_prev2_radps[e],
-                       state.dt_prev_s, params.gyro_saturation_radps, params.clip_rel_sd, false);
-        if (!was_clipped && gc.clip.sign != 0) gc.R_lp_sensor_in = R;
-        state.tracking |= gc.clip.sign != 0 || gc.clip.exit_sign != 0;
-        if (lg.var > 0.0) {
-          // The hidden rotation is spread over the episode: take it about the
-          // axis as it was half-way, expressed in today's sensor frame.
-          const Eigen::AngleAxisd since_in(Matrix3(R.transpose() * gc.R_lp_sensor_in));
-          const Vector3 axis = Eigen::AngleAxisd(0.5 * since_in.angle(), since_in.axis()) * Vector3::Unit(e);
-          losses.rotation_rad += lg.area * axis;
-          losses.rotation_cov_rad2 += lg.var * (axis * axis.transpose());
-        }
-      }
-      ClipTrack& ac = state.accel_clip[i];
-      if (ac.sign != 0 || ac.exit_sign != 0 || std::abs(accel_mps2[e]) >= params.accel_saturation_mps2) {
-        const ClipLoss la =
-            track_clip(ac, t_s, dt_s, accel_mps2[e], state.accel_prev_mps2[e], state.accel_prev2_mps2[e],
-                       state.dt_prev_s, params.accel_saturation_mps2, params.clip_rel_sd, true);
-        state.tracking |= ac.sign != 0 || ac.exit_sign != 0;
-        losses.accel_area_mps[e] = la.area;
-        losses.accel_area_var[e] = la.var;
+  state.tracking = false;
+  const Matrix3& R = R_lp_sensor;
+  for (std::size_t i = 0; i < 3; ++i) {
+    const auto e = static_cast<Eigen::Index>(i);
+    GyroClipTrack& gc = state.gyro_clip[i];
+    if (gc.clip.sign != 0 || gc.clip.exit_sign != 0 || std::abs(gyro_radps[e]) >= params.gyro_saturation_radps) {
+      const bool was_clipped = gc.clip.sign != 0;
+      const ClipLoss lg =
+          track_clip(gc.clip, t_s, dt_s, gyro_radps[e], state.gyro_prev_radps[e], state.gyro_prev2_radps[e],
+                     state.dt_prev_s, params.gyro_saturation_radps, params.clip_rel_sd, false);
+      if (!was_clipped && gc.clip.sign != 0) gc.R_lp_sensor_in = R;
+      state.tracking |= gc.clip.sign != 0 || gc.clip.exit_sign != 0;
+      if (lg.var > 0.0) {
+        // The hidden rotation is spread over the episode: take it about the
+        // axis as it was half-way, expressed in today's sensor frame.
+        const Eigen::AngleAxisd since_in(Matrix3(R.transpose() * gc.R_lp_sensor_in));
+        const Vector3 axis = Eigen::AngleAxisd(0.5 * since_in.angle(), since_in.axis()) * Vector3::Unit(e);
+        losses.rotation_rad += lg.area * axis;
+        losses.rotation_cov_rad2 += lg.var * (axis * axis.transpose());
       }
     }
+    ClipTrack& ac = state.accel_clip[i];
+    if (ac.sign != 0 || ac.exit_sign != 0 || std::abs(accel_mps2[e]) >= params.accel_saturation_mps2) {
+      const ClipLoss la =
+          track_clip(ac, t_s, dt_s, accel_mps2[e], state.accel_prev_mps2[e], state.accel_prev2_mps2[e],
+                     state.dt_prev_s, params.accel_saturation_mps2, params.clip_rel_sd, true);
+      state.tracking |= ac.sign != 0 || ac.exit_sign != 0;
+      losses.accel_area_mps[e] = la.area;
+      losses.accel_area_var[e] = la.var;
+    }
   }
-  state.gyro_prev2_radps = state.gyro_prev_radps;
-  state.gyro_prev_radps = gyro_radps;
-  state.accel_prev2_mps2 = state.accel_prev_mps2;
-  state.accel_prev_mps2 = accel_mps2;
-  state.dt_prev_s = dt_s;
   return losses;
 }
 
 void propagate_lowpass_error(LowpassError& error, double w, double zeta, double dt_s, double tau_s,
                              double negligible_var) {
-  if (!error.active) return;
   // Per axis: e_rate' = a e_rate - w^2 dt e, e' = e + dt e_rate',
   // a = 1 - 2 zeta w dt (the low-pass's semi-implicit Euler step).
   const double w2 = w * w;

@@ -14,7 +14,7 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 bool in_range(int unit) { return unit >= 1 && unit <= kUnits; }
 
-std::variant<impacts::BandDetector, impacts::DesignDocumentDetector> make_detector_value(
+std::variant<impacts::BandDetector, impacts::DesignDocumentDetector> make_detector(
     DetectorKind kind, const impacts::BandDetectorParams& band,
     const impacts::DesignDocumentDetectorParams& design_document) {
   if (kind == DetectorKind::kDesignDocument) return impacts::DesignDocumentDetector(design_document);
@@ -22,12 +22,6 @@ std::variant<impacts::BandDetector, impacts::DesignDocumentDetector> make_detect
 }
 
 }  // namespace
-
-std::unique_ptr<impacts::EventDetector> make_detector(DetectorKind kind, const impacts::BandDetectorParams& band,
-                                                      const impacts::DesignDocumentDetectorParams& design_document) {
-  if (kind == DetectorKind::kDesignDocument) return std::make_unique<impacts::DesignDocumentDetector>(design_document);
-  return std::make_unique<impacts::BandDetector>(band);
-}
 
 attitude::Params crane_attitude_params() {
   attitude::Params p = attitude::improved_params();
@@ -54,7 +48,7 @@ Pipeline::Pipeline(crane::CraneConfig crane, calibration::CalibrationSet imu_cal
       transfer_({params_.joint_rate_tau_s, params_.attitude.max_gap_s}),
       grid_(params_.grid),
       detector_(
-          make_detector_value(impact_cal_ ? impact_cal_->detector : params_.detector,
+          make_detector(impact_cal_ ? impact_cal_->detector : params_.detector,
                               impact_cal_ ? impact_cal_->band : params_.band_detector,
                               impact_cal_ ? impact_cal_->design_document_detector : params_.design_document_detector)),
       span2_(impact_cal_ ? impact_cal_->locator.span2_reference_s() : 0.0) {

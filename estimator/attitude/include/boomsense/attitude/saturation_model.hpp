@@ -72,13 +72,23 @@ struct ClipLosses {
   Eigen::Vector3d accel_area_var = Eigen::Vector3d::Zero();
 };
 
-// One sample (after the filter's prediction): t_s, the step dt_s from the
-// previous one, the raw readings, and R_lp_sensor, the low-pass frame
-// (sensor -> that frame) after the step. Keeps the sample for the next
-// slopes in any case.
+// One sample (after the filter's prediction) while some axis is at its
+// clip level or an episode is open or its exit pending (state.tracking):
+// t_s, the step dt_s from the previous one, the raw readings, and
+// R_lp_sensor, the low-pass frame (sensor -> that frame) after the step.
 ClipLosses track_clips(SaturationState& state, const SaturationParams& params, double t_s, double dt_s,
                        const Eigen::Vector3d& gyro_radps, const Eigen::Vector3d& accel_mps2,
                        const Eigen::Matrix3d& R_lp_sensor);
+
+// Every sample, clipped or not, after track_clips: kept for the next slopes.
+inline void keep_previous_sample(SaturationState& state, const Eigen::Vector3d& gyro_radps,
+                                 const Eigen::Vector3d& accel_mps2, double dt_s) {
+  state.gyro_prev2_radps = state.gyro_prev_radps;
+  state.gyro_prev_radps = gyro_radps;
+  state.accel_prev2_mps2 = state.accel_prev_mps2;
+  state.accel_prev_mps2 = accel_mps2;
+  state.dt_prev_s = dt_s;
+}
 
 // The error clipped samples left in the accelerometer low-pass (its output
 // in m/s^2 and its derivative in m/s^3, low-pass frame): a covariance that
@@ -91,7 +101,7 @@ struct LowpassError {
 };
 
 // One step dt_s of the low-pass (natural frequency w rad/s, damping zeta,
-// time constant tau_s) for the error: it evolves as the filter's
+// time constant tau_s) for an active error: it evolves as the filter's
 // homogeneous part, and is dropped once it (and what its rate would still
 // add over a time constant) is below negligible_var, in (m/s^2)^2.
 void propagate_lowpass_error(LowpassError& error, double w, double zeta, double dt_s, double tau_s,

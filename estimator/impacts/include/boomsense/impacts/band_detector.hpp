@@ -85,6 +85,7 @@ class BandDetector final : public EventDetector {
   // The unit's current noise floor (m/s^2), 0 before its first sample.
   double noise_floor_mps2(int unit) const;
 
+ private:
   struct Biquad {  // transposed direct form II, one axis
     double s1 = 0, s2 = 0;
   };
@@ -115,6 +116,8 @@ class BandDetector final : public EventDetector {
     PerUnit last_event_peak_mps2{};
     double newest_s = -1e300;
   };
+
+ public:
   using State = DetectorState<Memory>;
   State state() const;
   // Throws std::invalid_argument for a state of other params (ring sizes).

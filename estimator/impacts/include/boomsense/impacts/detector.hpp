@@ -46,6 +46,7 @@ class DesignDocumentDetector final : public EventDetector {
   void flush() override;
   const DesignDocumentDetectorParams& params() const { return params_; }
 
+ private:
   struct Sample {
     double t_s;
     double m_mps2;
@@ -67,6 +68,8 @@ class DesignDocumentDetector final : public EventDetector {
     double last_trigger_s = -1e300;
     double newest_s = -1e300;
   };
+
+ public:
   using State = DetectorState<Memory>;
   State state() const;
   // Throws std::invalid_argument for a state of other params (ring sizes).

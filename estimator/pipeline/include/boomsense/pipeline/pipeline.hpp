@@ -25,7 +25,6 @@
 #include <deque>
 #include <functional>
 #include <limits>
-#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -69,8 +68,6 @@ struct ImpactCalibration {
   nlohmann::json selection;  // what the cross-validation measured (for the user; not used to locate)
 };
 
-std::unique_ptr<impacts::EventDetector> make_detector(DetectorKind kind, const impacts::BandDetectorParams& band,
-                                                      const impacts::DesignDocumentDetectorParams& design_document);
 
 // The attitude filter as the pipeline runs it on a crane: the improved
 // variant with a 1 s accelerometer low-pass instead of BROAD's 3 s. On a
@@ -179,7 +176,8 @@ struct PipelineStats {
 // Everything a Pipeline has learnt from its input, apart from what it was
 // built from (crane, calibrations, params): set_state() into a new Pipeline
 // of the same construction, and it goes on bit-exactly (what the callbacks
-// were given is theirs, not the state's).
+// were given is theirs, not the state's). Not in it: the calibration set's
+// once-per-serial warnings (a restored pipeline may warn again).
 struct PipelineState {
   std::array<UnitPipelineState, kUnits> units;
   JointRateState slew, lift, transfer;
@@ -198,6 +196,12 @@ class Pipeline {
   // NaN); `impact_cal` absent: no impact output.
   Pipeline(crane::CraneConfig crane, calibration::CalibrationSet imu_cal, std::optional<pose::PoseCalibration> pose_cal,
            std::optional<ImpactCalibration> impact_cal, PipelineParams params = {});
+  // Moved, never copied: a copy would share the callbacks' captures. To fork
+  // a pipeline, build another and set_state() it.
+  Pipeline(Pipeline&&) = default;
+  Pipeline& operator=(Pipeline&&) = default;
+  Pipeline(const Pipeline&) = delete;
+  Pipeline& operator=(const Pipeline&) = delete;
 
   void push(const protocol::RecordingRow& row);
   // A joint reference sample (the ECU's CAN), optional, in time order. The
@@ -226,7 +230,10 @@ class Pipeline {
   std::function<void(int unit, double t_s, const attitude::Output&)> on_attitude;
 
   const PipelineStats& stats() const { return stats_; }
+  // A unit as the pipeline sees it (a copy of its two parts' status).
   UnitState unit(int unit) const;
+  // Its intake's status alone, without the copy (per-sample callers).
+  const UnitIntakeStatus& intake(int unit) const { return units_[static_cast<size_t>(unit - 1)].front.status(); }
   const crane::Kinematics& kinematics() const { return kinematics_; }
   // Latest joint state the pipeline believes (estimate, or reference q4).
   const crane::JointState& current_pose() const { return q_current_; }

@@ -70,11 +70,10 @@ struct ClockEstimate {
   bool converged = false;  // at least two closed bins
 };
 
-// Online (causal): each sample is mapped with what is known when it arrives.
 // What a ClockAligner has learnt (its params apart): save it and restore it
 // into an aligner of the same params to go on bit-exactly.
 struct ClockAlignerState {
-  CounterUnwrapper unwrap;
+  CounterUnwrapper unwrap;  // a value without params: its state is itself
   bool started = false;
   int64_t origin_device_us = 0;
   int64_t origin_host_us = 0;
@@ -90,6 +89,7 @@ struct ClockAlignerState {
   double min_delay_s = 0.0;  // the path delay set_min_delay_s gave (a measurement, not a setting)
 };
 
+// Online (causal): each sample is mapped with what is known when it arrives.
 class ClockAligner {
  public:
   explicit ClockAligner(ClockAlignerParams params = {});
