@@ -108,13 +108,10 @@ class BandDetector final : public EventDetector {
   };
 
   // What the detector has seen (its params apart).
-  struct Memory {
+  struct Memory : TriggerMemory {
     std::array<Unit, kUnitCount> units;
-    std::vector<double> pending_triggers_s;
-    double last_trigger_s = -1e300;
     double last_event_onset_s = -1e300;
     PerUnit last_event_peak_mps2{};
-    double newest_s = -1e300;
   };
 
  public:

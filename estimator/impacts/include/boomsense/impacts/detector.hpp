@@ -62,11 +62,8 @@ class DesignDocumentDetector final : public EventDetector {
   };
 
   // What the detector has seen (its params apart).
-  struct Memory {
+  struct Memory : TriggerMemory {
     std::array<Ring, kUnitCount> rings;
-    std::vector<double> pending_triggers_s;
-    double last_trigger_s = -1e300;
-    double newest_s = -1e300;
   };
 
  public:

@@ -51,6 +51,14 @@ struct DetectorStats {
   uint64_t triggers = 0;
 };
 
+// What every detector remembers of its triggers: those of the events not
+// closed yet (oldest first), the latest, and the newest sample's time.
+struct TriggerMemory {
+  std::vector<double> pending_triggers_s;
+  double last_trigger_s = -1e300;
+  double newest_s = -1e300;
+};
+
 // A detector's whole state: what it has seen (its Memory), the completed
 // events not yet taken and its counters. Restored into a detector of the
 // same params, it goes on bit-exactly.
