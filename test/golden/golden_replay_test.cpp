@@ -32,17 +32,15 @@ namespace {
 
 using golden::kDir;
 
-std::vector<std::vector<std::string>> read_csv(const fs::path& p, std::string& header) {
-  return golden::read_csv_cells(p, header);
-}
+using golden::read_csv_cells;
 
 // Column tolerances: times to the microsecond (1 us for an interpolated
 // event time), integers exactly, angles 0.002 deg, position 0.002, magnitude
 // 0.01 m/s^2 (rounding may differ across compilers and libms).
 void compare(const fs::path& got, const fs::path& expected, const std::vector<double>& tolerance) {
   std::string hg, he;
-  const auto g = read_csv(got, hg);
-  const auto e = read_csv(expected, he);
+  const auto g = read_csv_cells(got, hg);
+  const auto e = read_csv_cells(expected, he);
   EXPECT_EQ(hg, he);
   ASSERT_EQ(g.size(), e.size()) << got << " vs " << expected;
   size_t bad = 0;
@@ -129,7 +127,7 @@ TEST(GoldenReplay, GivenTheStrikeRecordingWhenReplayedThenEveryStrikeIsOnItsSpan
   // locks them as a regression, it does not claim them.
   ASSERT_EQ(r.impact_rows, 3u);
   std::string header;
-  const auto rows = read_csv(g.out / "E.csv", header);
+  const auto rows = read_csv_cells(g.out / "E.csv", header);
   ASSERT_EQ(rows.size(), 3u);
   const double truth_s[] = {1700000045.786503, 1700000048.199504, 1700000050.363310};
   const int truth_span[] = {2, 3, 3};

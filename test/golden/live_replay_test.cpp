@@ -31,7 +31,7 @@ namespace {
 using golden::kDir;
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
-std::vector<std::vector<double>> read_csv(const fs::path& p) { return golden::read_csv_numbers(p); }
+using golden::read_csv_numbers;
 
 }  // namespace
 
@@ -74,7 +74,7 @@ void check_live_against_replay(const std::string& recording, const std::string& 
 
   // Angles: every reviewed row the live model reached (it has no end of
   // input: the replay's last grid points come from finish()).
-  const auto expected = read_csv(kDir / angles_csv);
+  const auto expected = read_csv_numbers(kDir / angles_csv);
   ASSERT_GT(expected.size(), 300u);
   size_t compared = 0, bad = 0;
   for (const auto& e : expected) {
@@ -90,7 +90,7 @@ void check_live_against_replay(const std::string& recording, const std::string& 
   EXPECT_EQ(by_time_us.size(), compared) << "the live model made grid times the replay has not";
 
   // Impacts: the same events, where the replay put them.
-  const auto expected_impacts = read_csv(kDir / impacts_csv);
+  const auto expected_impacts = read_csv_numbers(kDir / impacts_csv);
   ASSERT_EQ(got.size(), expected_impacts.size());
   for (size_t i = 0; i < got.size(); ++i) {
     EXPECT_NEAR(got[i].t_s, expected_impacts[i][0], 1.5e-6);

@@ -36,12 +36,12 @@ struct Input {
     std::optional<boomsense::protocol::PathDelayComment> path;
   };
   std::vector<Step> steps;
-  std::vector<boomsense::crane::JointReference> references;
+  boomsense::crane::JointReferenceSeries references;
 };
 
 Input read_input(const std::string& recording, const std::string& can_log) {
   Input in;
-  in.references = boomsense::can::load_reference_log(kDir / can_log).series.samples();
+  in.references = boomsense::can::load_reference_log(kDir / can_log).series;
   boomsense::protocol::RecordingReader reader(kDir / recording);
   reader.set_path_delay_sink([&in](const boomsense::protocol::PathDelayComment& c) {
     in.steps.push_back({std::nullopt, c});
@@ -88,19 +88,16 @@ void record_outputs(bp::Pipeline& pipe, std::vector<std::string>& out) {
   };
 }
 
-// Steps [from, to) into `pipe`, the references due by each row's receive
-// time first (offline::ReplayFeed's order); `next_ref` carries on.
-void feed(bp::Pipeline& pipe, const Input& in, size_t from, size_t to, size_t& next_ref) {
+// Steps [from, to) through the replay's feed (the references due by each
+// row's receive time first). A second pipeline's feed gives it the earlier
+// references again, oldest first: the pipeline keeps only the latest.
+void feed(boomsense::offline::ReplayFeed& f, const Input& in, size_t from, size_t to) {
   for (size_t i = from; i < to; ++i) {
     const auto& step = in.steps[i];
-    if (step.path) {
-      pipe.set_path_delay(step.path->serial, static_cast<double>(step.path->min_delay_us) * 1e-6);
-      continue;
-    }
-    const double recv_s = static_cast<double>(step.row->recv_time_us) * 1e-6;
-    while (next_ref < in.references.size() && in.references[next_ref].t_s <= recv_s)
-      pipe.push_reference(in.references[next_ref++]);
-    pipe.push(*step.row);
+    if (step.path)
+      f.push_path_delay(*step.path);
+    else
+      f.push(*step.row);
   }
 }
 
@@ -138,9 +135,9 @@ Outputs in_one_go(const MakePipeline& make, const Input& in) {
   Outputs r;
   bp::Pipeline pipe = make();
   record_outputs(pipe, r.outputs);
-  size_t next_ref = 0;
-  feed(pipe, in, 0, in.steps.size(), next_ref);
-  pipe.finish();
+  boomsense::offline::ReplayFeed f(pipe, &in.references);
+  feed(f, in, 0, in.steps.size());
+  f.finish();
   r.stats = stats_text(pipe.stats());
   r.units = units_text(pipe);
   return r;
@@ -150,19 +147,20 @@ Outputs in_one_go(const MakePipeline& make, const Input& in) {
 // first one's state (or without it: `resume` false).
 Outputs resumed(const MakePipeline& make, const Input& in, size_t cut, bool resume = true) {
   Outputs r;
-  size_t next_ref = 0;
   bp::PipelineState state;
   {
     bp::Pipeline first = make();
     record_outputs(first, r.outputs);
-    feed(first, in, 0, cut, next_ref);
+    boomsense::offline::ReplayFeed f(first, &in.references);
+    feed(f, in, 0, cut);
     state = first.state();
   }
   bp::Pipeline second = make();
   if (resume) second.set_state(state);
   record_outputs(second, r.outputs);
-  feed(second, in, cut, in.steps.size(), next_ref);
-  second.finish();
+  boomsense::offline::ReplayFeed f(second, &in.references);
+  feed(f, in, cut, in.steps.size());
+  f.finish();
   r.stats = stats_text(second.stats());
   r.units = units_text(second);
   return r;
