@@ -201,9 +201,10 @@ void refine_accelerometers(const calibration_files::PipelineInputs& in, const cr
 }
 
 void refine_gyros_by_gravity(const crane::Kinematics& kin, const UnitLog& log, const std::vector<DriveRest>& rests,
-                             const PoseDriveParams& params,
-                             pose::PoseCalibration& base, HeldOutReport& ho) {
-  for (int k = 2; k <= 5 && params.gyro_by_gravity; ++k) {
+                             const PoseDriveParams& params, pose::PoseCalibration& base, HeldOutReport& ho,
+                             const std::vector<int>& units) {
+  for (int k : units) {
+    if (!params.gyro_by_gravity || k < 2 || k > 5) continue;
     std::vector<pose::RestTurn> turns;
     const auto up_at = [&](const DriveRest& r) -> std::optional<Eigen::Vector3d> {
       const auto m = log.mean(k, r.t0_s, r.t1_s);
@@ -237,7 +238,9 @@ void refine_gyros_by_gravity(const crane::Kinematics& kin, const UnitLog& log, c
     if (g && g->slew_travel_rad > 0) measured.push_back(g->slew_axis);
     const Eigen::Matrix3d c0 = g ? g->correction : Eigen::Matrix3d::Identity();
     const pose::GyroRefinement r = pose::refine_gyro(turns, c0, measured, params.gyro_refinement);
-    ho.gyro_refinement.push_back("unit " + std::to_string(k) + " gyro: " + r.why);
+    const std::string label = "unit " + std::to_string(k) + " gyro: ";
+    std::erase_if(ho.gyro_refinement, [&](const std::string& line) { return line.starts_with(label); });
+    ho.gyro_refinement.push_back(label + r.why);
     if (!r.kept) continue;
     const Eigen::Matrix3d d = r.correction * c0.inverse();
     pose::UnitGyroCalibration refined;

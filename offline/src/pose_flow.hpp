@@ -83,11 +83,13 @@ void refine_accelerometers(const calibration_files::PipelineInputs& in, const cr
                            const std::function<std::array<double, 2>(size_t)>& bend, const PoseDriveParams& params,
                            pose::PoseCalibration& base, HeldOutReport& ho);
 
-// Every unit's gyro correction refined by gravity between consecutive rests
-// (gyro_refinement.hpp); base.gyro as the starting point (none: identity).
+// The gyro corrections of units 2..5 (those `units` names, when given)
+// refined by gravity between consecutive rests (gyro_refinement.hpp), the
+// rests' up vectors through base.accel; base.gyro as the starting point
+// (none: identity). A unit refined again has its report line replaced.
 void refine_gyros_by_gravity(const crane::Kinematics& kin, const UnitLog& log, const std::vector<DriveRest>& rests,
-                             const PoseDriveParams& params,
-                             pose::PoseCalibration& base, HeldOutReport& ho);
+                             const PoseDriveParams& params, pose::PoseCalibration& base, HeldOutReport& ho,
+                             const std::vector<int>& units = {2, 3, 4, 5});
 
 // The held-out choice with the gyros corrected and without (or the terms
 // given), the final fit on every part, the calibration around it: betas,

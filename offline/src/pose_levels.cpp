@@ -243,7 +243,26 @@ PoseDriveReport fit_pose_levels(const calibration_files::PipelineInputs& in, con
         return pose::bend_regressors(q2, q23 - q2);
       },
       params, base, ho);
-
+  // The gyros once more, against the refined accelerometers. E is upper
+  // triangular (accel_refinement.hpp): with its cross-axis terms comes a
+  // rotation of the accelerometer's frame of a few mrad, which a rest
+  // cannot see (the offsets take it) but a slew does: the attitude filter
+  // then holds the accelerometer's up against a gyro that turns about an
+  // axis that far from it, and lags by the slew rate times its time
+  // constant times the angle (0.2-0.6 deg at 20-30 deg/s, one sign per
+  // direction, on the fleet's held-out crane 3000006). Refined against the
+  // same ups, the gyro turns in the accelerometer's frame. The ECU's flow
+  // refines the accelerometers first (pose_heldout.cpp); here the column's
+  // cone needed unit 5's gyro before the levels' angles could be had.
+  {
+    std::vector<int> moved;
+    for (int k = 2; k <= 5; ++k)
+      if (base.accel[static_cast<size_t>(k)]) {
+        base.gyro[static_cast<size_t>(k)].reset();
+        moved.push_back(k);
+      }
+    flow::refine_gyros_by_gravity(kin, log, rests, params, base, ho, moved);
+  }
 
   // 5. Provisional offsets from the readings and the rests' accelerometers,
   // robustly: beta2 = level2 - tilt + gamma4 - gamma5, beta3 = level3 - 90 deg - tilt + gamma3 - gamma5.
