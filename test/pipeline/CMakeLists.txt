@@ -17,3 +17,12 @@ if(NOT BOOMSENSE_SANITIZE)
   boomsense_add_script_test(NAME integration_offline_pipeline TIMEOUT 600
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/offline_commands_test.sh $<TARGET_FILE:boomsense> ${CMAKE_SOURCE_DIR}/config)
 endif()
+
+# calib pose --levels on a fleet crane whose accelerometer refinement is
+# kept: the slews' error does not change sign with the slew's direction
+# (the gyros refined again against the refined accelerometers, issue 23).
+if(NOT BOOMSENSE_SANITIZE)
+  boomsense_add_script_test(NAME integration_levels_slews TIMEOUT 300
+    COMMAND ${BOOMSENSE_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/levels_slew_test.py $<TARGET_FILE:boomsense>
+            ${CMAKE_SOURCE_DIR}/config)
+endif()
