@@ -239,8 +239,12 @@ void refine_gyros_by_gravity(const crane::Kinematics& kin, const UnitLog& log, c
     const Eigen::Matrix3d c0 = g ? g->correction : Eigen::Matrix3d::Identity();
     const pose::GyroRefinement r = pose::refine_gyro(turns, c0, measured, params.gyro_refinement);
     const std::string label = "unit " + std::to_string(k) + " gyro: ";
-    std::erase_if(ho.gyro_refinement, [&](const std::string& line) { return line.starts_with(label); });
-    ho.gyro_refinement.push_back(label + r.why);
+    const auto said = std::find_if(ho.gyro_refinement.begin(), ho.gyro_refinement.end(),
+                                   [&](const std::string& line) { return line.starts_with(label); });
+    if (said != ho.gyro_refinement.end())
+      *said = label + r.why;  // refined again: in its place
+    else
+      ho.gyro_refinement.push_back(label + r.why);
     if (!r.kept) continue;
     const Eigen::Matrix3d d = r.correction * c0.inverse();
     pose::UnitGyroCalibration refined;

@@ -7,11 +7,13 @@
 //     steady slews from the slew unit's gyro; each level reading belongs to
 //     the rest it was taken in (within 1 s), or it is named and dropped.
 //  3. The gyros by gravity between the rests (their gains about the joints,
-//     their axes; gyro_refinement.hpp), the accelerometers from the rests
-//     and the poses with the levels' angles (accel_refinement.hpp).
+//     their axes; gyro_refinement.hpp).
 //  4. The column's axis in unit 5's frame from the gravity cone of the rests
 //     (column_axis.hpp): a level reads inclination against gravity, the
-//     joint angle is against the column.
+//     joint angle is against the column. Then the accelerometers from the
+//     rests and the poses with the levels' angles (accel_refinement.hpp),
+//     and the gyros of the units whose accelerometer was refined once more,
+//     against it.
 //  5. Provisional offsets from the readings (robust; a reading that
 //     disagrees with the others is named and dropped), then pass 2 with
 //     them, the estimate driving the motion compensation as at run time.
@@ -252,16 +254,27 @@ PoseDriveReport fit_pose_levels(const calibration_files::PipelineInputs& in, con
   // constant times the angle (0.2-0.6 deg at 20-30 deg/s, one sign per
   // direction, on the fleet's held-out crane 3000006). Refined against the
   // same ups, the gyro turns in the accelerometer's frame. The ECU's flow
-  // refines the accelerometers first (pose_heldout.cpp); here the column's
-  // cone needed unit 5's gyro before the levels' angles could be had.
+  // refines the accelerometers first (pose_heldout.cpp); here their fit
+  // needs the units' joint axes, which the first refinement gives. Units
+  // 2..4 only (refine_accelerometers' units): unit 5's gyro, which the
+  // column's cone used, stays. A refit that is not kept leaves the first.
   {
+    const auto first = base.gyro;
     std::vector<int> moved;
-    for (int k = 2; k <= 5; ++k)
+    for (int k = 2; k <= 4; ++k)
       if (base.accel[static_cast<size_t>(k)]) {
         base.gyro[static_cast<size_t>(k)].reset();
         moved.push_back(k);
       }
     flow::refine_gyros_by_gravity(kin, log, rests, params, base, ho, moved);
+    for (int k : moved) {
+      const auto u = static_cast<size_t>(k);
+      if (base.gyro[u] || !first[u]) continue;
+      base.gyro[u] = first[u];
+      const std::string label = "unit " + std::to_string(k) + " gyro: ";
+      for (auto& line : ho.gyro_refinement)
+        if (line.starts_with(label)) line += " (against the refined accelerometer; the first refinement kept)";
+    }
   }
 
   // 5. Provisional offsets from the readings and the rests' accelerometers,

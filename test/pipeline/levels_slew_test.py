@@ -1,3 +1,4 @@
+#!/usr/bin/env python3
 """calib pose --levels on a fleet crane whose accelerometer refinement is
 kept: the slews' error must not change sign with the slew's direction.
 
@@ -51,9 +52,9 @@ def slew_odd_part(angles_csv, truth_csv):
     r = np.array([rate[s].mean() for s in slews]) / 10.0
     e2 = np.array([(a["q2_deg"] - q2)[s].mean() for s in slews])
     e3 = np.array([(a["q3_deg"] - q3)[s].mean() for s in slews])
-    if len(slews) < 4 or not (r > 0).any() or not (r < 0).any():
-        fail(f"the fixture's evaluation drive has {len(slews)} constant slews, rates {np.round(r * 10)}: "
-             "4 or more in both directions needed")
+    if len(slews) < 4 or (r > 0).sum() < 2 or (r < 0).sum() < 2:
+        fail(f"the fixture's evaluation drive has {len(slews)} constant slews, rates {np.round(r * 10)} deg/s: "
+             "4 or more, 2 or more in each direction, needed")
     design = np.vstack([np.ones_like(r), r, r * r]).T
     c2 = np.linalg.lstsq(design, e2, rcond=None)[0]
     c3 = np.linalg.lstsq(design, e3, rcond=None)[0]
@@ -92,14 +93,22 @@ baits_per_series = 1
             "--out", ds)
         poses = sorted(os.path.join(ds, "calib", p) for p in os.listdir(os.path.join(ds, "calib")))
         run(boomsense, "calib", "imu", "--calib", calib, *poses)
-        run(boomsense, "calib", "pose", "--config", os.path.join(ds, "crane.toml"), "--calib", calib, "--levels",
-            os.path.join(ds, "motion", "cal_levels.csv"), os.path.join(ds, "motion", "cal.tsv"))
+        report = run(boomsense, "calib", "pose", "--config", os.path.join(ds, "crane.toml"), "--calib", calib,
+                     "--levels", os.path.join(ds, "motion", "cal_levels.csv"), os.path.join(ds, "motion", "cal.tsv"))
         with open(os.path.join(calib, "pose.json")) as f:
             pose = json.load(f)
-        refined = [u for u, v in pose["units"].items() if "accel_correction" in v]
+        units = pose.get("units", {})
+        refined = [u for u, v in units.items() if "accel_correction" in v]
         if not refined:
             fail("no accelerometer refined on this fixture any more: it no longer tests what it is for "
                  "(choose a hardware seed whose calib pose --levels keeps one)")
+        for u in refined:
+            # Refined once more, reported once, and in pose.json.
+            lines = [l for l in report.splitlines() if l.startswith(f"calib pose: unit {u} gyro: ")]
+            if len(lines) != 1 or not lines[0].endswith("refined"):
+                fail(f"unit {u}: calib pose reports its gyro {len(lines)} times, not once as refined: {lines}")
+            if "gyro_correction" not in units[u]:
+                fail(f"unit {u}: pose.json has no gyro_correction")
         angles = os.path.join(work, "angles.csv")
         run(boomsense, "replay", "--config", os.path.join(ds, "crane.toml"), "--calib", calib, "--angles", angles,
             os.path.join(ds, "motion", "eval.tsv"))
@@ -109,8 +118,8 @@ baits_per_series = 1
               f"{', '.join(f'{x:.0f}' for x in rates)} deg/s; odd part of the error: lift {odd2:+.3f}, transfer "
               f"{odd3:+.3f} deg per 10 deg/s (root sum square {odd:.3f}, limit 0.10)")
         if odd >= 0.10:
-            fail(f"the slews' error changes with the slew's direction by {odd:.3f} deg per 10 deg/s (>= 0.10): "
-                 "the gyros disagree with the refined accelerometers")
+            fail(f"the slews' error changes with the slew's direction by {odd:.3f} deg per 10 deg/s (>= 0.10; "
+                 f"lift {odd2:+.3f}, transfer {odd3:+.3f}): the gyros disagree with the refined accelerometers")
     print("levels_slew_test: PASS")
 
 
