@@ -6,7 +6,10 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 #include <random>
+#include <string>
+#include <vector>
 
 #include "boomsense/pose/joint_angles.hpp"
 
@@ -229,4 +232,48 @@ TEST(PoseModel, GivenBendingOnEveryPartThenTheGainIsBeyondOneStandardError) {
                                               bp::heldout_score(samples, with_bend, bp::PoseModelParams{}));
   EXPECT_EQ(g.parts, 12u);
   EXPECT_GT(g.mean_deg2, g.standard_error_deg2);
+}
+
+namespace {
+// A held-out score whose per-part mean squared errors are `parts` and whose
+// lift + transfer score is `score` (split evenly).
+bp::HeldOutScore scored(double score, std::map<int, double> parts) {
+  bp::HeldOutScore s;
+  s.lift_rmse_deg = s.transfer_rmse_deg = score / 2.0;
+  s.part_ms_deg2 = std::move(parts);
+  s.parts = s.part_ms_deg2.size();
+  return s;
+}
+}  // namespace
+
+TEST(PoseModel, GivenABestTermThatWinsByOnePartThenTheNextThatWinsOnEveryPartIsKept) {
+  const bp::HeldOutScore current = scored(0.150, {{0, 0.05}, {1, 0.05}, {2, 0.05}, {3, 0.05}});
+  std::vector<bp::TermCandidate> round{// All of its gain from part 0: the best score, within one standard error.
+                                       {scored(0.100, {{0, 0.001}, {1, 0.051}, {2, 0.051}, {3, 0.051}}), "lucky"},
+                                       // A smaller gain, on every part alike.
+                                       {scored(0.120, {{0, 0.045}, {1, 0.045}, {2, 0.045}, {3, 0.045}}), "steady"},
+                                       // No gain.
+                                       {scored(0.149, {{0, 0.05}, {1, 0.05}, {2, 0.05}, {3, 0.05}}), "idle"}};
+  std::vector<std::string> steps;
+  const auto kept = bp::choose_next_term(current, round, bp::PoseModelParams{}, steps);
+  ASSERT_TRUE(kept.has_value());
+  EXPECT_EQ(round[*kept].name, "steady");
+  ASSERT_EQ(steps.size(), 2u);
+  EXPECT_NE(steps[0].find("lucky not kept"), std::string::npos) << steps[0];
+  EXPECT_NE(steps[0].find("within one standard error"), std::string::npos) << steps[0];
+  EXPECT_NE(steps[1].find("steady kept"), std::string::npos) << steps[1];
+
+  // Without the one-standard-error rule the best score is kept.
+  bp::PoseModelParams plain;
+  plain.one_standard_error = false;
+  steps.clear();
+  EXPECT_EQ(round[*bp::choose_next_term(current, round, plain, steps)].name, "lucky");
+
+  // None lowers the score by min_gain: nothing kept, and that is said once.
+  const std::vector<bp::TermCandidate> flat{{scored(0.149, {{0, 0.05}}), "idle"},
+                                            {scored(0.160, {{0, 0.06}}), "worse"}};
+  steps.clear();
+  EXPECT_FALSE(bp::choose_next_term(current, flat, bp::PoseModelParams{}, steps).has_value());
+  ASSERT_EQ(steps.size(), 1u);
+  EXPECT_NE(steps[0].find("idle not kept"), std::string::npos) << steps[0];
 }

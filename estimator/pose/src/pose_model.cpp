@@ -312,6 +312,39 @@ PartGain paired_part_gain(const HeldOutScore& before, const HeldOutScore& after)
   return g;
 }
 
+std::optional<size_t> choose_next_term(const HeldOutScore& current, const std::vector<TermCandidate>& round,
+                                       const PoseModelParams& params, std::vector<std::string>& steps) {
+  std::vector<size_t> order(round.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(),
+                   [&](size_t a, size_t b) { return round[a].score.score() < round[b].score.score(); });
+  char line[300];
+  for (size_t i : order) {
+    const TermCandidate& c = round[i];
+    if (!(c.score.score() < (1.0 - params.min_gain) * current.score())) {
+      std::snprintf(line, sizeof line, "%s not kept: held-out lift + transfer %.3f -> %.3f deg (needs %.0f %% less)",
+                    c.name.c_str(), current.score(), c.score.score(), params.min_gain * 100.0);
+      steps.push_back(line);
+      return std::nullopt;  // the rest score worse still
+    }
+    const PartGain gain = paired_part_gain(current, c.score);
+    if (params.one_standard_error && !(gain.mean_deg2 > gain.standard_error_deg2)) {
+      std::snprintf(line, sizeof line,
+                    "%s not kept: held-out lift + transfer %.3f -> %.3f deg, but its gain over the %zu parts "
+                    "(%.4f deg^2 a part) is within one standard error (%.4f)",
+                    c.name.c_str(), current.score(), c.score.score(), gain.parts, gain.mean_deg2,
+                    gain.standard_error_deg2);
+      steps.push_back(line);
+      continue;
+    }
+    std::snprintf(line, sizeof line, "%s kept: held-out lift + transfer %.3f -> %.3f deg", c.name.c_str(),
+                  current.score(), c.score.score());
+    steps.push_back(line);
+    return i;
+  }
+  return std::nullopt;
+}
+
 ModelSelection select_pose_model(const std::vector<ModelSample>& samples, const PoseModelTerms& allowed,
                                  const PoseModelParams& params) {
   ModelSelection sel;
@@ -319,47 +352,22 @@ ModelSelection select_pose_model(const std::vector<ModelSample>& samples, const 
   sel.tried.push_back(current);
   using Flag = bool PoseModelTerms::*;
   const std::array<std::pair<Flag, const char*>, 4> candidates{{{&PoseModelTerms::lever_arms, "lever arms"},
-                                                               {&PoseModelTerms::bend_inner, "inner-boom bending"},
-                                                               {&PoseModelTerms::bend_outer, "outer-boom bending"},
-                                                               {&PoseModelTerms::unit2, "unit 2"}}};
-  char line[300];
+                                                                {&PoseModelTerms::bend_inner, "inner-boom bending"},
+                                                                {&PoseModelTerms::bend_outer, "outer-boom bending"},
+                                                                {&PoseModelTerms::unit2, "unit 2"}}};
   for (;;) {
-    std::optional<HeldOutScore> best;
-    const char* best_name = nullptr;
+    std::vector<TermCandidate> round;
     for (const auto& [flag, name] : candidates) {
       if (!(allowed.*flag) || sel.chosen.*flag) continue;
       PoseModelTerms t = sel.chosen;
       t.*flag = true;
-      HeldOutScore s = heldout_score(samples, t, params);
-      sel.tried.push_back(s);
-      if (!best || s.score() < best->score()) {
-        best = s;
-        best_name = name;
-      }
+      round.push_back({heldout_score(samples, t, params), name});
+      sel.tried.push_back(round.back().score);
     }
-    if (!best) break;
-    const PartGain gain = paired_part_gain(current, *best);
-    const bool beyond_chance = !params.one_standard_error || gain.mean_deg2 > gain.standard_error_deg2;
-    if (best->score() < (1.0 - params.min_gain) * current.score() && !beyond_chance) {
-      std::snprintf(line, sizeof line,
-                    "%s not kept: held-out lift + transfer %.3f -> %.3f deg, but its gain over the %zu parts "
-                    "(%.4f deg^2 a part) is within one standard error (%.4f)",
-                    best_name, current.score(), best->score(), gain.parts, gain.mean_deg2, gain.standard_error_deg2);
-      sel.steps.push_back(line);
-      break;
-    }
-    if (best->score() < (1.0 - params.min_gain) * current.score()) {
-      std::snprintf(line, sizeof line, "%s kept: held-out lift + transfer %.3f -> %.3f deg", best_name,
-                    current.score(), best->score());
-      sel.steps.push_back(line);
-      sel.chosen = best->terms;
-      current = *best;
-    } else {
-      std::snprintf(line, sizeof line, "%s not kept: held-out lift + transfer %.3f -> %.3f deg (needs %.0f %% less)",
-                    best_name, current.score(), best->score(), params.min_gain * 100.0);
-      sel.steps.push_back(line);
-      break;
-    }
+    const std::optional<size_t> kept = choose_next_term(current, round, params, sel.steps);
+    if (!kept) break;
+    sel.chosen = round[*kept].score.terms;
+    current = round[*kept].score;
   }
   return sel;
 }

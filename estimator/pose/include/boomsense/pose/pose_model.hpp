@@ -27,9 +27,9 @@
 // Held out: the drive is split into parts (a rest and the motion that
 // follows it); each candidate is fitted on all parts but one (on their rests
 // and steady slews) and scores the one left out (every sample of it, moving
-// too) against the reference. Terms are added one at a time while one
-// improves the held-out lift + transfer RMSE by at least min_gain, and by
-// more than the standard error of its per-part improvements (the
+// too) against the reference. Terms are added one at a time, the best of
+// those that improve the held-out lift + transfer RMSE by at least
+// min_gain and by more than the standard error of its per-part gains (the
 // one-standard-error rule of cross-validation, Breiman et al. 1984; Hastie,
 // Tibshirani and Friedman, 7.10): with a dozen parts, a term that wins on
 // average by luck of a few parts would be kept otherwise, and a bending term
@@ -148,6 +148,22 @@ struct PartGain {
   size_t parts = 0;
 };
 PartGain paired_part_gain(const HeldOutScore& before, const HeldOutScore& after);
+
+// One round of the forward selection. Of the candidates (each one more
+// term than `current`), the one to keep: the best-scoring that lowers the
+// held-out score by min_gain and (one_standard_error) by more than the
+// standard error of its per-part gains; nullopt when none does. A better
+// one whose gain is within chance does not end the round, the next is tried
+// (on crane-dev's levels drive the outer boom's bending, 0.175 -> 0.149 deg
+// but within one standard error over 4 parts, had kept unit 2, 0.175 ->
+// 0.154 and beyond it, from being tried at all). One line per candidate
+// looked at goes to `steps`.
+struct TermCandidate {
+  HeldOutScore score;
+  std::string name;
+};
+std::optional<size_t> choose_next_term(const HeldOutScore& current, const std::vector<TermCandidate>& round,
+                                       const PoseModelParams& params, std::vector<std::string>& steps);
 
 struct ModelSelection {
   PoseModelTerms chosen;
