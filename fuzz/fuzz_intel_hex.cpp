@@ -7,11 +7,13 @@
 //    end_address), end_address > min_address, data_bytes is the number of
 //    distinct addresses, and the image written back as Intel HEX (by a
 //    plain encoder here: type 04 and 00 records) parses to the same bytes.
+#include <charconv>
 #include <cstddef>
 #include <cstdint>
 #include <cstdio>
 #include <map>
 #include <string>
+#include <system_error>
 
 #include "boomsense/flasher/intel_hex.hpp"
 #include "fuzz_support.hpp"
@@ -19,13 +21,6 @@
 namespace bf = boomsense::flasher;
 
 namespace {
-
-int hex_digit(char c) {
-  if (c >= '0' && c <= '9') return c - '0';
-  if (c >= 'A' && c <= 'F') return c - 'A' + 10;
-  if (c >= 'a' && c <= 'f') return c - 'a' + 10;
-  return -1;
-}
 
 // Rewrites the last two hex digits of every ':' line so the sum is 0 mod 256.
 std::string repair_checksums(std::string text) {
@@ -39,9 +34,10 @@ std::string repair_checksums(std::string text) {
       unsigned sum = 0;
       bool hex = true;
       for (size_t i = pos + 1; i + 3 < last + 1 && i + 2 < last; i += 2) {
-        const int hi = hex_digit(text[i]), lo = hex_digit(text[i + 1]);
-        if (hi < 0 || lo < 0) hex = false;
-        sum += static_cast<unsigned>(hi * 16 + lo);
+        unsigned byte = 0;
+        const auto [end_of, ec] = std::from_chars(text.data() + i, text.data() + i + 2, byte, 16);
+        if (ec != std::errc() || end_of != text.data() + i + 2) hex = false;
+        sum += byte;
       }
       if (hex) {
         char digits[3];

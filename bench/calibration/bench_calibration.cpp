@@ -27,22 +27,8 @@ constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 using Clock = std::chrono::steady_clock;
 double seconds_since(Clock::time_point t0) { return std::chrono::duration<double>(Clock::now() - t0).count(); }
 
-struct Errors {
-  double bias_mps2 = 0, gain = 0, gyro_radps = 0;
-};
-Errors max_errors(const cal::ImuCalibration& c, const synth::UnitTruth& t) {
-  Errors e;
-  for (double temp = c.min_degC; temp <= c.max_degC + 1e-9; temp += 0.25) {
-    const auto k = c.at(temp);
-    const auto b = t.bias_mps2(temp), g = t.gain(temp), bg = t.gyro_bias_radps(temp);
-    for (size_t a = 0; a < 3; ++a) {
-      e.bias_mps2 = std::max(e.bias_mps2, std::abs(k.accel_bias_mps2[a] - b[a]));
-      e.gain = std::max(e.gain, std::abs(k.accel_gain[a] / g[a] - 1.0));
-      e.gyro_radps = std::max(e.gyro_radps, std::abs(k.gyro_bias_radps[a] - bg[a]));
-    }
-  }
-  return e;
-}
+using synth::max_errors;
+using Errors = synth::CalibrationErrors;
 }  // namespace
 
 int main(int argc, char** argv) {

@@ -335,24 +335,23 @@ BoomBending Scene::bending(double t_s) const {
                      frames[1].translation(), q.q1_rad);
 }
 
-Eigen::Isometry3d Scene::world_from_unit(int unit, double t_s) {
-  const crane::JointState q = unit == 1 ? joints(t_s) : tracks(t_s);
+Eigen::Isometry3d Scene::world_from_base(const crane::JointState& q) const {
   const auto tilt = chassis_tilt(q);
   Eigen::Isometry3d T_wb = Eigen::Isometry3d::Identity();
   T_wb.linear() =
       (Eigen::AngleAxisd(tilt[0], Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(tilt[1], Eigen::Vector3d::UnitY()))
           .toRotationMatrix();
-  return T_wb * base_from_unit(unit, q, true);
+  return T_wb;
+}
+
+Eigen::Isometry3d Scene::world_from_unit(int unit, double t_s) {
+  const crane::JointState q = unit == 1 ? joints(t_s) : tracks(t_s);
+  return world_from_base(q) * base_from_unit(unit, q, true);
 }
 
 Eigen::Isometry3d Scene::rigid_world_from_unit(int unit, double t_s) {
   const crane::JointState q = unit == 1 ? joints(t_s) : tracks(t_s);
-  const auto tilt = chassis_tilt(q);
-  Eigen::Isometry3d T_wb = Eigen::Isometry3d::Identity();
-  T_wb.linear() =
-      (Eigen::AngleAxisd(tilt[0], Eigen::Vector3d::UnitX()) * Eigen::AngleAxisd(tilt[1], Eigen::Vector3d::UnitY()))
-          .toRotationMatrix();
-  return T_wb * kinematics_.unit_frame(unit, q);
+  return world_from_base(q) * kinematics_.unit_frame(unit, q);
 }
 
 SensorTruth Scene::sample(int unit, double t_s) {

@@ -46,22 +46,7 @@ std::vector<std::vector<cal::PoseData>> make_poses(const synth::SessionSpec& spe
   return out;
 }
 
-struct Errors {
-  double bias_mps2 = 0, gain = 0, gyro_radps = 0;
-};
-Errors max_errors(const cal::ImuCalibration& c, const synth::UnitTruth& t) {
-  Errors e;
-  for (double temp = c.min_degC; temp <= c.max_degC; temp += 0.25) {
-    const auto k = c.at(temp);
-    const auto b = t.bias_mps2(temp), g = t.gain(temp), bg = t.gyro_bias_radps(temp);
-    for (size_t a = 0; a < 3; ++a) {
-      e.bias_mps2 = std::max(e.bias_mps2, std::abs(k.accel_bias_mps2[a] - b[a]));
-      e.gain = std::max(e.gain, std::abs(k.accel_gain[a] / g[a] - 1.0));
-      e.gyro_radps = std::max(e.gyro_radps, std::abs(k.gyro_bias_radps[a] - bg[a]));
-    }
-  }
-  return e;
-}
+using synth::max_errors;
 std::vector<std::string> names(size_t n) {
   std::vector<std::string> v;
   for (size_t p = 0; p < n; ++p) v.push_back("pose" + std::to_string(p) + ".tsv");

@@ -116,4 +116,18 @@ void write_recording(const std::filesystem::path& path, const std::vector<protoc
   if (!out) throw std::runtime_error(path.string() + ": write failed");
 }
 
+CalibrationErrors max_errors(const ImuCalibration& c, const UnitTruth& t) {
+  CalibrationErrors e;
+  for (double temp = c.min_degC; temp <= c.max_degC + 1e-9; temp += 0.25) {
+    const auto k = c.at(temp);
+    const auto b = t.bias_mps2(temp), g = t.gain(temp), bg = t.gyro_bias_radps(temp);
+    for (size_t a = 0; a < 3; ++a) {
+      e.bias_mps2 = std::max(e.bias_mps2, std::abs(k.accel_bias_mps2[a] - b[a]));
+      e.gain = std::max(e.gain, std::abs(k.accel_gain[a] / g[a] - 1.0));
+      e.gyro_radps = std::max(e.gyro_radps, std::abs(k.gyro_bias_radps[a] - bg[a]));
+    }
+  }
+  return e;
+}
+
 }  // namespace boomsense::calibration::synth

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "boomsense/calibration/imu_calibration.hpp"
 #include "boomsense/calibration/preprocess.hpp"
 #include "boomsense/protocol/recording.hpp"
 
@@ -58,6 +59,14 @@ struct PoseDisturbance {
 std::vector<protocol::RecordingRow> generate_pose(const SessionSpec& spec, const std::vector<UnitTruth>& units,
                                                   const Vec3& gravity_dir, size_t pose_index,
                                                   const std::vector<PoseDisturbance>& disturbance = {});
+
+// The largest errors of a fitted calibration against the truth over the
+// calibration's temperature range, in 0.25 degC steps, both ends:
+// accelerometer bias, relative gain error, gyro bias.
+struct CalibrationErrors {
+  double bias_mps2 = 0, gain = 0, gyro_radps = 0;
+};
+CalibrationErrors max_errors(const ImuCalibration& c, const UnitTruth& t);
 
 // Writes rows as a recording with a header comment.
 void write_recording(const std::filesystem::path& path, const std::vector<protocol::RecordingRow>& rows);

@@ -10,18 +10,9 @@
 #include "boomsense/can/pose_output.hpp"
 #include "boomsense/can/reference.hpp"
 
-namespace bc = boomsense::can;
+#include "pose_output_toml_error.hpp"
 
-namespace {
-std::string error_of(const std::string& toml) {
-  try {
-    bc::parse_pose_output_toml(toml, "crane.toml", bc::ReferenceLayout{});
-  } catch (const std::runtime_error& e) {
-    return e.what();
-  }
-  return {};
-}
-}  // namespace
+namespace bc = boomsense::can;
 
 TEST(PoseOutput, GivenNoTableThenDefaultsArePgnFF11FromB0AtPriority3AndDecodeWithTheReferenceCode) {
   const bc::PoseOutputConfig c = bc::parse_pose_output_toml("version = 1\n", "crane.toml", bc::ReferenceLayout{});
@@ -60,17 +51,20 @@ TEST(PoseOutput, GivenATableThenItsKeysApplyAndTheNameIsRead) {
 }
 
 TEST(PoseOutput, GivenAddressesTheEcuOrJ1939OwnThenRefusedNamingTheRule) {
-  EXPECT_NE(error_of("[can.output]\nsource_address = 0x80\n").find("is the ECU's"), std::string::npos);
-  EXPECT_NE(error_of("[can.output]\nsource_address = 250\n").find("reserved by J1939"), std::string::npos);
-  EXPECT_NE(error_of("[can.output]\nsource_address = 255\n").find("can.output.source_address"), std::string::npos);
-  EXPECT_NE(error_of("[can.output]\nlength = 9\n").find("one frame"), std::string::npos);
-  EXPECT_NE(error_of("[can.output]\nname = \"x\"\n").find("can.output.name"), std::string::npos);
-  EXPECT_NE(error_of("[can.output.q2]\nstart_byte = 7\n").find("can.output: q2 does not fit"), std::string::npos);
+  EXPECT_NE(pose_output_toml_error("[can.output]\nsource_address = 0x80\n").find("is the ECU's"), std::string::npos);
+  EXPECT_NE(pose_output_toml_error("[can.output]\nsource_address = 250\n").find("reserved by J1939"),
+            std::string::npos);
+  EXPECT_NE(pose_output_toml_error("[can.output]\nsource_address = 255\n").find("can.output.source_address"),
+            std::string::npos);
+  EXPECT_NE(pose_output_toml_error("[can.output]\nlength = 9\n").find("one frame"), std::string::npos);
+  EXPECT_NE(pose_output_toml_error("[can.output]\nname = \"x\"\n").find("can.output.name"), std::string::npos);
+  EXPECT_NE(pose_output_toml_error("[can.output.q2]\nstart_byte = 7\n").find("can.output: q2 does not fit"),
+            std::string::npos);
   // The ECU on another address moves the rule with it.
   bc::ReferenceLayout ecu;
   ecu.source = 0xB0;
   EXPECT_THROW(bc::parse_pose_output_toml("", "crane.toml", ecu), std::runtime_error);
-  EXPECT_TRUE(error_of("[can.output]\nsource_address = 0x81\n").empty());
+  EXPECT_TRUE(pose_output_toml_error("[can.output]\nsource_address = 0x81\n").empty());
 }
 
 TEST(AddressClaim, GivenCompetingClaimsThenTheSmallerNameWinsAndOurEchoIsIgnored) {

@@ -16,6 +16,8 @@
 #include "boomsense/can/reference.hpp"
 #include "boomsense/can/standard_output.hpp"
 
+#include "pose_output_toml_error.hpp"
+
 namespace bc = boomsense::can;
 
 namespace {
@@ -70,15 +72,6 @@ constexpr Spn kVertical{5, 1, 16, 0.01, -320.0};
 constexpr Spn kLateralFom{7, 1, 2, 1, 0};
 constexpr Spn kLongitudinalFom{7, 3, 2, 1, 0};
 constexpr Spn kVerticalFom{7, 5, 2, 1, 0};
-
-std::string error_of(const std::string& toml) {
-  try {
-    bc::parse_pose_output_toml(toml, "crane.toml", bc::ReferenceLayout{});
-  } catch (const std::runtime_error& e) {
-    return e.what();
-  }
-  return {};
-}
 
 }  // namespace
 
@@ -220,29 +213,32 @@ TEST(StandardOutput, GivenMessagesStandardThenThreeSensorsWithTheirOwnAddressesA
 }
 
 TEST(StandardOutput, GivenABadStandardTableThenRefusedNamingFileLineAndReason) {
-  EXPECT_EQ(error_of("[can.output]\nmessages = [\"both\"]\n"),
+  EXPECT_EQ(pose_output_toml_error("[can.output]\nmessages = [\"both\"]\n"),
             "crane.toml:2: can.output.messages: 'both' is not \"proprietary\" or \"standard\" (each at most once)");
-  EXPECT_EQ(error_of("[can.output]\nmessages = []\n"),
+  EXPECT_EQ(pose_output_toml_error("[can.output]\nmessages = []\n"),
             "crane.toml:2: can.output.messages must be a list of \"proprietary\" and \"standard\"");
-  EXPECT_EQ(error_of("[can.output]\nmessages = [\"standard\"]\n[[can.output.sensor]]\nunit = 5\n"),
+  EXPECT_EQ(pose_output_toml_error("[can.output]\nmessages = [\"standard\"]\n[[can.output.sensor]]\nunit = 5\n"),
             "crane.toml:4: can.output.sensor 1: unit must be an integer 2..4");
-  EXPECT_EQ(error_of("[can.output]\nmessages = [\"standard\"]\n[[can.output.sensor]]\nunti = 3\n"),
+  EXPECT_EQ(pose_output_toml_error("[can.output]\nmessages = [\"standard\"]\n[[can.output.sensor]]\nunti = 3\n"),
             "crane.toml:4: unknown key 'can.output.sensor.unti' (unit, source_address, name, priority)");
-  EXPECT_EQ(error_of("[can.output]\n[[can.output.sensor]]\nunit = 3\n"),
+  EXPECT_EQ(pose_output_toml_error("[can.output]\n[[can.output.sensor]]\nunit = 3\n"),
             "crane.toml:2: can.output.sensor needs messages = [..., \"standard\"]");
   // Two sensors on one address, a sensor on the proprietary message's or the ECU's.
-  EXPECT_NE(error_of("[can.output]\nmessages = [\"standard\"]\n[[can.output.sensor]]\nsource_address = 0xC0\n"
-                     "[[can.output.sensor]]\nsource_address = 0xC0\n")
+  EXPECT_NE(
+      pose_output_toml_error("[can.output]\nmessages = [\"standard\"]\n[[can.output.sensor]]\nsource_address = 0xC0\n"
+                             "[[can.output.sensor]]\nsource_address = 0xC0\n")
+          .find("taken by another message"),
+      std::string::npos);
+  EXPECT_NE(pose_output_toml_error("[can.output]\nmessages = [\"proprietary\", \"standard\"]\n[[can.output.sensor]]\n"
+                                   "source_address = 0xB0\n")
                 .find("taken by another message"),
             std::string::npos);
-  EXPECT_NE(error_of("[can.output]\nmessages = [\"proprietary\", \"standard\"]\n[[can.output.sensor]]\n"
-                     "source_address = 0xB0\n")
-                .find("taken by another message"),
-            std::string::npos);
-  EXPECT_NE(error_of("[can.output]\nmessages = [\"standard\"]\n[[can.output.sensor]]\nsource_address = 0x80\n")
-                .find("is the ECU's"),
-            std::string::npos);
-  EXPECT_NE(error_of("[can.output]\nmessages = [\"standard\"]\n[[can.output.sensor]]\nsource_address = 250\n")
-                .find("reserved by J1939"),
-            std::string::npos);
+  EXPECT_NE(
+      pose_output_toml_error("[can.output]\nmessages = [\"standard\"]\n[[can.output.sensor]]\nsource_address = 0x80\n")
+          .find("is the ECU's"),
+      std::string::npos);
+  EXPECT_NE(
+      pose_output_toml_error("[can.output]\nmessages = [\"standard\"]\n[[can.output.sensor]]\nsource_address = 250\n")
+          .find("reserved by J1939"),
+      std::string::npos);
 }

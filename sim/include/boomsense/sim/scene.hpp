@@ -59,6 +59,8 @@ class Scene final : public UnitMotionSource {
   crane::JointState commanded(double t_s) const;
   // Chassis roll and pitch (rad): R_world_base = Rx(roll) Ry(pitch).
   std::array<double, 2> chassis_tilt(const crane::JointState& q) const;
+  // The chassis' frame in the world at joints q: its tilt alone.
+  Eigen::Isometry3d world_from_base(const crane::JointState& q) const;
   // The unit's true frame: rigid chain, boom deflection, mounting.
   Eigen::Isometry3d world_from_unit(int unit, double t_s);
   // The rigid Table 1/2 frame at the same joints (no deflection, no mounting).
