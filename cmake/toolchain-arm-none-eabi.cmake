@@ -1,15 +1,7 @@
 # Cross-build for bare-metal Cortex-M4 with Debian's arm-none-eabi GCC
 # (gcc-arm-none-eabi, libnewlib-arm-none-eabi). Used by the firmware-qemu
 # preset (QEMU mps2-an386) and test/firmware/qemu_server_test.sh.
-set(CMAKE_SYSTEM_NAME Generic)
-set(CMAKE_SYSTEM_PROCESSOR arm)
-set(CMAKE_C_COMPILER arm-none-eabi-gcc)
-set(CMAKE_CXX_COMPILER arm-none-eabi-g++)
-set(CMAKE_ASM_COMPILER arm-none-eabi-gcc)
-set(CMAKE_OBJCOPY arm-none-eabi-objcopy CACHE FILEPATH "")
-set(CMAKE_SIZE arm-none-eabi-size CACHE FILEPATH "")
-# No OS to link a test program against.
-set(CMAKE_TRY_COMPILE_TARGET_TYPE STATIC_LIBRARY)
+include(${CMAKE_CURRENT_LIST_DIR}/arm-none-eabi-gcc.cmake)
 
 # Cortex-M4F: Thumb-2, single-precision FPU, hard-float ABI.
 set(BOOMSENSE_ARM_FLAGS "-mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16 -ffunction-sections -fdata-sections")
@@ -18,7 +10,3 @@ set(CMAKE_C_FLAGS_INIT "${BOOMSENSE_ARM_FLAGS}")
 # no atexit registration of destructors.
 set(CMAKE_CXX_FLAGS_INIT "${BOOMSENSE_ARM_FLAGS} -fno-exceptions -fno-rtti -fno-threadsafe-statics -fno-use-cxa-atexit")
 set(CMAKE_EXE_LINKER_FLAGS_INIT "-nostartfiles --specs=nano.specs --specs=nosys.specs -Wl,--gc-sections")
-
-set(CMAKE_FIND_ROOT_PATH_MODE_PROGRAM NEVER)
-set(CMAKE_FIND_ROOT_PATH_MODE_LIBRARY ONLY)
-set(CMAKE_FIND_ROOT_PATH_MODE_INCLUDE ONLY)

@@ -21,14 +21,7 @@
 # BOOMSENSE_TEENSY_CORE_FLAGS), and -fno-threadsafe-statics everywhere (no
 # threads: no guard calls into libstdc++). firmware/teensy/platformio.ini
 # states the same. Soft float: the MK20DX256 has no FPU.
-set(CMAKE_SYSTEM_NAME Generic)
-set(CMAKE_SYSTEM_PROCESSOR arm)
-set(CMAKE_C_COMPILER arm-none-eabi-gcc)
-set(CMAKE_CXX_COMPILER arm-none-eabi-g++)
-set(CMAKE_ASM_COMPILER arm-none-eabi-gcc)
-set(CMAKE_OBJCOPY arm-none-eabi-objcopy CACHE FILEPATH "")
-set(CMAKE_SIZE arm-none-eabi-size CACHE FILEPATH "")
-set(CMAKE_TRY_COMPILE_TARGET_TYPE STATIC_LIBRARY)
+include(${CMAKE_CURRENT_LIST_DIR}/arm-none-eabi-gcc.cmake)
 
 set(BOOMSENSE_FIRMWARE_BOARD teensy32 CACHE STRING "Firmware board: qemu (mps2-an386) or teensy32")
 
@@ -46,7 +39,3 @@ foreach(lang C CXX)
   set(CMAKE_${lang}_FLAGS_RELEASE "-O2" CACHE STRING "Teensyduino's \"Faster\"")
 endforeach()
 set(CMAKE_EXE_LINKER_FLAGS_INIT "${_teensy_cpu} -Wl,--gc-sections,--relax --specs=nano.specs")
-
-set(CMAKE_FIND_ROOT_PATH_MODE_PROGRAM NEVER)
-set(CMAKE_FIND_ROOT_PATH_MODE_LIBRARY ONLY)
-set(CMAKE_FIND_ROOT_PATH_MODE_INCLUDE ONLY)
