@@ -92,6 +92,10 @@ $B calib imu --calib "$work/lc" "$ds"/calib/pose_*.tsv >/dev/null 2>&1 || fail "
 $B calib pose --config "$ds/crane.toml" --calib "$work/lc" --levels "$ds/motion/cal_levels.csv" "$ds/motion/cal.tsv" \
   >"$work/levels.txt" 2>"$work/levels.err" || { cat "$work/levels.err" >&2; fail "calib pose --levels"; }
 grep -q 'no ECU: [0-9]* level readings used' "$work/levels.txt" || { cat "$work/levels.txt" >&2; fail "levels report"; }
+# This drive rests at one reach with the readings against gravity: the
+# chassis' lean cannot be told from the column's axis, and that is said.
+grep -q 'warning: the drive lacks: rests at one reach' "$work/levels.err" "$work/levels.txt" ||
+  { cat "$work/levels.err" >&2; fail "no warning of the lean that one reach leaves unseen"; }
 grep -q '"envelope"' "$work/lc/pose.json" || fail "pose.json without its envelope"
 $B replay --config "$ds/crane.toml" --calib "$work/lc" --angles "$work/la.csv" "$ds/motion/eval.tsv" >/dev/null 2>&1 ||
   fail "replay after --levels"
