@@ -358,7 +358,8 @@ PoseDriveReport fit_pose_levels(const calibration_files::PipelineInputs& in, con
       // carries it (0.3-0.5 deg on the fleet's development cranes whose
       // drives rested at one reach). Said, since no fit can tell it.
       const auto [lo, hi] = std::minmax_element(reach.begin(), reach.end());
-      ho.lacks.push_back("rests at one reach (" + flow::fmt(1, *lo) + ".." + flow::fmt(1, *hi) + " m estimated,"
+      ho.lacks.push_back("rests at one reach (" + flow::fmt(1, *lo) + ".." + flow::fmt(1, *hi) +
+                         " m estimated,"
                          " 1 m of spread needed) with the readings against gravity: the chassis' lean towards the "
                          "load cannot be told from the column's axis and goes into the lift; rest at short and at long "
                          "reach, or read the level against the crane's column (zeroed on it)");
