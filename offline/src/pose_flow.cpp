@@ -271,7 +271,7 @@ pose::PoseCalibration choose_and_fit(const std::vector<pose::ModelSample>& with_
                                      const std::vector<pose::ModelSample>& without_gyros,
                                      const pose::PoseModelTerms& allowed, const PoseDriveParams& params,
                                      const pose::PoseCalibration& base, size_t rests, size_t slews,
-                                     const std::string& what, HeldOutReport& ho) {
+                                     const std::string& what, HeldOutReport& ho, GyroDecision gyros) {
   const auto select = [&](const std::vector<pose::ModelSample>& s) {
     if (!params.forced_terms) return pose::select_pose_model(s, allowed, params.model);
     pose::ModelSelection given;
@@ -282,15 +282,24 @@ pose::PoseCalibration choose_and_fit(const std::vector<pose::ModelSample>& with_
   };
   ho.with_gyros = select(with_gyros);
   ho.without_gyros = select(without_gyros);
-  const auto best = [](const pose::ModelSelection& sel) {
-    double b = std::numeric_limits<double>::infinity();
-    for (const auto& t : sel.tried) b = std::min(b, t.score());
+  const auto best = [](const pose::ModelSelection& sel) -> const pose::HeldOutScore* {
+    const pose::HeldOutScore* b = nullptr;
+    for (const auto& t : sel.tried)
+      if (!b || t.score() < b->score()) b = &t;
     return b;
   };
-  const double best_on = best(ho.with_gyros), best_off = best(ho.without_gyros);
+  const pose::HeldOutScore *on = best(ho.with_gyros), *off = best(ho.without_gyros);
+  const double inf = std::numeric_limits<double>::infinity();
+  const double best_on = on ? on->score() : inf, best_off = off ? off->score() : inf;
   bool any_gyro = false;
   for (const auto& g : base.gyro) any_gyro = any_gyro || g.has_value();
-  ho.gyros_used = any_gyro && best_on < (1.0 - params.gyro_min_gain) * best_off;
+  // pose::GyroDecision (pose_model.hpp). Requiring the correction to help had,
+  // without an ECU, dropped one the parts scored as a tie (fleet
+  // development crane 310: 0.184 without, 0.187 with) and left the
+  // uncorrected gyros' +-0.5 deg, one sign per slew direction. With the
+  // ECU the same veto-only rule changed 3 of 12 development cranes, better
+  // and worse (301 worse, 304 mixed, 311 better): that flow keeps its rule.
+  ho.gyros_used = any_gyro && on && off && pose::keep_gyro_correction(*on, *off, gyros, params.gyro_min_gain);
   ho.gyro_decision = std::string("gyros' correction ") + (ho.gyros_used ? "kept" : "not kept") +
                      ": held-out lift + transfer " + fmt(3, best_off) + " deg without, " + fmt(3, best_on) + " with";
   const pose::ModelSelection& chosen = ho.gyros_used ? ho.with_gyros : ho.without_gyros;

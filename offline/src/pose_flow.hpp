@@ -91,6 +91,8 @@ void refine_gyros_by_gravity(const crane::Kinematics& kin, const UnitLog& log, c
                              const PoseDriveParams& params, pose::PoseCalibration& base, HeldOutReport& ho,
                              const std::vector<int>& units = {2, 3, 4, 5});
 
+using GyroDecision = pose::GyroDecision;
+
 // The held-out choice with the gyros corrected and without (or the terms
 // given), the final fit on every part, the calibration around it: betas,
 // model, accelerometers, gyros, envelope (from the samples' reference),
@@ -99,7 +101,8 @@ pose::PoseCalibration choose_and_fit(const std::vector<pose::ModelSample>& with_
                                      const std::vector<pose::ModelSample>& without_gyros,
                                      const pose::PoseModelTerms& allowed, const PoseDriveParams& params,
                                      const pose::PoseCalibration& base, size_t rests, size_t slews,
-                                     const std::string& what, HeldOutReport& ho);
+                                     const std::string& what, HeldOutReport& ho,
+                                     GyroDecision gyros = GyroDecision::kMustHelp);
 
 // What a drive lacks for the terms (calib pose warns each).
 void note_lacks(double q2_lo, double q2_hi, double q3_lo, double q3_hi, size_t rests,

@@ -466,8 +466,8 @@ PoseDriveReport fit_pose_levels(const calibration_files::PipelineInputs& in, con
   allowed.lever_arms = slew_samples >= 300;
   allowed.bend_inner = allowed.bend_outer = level_rests >= 4;
   allowed.unit2 = with_u2 * 2 >= samples.size();
-  pose::PoseCalibration cal =
-      flow::choose_and_fit(samples, samples_plain, allowed, params, base, rests.size(), slews.size(), what, ho);
+  pose::PoseCalibration cal = flow::choose_and_fit(samples, samples_plain, allowed, params, base, rests.size(),
+                                                   slews.size(), what, ho, flow::GyroDecision::kVetoOnly);
   // The envelope: the whole drive, as the estimate saw it.
   cal.envelope.q2_min_rad = cal.envelope.q3_min_rad = 1e9;
   cal.envelope.q2_max_rad = cal.envelope.q3_max_rad = -1e9;

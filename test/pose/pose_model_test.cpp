@@ -277,3 +277,21 @@ TEST(PoseModel, GivenABestTermThatWinsByOnePartThenTheNextThatWinsOnEveryPartIsK
   ASSERT_EQ(steps.size(), 1u);
   EXPECT_NE(steps[0].find("idle not kept"), std::string::npos) << steps[0];
 }
+
+TEST(PoseModel, GivenAGyroCorrectionThePartsScoreAsATieThenOnlyTheVetoRuleKeepsIt) {
+  const bp::HeldOutScore without = scored(0.184, {{0, 0.017}, {1, 0.017}, {2, 0.017}, {3, 0.017}});
+  const bp::HeldOutScore tie = scored(0.187, {{0, 0.016}, {1, 0.019}, {2, 0.016}, {3, 0.019}});
+  EXPECT_FALSE(bp::keep_gyro_correction(tie, without, bp::GyroDecision::kMustHelp, 0.02));
+  EXPECT_TRUE(bp::keep_gyro_correction(tie, without, bp::GyroDecision::kVetoOnly, 0.02));
+  // Worse by more than 2 %, but by one part only: within chance, kept.
+  const bp::HeldOutScore one_bad = scored(0.200, {{0, 0.030}, {1, 0.016}, {2, 0.016}, {3, 0.016}});
+  EXPECT_TRUE(bp::keep_gyro_correction(one_bad, without, bp::GyroDecision::kVetoOnly, 0.02));
+  // Worse on every part: vetoed by both rules.
+  const bp::HeldOutScore worse = scored(0.200, {{0, 0.020}, {1, 0.020}, {2, 0.020}, {3, 0.020}});
+  EXPECT_FALSE(bp::keep_gyro_correction(worse, without, bp::GyroDecision::kVetoOnly, 0.02));
+  EXPECT_FALSE(bp::keep_gyro_correction(worse, without, bp::GyroDecision::kMustHelp, 0.02));
+  // Better by 2 % or more: kept by both.
+  const bp::HeldOutScore better = scored(0.170, {{0, 0.015}, {1, 0.015}, {2, 0.015}, {3, 0.015}});
+  EXPECT_TRUE(bp::keep_gyro_correction(better, without, bp::GyroDecision::kMustHelp, 0.02));
+  EXPECT_TRUE(bp::keep_gyro_correction(better, without, bp::GyroDecision::kVetoOnly, 0.02));
+}

@@ -345,6 +345,13 @@ std::optional<size_t> choose_next_term(const HeldOutScore& current, const std::v
   return std::nullopt;
 }
 
+bool keep_gyro_correction(const HeldOutScore& with, const HeldOutScore& without, GyroDecision rule, double min_gain) {
+  if (rule == GyroDecision::kMustHelp) return with.score() < (1.0 - min_gain) * without.score();
+  if (!(with.score() > (1.0 + min_gain) * without.score())) return true;
+  const PartGain loss = paired_part_gain(with, without);  // > 0: the parts fare better without
+  return !(loss.mean_deg2 > loss.standard_error_deg2);
+}
+
 ModelSelection select_pose_model(const std::vector<ModelSample>& samples, const PoseModelTerms& allowed,
                                  const PoseModelParams& params) {
   ModelSelection sel;

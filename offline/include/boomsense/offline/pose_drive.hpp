@@ -84,7 +84,8 @@ struct PoseDriveParams {
   // The model's terms given (calib pose --terms) instead of chosen held out.
   std::optional<pose::PoseModelTerms> forced_terms;
   double lever_probe_m = 0.1;  // the clamp offset the lever-arm replays shift the units by [m]
-  double gyro_min_gain = 0.02; // the gyros' correction must lower the held-out score by this share
+  double gyro_min_gain = 0.02;  // the share by which the gyros' correction must lower the held-out score (with the
+                                // ECU), or may raise it (without; flow::GyroDecision)
 };
 
 // Turns the pipeline's angle outputs into pose samples (attach before the run).

@@ -165,6 +165,18 @@ struct TermCandidate {
 std::optional<size_t> choose_next_term(const HeldOutScore& current, const std::vector<TermCandidate>& round,
                                        const PoseModelParams& params, std::vector<std::string>& steps);
 
+// How the model's held-out parts judge the gyros' correction, each unit's
+// having passed its own held-out test before (the ECU's rates, or gravity
+// between rests). kMustHelp: kept when it lowers the best score by
+// min_gain; the ECU's parts hold every moving sample against the
+// reference, so they see what the gyros do. kVetoOnly: kept unless it
+// raises the score by min_gain and beyond chance (the standard error of
+// its per-part losses); without an ECU the parts have a reference at the
+// rests and in a few slews only, where a correction that matters most in
+// slews scores as a tie.
+enum class GyroDecision { kMustHelp, kVetoOnly };
+bool keep_gyro_correction(const HeldOutScore& with, const HeldOutScore& without, GyroDecision rule, double min_gain);
+
 struct ModelSelection {
   PoseModelTerms chosen;
   std::vector<HeldOutScore> tried;  // in the order tried; tried[0] is the offsets alone
