@@ -202,7 +202,7 @@ void refine_accelerometers(const calibration_files::PipelineInputs& in, const cr
 
 void refine_gyros_by_gravity(const crane::Kinematics& kin, const UnitLog& log, const std::vector<DriveRest>& rests,
                              const PoseDriveParams& params, pose::PoseCalibration& base, HeldOutReport& ho,
-                             const std::vector<int>& units) {
+                             const std::vector<int>& units, bool again) {
   for (int k : units) {
     if (!params.gyro_by_gravity || k < 2 || k > 5) continue;
     std::vector<pose::RestTurn> turns;
@@ -232,7 +232,8 @@ void refine_gyros_by_gravity(const crane::Kinematics& kin, const UnitLog& log, c
       }
       turns.push_back(std::move(t));
     }
-    const auto& g = base.gyro[static_cast<size_t>(k)];
+    const std::optional<pose::UnitGyroCalibration> first = base.gyro[static_cast<size_t>(k)];
+    const auto& g = again ? std::optional<pose::UnitGyroCalibration>{} : first;
     std::vector<Eigen::Vector3d> measured;
     if (g && g->joint_axis) measured.push_back(*g->joint_axis);
     if (g && g->slew_travel_rad > 0) measured.push_back(g->slew_axis);
@@ -241,10 +242,13 @@ void refine_gyros_by_gravity(const crane::Kinematics& kin, const UnitLog& log, c
     const std::string label = "unit " + std::to_string(k) + " gyro: ";
     const auto said = std::find_if(ho.gyro_refinement.begin(), ho.gyro_refinement.end(),
                                    [&](const std::string& line) { return line.starts_with(label); });
+    const std::string line =
+        label + r.why +
+        (again && !r.kept && first ? " (against the refined accelerometer; the first refinement kept)" : "");
     if (said != ho.gyro_refinement.end())
-      *said = label + r.why;  // refined again: in its place
+      *said = line;  // refined again: in its place
     else
-      ho.gyro_refinement.push_back(label + r.why);
+      ho.gyro_refinement.push_back(line);
     if (!r.kept) continue;
     const Eigen::Matrix3d d = r.correction * c0.inverse();
     pose::UnitGyroCalibration refined;
@@ -271,7 +275,7 @@ pose::PoseCalibration choose_and_fit(const std::vector<pose::ModelSample>& with_
                                      const std::vector<pose::ModelSample>& without_gyros,
                                      const pose::PoseModelTerms& allowed, const PoseDriveParams& params,
                                      const pose::PoseCalibration& base, size_t rests, size_t slews,
-                                     const std::string& what, HeldOutReport& ho, GyroDecision gyros) {
+                                     const std::string& what, HeldOutReport& ho, pose::GyroDecision gyros) {
   const auto select = [&](const std::vector<pose::ModelSample>& s) {
     if (!params.forced_terms) return pose::select_pose_model(s, allowed, params.model);
     pose::ModelSelection given;

@@ -86,12 +86,12 @@ void refine_accelerometers(const calibration_files::PipelineInputs& in, const cr
 // The gyro corrections of units 2..5 (those `units` names, when given)
 // refined by gravity between consecutive rests (gyro_refinement.hpp), the
 // rests' up vectors through base.accel; base.gyro as the starting point
-// (none: identity). A unit refined again has its report line replaced.
+// (none: identity). `again`: a second refinement, from the identity against
+// refined accelerometers; one that is not kept leaves base.gyro as it was.
+// A unit refined again has its report line replaced.
 void refine_gyros_by_gravity(const crane::Kinematics& kin, const UnitLog& log, const std::vector<DriveRest>& rests,
                              const PoseDriveParams& params, pose::PoseCalibration& base, HeldOutReport& ho,
-                             const std::vector<int>& units = {2, 3, 4, 5});
-
-using GyroDecision = pose::GyroDecision;
+                             const std::vector<int>& units = {2, 3, 4, 5}, bool again = false);
 
 // The held-out choice with the gyros corrected and without (or the terms
 // given), the final fit on every part, the calibration around it: betas,
@@ -102,7 +102,7 @@ pose::PoseCalibration choose_and_fit(const std::vector<pose::ModelSample>& with_
                                      const pose::PoseModelTerms& allowed, const PoseDriveParams& params,
                                      const pose::PoseCalibration& base, size_t rests, size_t slews,
                                      const std::string& what, HeldOutReport& ho,
-                                     GyroDecision gyros = GyroDecision::kMustHelp);
+                                     pose::GyroDecision gyros = pose::GyroDecision::kMustHelp);
 
 // What a drive lacks for the terms (calib pose warns each).
 void note_lacks(double q2_lo, double q2_hi, double q3_lo, double q3_hi, size_t rests,

@@ -259,22 +259,10 @@ PoseDriveReport fit_pose_levels(const calibration_files::PipelineInputs& in, con
   // 2..4 only (refine_accelerometers' units): unit 5's gyro, which the
   // column's cone used, stays. A refit that is not kept leaves the first.
   {
-    const auto first = base.gyro;
     std::vector<int> moved;
     for (int k = 2; k <= 4; ++k)
-      if (base.accel[static_cast<size_t>(k)]) {
-        base.gyro[static_cast<size_t>(k)].reset();
-        moved.push_back(k);
-      }
-    flow::refine_gyros_by_gravity(kin, log, rests, params, base, ho, moved);
-    for (int k : moved) {
-      const auto u = static_cast<size_t>(k);
-      if (base.gyro[u] || !first[u]) continue;
-      base.gyro[u] = first[u];
-      const std::string label = "unit " + std::to_string(k) + " gyro: ";
-      for (auto& line : ho.gyro_refinement)
-        if (line.starts_with(label)) line += " (against the refined accelerometer; the first refinement kept)";
-    }
+      if (base.accel[static_cast<size_t>(k)]) moved.push_back(k);
+    flow::refine_gyros_by_gravity(kin, log, rests, params, base, ho, moved, /*again=*/true);
   }
 
   // 5. Provisional offsets from the readings and the rests' accelerometers,
@@ -467,7 +455,7 @@ PoseDriveReport fit_pose_levels(const calibration_files::PipelineInputs& in, con
   allowed.bend_inner = allowed.bend_outer = level_rests >= 4;
   allowed.unit2 = with_u2 * 2 >= samples.size();
   pose::PoseCalibration cal = flow::choose_and_fit(samples, samples_plain, allowed, params, base, rests.size(),
-                                                   slews.size(), what, ho, flow::GyroDecision::kVetoOnly);
+                                                   slews.size(), what, ho, pose::GyroDecision::kVetoOnly);
   // The envelope: the whole drive, as the estimate saw it.
   cal.envelope.q2_min_rad = cal.envelope.q3_min_rad = 1e9;
   cal.envelope.q2_max_rad = cal.envelope.q3_max_rad = -1e9;

@@ -328,7 +328,7 @@ std::optional<size_t> choose_next_term(const HeldOutScore& current, const std::v
       return std::nullopt;  // the rest score worse still
     }
     const PartGain gain = paired_part_gain(current, c.score);
-    if (params.one_standard_error && !(gain.mean_deg2 > gain.standard_error_deg2)) {
+    if (params.one_standard_error && !gain.beyond_chance()) {
       std::snprintf(line, sizeof line,
                     "%s not kept: held-out lift + transfer %.3f -> %.3f deg, but its gain over the %zu parts "
                     "(%.4f deg^2 a part) is within one standard error (%.4f)",
@@ -348,8 +348,7 @@ std::optional<size_t> choose_next_term(const HeldOutScore& current, const std::v
 bool keep_gyro_correction(const HeldOutScore& with, const HeldOutScore& without, GyroDecision rule, double min_gain) {
   if (rule == GyroDecision::kMustHelp) return with.score() < (1.0 - min_gain) * without.score();
   if (!(with.score() > (1.0 + min_gain) * without.score())) return true;
-  const PartGain loss = paired_part_gain(with, without);  // > 0: the parts fare better without
-  return !(loss.mean_deg2 > loss.standard_error_deg2);
+  return !paired_part_gain(with, without).beyond_chance();  // the parts fare better without
 }
 
 ModelSelection select_pose_model(const std::vector<ModelSample>& samples, const PoseModelTerms& allowed,

@@ -85,7 +85,7 @@ struct PoseDriveParams {
   std::optional<pose::PoseModelTerms> forced_terms;
   double lever_probe_m = 0.1;  // the clamp offset the lever-arm replays shift the units by [m]
   double gyro_min_gain = 0.02;  // the share by which the gyros' correction must lower the held-out score (with the
-                                // ECU), or may raise it (without; flow::GyroDecision)
+                                // ECU), or may raise it (without; pose::GyroDecision)
 };
 
 // Turns the pipeline's angle outputs into pose samples (attach before the run).

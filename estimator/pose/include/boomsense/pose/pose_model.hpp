@@ -146,6 +146,8 @@ HeldOutScore heldout_score(const std::vector<ModelSample>& samples, const PoseMo
 struct PartGain {
   double mean_deg2 = 0, standard_error_deg2 = 0;
   size_t parts = 0;
+  // Positive by more than one standard error: not the luck of a few parts.
+  bool beyond_chance() const { return mean_deg2 > standard_error_deg2; }
 };
 PartGain paired_part_gain(const HeldOutScore& before, const HeldOutScore& after);
 
