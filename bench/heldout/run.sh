@@ -28,7 +28,11 @@
 # is complete (every file, rows over the truth's duration, headers) before
 # crane_eval.py runs on it. Prints one table: per crane and mode, and the
 # mean of the RESULT figures per mode (crane-dev's rows too with
-# --crane-dev). Exit 1 if a crane is incomplete or an evaluation fails.
+# --crane-dev), with each crane's own facts from session_facts.py beside
+# them: the ECU's own transfer error at the evaluation drive's rests (what
+# the ECU flow inherits from its reference) and the largest change of a
+# joint unit's temperature between the two drives (the mean row: of its
+# size). Exit 1 if a crane is incomplete or an evaluation fails.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 cranes=3
@@ -67,14 +71,22 @@ status=0
 declare -a names results
 
 evaluate() {  # evaluate NAME DIR: crane_eval.py's RESULT line per mode into results[]; reports in DIR.MODE.eval.txt
-  local name=$1 dir=$2 mode flag out
+  local name=$1 dir=$2 mode flag out facts
+  # The crane's own facts (session_facts.py): the ECU's error at the
+  # evaluation drive's rests and the units' temperature change between the
+  # drives, appended to each mode's RESULT.
+  if ! facts=$(/usr/bin/python3 $here/session_facts.py "$dir"); then
+    echo "run.sh: $name: session_facts.py failed" >&2
+    status=1
+    return
+  fi
   for mode in ${modes//,/ }; do
     flag=
     [[ $mode == levels ]] && flag=--levels
     out=$work/$(basename "$2").$mode.eval.txt
     if /usr/bin/python3 "$eval_py" --data "$dir" --cmd "$B" $flag >"$out" 2>&1 && grep -q '^RESULT ' "$out"; then
       names+=("$name, $mode")
-      results+=("$(grep '^RESULT ' "$out" | tail -1)")
+      results+=("$(grep '^RESULT ' "$out" | tail -1) ${facts#FACTS }")
     else
       echo "run.sh: $name ($mode): evaluation failed: $(tail -1 "$out")" >&2
       status=1
@@ -114,14 +126,18 @@ n = int(sys.argv[1])
 names, lines = sys.argv[2:2 + n], sys.argv[2 + n:2 + 2 * n]
 cols = [('lift_rmse', 'lift RMSE'), ('transfer_rmse', 'transfer RMSE'), ('slew_max', 'max in slews'),
         ('span_acc_all', 'right span, all'), ('detected', 'detected'), ('n_ref', 'strikes'),
-        ('mae_span', 'MAE span'), ('fp', 'false, strike rec.'), ('fp_motion', 'false, eval drive')]
+        ('mae_span', 'MAE span'), ('fp', 'false, strike rec.'), ('fp_motion', 'false, eval drive'),
+        ('transfer_mean', 'transfer mean'), ('ecu_transfer_mean', "ECU's own transfer error"),
+        ('temp_change', 'largest unit temperature change, degC')]
 rows = []
 for name, line in zip(names, lines):
     kv = dict(x.split('=', 1) for x in line.split()[1:])
+    kv['temp_change'] = max((float(kv['temp_change_u%d' % k]) for k in (3, 4, 5)), key=abs)
     rows.append((name, {k: float(kv[k]) for k, _ in cols}))
 print('| crane | ' + ' | '.join(h for _, h in cols) + ' |')
 print('|---' * (len(cols) + 1) + '|')
-fmt = lambda k, v: ('%d' % v) if k in ('detected', 'n_ref', 'fp', 'fp_motion') else ('%.3f' % v)
+fmt = lambda k, v: ('%d' % v) if k in ('detected', 'n_ref', 'fp', 'fp_motion') else \
+    ('%+.1f' % v) if k == 'temp_change' else ('%.3f' % v)
 for name, r in rows:
     print('| %s | ' % name + ' | '.join(fmt(k, r[k]) for k, _ in cols) + ' |')
 for mode in sorted({name.rsplit(', ', 1)[1] for name, _ in rows}):
@@ -129,7 +145,7 @@ for mode in sorted({name.rsplit(', ', 1)[1] for name, _ in rows}):
     if not held:
         continue
     kind = rows[0][0].split()[0]
-    mean = {k: sum(r[k] for r in held) / len(held) for k, _ in cols}
+    mean = {k: sum(abs(r[k]) if k == 'temp_change' else r[k] for r in held) / len(held) for k, _ in cols}
     print('| mean of %d %s, %s | ' % (len(held), kind, mode) +
           ' | '.join('%.3f' % mean[k] if k not in ('detected', 'n_ref', 'fp', 'fp_motion') else '%.1f' % mean[k]
                      for k, _ in cols) + ' |')

@@ -1,0 +1,161 @@
+#!/usr/bin/env python3
+"""What a crane's sessions give the ECU flow to start from, for reading its figures.
+
+    session_facts.py DIR
+
+DIR is a folder in crane-dev's layout (shared/crane-dev/README.md). Prints one
+line
+
+    FACTS ecu_lift_mean=.. ecu_lift_rmse=.. ecu_transfer_mean=.. ecu_transfer_rmse=..
+          ecu_rests=N temp_change_u3=.. temp_change_u4=.. temp_change_u5=..
+
+- ecu_*: the ECU's own error (CAN log minus truth, deg) at the evaluation
+  drive's rests (every joint still within 1e-4 rad/s). `calib pose --can`
+  fits the units to the ECU, so these are the part of the ECU flow's error
+  that the reference itself brings; the levels flow does not have it.
+- temp_change_uK: unit K's mean temperature in the evaluation drive minus
+  that in the calibration drive (deg C; K = 3, 4, 5, the units the joint
+  angles use). The pose calibration is fitted at the calibration drive's
+  temperatures; at others only `calib imu`'s temperature table carries it.
+
+The ECU frame is INTERFACES.md section 3's (id 0x0CFF1080, q1..q3 int16 LE
+1e-4 rad); a crane.toml with its own [can] layout is refused. Exit 1 with one
+line naming the file when an input is missing or holds no usable row.
+"""
+
+import math
+import os
+import sys
+
+REFERENCE_ID = '0CFF1080'
+REST_RATE_RADPS = 1e-4
+
+
+class Bad(Exception):
+    pass
+
+
+def read_truth(path):
+    rows = []
+    with open(path) as f:
+        header = f.readline().strip()
+        if header != 'time_s,q1,q2,q3,q4':
+            raise Bad('%s: header %r, expected time_s,q1,q2,q3,q4' % (path, header))
+        for n, line in enumerate(f, 2):
+            p = line.strip().split(',')
+            if len(p) != 5:
+                raise Bad('%s:%d: %d fields, expected 5' % (path, n, len(p)))
+            rows.append([float(x) for x in p])
+    if len(rows) < 3:
+        raise Bad('%s: fewer than 3 rows' % path)
+    return rows
+
+
+def read_ecu(path):
+    """(time_s, q2, q3) of each reference frame of a candump -l log."""
+    out = []
+    with open(path) as f:
+        for line in f:
+            if '#' not in line or ')' not in line:
+                continue
+            stamp, _, frame = line.split()[:3]
+            ident, data = frame.split('#', 1)
+            if ident.upper() != REFERENCE_ID or len(data) < 12:
+                continue
+            b = bytes.fromhex(data[:16])
+            q = [int.from_bytes(b[i:i + 2], 'little', signed=True) * 1e-4 for i in (2, 4)]
+            out.append((float(stamp.strip('()')), q[0], q[1]))
+    if not out:
+        raise Bad('%s: no frame with id %s' % (path, REFERENCE_ID))
+    return out
+
+
+def ecu_error_at_rests(ecu, truth):
+    """Mean and RMS of ECU - truth (deg) for q2 and q3 where no joint moves."""
+    t = [r[0] for r in truth]
+    still = [False] * len(truth)
+    for i in range(1, len(truth) - 1):
+        dt = t[i + 1] - t[i - 1]
+        if dt <= 0:
+            continue
+        still[i] = all(abs(truth[i + 1][k] - truth[i - 1][k]) / dt < REST_RATE_RADPS for k in (1, 2, 3))
+    e2, e3 = [], []
+    j = 0
+    for ts, q2, q3 in ecu:
+        while j + 1 < len(t) and t[j + 1] <= ts:
+            j += 1
+        if j + 1 >= len(t) or ts < t[0] or not (still[j] and still[j + 1]):
+            continue
+        w = (ts - t[j]) / (t[j + 1] - t[j])
+        tq2 = truth[j][2] + w * (truth[j + 1][2] - truth[j][2])
+        tq3 = truth[j][3] + w * (truth[j + 1][3] - truth[j][3])
+        e2.append(math.degrees(q2 - tq2))
+        e3.append(math.degrees(q3 - tq3))
+    if not e2:
+        raise Bad('no ECU frame at a rest of the evaluation drive')
+
+    def stats(e):
+        return sum(e) / len(e), math.sqrt(sum(x * x for x in e) / len(e))
+    return stats(e2), stats(e3), len(e2)
+
+
+def unit_serials(path):
+    units, section = {}, None
+    with open(path) as f:
+        for line in f:
+            s = line.split('#', 1)[0].strip()
+            if s.startswith('['):
+                section = s.strip('[]').strip()
+                if section == 'can':
+                    raise Bad('%s: a [can] layout of its own (this script reads the contract layout only)' % path)
+                continue
+            if section == 'units' and '=' in s:
+                k, v = (x.strip() for x in s.split('=', 1))
+                units[int(k)] = v
+    if not all(k in units for k in (3, 4, 5)):
+        raise Bad('%s: [units] lacks unit 3, 4 or 5' % path)
+    return units
+
+
+def mean_temperatures(path, serials):
+    """Mean temperature (deg C, MPU-6050: raw / 340 + 36.53) per serial."""
+    s, n = {x: 0.0 for x in serials}, {x: 0 for x in serials}
+    with open(path) as f:
+        for line in f:
+            p = line.split()
+            if len(p) != 13 or p[7] not in s:
+                continue
+            s[p[7]] += int(p[6]) / 340.0 + 36.53
+            n[p[7]] += 1
+    missing = [x for x in serials if n[x] == 0]
+    if missing:
+        raise Bad('%s: no row of serial %s' % (path, missing[0]))
+    return {x: s[x] / n[x] for x in serials}
+
+
+def main():
+    if len(sys.argv) != 2:
+        print('usage: session_facts.py DIR', file=sys.stderr)
+        return 2
+    d = sys.argv[1]
+    try:
+        for f in ('crane.toml', 'motion/eval_truth.csv', 'motion/eval_can.log', 'motion/cal.tsv', 'motion/eval.tsv'):
+            if not os.path.isfile(os.path.join(d, f)):
+                raise Bad('%s: missing' % os.path.join(d, f))
+        units = unit_serials(os.path.join(d, 'crane.toml'))
+        (m2, r2), (m3, r3), n = ecu_error_at_rests(read_ecu(os.path.join(d, 'motion/eval_can.log')),
+                                                   read_truth(os.path.join(d, 'motion/eval_truth.csv')))
+        serials = [units[k] for k in (3, 4, 5)]
+        cal = mean_temperatures(os.path.join(d, 'motion/cal.tsv'), serials)
+        ev = mean_temperatures(os.path.join(d, 'motion/eval.tsv'), serials)
+    except (Bad, OSError, ValueError) as e:
+        print('session_facts.py: error: %s' % e, file=sys.stderr)
+        return 1
+    change = ' '.join('temp_change_u%d=%+.1f' % (k, ev[units[k]] - cal[units[k]]) for k in (3, 4, 5))
+    print('FACTS ecu_lift_mean=%.3f ecu_lift_rmse=%.3f ecu_transfer_mean=%.3f ecu_transfer_rmse=%.3f ecu_rests=%d %s'
+          % (m2, r2, m3, r3, n, change))
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,5 @@
+# The held-out bench's helper scripts (bench/heldout): what they report from a
+# crane folder they are given, and what they refuse. Pure Python, seconds.
+boomsense_add_script_test(NAME bench_session_facts TIMEOUT 60
+  COMMAND ${BOOMSENSE_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/session_facts_test.py
+          ${PROJECT_SOURCE_DIR}/bench/heldout/session_facts.py)
