@@ -75,10 +75,11 @@ evaluate() {  # evaluate NAME DIR: crane_eval.py's RESULT line per mode into res
   # The crane's own facts (session_facts.py): the ECU's error at the
   # evaluation drive's rests and the units' temperature change between the
   # drives, appended to each mode's RESULT.
+  # A side figure: when it cannot be had the crane is still scored.
   if ! facts=$(/usr/bin/python3 $here/session_facts.py "$dir"); then
-    echo "run.sh: $name: session_facts.py failed" >&2
-    status=1
-    return
+    echo "run.sh: $name: warning: no session facts (above); the columns say nan" >&2
+    facts="FACTS ecu_lift_mean=nan ecu_lift_rmse=nan ecu_transfer_mean=nan ecu_transfer_rmse=nan ecu_rests=0"
+    facts+=" temp_change_u3=nan temp_change_u4=nan temp_change_u5=nan"
   fi
   for mode in ${modes//,/ }; do
     flag=
@@ -147,7 +148,8 @@ for mode in sorted({name.rsplit(', ', 1)[1] for name, _ in rows}):
     kind = rows[0][0].split()[0]
     mean = {k: sum(abs(r[k]) if k == 'temp_change' else r[k] for r in held) / len(held) for k, _ in cols}
     print('| mean of %d %s, %s | ' % (len(held), kind, mode) +
-          ' | '.join('%.3f' % mean[k] if k not in ('detected', 'n_ref', 'fp', 'fp_motion') else '%.1f' % mean[k]
+          ' | '.join('%.1f' % mean[k] if k in ('detected', 'n_ref', 'fp', 'fp_motion') else
+                     '%.1f (size)' % mean[k] if k == 'temp_change' else '%.3f' % mean[k]
                      for k, _ in cols) + ' |')
 EOF
 exit $status
