@@ -308,25 +308,31 @@ def case_slow_terminal(rig):
     figures = []
     for what, extra in (("--live view", ["--config", CRANE, "--calib", CALIB, "--live"]), ("status line", [])):
         count = 100
-        base = free_port_block(count)
-        r, w = small_pipe()
         duration = scaled(8)
-        sender = UdpServer(base, [UNIT1]).start()
-        tag = "live" if extra else "status"
-        try:
-            t0 = time.monotonic()
-            client = client_with_stdout(rig, tag, w, "--count", str(count), "--base-port", str(base), *extra,
-                                        "--output", rig.path(tag), "--duration-s", str(duration),
-                                        "--no-command-channel")
-            os.close(w)
+        # 100 servers' ports, free when picked: a test running beside this
+        # one may bind one of them before the client does. The client then
+        # exits at once naming it; a fresh block is tried (at most twice).
+        for attempt in range(3):
+            base = free_port_block(count)
+            r, w = small_pipe()
+            sender = UdpServer(base, [UNIT1]).start()
+            tag = ("live" if extra else "status") + (str(attempt) if attempt else "")
             try:
-                rc = client.wait(timeout=duration + scaled(15))
-            except subprocess.TimeoutExpired:
-                raise Failure(f"{what}: the client did not end at --duration-s with its stdout not read")
-            took = time.monotonic() - t0
-        finally:
-            sender.stop()
-            os.close(r)
+                t0 = time.monotonic()
+                client = client_with_stdout(rig, tag, w, "--count", str(count), "--base-port", str(base), *extra,
+                                            "--output", rig.path(tag), "--duration-s", str(duration),
+                                            "--no-command-channel")
+                os.close(w)
+                try:
+                    rc = client.wait(timeout=duration + scaled(15))
+                except subprocess.TimeoutExpired:
+                    raise Failure(f"{what}: the client did not end at --duration-s with its stdout not read")
+                took = time.monotonic() - t0
+            finally:
+                sender.stop()
+                os.close(r)
+            if rc == 0 or "Address already in use" not in rig.stderr_of(tag):
+                break
         check(rc == 0, f"{what}: client exit {rc}: " + rig.stderr_of(tag)[-600:])
         rows = read_recording(only_file(rig.dir, tag + "_"))
         check(len(rows) > 0.5 * sender.sent, f"{what}: {len(rows)} of {sender.sent} frames recorded")

@@ -118,9 +118,12 @@ def receive(sock, stop, size=65536, timeout_s=0.2, stream=True):
 
 
 def free_port_pair(rng=random.Random()):
-    """An even UDP port P with TCP P+1 free too (ctest may run tests in parallel)."""
+    """An even UDP port P with TCP P+1 free too (ctest may run tests in parallel).
+    Below Linux's ephemeral range (32768 up): a socket that sends without
+    binding, such as a test's own sender, takes its port from there, and so
+    could take one of a block that was free a moment before."""
     for _ in range(200):
-        port = rng.randrange(20000, 40000, 2)
+        port = rng.randrange(20000, 32000, 2)
         if _pair_free(port):
             return port
     raise Failure("no free port pair")
