@@ -29,6 +29,7 @@ when an input is missing, malformed or holds no usable row.
 import math
 import os
 import sys
+import tomllib
 
 REFERENCE_ID = '0CFF1080'
 REST_RATE_RADPS = 1e-4
@@ -124,23 +125,21 @@ def ecu_error_at_rests(ecu, truth, where):
 
 
 def unit_serials(path):
-    units, section = {}, None
-    with open(path) as f:
-        for line in f:
-            s = line.split('#', 1)[0].strip()
-            if s.startswith('['):
-                section = s.strip('[]').strip()
-            key = s.split('=', 1)[0].strip() if '=' in s and not s.startswith('[') else ''
-            full = (section + '.' + key if section and key else section or key) if s else ''
-            if full == 'can.reference' or full.startswith('can.reference.') or \
-                    (section == 'can' and key.startswith('reference')):
-                raise Bad('%s: a [can.reference] layout of its own (this script reads the contract layout only)'
-                          % path)
-            if section == 'units' and key:
-                try:
-                    units[int(key)] = s.split('=', 1)[1].strip().strip('"\'')
-                except ValueError:
-                    raise Bad('%s: [units] key %r is not a unit number' % (path, key)) from None
+    """Unit number -> serial (as the recordings write it) from crane.toml's [units]."""
+    try:
+        with open(path, 'rb') as f:
+            crane = tomllib.load(f)
+    except tomllib.TOMLDecodeError as e:
+        raise Bad('%s: %s' % (path, e)) from None
+    can = crane.get('can', {})
+    if isinstance(can, dict) and 'reference' in can:
+        raise Bad('%s: a [can.reference] layout of its own (this script reads the contract layout only)' % path)
+    units = {}
+    for key, serial in crane.get('units', {}).items():
+        try:
+            units[int(key)] = str(serial)
+        except ValueError:
+            raise Bad('%s: [units] key %r is not a unit number' % (path, key)) from None
     if not all(k in units for k in (3, 4, 5)):
         raise Bad('%s: [units] lacks unit 3, 4 or 5' % path)
     return units
