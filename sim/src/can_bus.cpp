@@ -82,7 +82,7 @@ bool CanTraffic::dropped(double t) {
   if (p_.dropout_rate_per_s <= 0) return false;
   while (t > dropout_end_s_) {
     dropout_start_s_ = std::max(dropout_end_s_, 0.0) + rng_.exponential(1.0 / p_.dropout_rate_per_s);
-    dropout_end_s_ = dropout_start_s_ + rng_.uniform(p_.dropout_s[0], p_.dropout_s[1]);
+    dropout_end_s_ = dropout_start_s_ + rng_.uniform(p_.dropout_s);
   }
   return t >= dropout_start_s_;
 }

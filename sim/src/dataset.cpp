@@ -26,8 +26,6 @@ constexpr double kPi = std::numbers::pi;
 constexpr uint64_t kStreamSerials = 4000, kStreamEpochs = 4100, kStreamSessions = 4200, kStreamPoses = 4300,
                    kStreamFormat = 4400, kStreamReference = 4500, kStreamCoverage = 4600, kStreamLevels = 4700;
 
-double draw(Rng& rng, const Range& r) { return rng.uniform(r[0], r[1]); }
-
 // A row as INTERFACES section 2 allows it: padded (the client's format) or
 // plain tab-separated (recordings made elsewhere).
 std::string plain_row(const protocol::RecordingRow& r) {
@@ -107,7 +105,7 @@ void write_truth_joints(const std::filesystem::path& path, Scene& scene, double 
 void narrow_calibration_ranges(SimParams& p, Rng& rng) {
   auto& m = p.motion;
   const auto narrow = [&](double& lo, double& hi) {
-    const double width = draw(rng, p.dataset.cal_drive_range_share) * (hi - lo);
+    const double width = rng.uniform(p.dataset.cal_drive_range_share) * (hi - lo);
     const double start = rng.uniform(lo, hi - width);
     lo = start;
     hi = start + width;
@@ -167,7 +165,7 @@ SessionSummary run_dataset(const SimParams& base, const crane::CraneConfig& cran
     s.epoch_us = static_cast<int64_t>(std::llround(epoch_s * 1e6));
     s.params = params;
     Rng weather(stream_seed(s.seed, 1));
-    s.params.thermal.ambient_degC = draw(weather, ds.session_ambient_degC);
+    s.params.thermal.ambient_degC = weather.uniform(ds.session_ambient_degC);
     return s;
   };
   const crane::Kinematics kin(crane.geometry);
@@ -201,8 +199,8 @@ SessionSummary run_dataset(const SimParams& base, const crane::CraneConfig& cran
         R[u] = fixture_rotation(faces[u][static_cast<size_t>(k)], rng) *
                Eigen::AngleAxisd(askew.norm(), askew.normalized()).toRotationMatrix();
         ThermalModel& t = thermal[u];
-        t.start_degC = draw(rng, ds.pose_start_degC);
-        const double end = draw(rng, ds.pose_end_degC);
+        t.start_degC = rng.uniform(ds.pose_start_degC);
+        const double end = rng.uniform(ds.pose_end_degC);
         t.settle_degC = end + 10.0;
         t.time_constant_s = pose_s / std::log((t.start_degC - t.settle_degC) / (end - t.settle_degC));
       }

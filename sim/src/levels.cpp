@@ -13,7 +13,6 @@
 namespace boomsense::sim {
 namespace {
 constexpr double kPi = std::numbers::pi;
-double draw(Rng& rng, const Range& r) { return rng.uniform(r[0], r[1]); }
 }  // namespace
 
 // Rests of a programme: intervals of at least min_s over which no joint's
@@ -76,7 +75,7 @@ void write_level_readings(const std::filesystem::path& path, const Scene& scene,
                           std::vector<std::filesystem::path>& files) {
   Rng rng(seed);
   const auto rests = programme_rests(scene, duration_s, 2.0);
-  const auto wanted = static_cast<size_t>(std::lround(draw(rng, ds.level_rests)));
+  const auto wanted = static_cast<size_t>(std::lround(rng.uniform(ds.level_rests)));
   std::vector<size_t> chosen;
   for (size_t k = 0; k < std::min(wanted, rests.size()); ++k)
     chosen.push_back(wanted >= rests.size() ? k : (k * rests.size() + rests.size() / 2) / wanted);

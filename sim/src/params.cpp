@@ -4,10 +4,7 @@
 
 #include <cmath>
 #include <limits>
-#include <fstream>
 #include <span>
-#include <sstream>
-#include <stdexcept>
 #include <variant>
 
 #include <fmt/format.h>

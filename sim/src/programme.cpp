@@ -58,7 +58,7 @@ class Builder {
   void maybe_pause() {
     const auto& m = p_.motion;
     if (rng_.chance(m.pause_share)) {
-      pause(rng_.uniform(m.pause_range_s[0], m.pause_range_s[1]));
+      pause(rng_.uniform(m.pause_range_s));
     } else {
       pause(rng_.uniform(0.0, 0.3));
     }
@@ -118,7 +118,7 @@ class Builder {
       jolt(at_s, 1, p_.impacts.rigid_rad_per_mps2 * peak * side * share * std::min(1.0, lever / 5.0));
     }
   }
-  double contact() { return rng_.uniform(p_.waves.contact_time_s[0], p_.waves.contact_time_s[1]); }
+  double contact() { return rng_.uniform(p_.waves.contact_time_s); }
 
   Programme take(std::string name) {
     prog_.name = std::move(name);
@@ -144,7 +144,6 @@ class Builder {
 
 using Motion = std::function<void(Builder&)>;
 
-double draw(Rng& rng, const Range& r) { return rng.uniform(r[0], r[1]); }
 double sign(Rng& rng) { return rng.chance(0.5) ? 1.0 : -1.0; }
 
 Pose rates(const SimParams& p, double slew_degps, double scale = 1.0) {
@@ -153,10 +152,10 @@ Pose rates(const SimParams& p, double slew_degps, double scale = 1.0) {
           m.rotator_degps * kDeg * scale};
 }
 
-double ramp(Builder& b) { return draw(b.rng(), b.p().motion.ramp_range_s); }
-double abrupt(Builder& b) { return draw(b.rng(), b.p().motion.abrupt_ramp_range_s); }
-double rate_scale(Builder& b) { return draw(b.rng(), b.p().motion.rate_scale); }
-double amplitude_scale(Builder& b) { return draw(b.rng(), b.p().motion.amplitude_scale); }
+double ramp(Builder& b) { return b.rng().uniform(b.p().motion.ramp_range_s); }
+double abrupt(Builder& b) { return b.rng().uniform(b.p().motion.abrupt_ramp_range_s); }
+double rate_scale(Builder& b) { return b.rng().uniform(b.p().motion.rate_scale); }
+double amplitude_scale(Builder& b) { return b.rng().uniform(b.p().motion.amplitude_scale); }
 
 double clamp_joint(const SimParams& p, size_t j, double v) {
   const auto& m = p.motion;
@@ -210,8 +209,8 @@ void valve_knock(Builder& b, size_t joint, double at_s) {
     s = arc[3] + b.rng().uniform(0.3, 0.7);
   }
   const auto& bp = b.p().bait;
-  b.impact(at_s, s, draw(b.rng(), bp.valve_slam_peak_mps2), dir, false, "valve-slam",
-           draw(b.rng(), bp.valve_slam_rise_s));
+  b.impact(at_s, s, b.rng().uniform(bp.valve_slam_peak_mps2), dir, false, "valve-slam",
+           b.rng().uniform(bp.valve_slam_rise_s));
 }
 
 // A lever released abruptly: normal start, the valve slammed shut at the end;
@@ -234,7 +233,7 @@ void valve_slam(Builder& b) {
 void chassis_knock(Builder& b, double at_s) {
   const auto arc = line_arcs(b);
   const double phi = b.rng().uniform(0.0, 2.0 * kPi);
-  b.impact(at_s, arc.back() + b.rng().uniform(0.3, 1.5), draw(b.rng(), b.p().bait.chassis_knock_peak_mps2),
+  b.impact(at_s, arc.back() + b.rng().uniform(0.3, 1.5), b.rng().uniform(b.p().bait.chassis_knock_peak_mps2),
            {std::cos(phi), std::sin(phi), 0.0}, false, "chassis-knock", b.contact());
 }
 
@@ -242,7 +241,7 @@ void chassis_knock(Builder& b, double at_s) {
 void tool_touch(Builder& b) {
   b.label("tool-ground");
   joint_step(b, 1, -b.rng().uniform(3.0, 6.0) * kDeg, ramp(b), rate_scale(b), abrupt(b));
-  b.impact(b.now(), 0.0, draw(b.rng(), b.p().bait.tool_touch_peak_mps2), {0, 0, 1}, true, "tool-ground", b.contact());
+  b.impact(b.now(), 0.0, b.rng().uniform(b.p().bait.tool_touch_peak_mps2), {0, 0, 1}, true, "tool-ground", b.contact());
   b.pause(b.rng().uniform(0.8, 2.0));
   joint_step(b, 1, b.rng().uniform(3.0, 6.0) * kDeg, ramp(b), rate_scale(b));
 }
@@ -275,7 +274,7 @@ std::vector<std::pair<std::string, Motion>> elemental_motions(const SimParams& p
   auto sweep = [](double side) {
     return [=](Builder& b) {
       const auto& mp = b.p().motion;
-      slew(b, side * draw(b.rng(), mp.constant_slew_deg) * kDeg, draw(b.rng(), mp.constant_slew_degps), ramp(b));
+      slew(b, side * b.rng().uniform(mp.constant_slew_deg) * kDeg, b.rng().uniform(mp.constant_slew_degps), ramp(b));
       b.maybe_pause();
     };
   };
@@ -374,9 +373,9 @@ void drive(Builder& b, double duration_s) {
     const double u = b.rng().uniform();
     if (since_slew >= 3 || u < 0.2) {
       // Constant-rate slew: cruise for at least 2 s.
-      const double rate = draw(b.rng(), m.constant_slew_degps);
+      const double rate = b.rng().uniform(m.constant_slew_degps);
       const double r = ramp(b);
-      const double angle = std::max(draw(b.rng(), m.constant_slew_deg), rate * (2.5 + r));
+      const double angle = std::max(b.rng().uniform(m.constant_slew_deg), rate * (2.5 + r));
       const double side = sign(b.rng());
       b.label(side > 0 ? "slew-sweep-left" : "slew-sweep-right");
       slew(b, side * angle * kDeg, rate, r);
@@ -502,7 +501,7 @@ void strike_series(Builder& b, bool reversed) {
     } else {
       strike(b, b.now(), arcs[i]);
     }
-    b.pause(draw(b.rng(), im.interval_s));
+    b.pause(b.rng().uniform(im.interval_s));
     for (size_t k : bait_after) {
       if (k != i) continue;
       if (b.rng().chance(0.5)) {
@@ -510,7 +509,7 @@ void strike_series(Builder& b, bool reversed) {
       } else {
         chassis_knock(b, b.now());
       }
-      b.pause(draw(b.rng(), im.interval_s));
+      b.pause(b.rng().uniform(im.interval_s));
     }
   }
 }
@@ -567,12 +566,25 @@ Programme build_programme(ProgrammeKind kind, const SimParams& params, const cra
   Builder b(params, kinematics, stream_seed(seed, 1000),
             kind == ProgrammeKind::kStill ? initial : draw_start(params, start_rng));
   const auto list = elemental_motions(params);
-  auto run = [&](const std::vector<size_t>& order) {
-    for (size_t i : order) {
-      if (duration_s > 0 && b.now() >= duration_s) return;
-      b.label(list[i].first);
-      list[i].second(b);
-    }
+  // The scripted programmes open with a pause, then repeat their body
+  // (reshuffled) until duration_s is filled; once if duration_s is 0.
+  auto pause_then_repeat = [&](const auto& body) {
+    b.label("pause");
+    b.pause(params.motion.pause_s);
+    do {
+      body();
+    } while (duration_s > 0 && b.now() < duration_s);
+  };
+  // The elemental motions (indices into list), reshuffled each time round.
+  auto run_shuffled = [&](std::vector<size_t> motions) {
+    pause_then_repeat([&] {
+      shuffle(motions, b.rng());
+      for (size_t i : motions) {
+        if (duration_s > 0 && b.now() >= duration_s) return;
+        b.label(list[i].first);
+        list[i].second(b);
+      }
+    });
   };
   std::vector<size_t> order(list.size());
   for (size_t i = 0; i < order.size(); ++i) order[i] = i;
@@ -585,23 +597,13 @@ Programme build_programme(ProgrammeKind kind, const SimParams& params, const cra
       break;
     case ProgrammeKind::kMotion:
       name = "motion";
-      b.label("pause");
-      b.pause(params.motion.pause_s);
-      do {
-        shuffle(order, b.rng());
-        run(order);
-      } while (duration_s > 0 && b.now() < duration_s);
+      run_shuffled(order);
       break;
     case ProgrammeKind::kRandom: {
       name = "random";
       std::vector<size_t> tripled;
       for (int r = 0; r < 3; ++r) tripled.insert(tripled.end(), order.begin(), order.end());
-      b.label("pause");
-      b.pause(params.motion.pause_s);
-      do {
-        shuffle(tripled, b.rng());
-        run(tripled);
-      } while (duration_s > 0 && b.now() < duration_s);
+      run_shuffled(tripled);
       break;
     }
     case ProgrammeKind::kDrive:
@@ -610,12 +612,10 @@ Programme build_programme(ProgrammeKind kind, const SimParams& params, const cra
       break;
     case ProgrammeKind::kImpacts:
       name = "impacts";
-      b.label("pause");
-      b.pause(params.motion.pause_s);
-      do {
+      pause_then_repeat([&] {
         for (int s = 0; s < params.impacts.series; ++s) strike_series(b, s % 2 == 1);
         marker(b);
-      } while (duration_s > 0 && b.now() < duration_s);
+      });
       break;
   }
   Programme p = b.take(name);

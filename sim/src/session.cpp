@@ -14,6 +14,7 @@
 
 #include "boomsense/sim/can_bus.hpp"
 #include "boomsense/sim/rng.hpp"
+#include "boomsense/sim/scene.hpp"
 #include "levels.hpp"
 #include "session_io.hpp"
 
@@ -50,7 +51,7 @@ std::array<std::vector<Burst>, 3> draw_stalls(const TimingParams& p, uint64_t se
     Rng rng(stream_seed(seed, kStreamStalls + s));
     for (double t = rng.exponential(1.0 / p.stall_rate_per_s); t < t_end_s;
          t += rng.exponential(1.0 / p.stall_rate_per_s)) {
-      const double d = rng.uniform(p.stall_s[0], p.stall_s[1]);
+      const double d = rng.uniform(p.stall_s);
       stalls[s].push_back({t, d, 0.0});
       t += d;
     }

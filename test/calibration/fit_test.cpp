@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "boomsense/calibration/fit.hpp"
+#include "error_message.hpp"
 #include "synthetic_session.hpp"
 
 namespace cal = boomsense::calibration;
@@ -51,6 +52,13 @@ std::vector<std::string> names(size_t n) {
   std::vector<std::string> v;
   for (size_t p = 0; p < n; ++p) v.push_back("pose" + std::to_string(p) + ".tsv");
   return v;
+}
+
+// What calibrate_unit says when it refuses a unit's poses, recorded in the
+// first `files` of names(): "no error" when it takes them.
+std::string refusal(uint32_t serial, const std::vector<cal::PoseData>& poses, size_t files) {
+  return boomsense::testing::error_message([&] { cal::calibrate_unit(serial, poses, names(files), {}, nullptr); },
+                                           "no error");
 }
 }  // namespace
 
@@ -141,15 +149,10 @@ TEST(Session, GivenEightGoodPoses_WhenCalibrated_ThenAutoMethodScoresAndResidual
 
 TEST(Session, GivenFivePoses_ThenErrorNamesUnitAndFiles) {
   const auto poses = make_poses(small_spec(), {synth::make_truth(15, 5)}, 5);
-  try {
-    cal::calibrate_unit(15, poses[0], names(5), {}, nullptr);
-    FAIL();
-  } catch (const std::runtime_error& e) {
-    const std::string m = e.what();
-    EXPECT_NE(m.find("serial 15"), std::string::npos) << m;
-    EXPECT_NE(m.find("only 5 distinct"), std::string::npos) << m;
-    EXPECT_NE(m.find("pose0.tsv"), std::string::npos) << m;
-  }
+  const std::string m = refusal(15, poses[0], 5);
+  EXPECT_NE(m.find("serial 15"), std::string::npos) << m;
+  EXPECT_NE(m.find("only 5 distinct"), std::string::npos) << m;
+  EXPECT_NE(m.find("pose0.tsv"), std::string::npos) << m;
 }
 
 TEST(Session, GivenSevenRecordingsButTwoOfTheSamePose_ThenFewerThanSixDistinctIsAnError) {
@@ -180,15 +183,10 @@ TEST(Session, GivenTooNarrowTemperatureSweep_ThenErrorNamesUnitAndNarrowestFile)
   spec.start_degC = 20.0;
   spec.end_degC = 22.5;
   const auto poses = make_poses(spec, {synth::make_truth(18, 8)}, 6);
-  try {
-    cal::calibrate_unit(18, poses[0], names(6), {}, nullptr);
-    FAIL();
-  } catch (const std::runtime_error& e) {
-    const std::string m = e.what();
-    EXPECT_NE(m.find("serial 18"), std::string::npos) << m;
-    EXPECT_NE(m.find("temperature range"), std::string::npos) << m;
-    EXPECT_NE(m.find(".tsv"), std::string::npos) << m;
-  }
+  const std::string m = refusal(18, poses[0], 6);
+  EXPECT_NE(m.find("serial 18"), std::string::npos) << m;
+  EXPECT_NE(m.find("temperature range"), std::string::npos) << m;
+  EXPECT_NE(m.find(".tsv"), std::string::npos) << m;
 }
 
 TEST(Session, GivenAUnitMissingFromOneRecording_ThenWarningNamesUnitAndFile) {

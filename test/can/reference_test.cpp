@@ -8,6 +8,7 @@
 #include <random>
 
 #include "boomsense/can/j1939.hpp"
+#include "error_message.hpp"
 
 namespace bc = boomsense::can;
 namespace fs = std::filesystem;
@@ -17,6 +18,12 @@ bc::CanFrame frame_of(std::string_view line) {
   bc::CandumpRecord r;
   EXPECT_EQ(bc::parse_candump_line(line, r), bc::CandumpError::kOk) << line;
   return r.frame;
+}
+
+// What parse_reference_layout_toml says of a crane.toml text, or empty when
+// it takes it.
+std::string layout_error(const std::string& toml) {
+  return boomsense::testing::error_message([&] { bc::parse_reference_layout_toml(toml, "crane.toml"); });
 }
 
 fs::path write_temp(const std::string& name, const std::string& text) {
@@ -112,18 +119,10 @@ scale = 1e-4
 }
 
 TEST(Reference, TomlErrorsNameTheFileAndKey) {
-  try {
-    bc::parse_reference_layout_toml("[can.reference]\nsource_address = 300\n", "crane.toml");
-    FAIL();
-  } catch (const std::runtime_error& e) {
-    EXPECT_EQ(std::string(e.what()), "crane.toml:2: can.reference.source_address must be an integer 0..253");
-  }
-  try {
-    bc::parse_reference_layout_toml("[can.reference.q4]\nstart_byte = 7\n", "crane.toml");
-    FAIL();
-  } catch (const std::runtime_error& e) {
-    EXPECT_EQ(std::string(e.what()), "crane.toml:1: can.reference: q4 does not fit in the 8-byte message");
-  }
+  EXPECT_EQ(layout_error("[can.reference]\nsource_address = 300\n"),
+            "crane.toml:2: can.reference.source_address must be an integer 0..253");
+  EXPECT_EQ(layout_error("[can.reference.q4]\nstart_byte = 7\n"),
+            "crane.toml:1: can.reference: q4 does not fit in the 8-byte message");
   EXPECT_THROW(bc::parse_reference_layout_toml("[can.reference\n", "x.toml"), std::runtime_error);
   EXPECT_EQ(bc::parse_reference_layout_toml("[units]\n1 = 5\n", "c.toml").identifier(), 0x0CFF1080u);
 }
@@ -189,17 +188,6 @@ TEST(ReferenceLog, GivenBamTransportedReferencesAmongOtherTrafficWhenLoadedThenB
   EXPECT_EQ(log.lines_bad, 0u);
   fs::remove(path);
 }
-
-namespace {
-std::string layout_error(const std::string& toml) {
-  try {
-    bc::parse_reference_layout_toml(toml, "crane.toml");
-  } catch (const std::runtime_error& e) {
-    return e.what();
-  }
-  return {};
-}
-}  // namespace
 
 // Issue 24: a key this project does not read is a typo, not a default taken
 // silently; every level of [can], with the line of the key.

@@ -168,10 +168,7 @@ TEST(TransportRtsCts, ListenerReassemblesAnObservedSessionWithWindowsAndRetransm
 }
 
 TEST(TransportRtsCts, ResponderAnswersCtsWindowsAndEndOfMessageAck) {
-  bc::TransportParams p;
-  p.own_address = kCabin;
-  p.packets_per_cts = 2;
-  bc::TransportReassembler r(p);
+  bc::TransportReassembler r({.own_address = kCabin, .packets_per_cts = 2});
   bc::TransportOutput out;
   const auto data = payload(33);  // 5 packets
   r.push(bc::make_rts_frame(kPgn, kEcu, kCabin, data.size(), 0xFF, 0), out);
@@ -205,9 +202,7 @@ TEST(TransportRtsCts, ResponderAnswersCtsWindowsAndEndOfMessageAck) {
 }
 
 TEST(TransportRtsCts, ResponderAbortsWithTimeoutReasonWhenDataStopsForT2) {
-  bc::TransportParams p;
-  p.own_address = kCabin;
-  bc::TransportReassembler r(p);
+  bc::TransportReassembler r({.own_address = kCabin});
   bc::TransportOutput out;
   r.push(bc::make_rts_frame(kPgn, kEcu, kCabin, 20, 0xFF, 0), out);
   out.clear();
@@ -259,9 +254,7 @@ TEST(TransportRtsCts, SameSourceMayRunBamAndDirectedSessionAtOnce) {
 // Fuzz-style: random transport frames never crash and never leave more
 // sessions open than the limit.
 TEST(Transport, RandomTransportTrafficNeverCrashesAndRespectsTheSessionLimit) {
-  bc::TransportParams p;
-  p.own_address = kCabin;
-  p.max_sessions = 8;
+  const bc::TransportParams p{.own_address = kCabin, .max_sessions = 8};
   bc::TransportReassembler r(p);
   bc::TransportOutput out;
   std::mt19937 rng(11);

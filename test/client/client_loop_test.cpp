@@ -14,6 +14,7 @@
 #include "boomsense/client/client.hpp"
 #include "boomsense/daemon/net.hpp"
 #include "boomsense/protocol/datagram.hpp"
+#include "loopback.hpp"
 
 namespace bc = boomsense::client;
 namespace bp = boomsense::protocol;
@@ -21,28 +22,8 @@ namespace bd = boomsense::daemon;
 
 namespace {
 
-uint16_t free_udp_port() {
-  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
-  sockaddr_in a = bd::make_endpoint(*bd::parse_ipv4("127.0.0.1"), 0);
-  ::bind(fd, reinterpret_cast<sockaddr*>(&a), sizeof a);
-  socklen_t len = sizeof a;
-  getsockname(fd, reinterpret_cast<sockaddr*>(&a), &len);
-  ::close(fd);
-  return ntohs(a.sin_port);
-}
-
-std::vector<uint8_t> datagram(uint32_t session, uint32_t seq, uint32_t serial, int64_t send_us) {
-  bp::ImuFrame f;
-  f.serial = serial;
-  f.accel_raw[2] = 4096;
-  f.device_us = seq * 1000;
-  bp::DatagramRecord r;
-  r.send_time_us = send_us;
-  bp::encode_frame(f, r.frame_bytes);
-  std::vector<uint8_t> out(bp::kSingleFrameDatagramSize);
-  bp::encode_datagram({session, seq, 1}, &r, 1, out.data(), out.size());
-  return out;
-}
+using boomsense::testing::datagram;
+using boomsense::testing::free_udp_port;
 
 // Sends from `source` (127.0.0.1 or another loopback address) to 127.0.0.1:port.
 void send_from(const char* source, uint16_t port, const std::vector<uint8_t>& bytes) {

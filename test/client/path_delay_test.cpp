@@ -18,6 +18,7 @@
 #include "boomsense/daemon/net.hpp"
 #include "boomsense/protocol/datagram.hpp"
 #include "boomsense/server/command_channel.hpp"
+#include "loopback.hpp"
 
 namespace bc = boomsense::client;
 namespace bp = boomsense::protocol;
@@ -28,13 +29,7 @@ namespace {
 // A UDP port whose TCP port + 1 is free too.
 uint16_t free_port_pair() {
   for (int attempt = 0; attempt < 50; ++attempt) {
-    const int u = ::socket(AF_INET, SOCK_DGRAM, 0);
-    sockaddr_in a = bd::make_endpoint(*bd::parse_ipv4("127.0.0.1"), 0);
-    ::bind(u, reinterpret_cast<sockaddr*>(&a), sizeof a);
-    socklen_t len = sizeof a;
-    getsockname(u, reinterpret_cast<sockaddr*>(&a), &len);
-    ::close(u);
-    const uint16_t port = ntohs(a.sin_port);
+    const uint16_t port = boomsense::testing::free_udp_port();
     const int t = ::socket(AF_INET, SOCK_STREAM, 0);
     sockaddr_in b = bd::make_endpoint(*bd::parse_ipv4("127.0.0.1"), static_cast<uint16_t>(port + 1));
     const bool ok = port < 65534 && ::bind(t, reinterpret_cast<sockaddr*>(&b), sizeof b) == 0;
@@ -42,19 +37,6 @@ uint16_t free_port_pair() {
     if (ok) return port;
   }
   return 0;
-}
-
-std::vector<uint8_t> datagram(uint32_t seq, uint32_t serial) {
-  bp::ImuFrame f;
-  f.serial = serial;
-  f.accel_raw[2] = 4096;
-  f.device_us = seq * 1000;
-  bp::DatagramRecord r;
-  r.send_time_us = 1'700'000'000'000'000 + seq;
-  bp::encode_frame(f, r.frame_bytes);
-  std::vector<uint8_t> out(bp::kSingleFrameDatagramSize);
-  bp::encode_datagram({1, seq, 1}, &r, 1, out.data(), out.size());
-  return out;
 }
 
 void send_udp(uint16_t port, const std::vector<uint8_t>& bytes) {
@@ -100,8 +82,8 @@ TEST(ClientPathDelay, GivenAServerAnsweringPingsThenThePathLineIsWrittenBeforeTh
   // WHEN pings run for a while, then the unit's first frames arrive
   turn(40);
   ASSERT_TRUE(client.path_delay_us(0).has_value()) << "no round trip measured";
-  send_udp(port, datagram(0, 0x123456));
-  send_udp(port, datagram(1, 0x123456));
+  send_udp(port, boomsense::testing::datagram(1, 0, 0x123456, 1'700'000'000'000'000));
+  send_udp(port, boomsense::testing::datagram(1, 1, 0x123456, 1'700'000'000'000'001));
   client.send_command("ping");  // the user's own ping
   turn(20);
   client.drain_and_flush();

@@ -47,6 +47,12 @@ V feed(SequenceTracker& t, uint32_t session, uint32_t seq, int64_t t_us) {
 
 constexpr int64_t kSpan = SequenceTracker::kConfirmSpan_us;
 
+// Session 7 live at 1 kHz: frames 0..9 at 0..9 ms. Returns when the next is due.
+int64_t live_session(SequenceTracker& t) {
+  for (uint32_t q = 0; q < 10; ++q) feed(t, 7, q, q * 1000);
+  return 10'000;
+}
+
 TEST(SequenceTracker, GivenANewSessionWhileTheOldOneIsSilent_ThenItIsHeldUntilThreeDatagramsOverTheSpanConfirmIt) {
   SequenceTracker t;
   feed(t, 7, 500, 0);
@@ -68,8 +74,7 @@ TEST(SequenceTracker, GivenANewSessionWhileTheOldOneIsSilent_ThenItIsHeldUntilTh
 TEST(SequenceTracker, GivenABurstOfANewSessionWhileTheLiveOneGoesOn_ThenItIsNeverConfirmed) {
   // GIVEN a live session at 1 kHz
   SequenceTracker t;
-  int64_t now = 0;
-  for (uint32_t q = 0; q < 10; ++q, now += 1000) feed(t, 7, q, now);
+  int64_t now = live_session(t);
   // WHEN three datagrams of a forged session arrive in one burst, and more
   // of it keep coming between the real ones for longer than the span
   EXPECT_EQ(feed(t, 0xF0F0, 0, now), V::kHeld);
@@ -87,8 +92,7 @@ TEST(SequenceTracker, GivenABurstOfANewSessionWhileTheLiveOneGoesOn_ThenItIsNeve
 
 TEST(SequenceTracker, GivenABurstOfTheLiveSessionFarAhead_ThenItIsHeldAndTheLiveRunAbandonsIt) {
   SequenceTracker t;
-  int64_t now = 0;
-  for (uint32_t q = 0; q < 10; ++q, now += 1000) feed(t, 7, q, now);
+  int64_t now = live_session(t);
   for (uint32_t q = 0; q < 3; ++q) EXPECT_EQ(feed(t, 7, 1'000'009 + q, now), V::kHeld);  // one burst
   for (uint32_t q = 10; q < 5000; ++q, now += 1000) ASSERT_EQ(feed(t, 7, q, now), V::kNew) << q;
   EXPECT_EQ(t.lost(), 0u);
@@ -100,7 +104,7 @@ TEST(SequenceTracker, GivenABurstOfTheLiveSessionFarAhead_ThenItIsHeldAndTheLive
 
 TEST(SequenceTracker, GivenAStrayDatagramOfAnotherSession_ThenTheLiveSessionIsUndisturbed) {
   SequenceTracker t;
-  for (uint32_t q = 0; q < 10; ++q) feed(t, 7, q, q * 1000);
+  live_session(t);
   EXPECT_EQ(feed(t, 0xBAD, 123456, 10'000), V::kHeld);
   for (uint32_t q = 10; q < 20; ++q) EXPECT_EQ(feed(t, 7, q, q * 1000), V::kNew);
   EXPECT_EQ(t.lost(), 0u);
@@ -117,7 +121,7 @@ TEST(SequenceTracker, GivenOneDatagramOfManyFramesFarAhead_ThenItCannotConfirmIt
 
 TEST(SequenceTracker, GivenARealOutageLongerThanTheJumpLimit_ThenThreeDatagramsOverTheSpanResyncAndTheGapIsLost) {
   SequenceTracker t;
-  for (uint32_t q = 0; q < 10; ++q) feed(t, 7, q, q * 1000);
+  live_session(t);
   EXPECT_EQ(feed(t, 7, 5000, 5'000'000), V::kHeld);
   EXPECT_EQ(feed(t, 7, 5001, 5'001'000), V::kHeld);
   EXPECT_EQ(feed(t, 7, 5002, 5'002'000), V::kHeld);

@@ -7,17 +7,13 @@
 
 #include "boomsense/crane/config.hpp"
 #include "boomsense/protocol/files.hpp"
+#include "error_message.hpp"
 
 namespace bc = boomsense::crane;
 
 namespace {
 std::string error_of(const std::string& text) {
-  try {
-    bc::parse_crane_config(text, "crane.toml");
-  } catch (const std::runtime_error& e) {
-    return e.what();
-  }
-  return "";
+  return boomsense::testing::error_message([&] { bc::parse_crane_config(text, "crane.toml"); });
 }
 }  // namespace
 

@@ -34,6 +34,20 @@ int16_t read_word(SimI2cBus& bus, uint8_t reg) {
   return static_cast<int16_t>(static_cast<uint16_t>((rx[0] << 8) | rx[1]));
 }
 
+// Out of sleep on the gyro's PLL, with the low-pass filter setting given.
+void wake(SimI2cBus& bus, uint8_t config) {
+  write_reg(bus, mpu6050::kPwrMgmt1, 0x01);
+  write_reg(bus, mpu6050::kConfig, config);
+}
+
+// A noiseless part on its bus at t = 0, as most cases here start.
+struct Rig {
+  TiltedSpin motion;
+  SimClock clock{0};
+  SimMpu6050 mpu{motion, 1, 2, 3, kNoiseless};
+  SimI2cBus bus{clock, mpu, mpu6050::kAddress};
+};
+
 TEST(SimMpu6050, GivenPowerOnThenAsleepAndAnswersWhoAmI) {
   TiltedSpin motion;
   SimMpu6050 mpu(motion, 1, 2, 3, kNoiseless);
@@ -43,66 +57,51 @@ TEST(SimMpu6050, GivenPowerOnThenAsleepAndAnswersWhoAmI) {
 }
 
 TEST(SimMpu6050, GivenRangeSettingsThenScalesMeasurementsAccordingly) {
-  TiltedSpin motion;
-  SimClock clock(0);
-  SimMpu6050 mpu(motion, 1, 2, 3, kNoiseless);
-  SimI2cBus bus(clock, mpu, mpu6050::kAddress);
-  write_reg(bus, mpu6050::kPwrMgmt1, 0x01);
-  write_reg(bus, mpu6050::kConfig, 0x01);
-  write_reg(bus, mpu6050::kAccelConfig, mpu6050::kAccelFs8g);
-  write_reg(bus, mpu6050::kGyroConfig, mpu6050::kGyroFs500);
-  clock.advance_us(5'000);
-  EXPECT_EQ(read_word(bus, mpu6050::kAccelXoutH), 4096);
-  EXPECT_EQ(read_word(bus, mpu6050::kAccelXoutH + 4), -8192);
-  EXPECT_NEAR(read_word(bus, mpu6050::kAccelXoutH + 10), 3753, 1);  // 57.2958 * 65.5
-  EXPECT_EQ(read_word(bus, mpu6050::kAccelXoutH + 6), 3400);        // 10 degC * 340
+  Rig rig;
+  wake(rig.bus, 0x01);
+  write_reg(rig.bus, mpu6050::kAccelConfig, mpu6050::kAccelFs8g);
+  write_reg(rig.bus, mpu6050::kGyroConfig, mpu6050::kGyroFs500);
+  rig.clock.advance_us(5'000);
+  EXPECT_EQ(read_word(rig.bus, mpu6050::kAccelXoutH), 4096);
+  EXPECT_EQ(read_word(rig.bus, mpu6050::kAccelXoutH + 4), -8192);
+  EXPECT_NEAR(read_word(rig.bus, mpu6050::kAccelXoutH + 10), 3753, 1);  // 57.2958 * 65.5
+  EXPECT_EQ(read_word(rig.bus, mpu6050::kAccelXoutH + 6), 3400);        // 10 degC * 340
   // +-2 g saturates -2 g at full scale... just below: -2 g * 16384 = -32768.
-  write_reg(bus, mpu6050::kAccelConfig, 0x00);
-  clock.advance_us(2'000);
-  EXPECT_EQ(read_word(bus, mpu6050::kAccelXoutH + 4), -32768);
-  EXPECT_EQ(read_word(bus, mpu6050::kAccelXoutH), 16384);
+  write_reg(rig.bus, mpu6050::kAccelConfig, 0x00);
+  rig.clock.advance_us(2'000);
+  EXPECT_EQ(read_word(rig.bus, mpu6050::kAccelXoutH + 4), -32768);
+  EXPECT_EQ(read_word(rig.bus, mpu6050::kAccelXoutH), 16384);
 }
 
 TEST(SimMpu6050, GivenDlpfDisabledThenSamplesAtEightKilohertz) {
-  TiltedSpin motion;
-  SimClock clock(0);
-  SimMpu6050 mpu(motion, 1, 2, 3, kNoiseless);
-  SimI2cBus bus(clock, mpu, mpu6050::kAddress);
-  write_reg(bus, mpu6050::kPwrMgmt1, 0x01);
-  write_reg(bus, mpu6050::kConfig, 0x00);
-  EXPECT_EQ(mpu.sample_period_us(), 125u);
-  write_reg(bus, mpu6050::kConfig, 0x03);
-  write_reg(bus, mpu6050::kSmplrtDiv, 4);
-  EXPECT_EQ(mpu.sample_period_us(), 5000u);  // 1 kHz / 5
+  Rig rig;
+  wake(rig.bus, 0x00);
+  EXPECT_EQ(rig.mpu.sample_period_us(), 125u);
+  write_reg(rig.bus, mpu6050::kConfig, 0x03);
+  write_reg(rig.bus, mpu6050::kSmplrtDiv, 4);
+  EXPECT_EQ(rig.mpu.sample_period_us(), 5000u);  // 1 kHz / 5
 }
 
 TEST(SimMpu6050, WhenIntStatusReadThenDataReadyCleared) {
-  TiltedSpin motion;
-  SimClock clock(0);
-  SimMpu6050 mpu(motion, 1, 2, 3, kNoiseless);
-  SimI2cBus bus(clock, mpu, mpu6050::kAddress);
-  write_reg(bus, mpu6050::kPwrMgmt1, 0x01);
-  write_reg(bus, mpu6050::kConfig, 0x01);
-  write_reg(bus, mpu6050::kSmplrtDiv, 9);  // 100 Hz: no new sample between the two reads
-  clock.advance_us(3'000);
+  Rig rig;
+  wake(rig.bus, 0x01);
+  write_reg(rig.bus, mpu6050::kSmplrtDiv, 9);  // 100 Hz: no new sample between the two reads
+  rig.clock.advance_us(3'000);
   uint8_t reg = mpu6050::kIntStatus;
   uint8_t status = 0;
-  ASSERT_EQ(bus.write_read(mpu6050::kAddress, &reg, 1, &status, 1, 1000), I2cStatus::kOk);
+  ASSERT_EQ(rig.bus.write_read(mpu6050::kAddress, &reg, 1, &status, 1, 1000), I2cStatus::kOk);
   EXPECT_EQ(status & 1, 1);
-  ASSERT_EQ(bus.write_read(mpu6050::kAddress, &reg, 1, &status, 1, 1000), I2cStatus::kOk);
+  ASSERT_EQ(rig.bus.write_read(mpu6050::kAddress, &reg, 1, &status, 1, 1000), I2cStatus::kOk);
   EXPECT_EQ(status & 1, 0);
 }
 
 TEST(SimI2cBus, GivenBurstReadAt400kHzThenTakesItsBitTime) {
-  TiltedSpin motion;
-  SimClock clock(0);
-  SimMpu6050 mpu(motion, 1, 2, 3, kNoiseless);
-  SimI2cBus bus(clock, mpu, mpu6050::kAddress);
+  Rig rig;
   uint8_t reg = mpu6050::kAccelXoutH;
   uint8_t rx[14];
-  ASSERT_EQ(bus.write_read(mpu6050::kAddress, &reg, 1, rx, 14, 1000), I2cStatus::kOk);
+  ASSERT_EQ(rig.bus.write_read(mpu6050::kAddress, &reg, 1, rx, 14, 1000), I2cStatus::kOk);
   // start + 2 bytes + repeated start + 15 bytes + stop = 156 bits = 390 us.
-  EXPECT_EQ(clock.sim_now_us(), 390u);
+  EXPECT_EQ(rig.clock.sim_now_us(), 390u);
 }
 
 TEST(SimMpu6050, GivenSensorNoiseThenStillReadingsNeverRepeatForLong) {
@@ -110,8 +109,7 @@ TEST(SimMpu6050, GivenSensorNoiseThenStillReadingsNeverRepeatForLong) {
   SimClock clock(0);
   SimMpu6050 mpu(motion, 1, 2, 3);  // data-sheet noise
   SimI2cBus bus(clock, mpu, mpu6050::kAddress);
-  write_reg(bus, mpu6050::kPwrMgmt1, 0x01);
-  write_reg(bus, mpu6050::kConfig, 0x01);
+  wake(bus, 0x01);
   write_reg(bus, mpu6050::kAccelConfig, mpu6050::kAccelFs8g);
   int repeats = 0;
   int16_t previous = 0;
@@ -132,13 +130,10 @@ TEST(SimMpu6050, GivenSensorNoiseThenStillReadingsNeverRepeatForLong) {
 }
 
 TEST(SimI2cBus, GivenWrongAddressThenNack) {
-  TiltedSpin motion;
-  SimClock clock(0);
-  SimMpu6050 mpu(motion, 1, 2, 3, kNoiseless);
-  SimI2cBus bus(clock, mpu, mpu6050::kAddress);
+  Rig rig;
   uint8_t reg = mpu6050::kWhoAmI;
   uint8_t rx = 0;
-  EXPECT_EQ(bus.write_read(0x69, &reg, 1, &rx, 1, 1000), I2cStatus::kNack);
+  EXPECT_EQ(rig.bus.write_read(0x69, &reg, 1, &rx, 1, 1000), I2cStatus::kNack);
 }
 
 }  // namespace

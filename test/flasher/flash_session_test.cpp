@@ -104,6 +104,13 @@ FlashImage versioned_image() {
   return make_flash_image(parse_intel_hex(testing::to_intel_hex({{0, program}}), "fw.hex"), kMk20dx256, "fw.hex");
 }
 
+// Flashes the first unit on the bus without a progress callback: what most
+// cases here do once they have set their units up.
+UnitResult flash_first(FakeClock& clock, FakeBus& bus, const FlashImage& img, const FlashOptions& options = {}) {
+  Flasher flasher(bus, bus, clock, options);
+  return flasher.flash_unit(bus.list()[0], img, kMk20dx256, nullptr);
+}
+
 TEST(Flasher, GivenStreamingUnitThenRebootsWritesAndVerifiesFrames) {
   FakeClock clock;
   FakeBus bus(clock);
@@ -134,8 +141,7 @@ TEST(Flasher, GivenUnitAlreadyInBootloaderThenNoRebootRequest) {
   auto& u = bus.add("1-3", "/dev/ttyACM1");
   u.usb.product_id = kHalfKayProductId;
   u.usb.tty.clear();
-  Flasher flasher(bus, bus, clock);
-  const UnitResult r = flasher.flash_unit(bus.list()[0], image(), kMk20dx256, nullptr);
+  const UnitResult r = flash_first(clock, bus, image());
   EXPECT_TRUE(r.ok) << r.message;
   EXPECT_EQ(u.bootloader_requests, 0);
 }
@@ -173,8 +179,7 @@ TEST(Flasher, GivenUnitComesBackSilentThenVerifyFails) {
   FakeClock clock;
   FakeBus bus(clock);
   bus.add("1-1", "/dev/ttyACM0").frames_in_verify = 3;
-  Flasher flasher(bus, bus, clock);
-  const UnitResult r = flasher.flash_unit(bus.list()[0], image(), kMk20dx256, nullptr);
+  const UnitResult r = flash_first(clock, bus, image());
   EXPECT_FALSE(r.ok);
   EXPECT_EQ(r.message, "came back on /dev/ttyACM0 but sent 3 valid frames in 2.0 s (expected >= 500)");
 }
@@ -183,69 +188,56 @@ TEST(Flasher, GivenUnitDoesNotComeBackThenSaysSoAfterTenSeconds) {
   FakeClock clock;
   FakeBus bus(clock);
   bus.add("1-1", "/dev/ttyACM0").comes_back = false;
-  Flasher flasher(bus, bus, clock);
   const double start = clock.now_s();
-  const UnitResult r = flasher.flash_unit(bus.list()[0], image(), kMk20dx256, nullptr);
+  const UnitResult r = flash_first(clock, bus, image());
   EXPECT_FALSE(r.ok);
   EXPECT_EQ(r.message, "wrote 5 blocks but the unit did not come back as a serial port within 10 s");
   EXPECT_LT(clock.now_s() - start, 12.0);
 }
 
-TEST(Flasher, GivenImageWithVersionAndUnitReportingItThenResultNamesTheVersionRunning) {
-  FakeClock clock;
-  FakeBus bus(clock);
-  bus.add("1-1.2", "/dev/ttyACM0").version_in_verify = "1.2.3";
-  Flasher flasher(bus, bus, clock);
-  const UnitResult r = flasher.flash_unit(bus.list()[0], versioned_image(), kMk20dx256, nullptr);
-  EXPECT_TRUE(r.ok) << r.message;
-  EXPECT_EQ(r.message,
-            "wrote 5 blocks of boomsense-imu 1.2.3, back on /dev/ttyACM0 running it, 2000 valid frames in 2.0 s");
-}
+// What the result says of versions: the image's, if it carries one, against
+// the one the unit reports in its ok line after the reboot, if it sends one.
+struct VersionCase {
+  const char* name;
+  bool versioned_image;      // versioned_image() (1.2.3) or image() (none)
+  const char* unit_reports;  // FakeUnit::version_in_verify
+  bool verify;
+  bool ok;
+  const char* message;
+};
 
-TEST(Flasher, GivenUnitComesBackRunningAnotherVersionThenFailsNamingBoth) {
-  FakeClock clock;
-  FakeBus bus(clock);
-  bus.add("1-1.2", "/dev/ttyACM0").version_in_verify = "1.2.2";
-  Flasher flasher(bus, bus, clock);
-  const UnitResult r = flasher.flash_unit(bus.list()[0], versioned_image(), kMk20dx256, nullptr);
-  EXPECT_FALSE(r.ok);
-  EXPECT_EQ(r.message, "wrote 5 blocks of boomsense-imu 1.2.3 but the unit came back on /dev/ttyACM0 running "
-                       "boomsense-imu 1.2.2");
-}
+class FlasherVersions : public ::testing::TestWithParam<VersionCase> {};
 
-TEST(Flasher, GivenUnitSendsNoVersionLineThenOkSayingSo) {
+TEST_P(FlasherVersions, ResultNamesWhatWasWrittenAndWhatRuns) {
+  const VersionCase& c = GetParam();
   FakeClock clock;
   FakeBus bus(clock);
-  bus.add("1-1.2", "/dev/ttyACM0");
-  Flasher flasher(bus, bus, clock);
-  const UnitResult r = flasher.flash_unit(bus.list()[0], versioned_image(), kMk20dx256, nullptr);
-  EXPECT_TRUE(r.ok) << r.message;
-  EXPECT_EQ(r.message,
-            "wrote 5 blocks of boomsense-imu 1.2.3, back on /dev/ttyACM0, 2000 valid frames in 2.0 s (it sent no "
-            "version line)");
-}
-
-TEST(Flasher, GivenImageWithoutVersionThenTheUnitsVersionIsReportedAsIs) {
-  FakeClock clock;
-  FakeBus bus(clock);
-  bus.add("1-1.2", "/dev/ttyACM0").version_in_verify = "0.9";
-  Flasher flasher(bus, bus, clock);
-  const UnitResult r = flasher.flash_unit(bus.list()[0], image(), kMk20dx256, nullptr);
-  EXPECT_TRUE(r.ok) << r.message;
-  EXPECT_EQ(r.message, "wrote 5 blocks, back on /dev/ttyACM0 running boomsense-imu 0.9, 2000 valid frames in 2.0 s");
-}
-
-TEST(Flasher, GivenNoVerifyThenVersionOfTheImageOnly) {
-  FakeClock clock;
-  FakeBus bus(clock);
-  bus.add("1-1.2", "/dev/ttyACM0");
+  bus.add("1-1.2", "/dev/ttyACM0").version_in_verify = c.unit_reports;
   FlashOptions options;
-  options.verify = false;
-  Flasher flasher(bus, bus, clock, options);
-  const UnitResult r = flasher.flash_unit(bus.list()[0], versioned_image(), kMk20dx256, nullptr);
-  EXPECT_TRUE(r.ok) << r.message;
-  EXPECT_EQ(r.message, "wrote 5 blocks of boomsense-imu 1.2.3 (not verified)");
+  options.verify = c.verify;
+  const UnitResult r = flash_first(clock, bus, c.versioned_image ? versioned_image() : image(), options);
+  EXPECT_EQ(r.ok, c.ok) << r.message;
+  EXPECT_EQ(r.message, c.message);
 }
+
+INSTANTIATE_TEST_SUITE_P(
+    Flasher, FlasherVersions,
+    ::testing::Values(
+        VersionCase{"GivenImageWithVersionAndUnitReportingItThenResultNamesTheVersionRunning", true, "1.2.3", true,
+                    true,
+                    "wrote 5 blocks of boomsense-imu 1.2.3, back on /dev/ttyACM0 running it, 2000 valid frames in "
+                    "2.0 s"},
+        VersionCase{"GivenUnitComesBackRunningAnotherVersionThenFailsNamingBoth", true, "1.2.2", true, false,
+                    "wrote 5 blocks of boomsense-imu 1.2.3 but the unit came back on /dev/ttyACM0 running "
+                    "boomsense-imu 1.2.2"},
+        VersionCase{"GivenUnitSendsNoVersionLineThenOkSayingSo", true, "", true, true,
+                    "wrote 5 blocks of boomsense-imu 1.2.3, back on /dev/ttyACM0, 2000 valid frames in 2.0 s (it "
+                    "sent no version line)"},
+        VersionCase{"GivenImageWithoutVersionThenTheUnitsVersionIsReportedAsIs", false, "0.9", true, true,
+                    "wrote 5 blocks, back on /dev/ttyACM0 running boomsense-imu 0.9, 2000 valid frames in 2.0 s"},
+        VersionCase{"GivenNoVerifyThenVersionOfTheImageOnly", true, "", false, true,
+                    "wrote 5 blocks of boomsense-imu 1.2.3 (not verified)"}),
+    [](const ::testing::TestParamInfo<VersionCase>& param_info) { return std::string(param_info.param.name); });
 
 std::string scan(const std::vector<std::string>& pieces) {
   OkLineScanner scanner;

@@ -17,6 +17,16 @@ FlashImage program_image(size_t size) {
   return make_flash_image(parse_intel_hex(to_intel_hex({{0, teensy_program(size)}}), "fw.hex"), kMk20dx256, "fw.hex");
 }
 
+// The one-line error write_image throws, or "no error".
+std::string write_error(FakeHalfKay& device, const FlashImage& image, FakeClock& clock) {
+  try {
+    write_image(device, image, kMk20dx256, clock, nullptr);
+  } catch (const FlashError& e) {
+    return e.what();
+  }
+  return "no error";
+}
+
 TEST(HalfKay, GivenImageThenFlashHoldsItExactlyAndDeviceIsBooted) {
   FakeClock clock;
   FakeHalfKay device(clock);
@@ -46,12 +56,7 @@ TEST(HalfKay, GivenDeviceNeverReadyThenTimeoutErrorNamesTheBlock) {
   device.erase_busy_calls = 1'000'000;
   const FlashImage image = program_image(3000);
   const double start_s = clock.now_s();
-  try {
-    write_image(device, image, kMk20dx256, clock, nullptr);
-    FAIL() << "no error";
-  } catch (const FlashError& e) {
-    EXPECT_STREQ(e.what(), "timeout writing block at 0x00000000 (5 s)");
-  }
+  EXPECT_EQ(write_error(device, image, clock), "timeout writing block at 0x00000000 (5 s)");
   EXPECT_NEAR(clock.now_s() - start_s, 5.0, 0.1);
 }
 
@@ -59,13 +64,7 @@ TEST(HalfKay, GivenDeviceVanishesMidWriteThenErrorNamesTheBlock) {
   FakeClock clock;
   FakeHalfKay device(clock);
   device.vanish_after = 5;  // blocks 0..4 accepted
-  const FlashImage image = program_image(20'000);
-  try {
-    write_image(device, image, kMk20dx256, clock, nullptr);
-    FAIL() << "no error";
-  } catch (const FlashError& e) {
-    EXPECT_STREQ(e.what(), "device vanished while writing block at 0x00001400");
-  }
+  EXPECT_EQ(write_error(device, program_image(20'000), clock), "device vanished while writing block at 0x00001400");
   EXPECT_FALSE(device.booted);
 }
 
@@ -76,12 +75,7 @@ TEST(HalfKay, GivenDeviceStallsEveryTransferThenErrorSaysStalledAfterTheBlockTim
   device.stall_after = 2;  // blocks 0 and 1 accepted
   const FlashImage image = program_image(20'000);
   const double start_s = clock.now_s();
-  try {
-    write_image(device, image, kMk20dx256, clock, nullptr);
-    FAIL() << "no error";
-  } catch (const FlashError& e) {
-    EXPECT_STREQ(e.what(), "control transfer stalled writing block at 0x00000800 (0.5 s)");
-  }
+  EXPECT_EQ(write_error(device, image, clock), "control transfer stalled writing block at 0x00000800 (0.5 s)");
   EXPECT_NEAR(clock.now_s() - start_s, 0.5, 0.1);
   EXPECT_FALSE(device.booted);
 }

@@ -13,6 +13,13 @@
 namespace boomsense::flasher {
 namespace {
 
+// Writes all of it once the pty has room: the unit side of these tests
+// never drops bytes.
+void write_when_room(virtual_imu::PtySerial& pty, const uint8_t* data, size_t size) {
+  while (!pty.can_write(size)) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  pty.write(data, size);
+}
+
 TEST(PosixUnitSerialLine, WhenBootloaderRequestedThenPortIsSetTo134Baud) {
   virtual_imu::PtySerial pty("");
   PosixUnitSerialLine line;
@@ -47,8 +54,7 @@ TEST(PosixUnitSerialLine, GivenUnitStreamingThenCountsValidFramesOnly) {
       frame.device_us = static_cast<uint32_t>(i) * 1000u;
       protocol::encode_frame(frame, bytes);
       if (i % 10 == 0) bytes[5] ^= 0xFF;  // corrupted: checksum fails
-      while (!pty.can_write(sizeof(bytes))) std::this_thread::sleep_for(std::chrono::milliseconds(1));
-      pty.write(bytes, sizeof(bytes));
+      write_when_room(pty, bytes, sizeof(bytes));
       std::this_thread::sleep_for(std::chrono::microseconds(500));
     }
   });
@@ -67,14 +73,12 @@ TEST(PosixUnitSerialLine, GivenOkLineAmongTheFramesThenReadBackHasItsVersion) {
     for (int i = 0; i < 200; ++i) {
       if (i == 50) {
         const std::string ok = "boomsense-imu: ok serial 42 version 0.1.0+g0123456789\n";
-        while (!pty.can_write(ok.size())) std::this_thread::sleep_for(std::chrono::milliseconds(1));
-        pty.write(reinterpret_cast<const uint8_t*>(ok.data()), ok.size());
+        write_when_room(pty, reinterpret_cast<const uint8_t*>(ok.data()), ok.size());
       }
       protocol::ImuFrame frame;
       frame.serial = 42;
       protocol::encode_frame(frame, bytes);
-      while (!pty.can_write(sizeof(bytes))) std::this_thread::sleep_for(std::chrono::milliseconds(1));
-      pty.write(bytes, sizeof(bytes));
+      write_when_room(pty, bytes, sizeof(bytes));
       std::this_thread::sleep_for(std::chrono::microseconds(500));
     }
   });

@@ -22,32 +22,14 @@
 #include "boomsense/live/mqtt_publisher.hpp"
 #include "boomsense/live/pose_can_output.hpp"
 #include "boomsense/live/telemetry.hpp"
+#include "recording_can_sink.hpp"
 
 namespace bl = boomsense::live;
 namespace bc = boomsense::can;
 
 namespace {
 
-class RecordingSink final : public bl::CanFrameSink {
- public:
-  explicit RecordingSink(std::vector<bc::CanFrame>* frames, std::vector<bc::CanFrame>* bus = nullptr)
-      : frames_(frames), bus_(bus) {}
-  bl::SendResult send(const bc::CanFrame& f) override {
-    frames_->push_back(f);
-    return bl::SendResult::kSent;
-  }
-  std::optional<bc::CanFrame> receive() override {
-    if (!bus_ || bus_->empty()) return std::nullopt;
-    bc::CanFrame f = bus_->front();
-    bus_->erase(bus_->begin());
-    return f;
-  }
-  std::string describe() const override { return "test sink"; }
-
- private:
-  std::vector<bc::CanFrame>* frames_;
-  std::vector<bc::CanFrame>* bus_;
-};
+using boomsense::testing::RecordingCanSink;
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
@@ -69,7 +51,7 @@ constexpr int64_t kT0_us = 1'700'000'000'000'000;
 TEST(PoseCanOutput, GivenTicksEveryMillisecondThenClaimFirstThenPoseAtTheRateWithTheEstimate) {
   std::vector<bc::CanFrame> sent;
   const bc::PoseOutputConfig cfg = bc::default_pose_output();
-  bl::PoseCanOutput out(cfg, 100.0, std::make_unique<RecordingSink>(&sent));
+  bl::PoseCanOutput out(cfg, 100.0, std::make_unique<RecordingCanSink>(&sent));
   for (int64_t ms = 0; ms < 1000; ++ms) {
     const int64_t now = kT0_us + ms * 1000;
     out.tick(now, estimate_at(static_cast<double>(now) * 1e-6 - 0.002));
@@ -89,7 +71,7 @@ TEST(PoseCanOutput, GivenTicksEveryMillisecondThenClaimFirstThenPoseAtTheRateWit
 
 TEST(PoseCanOutput, GivenAnOldOrMissingEstimateThenNothingIsSentAndItIsCounted) {
   std::vector<bc::CanFrame> sent;
-  bl::PoseCanOutput out(bc::default_pose_output(), 100.0, std::make_unique<RecordingSink>(&sent));
+  bl::PoseCanOutput out(bc::default_pose_output(), 100.0, std::make_unique<RecordingCanSink>(&sent));
   out.tick(kT0_us, bl::PoseEstimate{});                        // no estimate yet
   out.tick(kT0_us + 10'000, estimate_at(1'699'999'999.0));  // 1 s old: the units fell silent
   EXPECT_EQ(sent.size(), 1u);                               // the claim only
@@ -98,7 +80,7 @@ TEST(PoseCanOutput, GivenAnOldOrMissingEstimateThenNothingIsSentAndItIsCounted) 
 
 TEST(PoseCanOutput, GivenAStallThenTheScheduleRestartsInsteadOfSendingABurst) {
   std::vector<bc::CanFrame> sent;
-  bl::PoseCanOutput out(bc::default_pose_output(), 100.0, std::make_unique<RecordingSink>(&sent));
+  bl::PoseCanOutput out(bc::default_pose_output(), 100.0, std::make_unique<RecordingCanSink>(&sent));
   out.tick(kT0_us, estimate_at(1'700'000'000.0));
   out.tick(kT0_us + 500'000, estimate_at(1'700'000'000.5));  // half a second without a turn
   out.tick(kT0_us + 501'000, estimate_at(1'700'000'000.5));
@@ -109,7 +91,7 @@ TEST(PoseCanOutput, GivenAStallThenTheScheduleRestartsInsteadOfSendingABurst) {
 TEST(PoseCanOutput, GivenAHigherPriorityClaimOfOurAddressThenSilentAndADefendedClaimIsResent) {
   std::vector<bc::CanFrame> sent, bus;
   const bc::PoseOutputConfig cfg = bc::default_pose_output();
-  bl::PoseCanOutput out(cfg, 100.0, std::make_unique<RecordingSink>(&sent, &bus));
+  bl::PoseCanOutput out(cfg, 100.0, std::make_unique<RecordingCanSink>(&sent, &bus));
   out.tick(kT0_us, estimate_at(1'700'000'000.0));
   bus.push_back(bc::address_claim_frame(cfg.layout.source, cfg.name + 1, kT0_us));  // we win: claim again
   out.tick(kT0_us + 10'000, estimate_at(1'700'000'000.01));

@@ -18,6 +18,7 @@
 #include "boomsense/crane/kinematics.hpp"
 #include "boomsense/live/pose_can_output.hpp"
 #include "boomsense/live/segment_sensors.hpp"
+#include "recording_can_sink.hpp"
 
 namespace bl = boomsense::live;
 namespace bc = boomsense::can;
@@ -27,25 +28,7 @@ namespace {
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 constexpr int64_t kT0_us = 1'700'000'000'000'000;
 
-class BusSink final : public bl::CanFrameSink {
- public:
-  BusSink(std::vector<bc::CanFrame>* sent, std::vector<bc::CanFrame>* bus) : sent_(sent), bus_(bus) {}
-  bl::SendResult send(const bc::CanFrame& f) override {
-    sent_->push_back(f);
-    return bl::SendResult::kSent;
-  }
-  std::optional<bc::CanFrame> receive() override {
-    if (bus_->empty()) return std::nullopt;
-    bc::CanFrame f = bus_->front();
-    bus_->erase(bus_->begin());
-    return f;
-  }
-  std::string describe() const override { return "bus"; }
-
- private:
-  std::vector<bc::CanFrame>* sent_;
-  std::vector<bc::CanFrame>* bus_;
-};
+using boomsense::testing::RecordingCanSink;
 
 bl::PoseEstimate estimate_at(double t_s) {
   bl::PoseEstimate v;
@@ -88,7 +71,7 @@ std::map<uint32_t, int> count_by_pgn_and_source(const std::vector<bc::CanFrame>&
 TEST(StandardCan, GivenBothMessagesThenEveryAddressClaimsFirstThenPoseAndNineStandardFramesEachPeriod) {
   std::vector<bc::CanFrame> sent, bus;
   const bc::PoseOutputConfig cfg = both();
-  bl::PoseCanOutput out(cfg, 100.0, std::make_unique<BusSink>(&sent, &bus), 0.2, fresh_readings(3));
+  bl::PoseCanOutput out(cfg, 100.0, std::make_unique<RecordingCanSink>(&sent, &bus), 0.2, fresh_readings(3));
   for (int i = 0; i < 100; ++i) out.tick(kT0_us + i * 10'000, estimate_at(1'700'000'000.0 + i * 0.01));
   ASSERT_GE(sent.size(), 4u);
   for (size_t i = 0; i < 4; ++i) EXPECT_EQ(bc::decode_j1939_id(sent[i].id).pgn, bc::kPgnAddressClaimed);
@@ -106,7 +89,7 @@ TEST(StandardCan, GivenBothMessagesThenEveryAddressClaimsFirstThenPoseAndNineSta
 
 TEST(StandardCan, GivenARequestForAddressClaimedThenTheAddressesItNamesClaimAtOnce) {
   std::vector<bc::CanFrame> sent, bus;
-  bl::PoseCanOutput out(both(), 100.0, std::make_unique<BusSink>(&sent, &bus), 0.2, fresh_readings(3));
+  bl::PoseCanOutput out(both(), 100.0, std::make_unique<RecordingCanSink>(&sent, &bus), 0.2, fresh_readings(3));
   out.tick(kT0_us, estimate_at(1'700'000'000.0));
   sent.clear();
   // To everyone: the four addresses claim, within the same turn, before the period is due.
@@ -142,7 +125,7 @@ TEST(StandardCan, GivenARequestForAddressClaimedThenTheAddressesItNamesClaimAtOn
 
 TEST(StandardCan, GivenTheProprietaryMessageAloneThenARequestIsAnsweredToo) {
   std::vector<bc::CanFrame> sent, bus;
-  bl::PoseCanOutput out(bc::default_pose_output(), 100.0, std::make_unique<BusSink>(&sent, &bus));
+  bl::PoseCanOutput out(bc::default_pose_output(), 100.0, std::make_unique<RecordingCanSink>(&sent, &bus));
   out.tick(kT0_us, estimate_at(1'700'000'000.0));
   sent.clear();
   bus.push_back(bc::request_frame(bc::kPgnAddressClaimed, 0x27, 0xB0, kT0_us + 1000));
@@ -154,7 +137,7 @@ TEST(StandardCan, GivenTheProprietaryMessageAloneThenARequestIsAnsweredToo) {
 TEST(StandardCan, GivenALostSensorAddressThenOnlyThatSensorFallsSilent) {
   std::vector<bc::CanFrame> sent, bus;
   const bc::PoseOutputConfig cfg = both();
-  bl::PoseCanOutput out(cfg, 100.0, std::make_unique<BusSink>(&sent, &bus), 0.2, fresh_readings(3));
+  bl::PoseCanOutput out(cfg, 100.0, std::make_unique<RecordingCanSink>(&sent, &bus), 0.2, fresh_readings(3));
   out.tick(kT0_us, estimate_at(1'700'000'000.0));
   bus.push_back(bc::address_claim_frame(0xB2, cfg.sensors[1].name - 1, kT0_us));
   sent.clear();

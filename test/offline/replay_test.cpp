@@ -15,6 +15,8 @@
 #include "boomsense/offline/impact_session.hpp"
 #include "boomsense/offline/pose_drive.hpp"
 #include "boomsense/offline/replay.hpp"
+#include "error_message.hpp"
+#include "slurp.hpp"
 #include "synthetic_crane.hpp"
 
 namespace bo = boomsense::offline;
@@ -37,12 +39,8 @@ fs::path temp_dir() {
   return d;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using boomsense::testing::error_message;
+using boomsense::testing::slurp;
 
 JointState pose_at(double q2_deg, double q3_deg, double q4_m = 2.5) {
   JointState q;
@@ -124,13 +122,8 @@ TEST(RunReplay, GivenABadLineWhenReplayedThenTheErrorNamesFileAndLineAndNoOutput
   bo::ReplayJob job;
   job.recording = dir / "rec.tsv";
   job.angles_csv = dir / "a.csv";
-  try {
-    bo::run_replay(synthetic_inputs(true), dir, job);
-    FAIL() << "no error";
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("rec.tsv:" + std::to_string(rows.size() + 2) + ": "), std::string::npos)
-        << e.what();
-  }
+  const std::string e = error_message([&] { bo::run_replay(synthetic_inputs(true), dir, job); }, "no error");
+  EXPECT_NE(e.find("rec.tsv:" + std::to_string(rows.size() + 2) + ": "), std::string::npos) << e;
   EXPECT_EQ(slurp(dir / "a.csv"), "old output\n") << "a failed run leaves the old file as it was";
   fs::remove_all(dir);
 }
@@ -148,12 +141,8 @@ TEST(RunReplay, GivenAnOutputThatIsAnInputThenRefusedBeforeAnythingIsWritten) {
   EXPECT_EQ(slurp(dir / "rec.tsv"), before);
   // and angles without a pose calibration are refused, naming pose.json
   job.angles_csv = dir / "a.csv";
-  try {
-    bo::run_replay(synthetic_inputs(false), dir, job);
-    FAIL();
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("pose.json: missing"), std::string::npos) << e.what();
-  }
+  const std::string e = error_message([&] { bo::run_replay(synthetic_inputs(false), dir, job); }, "no error");
+  EXPECT_NE(e.find("pose.json: missing"), std::string::npos) << e;
   fs::remove_all(dir);
 }
 
@@ -223,32 +212,23 @@ TEST(FitPoseSamples, GivenAReferenceOnALateClockThenTheShiftIsFoundAndReported) 
 }
 
 TEST(FitPoseSamples, GivenAReferenceThatDisagreesWithTheDriveThenTheFitIsRefusedWithTheReason) {
-  try {
-    (void)bo::fit_pose_samples(swinging_drive(0.0, -1.0), bo::PoseDriveParams{});
-    FAIL() << "a reference with q2's sign flipped was fitted";
-  } catch (const std::runtime_error& e) {
-    const std::string what = e.what();
-    EXPECT_NE(what.find("disagree"), std::string::npos) << what;
-    EXPECT_NE(what.find("nothing written"), std::string::npos) << what;
-  }
+  const auto refusal = [](double ref_delay_s, double ref_sign) {
+    return error_message(
+        [&] { (void)bo::fit_pose_samples(swinging_drive(ref_delay_s, ref_sign), bo::PoseDriveParams{}); }, "fitted");
+  };
+  const std::string flipped = refusal(0.0, -1.0);  // q2's sign flipped
+  EXPECT_NE(flipped.find("disagree"), std::string::npos) << flipped;
+  EXPECT_NE(flipped.find("nothing written"), std::string::npos) << flipped;
   // A clock 1.5 s off: refused, and the message names the shift.
-  try {
-    (void)bo::fit_pose_samples(swinging_drive(1.5, 1.0), bo::PoseDriveParams{});
-    FAIL() << "a reference 1.5 s late was fitted";
-  } catch (const std::runtime_error& e) {
-    EXPECT_NE(std::string(e.what()).find("1.50 s later"), std::string::npos) << e.what();
-  }
+  const std::string late = refusal(1.5, 1.0);
+  EXPECT_NE(late.find("1.50 s later"), std::string::npos) << late;
 }
 
 TEST(ReadStrikesCsv, GivenABadSpanOrPositionThenTheErrorNamesFileLineAndColumn) {
   const fs::path dir = temp_dir();
   { std::ofstream(dir / "ref.csv") << "time_s,span,position\n1.0,2,0.5\n# note\n2.0,7,0.5\n"; }
-  try {
-    bo::read_strikes_csv(dir / "ref.csv");
-    FAIL();
-  } catch (const std::runtime_error& e) {
-    EXPECT_EQ(std::string(e.what()), (dir / "ref.csv").string() + ":4: span '7' must be an integer 1..5");
-  }
+  EXPECT_EQ(error_message([&] { bo::read_strikes_csv(dir / "ref.csv"); }),
+            (dir / "ref.csv").string() + ":4: span '7' must be an integer 1..5");
   { std::ofstream(dir / "ref.csv") << "time_s,span,position\n1.0,2,1.5\n"; }
   EXPECT_THROW(bo::read_strikes_csv(dir / "ref.csv"), std::runtime_error);
   { std::ofstream(dir / "ref.csv") << "time_s,span,position\r\n3.0,2,0.5\r\n1.0,4,0.25\r\n"; }

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <optional>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include "boomsense/pipeline/joint_rate.hpp"
@@ -18,6 +19,20 @@ namespace bp = boomsense::pipeline;
 
 namespace {
 constexpr double kT0 = 1.7e9;  // epoch-sized times, as the pipeline sees them
+
+// A part's outputs for inputs [0, n) in one go, and in two halves, the second
+// by a fresh part given the first's state(); `run(part, from, to)` runs one
+// part over inputs [from, to) and returns its outputs.
+template <typename Part, typename Run>
+auto in_one_go_and_split(size_t n, const Run& run) {
+  Part whole, first, second;
+  auto all = run(whole, 0, n);
+  auto split = run(first, 0, n / 2);
+  second.set_state(first.state());
+  const auto rest = run(second, n / 2, n);
+  split.insert(split.end(), rest.begin(), rest.end());
+  return std::pair{all, split};
+}
 
 struct SlewOut {
   double lp, accel, q1;
@@ -39,14 +54,8 @@ TEST(JointRateEstimator, GivenNSamplesWhenRunInOneGoOrSplitAndRestoredThenOutput
   std::normal_distribution<double> noise(0, 0.01);
   std::vector<std::pair<double, double>> in;
   for (int i = 0; i < 2000; ++i) in.emplace_back(kT0 + i * 0.001 + (i == 900 ? 0.7 : 0.0), 0.2 + noise(rng));
-  bp::JointRateEstimator whole;
-  const auto all = run_slew(whole, in, 0, in.size());
-  bp::JointRateEstimator first;
-  auto split = run_slew(first, in, 0, in.size() / 2);
-  bp::JointRateEstimator second;
-  second.set_state(first.state());
-  const auto rest = run_slew(second, in, in.size() / 2, in.size());
-  split.insert(split.end(), rest.begin(), rest.end());
+  const auto [all, split] = in_one_go_and_split<bp::JointRateEstimator>(
+      in.size(), [&](bp::JointRateEstimator& e, size_t from, size_t to) { return run_slew(e, in, from, to); });
   EXPECT_EQ(all, split);
 }
 
@@ -89,12 +98,7 @@ TEST(StillnessDetector, GivenNSamplesWhenRunInOneGoOrSplitAndRestoredThenOutputs
     for (size_t i = a; i < b; ++i) out.emplace_back(d.update(in[i][0], in[i][1], in[i][2]), d.state().motion_lp);
     return out;
   };
-  bp::StillnessDetector whole, first, second;
-  const auto all = run(whole, 0, in.size());
-  auto split = run(first, 0, in.size() / 2);
-  second.set_state(first.state());
-  const auto rest = run(second, in.size() / 2, in.size());
-  split.insert(split.end(), rest.begin(), rest.end());
+  const auto [all, split] = in_one_go_and_split<bp::StillnessDetector>(in.size(), run);
   EXPECT_EQ(all, split);
 }
 
@@ -146,12 +150,7 @@ TEST(OutputGrid, GivenNWatermarksWhenRunInOneGoOrSplitAndRestoredThenTheSameTime
     for (size_t i = a; i < b; ++i) g.advance(w[i], [&](double t) { out.push_back(t); });
     return out;
   };
-  bp::OutputGrid whole, first, second;
-  const auto all = run(whole, 0, w.size());
-  auto split = run(first, 0, w.size() / 2);
-  second.set_state(first.state());
-  const auto rest = run(second, w.size() / 2, w.size());
-  split.insert(split.end(), rest.begin(), rest.end());
+  const auto [all, split] = in_one_go_and_split<bp::OutputGrid>(w.size(), run);
   EXPECT_EQ(all, split);
   EXPECT_GT(all.size(), 500u);
 }

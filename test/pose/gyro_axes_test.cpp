@@ -25,8 +25,11 @@ struct Drive {
   Eigen::Vector3d bias = Eigen::Vector3d(0.002, -0.001, 0.0015);
   bool slews = true, joint_moves = true;
 
+  // z made perpendicular to a: the crane's axes are.
+  Eigen::Vector3d slew_axis() const { return (z - z.dot(a) * a).normalized(); }
+
   void feed(bp::GyroAxisFit& fit, uint32_t seed) const {
-    const Eigen::Vector3d zz = (z - z.dot(a) * a).normalized();  // the crane's axes are perpendicular
+    const Eigen::Vector3d zz = slew_axis();
     std::mt19937 rng(seed);
     std::normal_distribution<double> noise(0.0, 0.003);
     // 0.25 s windows: the gyro integrated, the joints' turns summed.
@@ -51,16 +54,22 @@ struct Drive {
       }
     }
   }
+
+  // The fit of this drive by a unit that rides the joint (or sits on the slew
+  // column); `why` says why when there is none.
+  auto fitted(bool rides_joint, uint32_t seed, std::string& why) const {
+    bp::GyroAxisFit fit(rides_joint);
+    feed(fit, seed);
+    return fit.fit({}, why);
+  }
 };
 
 }  // namespace
 
 TEST(GyroAxisFit, GivenADriveOfBothJointsThenTheCorrectionUndoesTheGyrosGainAlongThemAndFindsTheAxis) {
   const Drive d;
-  bp::GyroAxisFit fit(true);
-  d.feed(fit, 1);
   std::string why;
-  const auto cal = fit.fit({}, why);
+  const auto cal = d.fitted(true, 1, why);
   ASSERT_TRUE(cal) << why;
   ASSERT_TRUE(cal->joint_axis);
   // The axis as this gyro sees it is G a (normalised); the correction maps the
@@ -68,7 +77,7 @@ TEST(GyroAxisFit, GivenADriveOfBothJointsThenTheCorrectionUndoesTheGyrosGainAlon
   const Eigen::Vector3d seen = (d.g * d.a).normalized();
   EXPECT_LT(std::acos(std::min(1.0, cal->joint_axis->dot(seen))), 0.05 * kDeg);
   EXPECT_NEAR(cal->joint_gain, (d.g * d.a).norm(), 1e-3);
-  const Eigen::Vector3d zz = (d.z - d.z.dot(d.a) * d.a).normalized();
+  const Eigen::Vector3d zz = d.slew_axis();
   EXPECT_NEAR((cal->correction * d.g * d.a).norm(), 1.0, 1e-3);
   EXPECT_NEAR((cal->correction * d.g * zz).norm(), 1.0, 2e-3);
   EXPECT_GT(cal->joint_travel_rad, 1.0);
@@ -79,23 +88,19 @@ TEST(GyroAxisFit, WithoutEnoughMotionThereIsNoFitAndItSaysWhy) {
   Drive d;
   d.slews = false;
   d.joint_moves = false;
-  bp::GyroAxisFit fit(true);
-  d.feed(fit, 2);
   std::string why;
-  EXPECT_FALSE(fit.fit({}, why));
+  EXPECT_FALSE(d.fitted(true, 2, why));
   EXPECT_NE(why.find("deg"), std::string::npos);
 }
 
 TEST(GyroAxisFit, AUnitOnTheSlewColumnGetsItsSlewGainOnly) {
   Drive d;
   d.joint_moves = false;
-  bp::GyroAxisFit fit(false);
-  d.feed(fit, 3);
   std::string why;
-  const auto cal = fit.fit({}, why);
+  const auto cal = d.fitted(false, 3, why);
   ASSERT_TRUE(cal) << why;
   EXPECT_FALSE(cal->joint_axis);
-  const Eigen::Vector3d zz = (d.z - d.z.dot(d.a) * d.a).normalized();
+  const Eigen::Vector3d zz = d.slew_axis();
   EXPECT_NEAR((cal->correction * d.g * zz).norm(), 1.0, 1e-3);
 }
 

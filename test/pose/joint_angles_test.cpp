@@ -30,6 +30,14 @@ bp::PoseSample sample_at(const bc::Kinematics& k, const bc::JointState& q, const
   return s;
 }
 
+// The lift and fold joints at these angles, the others at zero.
+bc::JointState boom_at(double q2_deg, double q3_deg) {
+  bc::JointState q;
+  q.q2_rad = q2_deg * kDeg;
+  q.q3_rad = q3_deg * kDeg;
+  return q;
+}
+
 bc::JointState random_state(std::mt19937& rng) {
   std::uniform_real_distribution<double> u(-1, 1);
   bc::JointState q;
@@ -123,9 +131,7 @@ TEST(JointAngles, AReferenceThatNeverMovesIsAnError) {
 
 TEST(RigidBodyAcceleration, AConstantSlewPullsEachUnitInwardByOmegaSquaredR) {
   const bc::Kinematics k;
-  bc::JointState q;
-  q.q2_rad = 20 * kDeg;
-  q.q3_rad = -70 * kDeg;
+  const bc::JointState q = boom_at(20, -70);
   bp::JointMotion m;
   m.rate_radps[0] = 0.5;
   for (int unit = 2; unit <= 5; ++unit) {
@@ -144,9 +150,7 @@ TEST(RigidBodyAcceleration, AConstantSlewPullsEachUnitInwardByOmegaSquaredR) {
 TEST(RigidBodyAcceleration, ALiftAccelerationSwingsUnit3TangentiallyAboutTheLiftJoint) {
   // GIVEN only the lift joint accelerating from rest at 0.3 rad/s^2
   const bc::Kinematics k;
-  bc::JointState q;
-  q.q2_rad = 30 * kDeg;
-  q.q3_rad = -100 * kDeg;
+  const bc::JointState q = boom_at(30, -100);
   bp::JointMotion m;
   m.accel_radps2[1] = 0.3;
   // THEN unit 3 accelerates by alpha x r about the lift joint's axis through O2
@@ -167,9 +171,7 @@ TEST(JointAngles, TheRobustFitGivesEachRestOneVoteWhateverItsLength) {
   // (the tool still swinging): a sample median would follow the long rest.
   const bc::Kinematics k;
   std::vector<bp::PoseSample> drive;
-  bc::JointState q;
-  q.q2_rad = 20 * kDeg;
-  q.q3_rad = -80 * kDeg;
+  bc::JointState q = boom_at(20, -80);
   double t = 0;
   const auto rest = [&](int n, double offset_deg) {
     for (int i = 0; i < n; ++i) {

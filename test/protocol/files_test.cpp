@@ -6,10 +6,10 @@
 
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <string>
 
 #include "boomsense/protocol/files.hpp"
+#include "slurp.hpp"
 
 namespace bp = boomsense::protocol;
 namespace fs = std::filesystem;
@@ -23,12 +23,7 @@ fs::path temp_dir(const std::string& name) {
   return d;
 }
 
-std::string read(const fs::path& p) {
-  std::ifstream in(p);
-  std::stringstream s;
-  s << in.rdbuf();
-  return s.str();
-}
+using boomsense::testing::slurp;
 
 std::string error_of(const std::vector<std::pair<std::string, fs::path>>& outputs) {
   try {
@@ -65,7 +60,7 @@ TEST(RefuseSharedOutputs, GivenTwoOutputsThatAreOneFileByAnyNameThenRefusedNamin
   // Distinct files, and outputs not asked for (empty), pass.
   EXPECT_TRUE(error_of({{"--angles", d / "a.csv"}, {"--impacts", d / "e.csv"}}).empty());
   EXPECT_TRUE(error_of({{"--angles", ""}, {"--impacts", ""}}).empty());
-  EXPECT_EQ(read(d / "x.csv"), "old\n");
+  EXPECT_EQ(slurp(d / "x.csv"), "old\n");
   fs::remove_all(d);
 }
 
@@ -78,11 +73,11 @@ TEST(OutputFile, GivenTwoOutputsOfOnePathThenEachHasItsOwnTemporaryAndTheLastCom
     b.write("second\n");
     // WHEN both commit
     a.commit();
-    EXPECT_EQ(read(d / "x.csv"), "first\n");
+    EXPECT_EQ(slurp(d / "x.csv"), "first\n");
     b.commit();
   }
   // THEN the file is one of them, whole, never a mix, and no temporary is left
-  EXPECT_EQ(read(d / "x.csv"), "second\n");
+  EXPECT_EQ(slurp(d / "x.csv"), "second\n");
   EXPECT_FALSE(any_temporary(d));
   fs::remove_all(d);
 }

@@ -9,33 +9,13 @@
 #include "boomsense/protocol/datagram.hpp"
 #include "boomsense/replay/stream.hpp"
 #include "boomsense/server/forwarder.hpp"
+#include "recording_sink.hpp"
 
 namespace bp = boomsense::protocol;
 namespace bs = boomsense::server;
 
-namespace {
-
-class RecordingSink final : public bs::DatagramSink {
- public:
-  bool send(const uint8_t* data, size_t size) override {
-    datagrams.emplace_back(data, data + size);
-    return accept;
-  }
-  std::vector<std::vector<uint8_t>> datagrams;
-  bool accept = true;
-};
-
-std::vector<uint8_t> frames_bytes(uint32_t serial, size_t first, size_t count) {
-  std::vector<uint8_t> out;
-  for (size_t i = first; i < first + count; ++i) {
-    uint8_t f[bp::kFrameSize];
-    bp::encode_frame(boomsense::replay::generated_frame(serial, i, 1000.0), f);
-    out.insert(out.end(), f, f + bp::kFrameSize);
-  }
-  return out;
-}
-
-}  // namespace
+using boomsense::testing::frames_bytes;
+using boomsense::testing::RecordingSink;
 
 TEST(Forwarder, GivenOneFramePerDatagram_WhenThreeFramesArriveInOneRead_ThenThreeDatagramsWithRisingSequence) {
   RecordingSink sink;

@@ -10,28 +10,17 @@
 #include "boomsense/replay/pty.hpp"
 #include "boomsense/replay/stream.hpp"
 #include "boomsense/server/server.hpp"
+#include "recording_sink.hpp"
 
 namespace bp = boomsense::protocol;
 namespace bs = boomsense::server;
 
 namespace {
 
-class CountingSink final : public bs::DatagramSink {
- public:
-  bool send(const uint8_t* data, size_t size) override {
-    bp::DatagramHeader h;
-    if (bp::parse_datagram_header(data, size, h) == bp::DatagramError::kOk) frames += h.record_count;
-    return true;
-  }
-  size_t frames = 0;
-};
-
+// Unit 42's frames first..first+count-1, onto the pty in one write.
 void write_frames(boomsense::replay::Pty& pty, size_t first, size_t count) {
-  for (size_t i = first; i < first + count; ++i) {
-    uint8_t f[bp::kFrameSize];
-    bp::encode_frame(boomsense::replay::generated_frame(42, i, 1000.0), f);
-    pty.write_all(f, sizeof f);
-  }
+  const std::vector<uint8_t> bytes = boomsense::testing::frames_bytes(42, first, count);
+  pty.write_all(bytes.data(), bytes.size());
 }
 
 struct Rig {
@@ -48,7 +37,7 @@ struct Rig {
   std::string link;
   boomsense::replay::Pty pty;
   bs::TermiosSerialLine line;
-  CountingSink sink;
+  boomsense::testing::RecordingSink sink;
   boomsense::daemon::ManualClock clock;
   std::unique_ptr<bs::Server> server;
 };
@@ -58,15 +47,15 @@ struct Rig {
 TEST(ServerLoop, GivenFramesOnThePty_WhenTheLoopRuns_ThenEachIsForwarded) {
   Rig rig;
   write_frames(rig.pty, 0, 50);
-  for (int i = 0; i < 100 && rig.sink.frames < 50; ++i) rig.turns(1);
-  EXPECT_EQ(rig.sink.frames, 50u);
+  for (int i = 0; i < 100 && rig.sink.frames() < 50; ++i) rig.turns(1);
+  EXPECT_EQ(rig.sink.frames(), 50u);
   EXPECT_EQ(rig.server->status().decoder.frames_accepted, 50u);
 }
 
 TEST(ServerLoop, GivenAnUnplug_WhenTheDeviceReturns_ThenItIsReopenedOnlyAfterTheRetryIntervalAndForwardingResumes) {
   Rig rig;
   write_frames(rig.pty, 0, 10);
-  for (int i = 0; i < 50 && rig.sink.frames < 10; ++i) rig.turns(1);
+  for (int i = 0; i < 50 && rig.sink.frames() < 10; ++i) rig.turns(1);
   rig.pty.unplug();
   for (int i = 0; i < 50 && rig.server->status().device_open; ++i) rig.turns(1);
   ASSERT_FALSE(rig.server->status().device_open);
@@ -82,8 +71,8 @@ TEST(ServerLoop, GivenAnUnplug_WhenTheDeviceReturns_ThenItIsReopenedOnlyAfterThe
   ASSERT_TRUE(rig.server->status().device_open);
   EXPECT_EQ(rig.server->status().reconnects, 1u);
   write_frames(rig.pty, 10, 10);
-  for (int i = 0; i < 100 && rig.sink.frames < 20; ++i) rig.turns(1);
-  EXPECT_EQ(rig.sink.frames, 20u);
+  for (int i = 0; i < 100 && rig.sink.frames() < 20; ++i) rig.turns(1);
+  EXPECT_EQ(rig.sink.frames(), 20u);
 }
 
 TEST(ServerLoop, GivenCommands_ThenPingStatusAndUnknownGetTheirReplies) {

@@ -15,22 +15,28 @@
 #include "boomsense/protocol/recording.hpp"
 #include "boomsense/sim/params.hpp"
 #include "boomsense/sim/session.hpp"
+#include "slurp.hpp"
 
 namespace bs = boomsense::sim;
 namespace fs = std::filesystem;
 
 namespace {
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  std::ostringstream ss;
-  ss << in.rdbuf();
-  return ss.str();
-}
+using boomsense::testing::slurp;
 
 fs::path fresh_dir(const std::string& name) {
   const fs::path dir = fs::temp_directory_path() / ("boomsense_sim_test_" + name + "_" + std::to_string(::getpid()));
   fs::remove_all(dir);
   return dir;
+}
+
+// A session of `kind` into a fresh directory `dir`.
+bs::SessionOptions session_options(bs::ProgrammeKind kind, uint64_t seed, double duration_s, const std::string& dir) {
+  bs::SessionOptions o;
+  o.kind = kind;
+  o.seed = seed;
+  o.duration_s = duration_s;
+  o.out_dir = fresh_dir(dir);
+  return o;
 }
 
 boomsense::crane::CraneConfig crane() {
@@ -108,12 +114,8 @@ TEST(CanLog, GivenJointValuesWhenFormattedThenCandumpLineWithLittleEndianSignals
 
 TEST(Session, GivenSameSeedWhenRunTwiceThenEveryFileIsByteIdentical) {
   const auto p = bs::SimParams{};
-  bs::SessionOptions o;
-  o.kind = bs::ProgrammeKind::kMotion;
-  o.seed = 42;
-  o.duration_s = 4.0;
+  bs::SessionOptions o = session_options(bs::ProgrammeKind::kMotion, 42, 4.0, "a");
   o.command_line = "test";
-  o.out_dir = fresh_dir("a");
   const auto a = bs::run_session(p, crane(), o);
   o.out_dir = fresh_dir("b");
   const auto b = bs::run_session(p, crane(), o);
@@ -132,11 +134,7 @@ TEST(Session, GivenSameSeedWhenRunTwiceThenEveryFileIsByteIdentical) {
 
 TEST(Session, GivenImpactsProgrammeWhenWrittenThenFilesParseAndReferenceFollowsTruth) {
   const auto p = bs::SimParams{};
-  bs::SessionOptions o;
-  o.kind = bs::ProgrammeKind::kImpacts;
-  o.seed = 7;
-  o.duration_s = 40.0;
-  o.out_dir = fresh_dir("impacts");
+  const bs::SessionOptions o = session_options(bs::ProgrammeKind::kImpacts, 7, 40.0, "impacts");
   const auto sum = bs::run_session(p, crane(), o);
   // The recording parses strictly with the project's own reader.
   boomsense::protocol::RecordingReader reader(o.out_dir / "recording.tsv");
@@ -188,10 +186,7 @@ TEST(Session, GivenImpactsProgrammeWhenWrittenThenFilesParseAndReferenceFollowsT
 
 TEST(Session, GivenCalibrationWhenWrittenThenEightStillPosesSweepTemperature) {
   auto p = bs::SimParams{};
-  bs::SessionOptions o;
-  o.seed = 3;
-  o.duration_s = 3.0;  // per pose
-  o.out_dir = fresh_dir("calib");
+  const bs::SessionOptions o = session_options(bs::ProgrammeKind::kMotion, 3, 3.0 /* per pose */, "calib");
   bs::run_calibration(p, crane(), o);
   for (int k = 1; k <= 8; ++k) {
     const auto path = o.out_dir / ("calib_pose0" + std::to_string(k) + ".tsv");

@@ -40,6 +40,14 @@ std::vector<int64_t> run_online(const std::vector<syn::ClockSample>& samples, bt
   for (const auto& s : samples) est.push_back(a.push(s.device_us, s.recv_us));
   return est;
 }
+
+// The aligner's parameters for a scenario: its path's minimum delay known,
+// as the client knows it from its path measurement.
+bt::ClockAlignerParams params_for(const syn::ClockScenario& sc) {
+  bt::ClockAlignerParams p;
+  p.min_delay_s = sc.min_delay_s;
+  return p;
+}
 }  // namespace
 
 TEST(LowerEnvelope, PointsOnALinePlusPositiveNoiseGiveThatLineExactly) {
@@ -74,9 +82,7 @@ TEST(ClockAligner, GivenDriftWrapJitterAndBurstsWhenAlignedOnlineThenErrorStaysB
   sc.duration_s = 300.0;  // the counter wraps at 120 s
   sc.seed = 21;
   const auto samples = syn::generate(sc);
-  bt::ClockAlignerParams p;
-  p.min_delay_s = sc.min_delay_s;
-  bt::ClockAligner a(p);
+  bt::ClockAligner a(params_for(sc));
   const auto est = run_online(samples, a);
   const Errors e = errors_after(samples, est, 10.0);
   EXPECT_LT(e.max_abs_us, 200.0);
@@ -98,8 +104,7 @@ TEST(ClockAligner, OfflineCentredWindowIsAtLeastAsGoodAsOnline) {
   sc.duration_s = 300.0;
   sc.seed = 22;
   const auto samples = syn::generate(sc);
-  bt::ClockAlignerParams p;
-  p.min_delay_s = sc.min_delay_s;
+  const bt::ClockAlignerParams p = params_for(sc);
   std::vector<uint32_t> dev;
   std::vector<int64_t> recv;
   for (const auto& s : samples) {
@@ -121,9 +126,7 @@ TEST(ClockAligner, GivenAUnitPowerCycleWhenItsCounterRestartsThenTheEstimateRest
   sc.reset_at_s = 60.0;
   sc.seed = 23;
   const auto samples = syn::generate(sc);
-  bt::ClockAlignerParams p;
-  p.min_delay_s = sc.min_delay_s;
-  bt::ClockAligner a(p);
+  bt::ClockAligner a(params_for(sc));
   const auto est = run_online(samples, a);
   EXPECT_EQ(a.resets(), 1u);
   double max_late_us = 0.0;
@@ -164,8 +167,7 @@ TEST(ClockAligner, LowRateStreamAlignsToo) {
   sc.seed = 24;
   sc.burst_rate_hz = 1.0 / 60.0;
   const auto samples = syn::generate(sc);
-  bt::ClockAlignerParams p;
-  p.min_delay_s = sc.min_delay_s;
+  bt::ClockAlignerParams p = params_for(sc);
   p.bin_s = 2.0;  // 100 samples per bin at 50 Hz
   p.window_s = 120.0;
   bt::ClockAligner a(p);

@@ -3,6 +3,7 @@
 // byte-identical output with any standard library.
 #pragma once
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <random>
@@ -29,6 +30,8 @@ class Rng {
   // Uniform in [0, 1) with 53 random bits.
   double uniform() { return static_cast<double>(engine_() >> 11) * 0x1.0p-53; }
   double uniform(double lo, double hi) { return lo + (hi - lo) * uniform(); }
+  // Uniform in a parameter's [min, max] (sim::Range of params.hpp).
+  double uniform(const std::array<double, 2>& range) { return uniform(range[0], range[1]); }
   // Standard normal, Box-Muller (both values used).
   double normal() {
     if (has_spare_) {

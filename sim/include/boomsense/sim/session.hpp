@@ -11,11 +11,13 @@
 #include <vector>
 
 #include "boomsense/crane/config.hpp"
+#include "boomsense/protocol/frame.hpp"
 #include "boomsense/protocol/recording.hpp"
 #include "boomsense/sim/imu_model.hpp"
+#include "boomsense/sim/motion_source.hpp"
 #include "boomsense/sim/params.hpp"
 #include "boomsense/sim/programme.hpp"
-#include "boomsense/sim/scene.hpp"
+#include "boomsense/sim/rng.hpp"
 
 namespace boomsense::sim {
 
