@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <filesystem>
 #include <stdexcept>
 #include <string>
 
@@ -18,19 +19,10 @@
 namespace bpl = boomsense::pipeline;
 namespace cf = boomsense::calibration_files;
 
-extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  static boomsense::fuzz::ScratchFile input("impacts", ".json");
+namespace {
+
+void check_accepted(const bpl::ImpactCalibration& cal) {
   static boomsense::fuzz::ScratchFile output("impacts-out", ".json");
-  const std::string_view text = boomsense::fuzz::as_text(data, size);
-  bpl::ImpactCalibration cal;
-  try {
-    cal = cf::read_impact_calibration(input.write(text));
-  } catch (const boomsense::protocol::ParseError& e) {
-    boomsense::fuzz::check_parse_error(e, input.path().string(), text);
-    return 0;
-  } catch (const std::exception& e) {
-    FUZZ_CHECK(false, std::string("an error that is not a ParseError: ") + e.what());
-  }
   const auto& b = cal.band;
   FUZZ_CHECK(b.highpass_hz > 0 && b.highpass_hz < 0.5 * b.sample_rate_hz, "highpass_hz");
   FUZZ_CHECK(std::isfinite(b.trigger_snr) && std::isfinite(b.participate_snr) && std::isfinite(b.rise_ratio) &&
@@ -43,9 +35,17 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   for (const double v : d.trigger_threshold_mps2) FUZZ_CHECK(std::isfinite(v), "trigger_threshold_mps2 not finite");
   for (const double v : d.tau_min_mps2) FUZZ_CHECK(std::isfinite(v), "tau_min_mps2 not finite");
 
-  cf::write_impact_calibration(cal, output.path());
-  const std::string first = output.read();
-  cf::write_impact_calibration(cf::read_impact_calibration(output.path()), output.path());
-  FUZZ_CHECK(output.read() == first, "a calibration written back reads as another");
-  return 0;
+  auto write = [](const bpl::ImpactCalibration& c, const std::filesystem::path& p) {
+    cf::write_impact_calibration(c, p);
+  };
+  const auto w = boomsense::fuzz::write_read_write(output, cal, write, cf::read_impact_calibration);
+  FUZZ_CHECK(w.second == w.first, "a calibration written back reads as another");
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  static boomsense::fuzz::ScratchFile input("impacts", ".json");
+  return boomsense::fuzz::file_reader_target<boomsense::protocol::ParseError>(
+      input, data, size, cf::read_impact_calibration, check_accepted);
 }

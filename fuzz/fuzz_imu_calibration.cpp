@@ -10,6 +10,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <filesystem>
 #include <string>
 
 #include "boomsense/calibration/imu_calibration.hpp"
@@ -22,19 +23,9 @@ namespace cf = boomsense::calibration_files;
 
 namespace {
 bool finite3(const bcal::Vec3& v) { return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]); }
-}  // namespace
 
-extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  static boomsense::fuzz::ScratchFile input("imu-calibration", ".json");
+void check_accepted(const bcal::ImuCalibration& cal) {
   static boomsense::fuzz::ScratchFile output("imu-calibration-out", ".json");
-  const std::string_view text = boomsense::fuzz::as_text(data, size);
-  bcal::ImuCalibration cal;
-  try {
-    cal = cf::read_calibration(input.write(text));
-  } catch (const boomsense::protocol::ParseError& e) {
-    boomsense::fuzz::check_parse_error(e, input.path().string(), text);
-    return 0;
-  }
   FUZZ_CHECK(cal.serial <= 0xFFFFFFu, "a serial beyond 24 bits");
   FUZZ_CHECK(std::isfinite(cal.gravity_mps2), "gravity not finite");
   FUZZ_CHECK(std::isfinite(cal.min_degC) && std::isfinite(cal.max_degC) && cal.min_degC <= cal.max_degC,
@@ -53,9 +44,15 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     FUZZ_CHECK(finite3(cal.accel_mps2(s, t)) && finite3(cal.gyro_radps(s, t)), "calibrated values not finite");
   }
 
-  cf::write_calibration(cal, output.path());
-  const std::string first = output.read();
-  cf::write_calibration(cf::read_calibration(output.path()), output.path());
-  FUZZ_CHECK(output.read() == first, "a calibration written back reads as another");
-  return 0;
+  auto write = [](const bcal::ImuCalibration& c, const std::filesystem::path& p) { cf::write_calibration(c, p); };
+  const auto w = boomsense::fuzz::write_read_write(output, cal, write, cf::read_calibration);
+  FUZZ_CHECK(w.second == w.first, "a calibration written back reads as another");
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  static boomsense::fuzz::ScratchFile input("imu-calibration", ".json");
+  return boomsense::fuzz::file_reader_target<boomsense::protocol::ParseError>(input, data, size, cf::read_calibration,
+                                                                              check_accepted);
 }

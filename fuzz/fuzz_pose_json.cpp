@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <filesystem>
 #include <string>
 
 #include <nlohmann/json.hpp>
@@ -43,19 +44,9 @@ bool close(const nlohmann::json& a, const nlohmann::json& b) {
   }
   return a == b;
 }
-}  // namespace
 
-extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  static boomsense::fuzz::ScratchFile input("pose", ".json");
+void check_accepted(const boomsense::pose::PoseCalibration& cal) {
   static boomsense::fuzz::ScratchFile output("pose-out", ".json");
-  const std::string_view text = boomsense::fuzz::as_text(data, size);
-  boomsense::pose::PoseCalibration cal;
-  try {
-    cal = cf::read_pose_calibration(input.write(text));
-  } catch (const boomsense::protocol::ParseError& e) {
-    boomsense::fuzz::check_parse_error(e, input.path().string(), text);
-    return 0;
-  }
   FUZZ_CHECK(std::isfinite(cal.beta2_rad) && std::isfinite(cal.beta3_rad), "an offset not finite");
   FUZZ_CHECK(!cal.beta3_unit2_rad || std::isfinite(*cal.beta3_unit2_rad), "beta3_unit2 not finite");
   FUZZ_CHECK(std::isfinite(cal.fit_spread_deg), "fit_spread_deg not finite");
@@ -69,10 +60,18 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
                "a gyro gain not finite");
   }
 
-  cf::write_pose_calibration(cal, output.path());
-  const std::string first = output.read();
-  cf::write_pose_calibration(cf::read_pose_calibration(output.path()), output.path());
-  FUZZ_CHECK(close(nlohmann::json::parse(output.read()), nlohmann::json::parse(first)),
+  auto write = [](const boomsense::pose::PoseCalibration& c, const std::filesystem::path& p) {
+    cf::write_pose_calibration(c, p);
+  };
+  const auto w = boomsense::fuzz::write_read_write(output, cal, write, cf::read_pose_calibration);
+  FUZZ_CHECK(close(nlohmann::json::parse(w.second), nlohmann::json::parse(w.first)),
              "a calibration written back reads as another");
-  return 0;
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  static boomsense::fuzz::ScratchFile input("pose", ".json");
+  return boomsense::fuzz::file_reader_target<boomsense::protocol::ParseError>(
+      input, data, size, cf::read_pose_calibration, check_accepted);
 }

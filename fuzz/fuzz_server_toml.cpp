@@ -19,15 +19,9 @@
 
 namespace bs = boomsense::server;
 
-extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  const std::string_view text = boomsense::fuzz::as_text(data, size);
-  bs::ServerConfigFile c;
-  try {
-    c = bs::parse_server_config(text, "server.toml");
-  } catch (const boomsense::protocol::ParseError& e) {
-    boomsense::fuzz::check_parse_error(e, "server.toml", text);
-    return 0;
-  }
+namespace {
+
+void check_accepted(const bs::ServerConfigFile& c) {
   if (c.client_ip) FUZZ_CHECK(boomsense::daemon::parse_ipv4(*c.client_ip).has_value(), "client_ip not IPv4");
   if (c.command_address)
     FUZZ_CHECK(boomsense::daemon::parse_ipv4(*c.command_address).has_value(), "command_address not IPv4");
@@ -52,5 +46,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     FUZZ_CHECK(std::isfinite(*c.idle_timeout_s) && *c.idle_timeout_s >= 0.1 && *c.idle_timeout_s <= 86400.0,
                "idle_timeout_s outside 0.1..86400");
   if (c.max_connections) FUZZ_CHECK(*c.max_connections >= 1 && *c.max_connections <= 1024, "max_connections");
-  return 0;
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  return boomsense::fuzz::text_reader_target<boomsense::protocol::ParseError>("server.toml", data, size,
+                                                                              bs::parse_server_config, check_accepted);
 }

@@ -20,15 +20,9 @@
 
 namespace bcl = boomsense::client;
 
-extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  const std::string_view text = boomsense::fuzz::as_text(data, size);
-  std::vector<bcl::ServerEndpoint> servers;
-  try {
-    servers = bcl::parse_servers(text, "servers.txt");
-  } catch (const boomsense::protocol::ParseError& e) {
-    boomsense::fuzz::check_parse_error(e, "servers.txt", text);
-    return 0;
-  }
+namespace {
+
+void check_accepted(const std::vector<bcl::ServerEndpoint>& servers) {
   FUZZ_CHECK(!servers.empty(), "an empty list accepted");
   std::set<uint16_t> ports;
   std::string written;
@@ -44,5 +38,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   }
   const auto back = bcl::parse_servers(written, "written");
   FUZZ_CHECK(back == servers, "the list written back parses to another list");
-  return 0;
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  return boomsense::fuzz::text_reader_target<boomsense::protocol::ParseError>("servers.txt", data, size,
+                                                                              bcl::parse_servers, check_accepted);
 }

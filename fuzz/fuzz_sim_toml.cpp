@@ -22,17 +22,7 @@ bool whole_in(double v, double lo, double hi) { return std::isfinite(v) && v == 
 bool probability(double v) { return std::isfinite(v) && v >= 0.0 && v <= 1.0; }
 bool positive(double v) { return std::isfinite(v) && v > 0.0; }
 
-}  // namespace
-
-extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
-  const std::string_view text = boomsense::fuzz::as_text(data, size);
-  bs::SimParams p;
-  try {
-    p = bs::parse_sim_params(text, "sim.toml");
-  } catch (const boomsense::protocol::ParseError& e) {
-    boomsense::fuzz::check_parse_error(e, "sim.toml", text);
-    return 0;
-  }
+void check_accepted(const bs::SimParams& p) {
   FUZZ_CHECK(positive(p.timing.sample_rate_hz), "timing.sample_rate_hz");
   FUZZ_CHECK(probability(p.timing.loss_probability), "timing.loss_probability");
   FUZZ_CHECK(probability(p.timing.burst_loss_probability), "timing.burst_loss_probability");
@@ -48,5 +38,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
              "dataset durations");
   FUZZ_CHECK(positive(p.calibration.pose_duration_s), "calibration.pose_duration_s");
   FUZZ_CHECK(positive(p.can.rate_hz), "can.rate_hz");
-  return 0;
+}
+
+}  // namespace
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  return boomsense::fuzz::text_reader_target<boomsense::protocol::ParseError>("sim.toml", data, size,
+                                                                              bs::parse_sim_params, check_accepted);
 }

@@ -7,9 +7,12 @@
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
+#include <exception>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <string_view>
+#include <type_traits>
 
 #include <unistd.h>
 
@@ -75,6 +78,23 @@ void check_parse_error(const Error& e, std::string_view file, std::string_view t
   FUZZ_CHECK(line_exists(e.line(), text), "the error names a line not in the input: " + std::string(e.what()));
 }
 
+// The first half of every reader's target: `parse()` on the input either
+// accepts it (its value) or refuses it with an Error (the reader's
+// ParseError) that check_parse_error accepts (nullopt). Any other exception
+// is a property failure.
+template <class Error, class Parse>
+auto parsed_or_refused(std::string_view file, std::string_view text, Parse&& parse)
+    -> std::optional<std::invoke_result_t<Parse&>> {
+  try {
+    return parse();
+  } catch (const Error& e) {
+    check_parse_error(e, file, text);
+  } catch (const std::exception& e) {
+    FUZZ_CHECK(false, std::string("an error that is not the reader's: ") + e.what());
+  }
+  return std::nullopt;
+}
+
 // One file per process under $TMPDIR (the readers of the project take a
 // path), rewritten for every input and removed at exit.
 class ScratchFile {
@@ -84,12 +104,10 @@ class ScratchFile {
     // fsync, which costs nothing on a tmpfs.
     const char* dir = std::getenv("TMPDIR");
     std::error_code ec;
-    const std::filesystem::path base = dir != nullptr && *dir != '\0'                   ? dir
+    const std::filesystem::path base = dir != nullptr && *dir != '\0'                  ? dir
                                        : std::filesystem::is_directory("/dev/shm", ec) ? "/dev/shm"
                                                                                        : "/tmp";
-    path_ = base /
-            ("boomsense-fuzz-" + std::string(name) + "-" + std::to_string(::getpid()) +
-             std::string(extension));
+    path_ = base / ("boomsense-fuzz-" + std::string(name) + "-" + std::to_string(::getpid()) + std::string(extension));
   }
   ~ScratchFile() {
     std::error_code ec;
@@ -98,7 +116,7 @@ class ScratchFile {
   ScratchFile(const ScratchFile&) = delete;
   ScratchFile& operator=(const ScratchFile&) = delete;
 
-  const std::filesystem::path& write(std::string_view bytes) {
+  const std::filesystem::path& write(std::string_view bytes) const {
     std::FILE* f = std::fopen(path_.c_str(), "wb");
     // An empty input may come as a null pointer: fwrite must not see it (UBSan).
     const bool written =
@@ -124,5 +142,40 @@ class ScratchFile {
  private:
   std::filesystem::path path_;
 };
+
+// The round trip of a reader with a writer: `value` written to `file`, read
+// back and written again. Callers compare the two files as their format
+// allows (to the byte, or as JSON within a tolerance).
+struct TwoWrites {
+  std::string first, second;
+};
+template <class T, class Write, class Read>
+TwoWrites write_read_write(const ScratchFile& file, const T& value, Write&& write, Read&& read) {
+  write(value, file.path());
+  TwoWrites w{file.read(), {}};
+  write(read(file.path()), file.path());
+  w.second = file.read();
+  return w;
+}
+
+// A reader's whole target: `parse(text, name)` accepts the input, and
+// `check(value)` then asserts the properties of what it accepted, or it
+// refuses the input as parsed_or_refused requires.
+template <class Error, class Parse, class Check>
+int text_reader_target(const char* name, const uint8_t* data, size_t size, Parse&& parse, Check&& check) {
+  const std::string_view text = as_text(data, size);
+  if (const auto value = parsed_or_refused<Error>(name, text, [&] { return parse(text, name); })) check(*value);
+  return 0;
+}
+
+// The same for a reader that takes a path: the input is written to `input`
+// first, and an error must name that file.
+template <class Error, class Read, class Check>
+int file_reader_target(const ScratchFile& input, const uint8_t* data, size_t size, Read&& read, Check&& check) {
+  const std::string_view text = as_text(data, size);
+  if (const auto value = parsed_or_refused<Error>(input.path().string(), text, [&] { return read(input.write(text)); }))
+    check(*value);
+  return 0;
+}
 
 }  // namespace boomsense::fuzz
