@@ -23,6 +23,25 @@ uint32_t encode_j1939_id(const J1939Id& id) noexcept {
   return (static_cast<uint32_t>(id.priority & 0x7u) << 26) | (pdu << 8) | id.source;
 }
 
+CanFrame j1939_frame(const J1939Id& id, uint8_t len, int64_t t_us) noexcept {
+  CanFrame f;
+  f.t_us = t_us;
+  f.id = encode_j1939_id(id);
+  f.extended = true;
+  f.len = len;
+  return f;
+}
+
+void put_pgn(uint8_t* at, uint32_t pgn) noexcept {
+  at[0] = static_cast<uint8_t>(pgn & 0xFFu);
+  at[1] = static_cast<uint8_t>((pgn >> 8) & 0xFFu);
+  at[2] = static_cast<uint8_t>((pgn >> 16) & 0x03u);
+}
+
+uint32_t get_pgn(const uint8_t* at) noexcept {
+  return static_cast<uint32_t>(at[0]) | (static_cast<uint32_t>(at[1]) << 8) | (static_cast<uint32_t>(at[2]) << 16);
+}
+
 bool is_network_management_pgn(uint32_t pgn) noexcept {
   const uint32_t pf = (pgn >> 8) & 0xFFu;
   // J1939-21/-81: Acknowledgement (0xE800), Request (0xEA00), TP.DT

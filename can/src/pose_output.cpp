@@ -185,11 +185,7 @@ CanFrame encode_pose_frame(const ReferenceLayout& layout, const crane::JointStat
 }
 
 CanFrame address_claim_frame(uint8_t source, uint64_t name, int64_t t_us) {
-  CanFrame f;
-  f.t_us = t_us;
-  f.id = encode_j1939_id(J1939Id{6, kPgnAddressClaimed, source, kGlobalAddress});
-  f.extended = true;
-  f.len = 8;
+  CanFrame f = j1939_frame(J1939Id{6, kPgnAddressClaimed, source, kGlobalAddress}, 8, t_us);
   for (size_t i = 0; i < 8; ++i) f.data[i] = static_cast<uint8_t>(name >> (8 * i));  // NAME little-endian
   return f;
 }

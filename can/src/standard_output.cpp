@@ -80,11 +80,7 @@ Payload8 encode_accs(const AccelerationReading& r) noexcept {
 }
 
 CanFrame standard_frame(uint32_t pgn, uint8_t priority, uint8_t source, const Payload8& data, int64_t t_us) noexcept {
-  CanFrame f;
-  f.t_us = t_us;
-  f.id = encode_j1939_id(J1939Id{priority, pgn, source, kGlobalAddress});
-  f.extended = true;
-  f.len = 8;
+  CanFrame f = j1939_frame(J1939Id{priority, pgn, source, kGlobalAddress}, 8, t_us);
   std::copy(data.begin(), data.end(), f.data.begin());
   return f;
 }
@@ -94,41 +90,26 @@ std::optional<Request> decode_request(const CanFrame& frame) noexcept {
   const J1939Id id = decode_j1939_id(frame.id);
   if (id.pgn != kPgnRequest) return std::nullopt;
   Request r;
-  r.pgn = (static_cast<uint32_t>(frame.data[0]) | (static_cast<uint32_t>(frame.data[1]) << 8) |
-           (static_cast<uint32_t>(frame.data[2]) << 16)) &
-          kPgnMask;
+  r.pgn = get_pgn(&frame.data[0]) & kPgnMask;
   r.requester = id.source;
   r.destination = id.destination;
   return r;
 }
 
 CanFrame request_frame(uint32_t pgn, uint8_t requester, uint8_t destination, int64_t t_us) noexcept {
-  CanFrame f;
-  f.t_us = t_us;
-  f.id = encode_j1939_id(J1939Id{6, kPgnRequest, requester, destination});
-  f.extended = true;
-  f.len = 3;
-  f.data[0] = static_cast<uint8_t>(pgn & 0xFFu);
-  f.data[1] = static_cast<uint8_t>((pgn >> 8) & 0xFFu);
-  f.data[2] = static_cast<uint8_t>((pgn >> 16) & 0x03u);
+  CanFrame f = j1939_frame(J1939Id{6, kPgnRequest, requester, destination}, 3, t_us);
+  put_pgn(&f.data[0], pgn);
   return f;
 }
 
 CanFrame nack_frame(uint8_t source, uint8_t requester, uint32_t pgn, int64_t t_us) noexcept {
-  CanFrame f;
-  f.t_us = t_us;
-  f.id = encode_j1939_id(J1939Id{6, kPgnAcknowledgement, source, kGlobalAddress});
-  f.extended = true;
-  f.len = 8;
-  f.data = {};
+  CanFrame f = j1939_frame(J1939Id{6, kPgnAcknowledgement, source, kGlobalAddress}, 8, t_us);
   f.data[0] = 1;  // control byte: negative acknowledgement
   f.data[1] = 0xFF;  // group function value: not applicable
   f.data[2] = 0xFF;
   f.data[3] = 0xFF;
   f.data[4] = requester;
-  f.data[5] = static_cast<uint8_t>(pgn & 0xFFu);
-  f.data[6] = static_cast<uint8_t>((pgn >> 8) & 0xFFu);
-  f.data[7] = static_cast<uint8_t>((pgn >> 16) & 0x03u);
+  put_pgn(&f.data[5], pgn);
   return f;
 }
 

@@ -7,26 +7,10 @@
 namespace boomsense::can {
 namespace {
 
-uint32_t pgn_of(const CanFrame& f) noexcept {
-  return static_cast<uint32_t>(f.data[5]) | (static_cast<uint32_t>(f.data[6]) << 8) |
-         (static_cast<uint32_t>(f.data[7]) << 16);
-}
-
 size_t packets_for(size_t bytes) noexcept { return (bytes + kTpBytesPerPacket - 1) / kTpBytesPerPacket; }
 
 CanFrame make_frame(uint32_t pgn, uint8_t source, uint8_t destination, uint8_t priority, int64_t t_us) {
-  CanFrame f;
-  f.t_us = t_us;
-  f.extended = true;
-  f.id = encode_j1939_id(J1939Id{priority, pgn, source, destination});
-  f.len = 8;
-  return f;
-}
-
-void put_pgn(CanFrame& f, uint32_t pgn) noexcept {
-  f.data[5] = static_cast<uint8_t>(pgn & 0xFF);
-  f.data[6] = static_cast<uint8_t>((pgn >> 8) & 0xFF);
-  f.data[7] = static_cast<uint8_t>((pgn >> 16) & 0x03);
+  return j1939_frame(J1939Id{priority, pgn, source, destination}, 8, t_us);
 }
 
 }  // namespace
@@ -56,26 +40,16 @@ TransportReassembler::Session* TransportReassembler::find(uint8_t source, uint8_
 
 void TransportReassembler::erase(const Session* s) { sessions_.erase(sessions_.begin() + (s - sessions_.data())); }
 
-void TransportReassembler::send_cm(uint8_t destination, const uint8_t (&bytes)[8], int64_t t_us,
-                                   TransportOutput& out) const {
-  CanFrame f = make_frame(kPgnTpCm, static_cast<uint8_t>(params_.own_address), destination, params_.cm_priority, t_us);
-  std::copy(bytes, bytes + 8, f.data.begin());
-  out.to_send.push_back(f);
+void TransportReassembler::send_abort(uint8_t destination, uint32_t pgn, uint8_t reason, int64_t t_us,
+                                      TransportOutput& out) const {
+  out.to_send.push_back(make_abort_frame(pgn, own_address(), destination, reason, t_us, params_.cm_priority));
 }
 
 void TransportReassembler::send_cts(Session& s, int64_t t_us, TransportOutput& out) {
   const auto remaining = static_cast<uint8_t>(s.total_packets - s.next_seq + 1);
   const uint8_t n = std::min({remaining, params_.packets_per_cts, s.sender_window_limit});
   s.window_last = static_cast<uint8_t>(s.next_seq + n - 1);
-  const uint8_t bytes[8] = {kTpCts,
-                            n,
-                            s.next_seq,
-                            0xFF,
-                            0xFF,
-                            static_cast<uint8_t>(s.pgn & 0xFF),
-                            static_cast<uint8_t>((s.pgn >> 8) & 0xFF),
-                            static_cast<uint8_t>((s.pgn >> 16) & 0x03)};
-  send_cm(s.source, bytes, t_us, out);
+  out.to_send.push_back(make_cts_frame(s.pgn, own_address(), s.source, n, s.next_seq, t_us, params_.cm_priority));
   s.deadline_us = t_us + params_.t2_us;
 }
 
@@ -85,15 +59,7 @@ void TransportReassembler::poll(int64_t now_us, TransportOutput& out) {
     if (now_us > s.deadline_us) {
       out.issues.push_back({TransportIssueKind::kTimeout, now_us, s.source, s.destination, s.pgn});
       if (s.responder) {
-        const uint8_t bytes[8] = {kTpAbort,
-                                  kAbortTimeout,
-                                  0xFF,
-                                  0xFF,
-                                  0xFF,
-                                  static_cast<uint8_t>(s.pgn & 0xFF),
-                                  static_cast<uint8_t>((s.pgn >> 8) & 0xFF),
-                                  static_cast<uint8_t>((s.pgn >> 16) & 0x03)};
-        send_cm(s.source, bytes, now_us, out);
+        send_abort(s.source, s.pgn, kAbortTimeout, now_us, out);
       }
       sessions_.erase(sessions_.begin() + static_cast<std::ptrdiff_t>(i));
     } else {
@@ -121,7 +87,7 @@ bool TransportReassembler::push(const CanFrame& frame, TransportOutput& out) {
 
 void TransportReassembler::open_session(const CanFrame& frame, uint8_t source, uint8_t destination, bool bam,
                                         TransportOutput& out) {
-  const uint32_t pgn = pgn_of(frame);
+  const uint32_t pgn = get_pgn(&frame.data[5]);
   const size_t size = static_cast<size_t>(frame.data[1]) | (static_cast<size_t>(frame.data[2]) << 8);
   const uint8_t packets = frame.data[3];
   // The PGN field is 3 bytes, a PGN 18 bits: a wider one is no J1939 PGN
@@ -139,9 +105,7 @@ void TransportReassembler::open_session(const CanFrame& frame, uint8_t source, u
   if (sessions_.size() >= params_.max_sessions) {
     out.issues.push_back({TransportIssueKind::kTooManySessions, frame.t_us, source, destination, pgn});
     if (responder) {
-      const uint8_t bytes[8] = {kTpAbort, kAbortNoResources, 0xFF,          0xFF,
-                                0xFF,     frame.data[5],     frame.data[6], frame.data[7]};
-      send_cm(source, bytes, frame.t_us, out);
+      send_abort(source, pgn, kAbortNoResources, frame.t_us, out);
     }
     return;
   }
@@ -171,7 +135,8 @@ void TransportReassembler::on_cm(const CanFrame& frame, uint8_t source, uint8_t 
       Session* s = find(destination, source);
       if (s == nullptr || s->bam || s->responder) {
         if (s == nullptr)
-          out.issues.push_back({TransportIssueKind::kUnexpectedData, frame.t_us, source, destination, pgn_of(frame)});
+          out.issues.push_back(
+              {TransportIssueKind::kUnexpectedData, frame.t_us, source, destination, get_pgn(&frame.data[5])});
         return;
       }
       const uint8_t n = frame.data[1];
@@ -218,15 +183,7 @@ void TransportReassembler::on_dt(const CanFrame& frame, uint8_t source, uint8_t 
   if (seq != s->next_seq || seq > s->window_last) {
     out.issues.push_back({TransportIssueKind::kBadSequence, frame.t_us, s->source, s->destination, s->pgn});
     if (s->responder) {
-      const uint8_t bytes[8] = {kTpAbort,
-                                kAbortBadSequence,
-                                0xFF,
-                                0xFF,
-                                0xFF,
-                                static_cast<uint8_t>(s->pgn & 0xFF),
-                                static_cast<uint8_t>((s->pgn >> 8) & 0xFF),
-                                static_cast<uint8_t>((s->pgn >> 16) & 0x03)};
-      send_cm(s->source, bytes, frame.t_us, out);
+      send_abort(s->source, s->pgn, kAbortBadSequence, frame.t_us, out);
     }
     erase(s);
     return;
@@ -241,15 +198,8 @@ void TransportReassembler::on_dt(const CanFrame& frame, uint8_t source, uint8_t 
     m.destination = s->destination;
     m.data.assign(s->data.begin(), s->data.begin() + static_cast<std::ptrdiff_t>(s->total_bytes));
     if (s->responder) {
-      const uint8_t bytes[8] = {kTpEndOfMsgAck,
-                                static_cast<uint8_t>(s->total_bytes & 0xFF),
-                                static_cast<uint8_t>(s->total_bytes >> 8),
-                                s->total_packets,
-                                0xFF,
-                                static_cast<uint8_t>(s->pgn & 0xFF),
-                                static_cast<uint8_t>((s->pgn >> 8) & 0xFF),
-                                static_cast<uint8_t>((s->pgn >> 16) & 0x03)};
-      send_cm(s->source, bytes, frame.t_us, out);
+      out.to_send.push_back(make_end_of_msg_ack_frame(s->pgn, own_address(), s->source, s->total_bytes,
+                                                      s->total_packets, frame.t_us, params_.cm_priority));
     }
     out.messages.push_back(std::move(m));
     erase(s);
@@ -276,7 +226,7 @@ std::vector<CanFrame> make_bam_frames(uint32_t pgn, uint8_t source, const std::v
   cm.data[2] = static_cast<uint8_t>((data.size() >> 8) & 0xFF);
   cm.data[3] = static_cast<uint8_t>(packets);
   cm.data[4] = 0xFF;
-  put_pgn(cm, pgn);
+  put_pgn(&cm.data[5], pgn);
   frames.push_back(cm);
   for (size_t seq = 1; seq <= packets && seq <= 255; ++seq)
     frames.push_back(make_dt_frame(source, kGlobalAddress, data, static_cast<uint8_t>(seq),
@@ -292,7 +242,7 @@ CanFrame make_rts_frame(uint32_t pgn, uint8_t source, uint8_t destination, size_
   f.data[2] = static_cast<uint8_t>((size_bytes >> 8) & 0xFF);
   f.data[3] = static_cast<uint8_t>(packets_for(size_bytes) & 0xFF);
   f.data[4] = max_per_cts;
-  put_pgn(f, pgn);
+  put_pgn(&f.data[5], pgn);
   return f;
 }
 
@@ -304,7 +254,7 @@ CanFrame make_cts_frame(uint32_t pgn, uint8_t source, uint8_t destination, uint8
   f.data[2] = next_seq;
   f.data[3] = 0xFF;
   f.data[4] = 0xFF;
-  put_pgn(f, pgn);
+  put_pgn(&f.data[5], pgn);
   return f;
 }
 
@@ -314,7 +264,19 @@ CanFrame make_abort_frame(uint32_t pgn, uint8_t source, uint8_t destination, uin
   f.data[0] = kTpAbort;
   f.data[1] = reason;
   f.data[2] = f.data[3] = f.data[4] = 0xFF;
-  put_pgn(f, pgn);
+  put_pgn(&f.data[5], pgn);
+  return f;
+}
+
+CanFrame make_end_of_msg_ack_frame(uint32_t pgn, uint8_t source, uint8_t destination, size_t size_bytes,
+                                   uint8_t packets, int64_t t_us, uint8_t priority) {
+  CanFrame f = make_frame(kPgnTpCm, source, destination, priority, t_us);
+  f.data[0] = kTpEndOfMsgAck;
+  f.data[1] = static_cast<uint8_t>(size_bytes & 0xFF);
+  f.data[2] = static_cast<uint8_t>((size_bytes >> 8) & 0xFF);
+  f.data[3] = packets;
+  f.data[4] = 0xFF;
+  put_pgn(&f.data[5], pgn);
   return f;
 }
 

@@ -7,6 +7,8 @@
 
 #include <cstdint>
 
+#include "boomsense/can/frame.hpp"
+
 namespace boomsense::can {
 
 inline constexpr uint8_t kGlobalAddress = 0xFF;
@@ -35,5 +37,14 @@ J1939Id decode_j1939_id(uint32_t id29) noexcept;
 // Inverse of decode_j1939_id for PGNs as decoded (PDU1 PGN with PS = 0).
 // For a PDU1 PGN the destination fills the PS byte; for PDU2 it is ignored.
 uint32_t encode_j1939_id(const J1939Id& id) noexcept;
+
+// The frames this library sends: extended, `len` data bytes (zero), `id`'s identifier.
+CanFrame j1939_frame(const J1939Id& id, uint8_t len, int64_t t_us) noexcept;
+
+// A PGN where requests, acknowledgements and transport messages carry it:
+// three bytes from `at`, least significant first (J1939-21). put_pgn writes
+// its 18 bits; get_pgn reads all 24, for the caller to check against kPgnMask.
+void put_pgn(uint8_t* at, uint32_t pgn) noexcept;
+uint32_t get_pgn(const uint8_t* at) noexcept;
 
 }  // namespace boomsense::can

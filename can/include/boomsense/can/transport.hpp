@@ -132,7 +132,9 @@ class TransportReassembler {
   void on_dt(const CanFrame& frame, uint8_t source, uint8_t destination, TransportOutput& out);
   void open_session(const CanFrame& frame, uint8_t source, uint8_t destination, bool bam, TransportOutput& out);
   void send_cts(Session& s, int64_t t_us, TransportOutput& out);
-  void send_cm(uint8_t destination, const uint8_t (&bytes)[8], int64_t t_us, TransportOutput& out) const;
+  // The TP.CM answers of a responder, built as a sender builds them (below).
+  void send_abort(uint8_t destination, uint32_t pgn, uint8_t reason, int64_t t_us, TransportOutput& out) const;
+  uint8_t own_address() const { return static_cast<uint8_t>(params_.own_address); }
 
   TransportParams params_;
   std::vector<Session> sessions_;
@@ -151,6 +153,9 @@ CanFrame make_cts_frame(uint32_t pgn, uint8_t source, uint8_t destination, uint8
 // TP.CM_Abort from source to destination.
 CanFrame make_abort_frame(uint32_t pgn, uint8_t source, uint8_t destination, uint8_t reason, int64_t t_us,
                           uint8_t priority = 7);
+// TP.CM_EndOfMsgAck from `source` (the receiver) to `destination` (the sender).
+CanFrame make_end_of_msg_ack_frame(uint32_t pgn, uint8_t source, uint8_t destination, size_t size_bytes,
+                                   uint8_t packets, int64_t t_us, uint8_t priority = 7);
 // Data packet `seq` (1-based) of `data`, the last one padded with 0xFF.
 CanFrame make_dt_frame(uint8_t source, uint8_t destination, const std::vector<uint8_t>& data, uint8_t seq, int64_t t_us,
                        uint8_t priority = 7);
