@@ -53,38 +53,36 @@ class MessageLines {
 };
 
 struct Options {
+  // The servers: --server IP PORT..., --count N (at --address, ports from
+  // --base-port) or --servers FILE; the UDP sockets bind to --bind.
   std::vector<std::string> server;
   int count = 0;
   bool count_given = false;
   std::string servers_file;
-  std::string output;
-  std::string config;
   std::string address = "127.0.0.1";
   int base_port = 50000;
   std::string bind_address = "0.0.0.0";
+  // The recording and what the terminal shows.
+  std::string output;
+  std::string config;
   double duration_s = 0.0;
   bool no_status = false;
-  bool no_commands = false;
-  std::string calib;
   bool live = false;
-  int http_port = -1;
-  std::string http_bind = "127.0.0.1";
-  std::string can_log;
-  std::string can_interface;
-  double publish_hz = 20.0;
+  // The command channels (round-trip pings, the delay estimate) and the loop.
+  bool no_commands = false;
   double ping_interval_s = 2.0;
   int64_t usb_delay_us = 0;
   double min_turn_ms = 1.0;
+  // MQTT: what cannot bind to side.mqtt directly.
   std::string mqtt_url;
   std::string crane_id;
-  double mqtt_hz = 20.0;
-  std::string mqtt_user, mqtt_password_file, mqtt_cafile, mqtt_capath, mqtt_cert, mqtt_key;
-  std::string mqtt_password;  // read from mqtt_password_file when the command line is parsed
-  bool mqtt_insecure = false;
+  std::string mqtt_password_file;  // side.mqtt.password is read from it when the command line is parsed
   int mqtt_impact_capacity = 1000;
   std::string sparkplug_group, sparkplug_host;
-  std::string can_out_log, can_out_interface;
-  double can_out_hz = 100.0;
+  // The online estimator's side (--calib and the options that need it): the
+  // command line fills it as LiveSide takes it; start() adds what comes from
+  // the config and the terminal.
+  boomsense::live::LiveOptions side;
 };
 
 // The crane id of the MQTT topics: --crane-id, else the config's
@@ -153,34 +151,17 @@ int run(const Options& o) {
   // then the recording, then the UDP ports; whatever was created is removed
   // if a later step refuses.
   try {
-    if (!o.calib.empty()) {
-      live::LiveOptions lo;
+    if (!o.side.calib.empty()) {
+      live::LiveOptions lo = o.side;
       lo.config = o.config;
-      lo.calib = o.calib;
-      lo.can_log = o.can_log;
-      lo.can_interface = o.can_interface;
-      lo.http_port = o.http_port;
-      lo.http_bind = o.http_bind;
-      lo.publish_hz = o.publish_hz;
       lo.terminal_fd = o.live ? message_fd : -1;
-      lo.can_out_log = o.can_out_log;
-      lo.can_out_interface = o.can_out_interface;
-      lo.can_out_hz = o.can_out_hz;
       if (!o.mqtt_url.empty()) {
         std::string why;
         const auto endpoint = live::parse_mqtt_url(o.mqtt_url, &why);
         if (!endpoint) throw std::runtime_error(fmt::format("--mqtt '{}' {}", o.mqtt_url, why));
         lo.mqtt.endpoint = *endpoint;
         lo.mqtt.crane_id = crane_id_for(o, crane::load_crane_config(o.config));
-        lo.mqtt.username = o.mqtt_user;
-        lo.mqtt.password = o.mqtt_password;
-        lo.mqtt.ca_file = o.mqtt_cafile;
-        lo.mqtt.ca_path = o.mqtt_capath;
-        lo.mqtt.cert_file = o.mqtt_cert;
-        lo.mqtt.key_file = o.mqtt_key;
-        lo.mqtt.tls_insecure = o.mqtt_insecure;
         lo.mqtt.impact_capacity = static_cast<size_t>(o.mqtt_impact_capacity);
-        lo.mqtt_pose_hz = o.mqtt_hz;
         // Sparkplug B: the command line wins over [telemetry].
         const crane::CraneConfig crane_cfg = crane::load_crane_config(o.config);
         lo.sparkplug.group = !o.sparkplug_group.empty() ? o.sparkplug_group : crane_cfg.sparkplug_group;
@@ -286,18 +267,18 @@ int main(int argc, char** argv) {
   app.add_option("--duration-s", o.duration_s, "stop after this many seconds (0: until quit/Ctrl-C)")
       ->check(boomsense::cli::in_range(0.0, 31'622'400.0));
   app.add_flag("--no-status", o.no_status, "no status line");
-  auto* calib = app.add_option("--calib", o.calib,
+  auto* calib = app.add_option("--calib", o.side.calib,
                                "calibration directory (imu-<serial>.json, pose.json, impacts.json): run the "
                                "estimator online; needs --config with the crane's [units]");
   app.add_flag("--live", o.live, "terminal view redrawn in place (joint angles, units, impacts); needs --calib");
-  app.add_option("--http", o.http_port, "serve the live page on this TCP port (0: any free port); needs --calib")
+  app.add_option("--http", o.side.http_port, "serve the live page on this TCP port (0: any free port); needs --calib")
       ->check(boomsense::cli::in_range(0, 65535));
-  app.add_option("--http-bind", o.http_bind, "local address of the page server")->capture_default_str();
-  app.add_option("--can-log", o.can_log, "follow this growing candump -l file for the CAN reference pose");
-  app.add_option("--can-interface", o.can_interface,
+  app.add_option("--http-bind", o.side.http_bind, "local address of the page server")->capture_default_str();
+  app.add_option("--can-log", o.side.can_log, "follow this growing candump -l file for the CAN reference pose");
+  app.add_option("--can-interface", o.side.can_interface,
                  "read the ECU's reference from this SocketCAN interface (CAN_RAW, e.g. can0)")
       ->excludes("--can-log");
-  app.add_option("--publish-hz", o.publish_hz, "page updates per second")
+  app.add_option("--publish-hz", o.side.publish_hz, "page updates per second")
       ->capture_default_str()
       ->check(boomsense::cli::in_range(1.0, 200.0));
   app.add_flag("--no-command-channel", o.no_commands,
@@ -328,29 +309,30 @@ int main(int argc, char** argv) {
                  "the crane's name in the topics boomsense/<id>/... (default: [telemetry] crane_id of --config, "
                  "else the host name)")
       ->check([](const std::string& id) { return boomsense::crane::crane_id_problem(id); });
-  app.add_option("--mqtt-hz", o.mqtt_hz, "pose messages per second")
+  app.add_option("--mqtt-hz", o.side.mqtt_pose_hz, "pose messages per second")
       ->capture_default_str()
       ->check(boomsense::cli::in_range(0.1, 200.0));
-  auto* mqtt_user = app.add_option("--mqtt-user", o.mqtt_user, "user name at the broker");
+  boomsense::live::MqttSettings& mq = o.side.mqtt;  // what the broker options set
+  auto* mqtt_user = app.add_option("--mqtt-user", mq.username, "user name at the broker");
   // Every option that names a file is checked here: missing or unreadable is
   // a usage error naming the file (exit 2); so are options that need another.
   app.add_option("--mqtt-password-file", o.mqtt_password_file,
                  "file whose one line is the password (kept off the command line); needs --mqtt-user")
       ->check(boomsense::cli::readable_file())
       ->needs(mqtt_user);
-  auto* cafile = app.add_option("--mqtt-cafile", o.mqtt_cafile,
+  auto* cafile = app.add_option("--mqtt-cafile", mq.ca_file,
                                 "PEM file of the CA(s) to trust (mqtts://; default: the system's)")
                      ->check(boomsense::cli::readable_file());
-  auto* capath = app.add_option("--mqtt-capath", o.mqtt_capath, "directory of CA certificates to trust (mqtts://)")
+  auto* capath = app.add_option("--mqtt-capath", mq.ca_path, "directory of CA certificates to trust (mqtts://)")
                      ->check(boomsense::cli::readable_directory());
-  auto* cert = app.add_option("--mqtt-cert", o.mqtt_cert, "client certificate, PEM (mqtts://, with --mqtt-key)")
+  auto* cert = app.add_option("--mqtt-cert", mq.cert_file, "client certificate, PEM (mqtts://, with --mqtt-key)")
                    ->check(boomsense::cli::readable_file());
-  auto* key = app.add_option("--mqtt-key", o.mqtt_key, "client private key, PEM (mqtts://, with --mqtt-cert)")
+  auto* key = app.add_option("--mqtt-key", mq.key_file, "client private key, PEM (mqtts://, with --mqtt-cert)")
                   ->check(boomsense::cli::readable_file());
   cert->needs(key);
   key->needs(cert);
   auto* insecure =
-      app.add_flag("--mqtt-insecure", o.mqtt_insecure, "do not check the broker certificate's host name (tests only)");
+      app.add_flag("--mqtt-insecure", mq.tls_insecure, "do not check the broker certificate's host name (tests only)");
   app.add_option("--mqtt-impact-queue", o.mqtt_impact_capacity,
                  "impacts kept while the broker is away (the oldest beyond are dropped, and said)")
       ->capture_default_str()
@@ -365,14 +347,14 @@ int main(int argc, char** argv) {
                      "the primary host's id: births wait for its STATE online, and the node dies and reconnects "
                      "when it goes offline (default: [telemetry] sparkplug_host)")
           ->check([](const std::string& id) { return boomsense::crane::crane_id_problem(id); });
-  auto* can_out = app.add_option("--can-out-log", o.can_out_log,
+  auto* can_out = app.add_option("--can-out-log", o.side.can_out_log,
                                  "write the estimated pose as J1939 frames in candump -l text to this file (a new "
                                  "one: FILE-1, FILE-2 ... if taken) or FIFO (never waited for: what it cannot take is "
                                  "dropped and counted; crane TOML [can.output]; docs/can-output.md); needs --calib");
-  app.add_option("--can-out-interface", o.can_out_interface,
+  app.add_option("--can-out-interface", o.side.can_out_interface,
                  "send the estimated pose on this SocketCAN interface (e.g. can0); needs --calib")
       ->excludes(can_out);
-  app.add_option("--can-out-hz", o.can_out_hz, "pose messages per second on CAN")
+  app.add_option("--can-out-hz", o.side.can_out_hz, "pose messages per second on CAN")
       ->capture_default_str()
       ->check(boomsense::cli::in_range(1.0, 1000.0));
   try {
@@ -390,13 +372,14 @@ int main(int argc, char** argv) {
     }
     if (!o.mqtt_password_file.empty()) {
       try {
-        o.mqtt_password = read_secret_file(o.mqtt_password_file);
+        o.side.mqtt.password = read_secret_file(o.mqtt_password_file);
       } catch (const std::exception& e) {
         throw CLI::ValidationError("--mqtt-password-file", e.what());
       }
     }
-    if (o.calib.empty() && (o.live || o.http_port >= 0 || !o.can_log.empty() || !o.can_interface.empty() ||
-                            mqtt->count() > 0 || !o.can_out_log.empty() || !o.can_out_interface.empty()))
+    const boomsense::live::LiveOptions& s = o.side;
+    if (s.calib.empty() && (o.live || s.http_port >= 0 || !s.can_log.empty() || !s.can_interface.empty() ||
+                            mqtt->count() > 0 || !s.can_out_log.empty() || !s.can_out_interface.empty()))
       throw CLI::RequiredError(
           "--calib DIR (with --live, --http, --can-log, --can-interface, --mqtt, --can-out-log or --can-out-interface)");
   } catch (const CLI::ParseError& e) {

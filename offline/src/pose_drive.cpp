@@ -241,6 +241,18 @@ PoseFitReport fit_pose_samples(const std::vector<pose::PoseSample>& samples, con
   return rep;
 }
 
+void take_fitted_gyros(const GyroAxisCollector::Result& gyros, pose::PoseCalibration& cal,
+                       const std::function<void(const std::string&)>& warn, const std::string& against,
+                       const std::string& instead) {
+  for (int k = 2; k <= 5; ++k) {
+    const auto& u = gyros.units[static_cast<size_t>(k)];
+    if (u.fit)
+      cal.gyro[static_cast<size_t>(k)] = u.fit;
+    else if (warn)
+      warn("unit " + std::to_string(k) + ": gyro not fitted" + against + " (" + u.why_not + ")" + instead);
+  }
+}
+
 namespace {
 
 // Issue 12's fit: every term, the betas by per-rest medians (also the
@@ -264,14 +276,8 @@ PoseDriveReport fit_pose_drive_all_terms(const calibration_files::PipelineInputs
     replay_recording(pass1, recording, &reference, progress);
     rep.gyros = gyros.result();
     rep.gyros_fitted = true;
-    for (int k = 2; k <= 5; ++k) {
-      const auto& u = rep.gyros.units[static_cast<size_t>(k)];
-      if (u.fit)
-        gyro_only.gyro[static_cast<size_t>(k)] = u.fit;
-      else if (warn)
-        warn("unit " + std::to_string(k) + ": gyro not fitted (" + u.why_not +
-             "); its gyro is used as calibrated and its axis as Table 2 says");
-    }
+    take_fitted_gyros(rep.gyros, gyro_only, warn, "",
+                      "; its gyro is used as calibrated and its axis as Table 2 says");
   }
   // Pass 2: the gammas with the gyros corrected and the measured axes; the
   // reference pose drives the motion compensation meanwhile.

@@ -13,4 +13,10 @@ PoseDriveReport fit_pose_drive_heldout(const calibration_files::PipelineInputs& 
                                        const std::function<void(const std::string&)>& warn,
                                        const ReplayProgress& progress);
 
+// Pass 1's gyro fits into `cal` (units 2..5). A unit without one is said:
+// "unit K: gyro not fitted<against> (why)<instead>".
+void take_fitted_gyros(const GyroAxisCollector::Result& gyros, pose::PoseCalibration& cal,
+                       const std::function<void(const std::string&)>& warn, const std::string& against,
+                       const std::string& instead);
+
 }  // namespace boomsense::offline

@@ -63,13 +63,7 @@ PoseDriveReport fit_pose_drive_heldout(const calibration_files::PipelineInputs& 
   rep.gyros_fitted = true;
   pose::PoseCalibration base;
   base.angles_fitted = false;
-  for (int k = 2; k <= 5; ++k) {
-    const auto& u = rep.gyros.units[static_cast<size_t>(k)];
-    if (u.fit)
-      base.gyro[static_cast<size_t>(k)] = u.fit;
-    else if (warn)
-      warn("unit " + std::to_string(k) + ": gyro not fitted against the ECU (" + u.why_not + ")");
-  }
+  take_fitted_gyros(rep.gyros, base, warn, " against the ECU", "");
   const double latency = rep.gyros.latency_s;
 
   // 2. Rests, steady slews, parts.

@@ -111,6 +111,16 @@ void on_publish(mosquitto*, void* obj, int mid) {
   if (s->inflight.erase(mid) > 0) ++s->acknowledged;
 }
 
+// A QoS 0 queue keeps the newest `capacity` messages: a broker that is away
+// or slow costs the oldest ones (counted), never the caller's time.
+void push_newest(std::deque<std::string>& queue, size_t capacity, uint64_t& dropped, std::string payload) {
+  if (queue.size() >= capacity) {
+    queue.pop_front();
+    ++dropped;
+  }
+  queue.push_back(std::move(payload));
+}
+
 // Applies the settings to a new handle; returns the problem, or empty.
 std::string configure(mosquitto* mosq, const MqttSettings& st, const std::string& status_topic) {
   return detail::configure(mosq, st, status_topic, "offline", true);
@@ -147,21 +157,13 @@ std::string MqttPublisher::topic(std::string_view leaf) const {
 
 void MqttPublisher::publish_pose(std::string payload) {
   std::lock_guard lock(shared_->mutex);
-  if (shared_->poses.size() >= settings_.queue_capacity) {
-    shared_->poses.pop_front();
-    ++shared_->stats.pose_dropped;
-  }
-  shared_->poses.push_back(std::move(payload));
+  push_newest(shared_->poses, settings_.queue_capacity, shared_->stats.pose_dropped, std::move(payload));
   shared_->wake();
 }
 
 void MqttPublisher::publish_units(std::string payload) {
   std::lock_guard lock(shared_->mutex);
-  if (shared_->units.size() >= settings_.queue_capacity) {
-    shared_->units.pop_front();
-    ++shared_->stats.units_dropped;
-  }
-  shared_->units.push_back(std::move(payload));
+  push_newest(shared_->units, settings_.queue_capacity, shared_->stats.units_dropped, std::move(payload));
   shared_->wake();
 }
 

@@ -126,14 +126,22 @@ std::map<long, std::vector<const PosePoint*>> points_by_temperature(std::span<co
   return out;
 }
 
-ImuCalibration fit_per_temperature(uint32_t serial, std::span<const PoseData> poses, bool robust, double lo, double hi,
-                                   const FitParams& params, double point_step) {
+// What every fit's result states before its terms: whose, how fitted, over
+// which temperatures, against which gravity.
+ImuCalibration calibration_header(uint32_t serial, const char* method, double lo, double hi, const FitParams& params) {
   ImuCalibration cal;
   cal.serial = serial;
-  cal.method = robust ? "per-temperature-robust" : "design-document";
+  cal.method = method;
   cal.min_degC = lo;
   cal.max_degC = hi;
   cal.gravity_mps2 = params.gravity_mps2;
+  return cal;
+}
+
+ImuCalibration fit_per_temperature(uint32_t serial, std::span<const PoseData> poses, bool robust, double lo, double hi,
+                                   const FitParams& params, double point_step) {
+  ImuCalibration cal =
+      calibration_header(serial, robust ? "per-temperature-robust" : "design-document", lo, hi, params);
   const auto by_t = points_by_temperature(poses, point_step, lo, hi);
   for (const auto& [idx, pts] : by_t) {
     const double t = static_cast<double>(idx) * point_step;
@@ -184,12 +192,7 @@ ImuCalibration fit_per_temperature(uint32_t serial, std::span<const PoseData> po
 
 ImuCalibration fit_joint(uint32_t serial, std::span<const PoseData> poses, bool cross_axis, double lo, double hi,
                          const FitParams& params, const ImuCalibration* start) {
-  ImuCalibration cal;
-  cal.serial = serial;
-  cal.method = cross_axis ? "joint-cross-axis" : "joint";
-  cal.min_degC = lo;
-  cal.max_degC = hi;
-  cal.gravity_mps2 = params.gravity_mps2;
+  ImuCalibration cal = calibration_header(serial, cross_axis ? "joint-cross-axis" : "joint", lo, hi, params);
   const double step = params.knot_step_degC;
   const double t0 = std::floor(lo / step) * step;
   const auto nk = static_cast<size_t>(std::max(2.0, std::ceil((hi - t0) / step - 1e-9) + 1.0));

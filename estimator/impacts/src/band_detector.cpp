@@ -129,26 +129,12 @@ void BandDetector::push(const UnitSample& sample) {
 
 void BandDetector::maybe_close(double now_s) {
   const double span_s = params_.search_after_s + params_.peak_window_s + params_.magnitude_window_s;
-  while (!memory_.pending_triggers_s.empty()) {
-    const double trigger_s = memory_.pending_triggers_s.front();
-    const double window_end_s = trigger_s + span_s;
-    bool all_in = true;
-    for (const Unit& u : memory_.units) {
-      const bool streaming = u.size > 0 && u.last_t_s > now_s - params_.stale_unit_s;
-      if (streaming && u.last_t_s < window_end_s) all_in = false;
-    }
-    if (!all_in && now_s < window_end_s + params_.max_wait_s) return;
-    memory_.pending_triggers_s.erase(memory_.pending_triggers_s.begin());
-    close_event(trigger_s);
-  }
+  memory_.close_complete(memory_.units, now_s, span_s, params_.stale_unit_s, params_.max_wait_s,
+                         [this](double trigger_s) { close_event(trigger_s); });
 }
 
 void BandDetector::flush() {
-  while (!memory_.pending_triggers_s.empty()) {
-    const double trigger_s = memory_.pending_triggers_s.front();
-    memory_.pending_triggers_s.erase(memory_.pending_triggers_s.begin());
-    close_event(trigger_s);
-  }
+  memory_.close_all([this](double trigger_s) { close_event(trigger_s); });
 }
 
 UnitOnset BandDetector::analyse_unit(const Unit& u, double trigger_s) const {

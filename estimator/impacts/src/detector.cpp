@@ -57,26 +57,12 @@ void DesignDocumentDetector::push(const UnitSample& sample) {
 }
 
 void DesignDocumentDetector::maybe_close(double now_s) {
-  while (!memory_.pending_triggers_s.empty()) {
-    const double trigger_s = memory_.pending_triggers_s.front();
-    const double window_end_s = trigger_s + (1.0 - params_.pre_fraction) * params_.window_s;
-    bool all_in = true;
-    for (const Ring& ring : memory_.rings) {
-      const bool streaming = ring.size > 0 && ring.last_t_s > now_s - params_.stale_unit_s;
-      if (streaming && ring.last_t_s < window_end_s) all_in = false;
-    }
-    if (!all_in && now_s < window_end_s + params_.max_wait_s) return;
-    memory_.pending_triggers_s.erase(memory_.pending_triggers_s.begin());
-    close_event(trigger_s);
-  }
+  memory_.close_complete(memory_.rings, now_s, (1.0 - params_.pre_fraction) * params_.window_s, params_.stale_unit_s,
+                         params_.max_wait_s, [this](double trigger_s) { close_event(trigger_s); });
 }
 
 void DesignDocumentDetector::flush() {
-  while (!memory_.pending_triggers_s.empty()) {
-    const double trigger_s = memory_.pending_triggers_s.front();
-    memory_.pending_triggers_s.erase(memory_.pending_triggers_s.begin());
-    close_event(trigger_s);
-  }
+  memory_.close_all([this](double trigger_s) { close_event(trigger_s); });
 }
 
 UnitOnset DesignDocumentDetector::analyse_unit(int index, double trigger_s) const {

@@ -57,6 +57,37 @@ struct TriggerMemory {
   std::vector<double> pending_triggers_s;
   double last_trigger_s = -1e300;
   double newest_s = -1e300;
+
+  // Calls close(trigger_s) for the pending triggers whose window (the
+  // trigger to `after_s` past it) is complete, oldest first: every unit
+  // still streaming (a sample within stale_unit_s of now_s) has a sample
+  // past its end, or max_wait_s have passed since its end (a lagging unit
+  // must not hold the events back for ever).
+  template <class Units, class Close>
+  void close_complete(const Units& units, double now_s, double after_s, double stale_unit_s, double max_wait_s,
+                      Close&& close) {
+    while (!pending_triggers_s.empty()) {
+      const double trigger_s = pending_triggers_s.front();
+      const double window_end_s = trigger_s + after_s;
+      bool all_in = true;
+      for (const auto& u : units) {
+        const bool streaming = u.size > 0 && u.last_t_s > now_s - stale_unit_s;
+        if (streaming && u.last_t_s < window_end_s) all_in = false;
+      }
+      if (!all_in && now_s < window_end_s + max_wait_s) return;
+      pending_triggers_s.erase(pending_triggers_s.begin());
+      close(trigger_s);
+    }
+  }
+  // The same for every pending trigger, complete or not (end of a recording).
+  template <class Close>
+  void close_all(Close&& close) {
+    while (!pending_triggers_s.empty()) {
+      const double trigger_s = pending_triggers_s.front();
+      pending_triggers_s.erase(pending_triggers_s.begin());
+      close(trigger_s);
+    }
+  }
 };
 
 // A detector's whole state: what it has seen (its Memory), the completed
