@@ -29,6 +29,7 @@ endif()
 option(BOOMSENSE_FUZZ "Build the fuzz targets (fuzz/) as libFuzzer binaries (clang; the fuzz preset)" OFF)
 
 include(cmake/Warnings.cmake)
+include(cmake/Subdirectories.cmake)
 
 if(BOOMSENSE_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)

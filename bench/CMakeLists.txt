@@ -1,7 +1,2 @@
 # Benchmarks: built with the project, run by hand (commands in docs/performance.md).
-file(GLOB bench_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
-foreach(dir IN LISTS bench_dirs)
-  if(IS_DIRECTORY ${dir} AND EXISTS ${dir}/CMakeLists.txt)
-    add_subdirectory(${dir})
-  endif()
-endforeach()
+boomsense_add_child_directories()

@@ -1,8 +1,2 @@
 add_subdirectory(boomsense)
-file(GLOB tool_dirs LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
-foreach(dir IN LISTS tool_dirs)
-  get_filename_component(name ${dir} NAME)
-  if(IS_DIRECTORY ${dir} AND EXISTS ${dir}/CMakeLists.txt AND NOT name STREQUAL "boomsense")
-    add_subdirectory(${dir})
-  endif()
-endforeach()
+boomsense_add_child_directories(EXCEPT boomsense)  # added first, above

@@ -10,6 +10,8 @@
 // the filter is told, as `boomsense attitude --accel-range-g/--gyro-range-dps`;
 // default 16 g and 2000 deg/s, BROAD's sensor) and the Params members named
 // in kKeys.
+#include <CLI/CLI.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -112,31 +114,28 @@ att::Params parse_params(const std::string& spec) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  double clip_accel_mps2 = 0.0;
-  double clip_gyro_radps = 0.0;
-  int arg = 1;
-  while (arg + 1 < argc && std::string(argv[arg]).rfind("--clip-", 0) == 0) {
-    const std::string opt = argv[arg];
-    if (opt == "--clip-accel-g") {
-      clip_accel_mps2 = std::stod(argv[arg + 1]) * 9.81;
-    } else if (opt == "--clip-gyro-dps") {
-      clip_gyro_radps = std::stod(argv[arg + 1]) * 0.017453292519943295;
-    } else {
-      std::fprintf(stderr, "attitude_eval: error: unknown option %s\n", opt.c_str());
-      return 2;
-    }
-    arg += 2;
-  }
-  if (arg >= argc) {
-    std::fprintf(stderr, "usage: attitude_eval [--clip-accel-g G] [--clip-gyro-dps D] BROAD_DIR [key=value,...]...\n");
-    return 2;
-  }
+  double clip_accel_g = 0.0;
+  double clip_gyro_dps = 0.0;
+  std::string broad_dir;
+  std::vector<std::string> specs;
+  CLI::App app{"attitude_eval: inclination RMSE of DcmEkf on every BROAD trial, per parameter set"};
+  app.add_option("--clip-accel-g", clip_accel_g, "clip each accelerometer axis at +-G (0: no clipping)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("--clip-gyro-dps", clip_gyro_dps, "clip each gyroscope axis at +-D deg/s (0: no clipping)")
+      ->check(CLI::NonNegativeNumber);
+  app.add_option("BROAD_DIR", broad_dir, "folder of the trials' *_input.csv and *_truth.csv")
+      ->required()
+      ->check(CLI::ExistingDirectory);
+  app.add_option("SPEC", specs, "parameter sets key=value,... (none: the defaults)");
+  CLI11_PARSE(app, argc, argv);
+  const double clip_accel_mps2 = clip_accel_g * 9.81;
+  const double clip_gyro_radps = clip_gyro_dps * 0.017453292519943295;
   try {
     std::vector<std::string> names;
     std::vector<boomsense::offline::ImuCsv> inputs;
     std::vector<Truth> truths;
     std::vector<std::string> paths;
-    for (const auto& e : std::filesystem::directory_iterator(argv[arg])) {
+    for (const auto& e : std::filesystem::directory_iterator(broad_dir)) {
       const std::string p = e.path().string();
       if (p.size() > 10 && p.substr(p.size() - 10) == "_input.csv") paths.push_back(p);
     }
@@ -150,8 +149,6 @@ int main(int argc, char** argv) {
       truths.push_back(read_truth(p.substr(0, p.size() - 10) + "_truth.csv"));
       names.push_back(std::filesystem::path(p).filename().string().substr(0, 2));
     }
-    std::vector<std::string> specs;
-    for (int i = arg + 1; i < argc; ++i) specs.emplace_back(argv[i]);
     if (specs.empty()) specs.emplace_back("");
     // EVAL_DEBUG=K prints trial K's errors every EVAL_EVERY (50) samples.
     const long debug_trial = std::getenv("EVAL_DEBUG") != nullptr ? std::atol(std::getenv("EVAL_DEBUG")) : -1;

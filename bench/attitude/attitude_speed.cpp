@@ -4,11 +4,13 @@
 // `file samples best_s samples_per_s checksum`. The ranges are the sensor's
 // (clip detection, as `boomsense attitude`); the default is BROAD's sensor,
 // +-16 g and +-2000 deg/s, as bench/attitude/broad_bench.py runs it.
+#include <CLI/CLI.hpp>
+
 #include <chrono>
 #include <cstdio>
-#include <cstdlib>
 #include <exception>
 #include <string>
+#include <vector>
 
 #include "boomsense/offline/attitude_csv.hpp"
 #include "boomsense/attitude/dcm_ekf.hpp"
@@ -18,36 +20,33 @@ namespace att = boomsense::attitude;
 int main(int argc, char** argv) {
   double accel_range_g = 16.0;
   double gyro_range_dps = 2000.0;
-  int arg = 1;
-  while (arg + 1 < argc && std::string(argv[arg]).rfind("--", 0) == 0) {
-    const std::string opt = argv[arg];
-    if (opt == "--accel-range-g") {
-      accel_range_g = std::atof(argv[arg + 1]);
-    } else if (opt == "--gyro-range-dps") {
-      gyro_range_dps = std::atof(argv[arg + 1]);
-    } else {
-      std::fprintf(stderr, "attitude_speed: error: unknown option %s\n", opt.c_str());
-      return 2;
-    }
-    arg += 2;
-  }
-  if (argc - arg < 3) {
-    std::fprintf(stderr,
-                 "usage: attitude_speed [--accel-range-g G --gyro-range-dps D] paper|improved REPEATS FILE.csv...\n");
-    return 2;
-  }
+  std::string variant_name;
+  int repeats = 0;
+  std::vector<std::string> files;
+  CLI::App app{"attitude_speed: samples per second of DcmEkf::update() on one core"};
+  app.add_option("--accel-range-g", accel_range_g, "the accelerometer's range (clip detection)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
+  app.add_option("--gyro-range-dps", gyro_range_dps, "the gyroscope's range (clip detection)")
+      ->capture_default_str()
+      ->check(CLI::PositiveNumber);
   att::Variant variant{};
-  if (!att::parse_variant(argv[arg], variant)) {
-    std::fprintf(stderr, "attitude_speed: error: unknown variant '%s'\n", argv[arg]);
-    return 2;
-  }
-  const int repeats = std::atoi(argv[arg + 1]);
+  app.add_option("VARIANT", variant_name, "the filter's parameters: paper or improved")
+      ->required()
+      ->check([&variant](const std::string& name) {
+        return att::parse_variant(name, variant) ? std::string() : "unknown variant '" + name + "'";
+      });
+  app.add_option("REPEATS", repeats, "runs of each file; the best one is timed")->required()->check(CLI::PositiveNumber);
+  app.add_option("FILE", files, "attitude CSV files (boomsense attitude's input)")
+      ->required()
+      ->check(CLI::ExistingFile);
+  CLI11_PARSE(app, argc, argv);
   att::Params params = variant == att::Variant::kPaper ? att::paper_params() : att::improved_params();
   params.gyro_saturation_radps = 0.98 * gyro_range_dps * 0.017453292519943295;
   params.accel_saturation_mps2 = 0.98 * accel_range_g * params.gravity_mps2;
   try {
-    for (int f = arg + 2; f < argc; ++f) {
-      const boomsense::offline::ImuCsv input = boomsense::offline::read_imu_csv_file(argv[f]);
+    for (const std::string& file : files) {
+      const boomsense::offline::ImuCsv input = boomsense::offline::read_imu_csv_file(file);
       double best_s = 1e300;
       double checksum = 0.0;  // keeps the optimiser from dropping the loop
       for (int r = 0; r < repeats; ++r) {
@@ -59,7 +58,7 @@ int main(int argc, char** argv) {
         if (elapsed_s < best_s) best_s = elapsed_s;
       }
       const double n = static_cast<double>(input.samples.size());
-      std::printf("%s %zu %.6f %.0f %.3g\n", argv[f], input.samples.size(), best_s, n / best_s, checksum);
+      std::printf("%s %zu %.6f %.0f %.3g\n", file.c_str(), input.samples.size(), best_s, n / best_s, checksum);
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "attitude_speed: error: %s\n", e.what());

@@ -135,20 +135,15 @@ int main(int argc, char** argv) {
     std::this_thread::sleep_for(std::chrono::milliseconds(500));  // the last payloads leave
     const double window_s = std::chrono::duration<double>(Clock::now() - start).count();
     uint64_t published = 0, dropped = 0, units = 0, connected = 0;
-    for (const auto& p : json) {
-      const bl::MqttStats st = p->stats();
+    // Both publishers count the same way; a Sparkplug node is up once born.
+    auto add = [&](const auto& st, bool up) {
       published += st.pose_published;
       dropped += st.pose_dropped;
       units += st.units_published;
-      connected += st.connected ? 1 : 0;
-    }
-    for (const auto& p : spb) {
-      const bl::SparkplugStats st = p->stats();
-      published += st.pose_published;
-      dropped += st.pose_dropped;
-      units += st.units_published;
-      connected += st.born ? 1 : 0;
-    }
+      connected += up ? 1 : 0;
+    };
+    for (const auto& p : json) add(p->stats(), p->stats().connected);
+    for (const auto& p : spb) add(p->stats(), p->stats().born);
     fmt::print("fleet: cranes {} pose_hz {:g} seconds {:g} offered {} published {} dropped {} units {} connected {} "
                "estimates {} window_s {:.3f}\n",
                cranes, pose_hz, seconds, offered, published, dropped, units, connected, est.size(), window_s);

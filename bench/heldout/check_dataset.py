@@ -11,6 +11,7 @@ exactly the truth's strikes on the boom. Prints one line `complete DIR ...`
 and exits 0, or `incomplete DIR: reason` and exits 1.
 """
 
+import argparse
 import os
 import sys
 
@@ -98,10 +99,9 @@ def check(d):
 
 
 def main():
-    if len(sys.argv) != 2:
-        print('usage: check_dataset.py DIR', file=sys.stderr)
-        return 2
-    d = sys.argv[1]
+    ap = argparse.ArgumentParser(description='Checks that a dataset folder in crane-dev\'s layout is complete.')
+    ap.add_argument('dir', metavar='DIR')
+    d = ap.parse_args().dir
     try:
         frames, strikes = check(d)
     except (Incomplete, OSError, ValueError, IndexError) as e:

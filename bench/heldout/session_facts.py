@@ -26,6 +26,7 @@ docs/can.md) is refused. Exit 1 with one line naming the file (and line)
 when an input is missing, malformed or holds no usable row.
 """
 
+import argparse
 import math
 import os
 import sys
@@ -167,10 +168,9 @@ def mean_temperatures(path, serials):
 
 
 def main():
-    if len(sys.argv) != 2:
-        print('usage: session_facts.py DIR', file=sys.stderr)
-        return 2
-    d = sys.argv[1]
+    ap = argparse.ArgumentParser(description='The facts of one crane folder that its figures depend on.')
+    ap.add_argument('dir', metavar='DIR', help='a crane folder in crane-dev\'s layout')
+    d = ap.parse_args().dir
     try:
         for f in ('crane.toml', 'motion/eval_truth.csv', 'motion/eval_can.log', 'motion/cal.tsv', 'motion/eval.tsv'):
             if not os.path.isfile(os.path.join(d, f)):

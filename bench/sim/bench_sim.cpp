@@ -12,6 +12,7 @@
 #include <string>
 
 #include "boomsense/crane/config.hpp"
+#include "boomsense/sim/scene.hpp"
 #include "boomsense/sim/session.hpp"
 
 namespace {
