@@ -75,46 +75,40 @@ int main(int argc, char** argv) {
   const bool quick = argc > 1 && std::strcmp(argv[1], "--quick") == 0;
   const double hour_s = quick ? 600.0 : 3600.0;
   std::vector<Scenario> scenarios;
-  {
-    Scenario s{"nominal 1 kHz, 1 h, wrap at 2 min", {}, {}};
+  // Each scenario an hour (10 min with --quick) of the nominal stream with
+  // what `vary` changes.
+  const auto add = [&](const char* name, auto vary) {
+    Scenario s{name, {}, {}};
     s.clock.duration_s = hour_s;
+    vary(s.clock, s.params);
     scenarios.push_back(s);
-  }
-  {
-    Scenario s{"bad network (2 ms jitter, bursts to 200 ms every 10 s, 1% outliers)", {}, {}};
-    s.clock.duration_s = hour_s;
-    s.clock.jitter_mean_s = 0.002;
-    s.clock.burst_rate_hz = 0.1;
-    s.clock.burst_max_extra_s = 0.2;
-    s.clock.outlier_prob = 0.01;
-    s.clock.seed = 2;
-    scenarios.push_back(s);
-  }
-  {
-    Scenario s{"fast thermal wander (50 +- 10 ppm, 10 min period)", {}, {}};
-    s.clock.duration_s = hour_s;
-    s.clock.drift_ppm = 50.0;
-    s.clock.drift_swing_ppm = 10.0;
-    s.clock.drift_period_s = 600.0;
-    s.clock.seed = 3;
-    scenarios.push_back(s);
-  }
-  {
-    Scenario s{"power cycle at 30% of the run", {}, {}};
-    s.clock.duration_s = hour_s;
-    s.clock.reset_at_s = 0.3 * hour_s;
-    s.clock.seed = 4;
-    scenarios.push_back(s);
-  }
-  {
-    Scenario s{"100 Hz stream, bin 1 s, window 120 s", {}, {}};
-    s.clock.duration_s = hour_s;
-    s.clock.rate_hz = 100.0;
-    s.clock.seed = 5;
-    s.params.bin_s = 1.0;
-    s.params.window_s = 120.0;
-    scenarios.push_back(s);
-  }
+  };
+  using Clk = syn::ClockScenario;
+  using Par = bt::ClockAlignerParams;
+  add("nominal 1 kHz, 1 h, wrap at 2 min", [](Clk&, Par&) {});
+  add("bad network (2 ms jitter, bursts to 200 ms every 10 s, 1% outliers)", [](Clk& c, Par&) {
+    c.jitter_mean_s = 0.002;
+    c.burst_rate_hz = 0.1;
+    c.burst_max_extra_s = 0.2;
+    c.outlier_prob = 0.01;
+    c.seed = 2;
+  });
+  add("fast thermal wander (50 +- 10 ppm, 10 min period)", [](Clk& c, Par&) {
+    c.drift_ppm = 50.0;
+    c.drift_swing_ppm = 10.0;
+    c.drift_period_s = 600.0;
+    c.seed = 3;
+  });
+  add("power cycle at 30% of the run", [&](Clk& c, Par&) {
+    c.reset_at_s = 0.3 * hour_s;
+    c.seed = 4;
+  });
+  add("100 Hz stream, bin 1 s, window 120 s", [](Clk& c, Par& p) {
+    c.rate_hz = 100.0;
+    c.seed = 5;
+    p.bin_s = 1.0;
+    p.window_s = 120.0;
+  });
 
   std::printf(
       "| scenario | method | mean | RMSE | p99 abs | max abs | max abs first 10 s | within 0.2 ms after (s) |\n");

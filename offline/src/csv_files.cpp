@@ -46,12 +46,23 @@ std::vector<report::ReferenceStrike> read_strikes_csv(const std::filesystem::pat
   return v;
 }
 
-std::vector<report::TrueImpact> read_impact_truth_csv(const std::filesystem::path& path) {
-  const auto t = CsvTable::read(path, {"time_s", "kind"});
-  const size_t ct = t.column("time_s"), ck = t.column("kind");
-  std::vector<report::TrueImpact> v;
-  for (size_t r = 0; r < t.rows(); ++r) v.push_back({t.number(r, ct), t.text(r, ck)});
+namespace {
+
+// The rows of a file of times and a word (impact kinds, motion labels), in
+// the file's order.
+template <typename Row>
+std::vector<Row> timed_words(const std::filesystem::path& path, const std::string& word) {
+  const auto t = CsvTable::read(path, {"time_s", word});
+  const size_t ct = t.column("time_s"), cw = t.column(word);
+  std::vector<Row> v;
+  for (size_t r = 0; r < t.rows(); ++r) v.push_back({t.number(r, ct), t.text(r, cw)});
   return v;
+}
+
+}  // namespace
+
+std::vector<report::TrueImpact> read_impact_truth_csv(const std::filesystem::path& path) {
+  return timed_words<report::TrueImpact>(path, "kind");
 }
 
 namespace {
@@ -87,11 +98,7 @@ std::vector<LevelReading> parse_levels_csv(std::string_view text, const std::str
 }
 
 std::vector<report::Label> read_labels_csv(const std::filesystem::path& path) {
-  const auto t = CsvTable::read(path, {"time_s", "motion"});
-  const size_t ct = t.column("time_s"), cm = t.column("motion");
-  std::vector<report::Label> v;
-  for (size_t r = 0; r < t.rows(); ++r) v.push_back({t.number(r, ct), t.text(r, cm)});
-  return v;
+  return timed_words<report::Label>(path, "motion");
 }
 
 }  // namespace boomsense::offline

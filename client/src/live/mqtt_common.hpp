@@ -10,12 +10,15 @@
 #include <algorithm>
 #include <chrono>
 #include <condition_variable>
+#include <cstdint>
+#include <deque>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
 #include <string_view>
 #include <thread>
+#include <utility>
 
 #include "boomsense/live/mqtt_publisher.hpp"
 
@@ -77,6 +80,23 @@ struct PublisherShared {
   ~PublisherShared();
   void wake() const;
 };
+
+// Hands an impact to the publisher thread. At most `capacity` stay
+// undelivered: queued here plus in flight on the thread (`pending` counts
+// both, the thread takes off what the broker acknowledged); beyond that the
+// oldest still queued is dropped. Returns true when one was.
+template <typename T>
+bool queue_undelivered(std::deque<T>& queue, T item, size_t capacity, uint64_t& pending, uint64_t& dropped) {
+  const bool drop = pending >= capacity && !queue.empty();
+  if (drop) {
+    queue.pop_front();
+    ++dropped;
+    --pending;
+  }
+  queue.push_back(std::move(item));
+  ++pending;
+  return drop;
+}
 
 // Runs `body` on a new thread that keeps `shared` alive and says when it is done.
 template <typename Shared, typename Body>

@@ -169,17 +169,12 @@ void MqttPublisher::publish_units(std::string payload) {
 
 void MqttPublisher::publish_impact(std::string payload) {
   std::lock_guard lock(shared_->mutex);
-  // Bounded: pending here plus in flight on the thread (stats.impacts_pending).
-  if (shared_->stats.impacts_pending >= settings_.impact_capacity && !shared_->impacts.empty()) {
-    shared_->impacts.pop_front();
-    ++shared_->stats.impacts_dropped;
-    --shared_->stats.impacts_pending;
-    if (shared_->stats.impacts_dropped == 1)
-      daemon::log(daemon::LogLevel::kWarning, "MQTT: more than {} impacts undelivered: dropping the oldest",
-                  settings_.impact_capacity);
-  }
-  shared_->impacts.push_back(std::move(payload));
-  ++shared_->stats.impacts_pending;
+  auto& st = shared_->stats;
+  if (detail::queue_undelivered(shared_->impacts, std::move(payload), settings_.impact_capacity, st.impacts_pending,
+                                st.impacts_dropped) &&
+      st.impacts_dropped == 1)
+    daemon::log(daemon::LogLevel::kWarning, "MQTT: more than {} impacts undelivered: dropping the oldest",
+                settings_.impact_capacity);
   shared_->wake();
 }
 

@@ -142,13 +142,8 @@ void SparkplugPublisher::publish_units(const Snapshot& s) {
 
 void SparkplugPublisher::publish_impact(const ImpactEstimate& r) {
   std::lock_guard lock(shared_->mutex);
-  if (shared_->impacts.size() >= shared_->mqtt.impact_capacity) {
-    shared_->impacts.pop_front();
-    ++shared_->stats.impacts_dropped;
-    --shared_->stats.impacts_pending;
-  }
-  shared_->impacts.push_back(r);
-  ++shared_->stats.impacts_pending;
+  detail::queue_undelivered(shared_->impacts, r, shared_->mqtt.impact_capacity, shared_->stats.impacts_pending,
+                            shared_->stats.impacts_dropped);
   shared_->wake();
 }
 
