@@ -116,8 +116,7 @@ SimI2cBus g_bus(g_clock, g_mpu, 0x68);
 ImuAppSettings settings() {
   ImuAppSettings s;
 #if defined(BOOMSENSE_FW_DATA_READY)
-  s.trigger = SampleTrigger::kDataReadyStatus;
-  s.sensor.data_ready_interrupt = true;
+  s.use_trigger(SampleTrigger::kDataReadyStatus);
 #endif
   return s;
 }

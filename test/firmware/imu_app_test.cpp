@@ -234,8 +234,7 @@ TEST(ImuApp, GivenHostNotReadingThenFramesDroppedAndLoopContinues) {
 
 TEST(ImuApp, GivenDataReadyStatusTriggerThenOneBurstReadPerSample) {
   ImuAppSettings settings;
-  settings.trigger = SampleTrigger::kDataReadyStatus;
-  settings.sensor.data_ready_interrupt = true;
+  settings.use_trigger(SampleTrigger::kDataReadyStatus);
   SimBoard board(1'000, settings);
   board.run_for(1'000'000);
   const auto frames = decode_all(board.serial.bytes);
@@ -291,8 +290,7 @@ TEST(ImuApp, GivenDataReadyPinTriggerThenReadsOnlyWhenTheInterruptFired) {
   testing::FakeWatchdog watchdog;
   SimDataReadyPin pin(mpu);
   ImuAppSettings settings;
-  settings.trigger = SampleTrigger::kDataReadyPin;
-  settings.sensor.data_ready_interrupt = true;
+  settings.use_trigger(SampleTrigger::kDataReadyPin);
   ImuApp app(bus, serial, clock, led, watchdog, settings, &pin);
   // The pin only changes when the bus runs (the simulation advances then),
   // so let time pass through the periodic checks and a poll of the clock.

@@ -89,8 +89,7 @@ int run(const Options& o) {
 
   ImuAppSettings settings;
   if (o.trigger == "status") {
-    settings.trigger = SampleTrigger::kDataReadyStatus;
-    settings.sensor.data_ready_interrupt = true;
+    settings.use_trigger(SampleTrigger::kDataReadyStatus);
   } else if (o.trigger != "poll") {
     throw std::runtime_error("--trigger '" + o.trigger + "': expected poll or status");
   }

@@ -98,6 +98,13 @@ bool queue_undelivered(std::deque<T>& queue, T item, size_t capacity, uint64_t& 
   return drop;
 }
 
+// A copy of a publisher's counters, taken under its lock.
+template <typename Shared>
+auto locked_stats(Shared& shared) {
+  std::lock_guard lock(shared.mutex);
+  return shared.stats;
+}
+
 // Runs `body` on a new thread that keeps `shared` alive and says when it is done.
 template <typename Shared, typename Body>
 std::thread start_publisher_thread(std::shared_ptr<Shared> shared, Body body) {

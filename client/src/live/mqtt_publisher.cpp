@@ -178,10 +178,7 @@ void MqttPublisher::publish_impact(std::string payload) {
   shared_->wake();
 }
 
-MqttStats MqttPublisher::stats() const {
-  std::lock_guard lock(shared_->mutex);
-  return shared_->stats;
-}
+MqttStats MqttPublisher::stats() const { return detail::locked_stats(*shared_); }
 
 void MqttPublisher::run_thread(Shared& sh) {
   const MqttSettings& st = sh.settings;

@@ -147,10 +147,7 @@ void SparkplugPublisher::publish_impact(const ImpactEstimate& r) {
   shared_->wake();
 }
 
-SparkplugStats SparkplugPublisher::stats() const {
-  std::lock_guard lock(shared_->mutex);
-  return shared_->stats;
-}
+SparkplugStats SparkplugPublisher::stats() const { return detail::locked_stats(*shared_); }
 
 void SparkplugPublisher::run_thread(Shared& sh) {
   const MqttSettings& st = sh.mqtt;

@@ -100,8 +100,7 @@ InterruptDataReady g_data_ready_pin;
 ImuAppSettings settings() {
   ImuAppSettings s;
 #if defined(BOOMSENSE_FW_DATA_READY_PIN)
-  s.trigger = SampleTrigger::kDataReadyPin;
-  s.sensor.data_ready_interrupt = true;
+  s.use_trigger(SampleTrigger::kDataReadyPin);
 #endif
 #if defined(BOOMSENSE_FW_EXT_SYNC)
   s.sensor.external_sync = true;

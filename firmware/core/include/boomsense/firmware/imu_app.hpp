@@ -42,6 +42,14 @@ struct ImuAppSettings {
   // (firmware_version()). The virtual package on the flasher's test bench
   // reports the version found in the emulated flash instead.
   const char* version = nullptr;
+
+  // The trigger with what it needs of the sensor: either data-ready trigger
+  // needs the MPU-6050's data-ready interrupt (INT_ENABLE DATA_RDY_EN: the
+  // INT_STATUS bit and the INT pin), poll-and-compare none.
+  constexpr void use_trigger(SampleTrigger t) {
+    trigger = t;
+    sensor.data_ready_interrupt = t != SampleTrigger::kPollCompare;
+  }
 };
 
 struct ImuAppStats {
