@@ -90,6 +90,14 @@ std::string broker_url(const MqttEndpoint& endpoint) {
                      endpoint.port);
 }
 
+void warn_broker_down(const std::string& where, const std::string& reason, std::string_view dropped,
+                      double retry_max_s) {
+  daemon::log(daemon::LogLevel::kWarning,
+              "MQTT broker {}: {}; {} are dropped and impacts kept until it is back (retrying with back-off up to "
+              "{:.0f} s)",
+              where, reason, dropped, retry_max_s);
+}
+
 Connection::~Connection() {
   if (mosq) mosquitto_destroy(mosq);
 }

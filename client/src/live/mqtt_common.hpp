@@ -34,6 +34,10 @@ std::string configure(mosquitto* mosq, const MqttSettings& st, const std::string
                       std::string_view will_payload, bool will_retain);
 // mqtt://HOST:PORT or mqtts://[V6]:PORT, as the log names the broker.
 std::string broker_url(const MqttEndpoint& endpoint);
+// The warning when the broker is lost or cannot be had (once an outage):
+// what `dropped` (the pose messages) and the impacts do meanwhile.
+void warn_broker_down(const std::string& where, const std::string& reason, std::string_view dropped,
+                      double retry_max_s);
 
 // One connection's libmosquitto handle and what its callbacks report. Lives
 // on the publisher thread only (callbacks run inside mosquitto_loop_read /

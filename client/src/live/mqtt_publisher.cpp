@@ -221,12 +221,7 @@ void MqttPublisher::run_thread(Shared& sh) {
                     where, short_in_a_row, kStable.count(), st.client_id, st.retry_max_s);
       }
     }
-    if (!said_down && !said_taken_over) {
-      daemon::log(daemon::LogLevel::kWarning,
-                  "MQTT broker {}: {}; pose messages are dropped and impacts kept until it is back (retrying with "
-                  "back-off up to {:.0f} s)",
-                  where, reason, st.retry_max_s);
-    }
+    if (!said_down && !said_taken_over) detail::warn_broker_down(where, reason, "pose messages", st.retry_max_s);
     said_down = true;
     backoff.failed();
     std::lock_guard lock(sh.mutex);

@@ -170,11 +170,7 @@ void SparkplugPublisher::run_thread(Shared& sh) {
     session.reset();
     announced = false;
     born = false;
-    if (!said_down)
-      daemon::log(daemon::LogLevel::kWarning,
-                  "MQTT broker {}: {}; Sparkplug pose messages are dropped and impacts kept until it is back "
-                  "(retrying with back-off up to {:.0f} s)",
-                  where, reason, st.retry_max_s);
+    if (!said_down) detail::warn_broker_down(where, reason, "Sparkplug pose messages", st.retry_max_s);
     said_down = true;
     backoff.failed();
     std::lock_guard lock(sh.mutex);
