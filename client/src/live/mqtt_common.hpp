@@ -102,6 +102,20 @@ bool queue_undelivered(std::deque<T>& queue, T item, size_t capacity, uint64_t& 
   return drop;
 }
 
+// What one round of a publisher thread sent and dropped; added to the
+// publisher's counters (either Stats: the same names) under its lock.
+struct RoundCounts {
+  uint64_t pose_sent = 0, pose_dropped = 0, units_sent = 0, units_dropped = 0, impacts_sent = 0;
+  template <typename Stats>
+  void add_to(Stats& stats) const {
+    stats.pose_published += pose_sent;
+    stats.pose_dropped += pose_dropped;
+    stats.units_published += units_sent;
+    stats.units_dropped += units_dropped;
+    stats.impacts_published += impacts_sent;
+  }
+};
+
 // A copy of a publisher's counters, taken under its lock.
 template <typename Shared>
 auto locked_stats(Shared& shared) {

@@ -267,7 +267,7 @@ void MqttPublisher::run_thread(Shared& sh) {
       }
     }
     // QoS 0: only onto a connection whose socket has drained.
-    uint64_t pose_sent = 0, pose_dropped = 0, units_sent = 0, units_dropped = 0;
+    detail::RoundCounts counts;
     auto send0 = [&](std::deque<std::string>& q, const std::string& t, uint64_t& sent, uint64_t& dropped) {
       for (auto& payload : q) {
         if (up && !mosquitto_want_write(session->mosq) &&
@@ -278,11 +278,10 @@ void MqttPublisher::run_thread(Shared& sh) {
           ++dropped;
       }
     };
-    send0(poses, pose_topic, pose_sent, pose_dropped);
-    send0(units, units_topic, units_sent, units_dropped);
+    send0(poses, pose_topic, counts.pose_sent, counts.pose_dropped);
+    send0(units, units_topic, counts.units_sent, counts.units_dropped);
     // QoS 1 impacts: those of a lost connection first, then new ones, a
     // window at a time.
-    uint64_t impacts_sent = 0;
     if (up) {
       while (session->inflight.size() < kMaxInflight) {
         std::string payload;
@@ -302,16 +301,12 @@ void MqttPublisher::run_thread(Shared& sh) {
           break;
         }
         session->inflight.emplace(mid, std::move(payload));
-        ++impacts_sent;
+        ++counts.impacts_sent;
       }
     }
     {
       std::lock_guard lock(sh.mutex);
-      sh.stats.pose_published += pose_sent;
-      sh.stats.pose_dropped += pose_dropped;
-      sh.stats.units_published += units_sent;
-      sh.stats.units_dropped += units_dropped;
-      sh.stats.impacts_published += impacts_sent;
+      counts.add_to(sh.stats);
       if (session) {
         sh.stats.impacts_acknowledged += session->acknowledged;
         sh.stats.impacts_pending -= std::min(sh.stats.impacts_pending, session->acknowledged);

@@ -276,15 +276,15 @@ void SparkplugPublisher::run_thread(Shared& sh) {
       if (up && born) impacts.swap(sh.impacts);
       stopping = sh.stopping;
     }
-    uint64_t pose_sent = 0, pose_dropped = 0, units_sent = 0, units_dropped = 0, impacts_sent = 0;
+    detail::RoundCounts counts;
     const bool can_send = up && born && !mosquitto_want_write(session->mosq);
     const uint64_t t = now_ms();
     if (pose) {
       if (can_send && publish(boom_data, sp::encode(t, (seq + 1) % 256, *pose, false))) {
         next_seq();
-        ++pose_sent;
+        ++counts.pose_sent;
       } else {
-        ++pose_dropped;
+        ++counts.pose_dropped;
       }
     }
     if (units) {
@@ -292,9 +292,9 @@ void SparkplugPublisher::run_thread(Shared& sh) {
         if (can_send &&
             publish(sp::topic(group, "DDATA", edge, kDevices[u]), sp::encode(t, (seq + 1) % 256, (*units)[u], false))) {
           next_seq();
-          ++units_sent;
+          ++counts.units_sent;
         } else {
-          ++units_dropped;
+          ++counts.units_dropped;
         }
       }
     }
@@ -302,17 +302,13 @@ void SparkplugPublisher::run_thread(Shared& sh) {
     for (const ImpactEstimate& r : impacts) {
       // Births have been sent on this connection: the host knows the metrics.
       publish(boom_data, sp::encode(t, next_seq(), sp::boom_impact_metrics(&r), false));
-      ++impacts_sent;
+      ++counts.impacts_sent;
       last_impact = r;
     }
     {
       std::lock_guard lock(sh.mutex);
-      sh.stats.pose_published += pose_sent;
-      sh.stats.pose_dropped += pose_dropped;
-      sh.stats.units_published += units_sent;
-      sh.stats.units_dropped += units_dropped;
-      sh.stats.impacts_published += impacts_sent;
-      sh.stats.impacts_pending -= std::min(sh.stats.impacts_pending, impacts_sent);
+      counts.add_to(sh.stats);
+      sh.stats.impacts_pending -= std::min(sh.stats.impacts_pending, counts.impacts_sent);
       if (last_impact) sh.last_impact = last_impact;
     }
     if (stopping) break;
