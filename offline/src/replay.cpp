@@ -103,7 +103,8 @@ ReplayResult run_replay(const calibration_files::PipelineInputs& in, const std::
                              ": missing (run `boomsense calib impacts` first); --impacts needs it");
   protocol::refuse_shared_outputs({{"the angles output", job.angles_csv}, {"the impacts output", job.impacts_csv}});
   std::optional<CsvOutputFile> angles, impacts;
-  if (!job.angles_csv.empty()) angles.emplace(job.angles_csv, kAnglesCsvHeader, job.inputs);
+  if (!job.angles_csv.empty())
+    angles.emplace(job.angles_csv, job.angle_quality ? kAnglesQualityCsvHeader : kAnglesCsvHeader, job.inputs);
   if (!job.impacts_csv.empty()) impacts.emplace(job.impacts_csv, kImpactsCsvHeader, job.inputs);
 
   pipeline::PipelineParams params = job.params;
@@ -119,7 +120,10 @@ ReplayResult run_replay(const calibration_files::PipelineInputs& in, const std::
     result.q2_max_deg = std::max(result.q2_max_deg, o.q2_rad * kDegPerRad);
     result.q3_min_deg = std::min(result.q3_min_deg, o.q3_rad * kDegPerRad);
     result.q3_max_deg = std::max(result.q3_max_deg, o.q3_rad * kDegPerRad);
-    if (angles) angles->write_row(format_angles_row(nearest_us(o.t_s), o.q2_rad, o.q3_rad));
+    if (angles)
+      angles->write_row(job.angle_quality ? format_angles_quality_row(nearest_us(o.t_s), o.q2_rad, o.q3_rad,
+                                                                      o.q2_extrapolated, o.q3_extrapolated)
+                                          : format_angles_row(nearest_us(o.t_s), o.q2_rad, o.q3_rad));
     if (job.reference != nullptr) {
       if (const auto r = job.reference->at(o.t_s)) {
         result.q2_error_deg.push_back((o.q2_rad - r->q2_rad) * kDegPerRad);

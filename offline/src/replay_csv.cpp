@@ -44,6 +44,12 @@ std::string format_angles_row(int64_t t_us, double q2_rad, double q3_rad) {
   return row;
 }
 
+std::string format_angles_quality_row(int64_t t_us, double q2_rad, double q3_rad, bool q2_extrapolated,
+                                      bool q3_extrapolated) {
+  const auto word = [](bool extrapolated) { return extrapolated ? "extrapolated" : "ok"; };
+  return format_angles_row(t_us, q2_rad, q3_rad) + ',' + word(q2_extrapolated) + ',' + word(q3_extrapolated);
+}
+
 std::string format_impact_row(int64_t t_us, int primary_unit, int span, double position, double magnitude_ms2) {
   std::string row = format_time_s(t_us);
   row += ',' + std::to_string(primary_unit) + ',' + std::to_string(span) + ',';

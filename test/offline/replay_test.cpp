@@ -4,11 +4,13 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include "boomsense/calibration_files/calibration_files.hpp"
 #include "boomsense/offline/csv_files.hpp"
@@ -109,6 +111,78 @@ TEST(RunReplay, GivenAStillCraneWhenReplayedThenACsvHasTheContractHeaderAndOneRo
   EXPECT_GT(rows, 170u);
   for (const auto& entry : fs::directory_iterator(dir))  // no temporary left (a.csv.tmp-PID-N)
     EXPECT_EQ(entry.path().filename().string().find(".tmp-"), std::string::npos) << entry.path();
+  fs::remove_all(dir);
+}
+
+namespace {
+// A.csv's rows split at the commas, the header dropped.
+std::vector<std::vector<std::string>> csv_rows(const fs::path& path) {
+  std::istringstream lines(slurp(path));
+  std::string line;
+  std::getline(lines, line);
+  std::vector<std::vector<std::string>> rows;
+  while (std::getline(lines, line)) {
+    std::vector<std::string> fields;
+    std::istringstream cells(line);
+    for (std::string f; std::getline(cells, f, ',');) fields.push_back(f);
+    rows.push_back(fields);
+  }
+  return rows;
+}
+}  // namespace
+
+TEST(RunReplay, GivenAngleQualityThenEachRowSaysWhetherItsJointLiesOutsideTheCalibratedEnvelope) {
+  const fs::path dir = temp_dir();
+  const boomsense::testing::SyntheticCrane crane;
+  // GIVEN a drive that raises the lift by 20 deg at one transfer angle
+  boomsense::testing::write_recording(dir / "rec.tsv",
+                                      crane.rows(3.0, [](double t) { return pose_at(15 + 20 * t / 3, -40); }));
+  cf::PipelineInputs in = synthetic_inputs(true);
+  bo::ReplayJob job;
+  job.recording = dir / "rec.tsv";
+  job.angles_csv = dir / "plain.csv";
+  job.inputs = {job.recording};
+  bo::run_replay(in, dir, job);
+  const auto plain = csv_rows(dir / "plain.csv");
+  ASSERT_GT(plain.size(), 250u);
+  double q2_lo = 1e9, q2_hi = -1e9, q3_lo = 1e9, q3_hi = -1e9;
+  for (const auto& f : plain) {
+    q2_lo = std::min(q2_lo, std::stod(f[1])), q2_hi = std::max(q2_hi, std::stod(f[1]));
+    q3_lo = std::min(q3_lo, std::stod(f[2])), q3_hi = std::max(q3_hi, std::stod(f[2]));
+  }
+  ASSERT_GT(q2_hi - q2_lo, 10.0);
+  // AND a calibration whose envelope held the upper half of those lift
+  // estimates and every transfer estimate
+  const double q2_edge = 0.5 * (q2_lo + q2_hi);
+  auto& env = in.pose->envelope;
+  env.known = true;
+  env.margin_rad = 0.0;
+  env.q2_min_rad = q2_edge * kDeg, env.q2_max_rad = (q2_hi + 10) * kDeg;
+  env.q3_min_rad = (q3_lo - 10) * kDeg, env.q3_max_rad = (q3_hi + 10) * kDeg;
+  env.slew_rate_max_radps = 1.0;
+  // WHEN replayed with the quality columns
+  job.angles_csv = dir / "a.csv";
+  job.angle_quality = true;
+  const bo::ReplayResult r = bo::run_replay(in, dir, job);
+  // THEN the header names them after the contract's three columns, which are unchanged,
+  ASSERT_EQ(slurp(dir / "a.csv").rfind("time_s,q2_deg,q3_deg,q2_quality,q3_quality\n", 0), 0u);
+  const auto rows = csv_rows(dir / "a.csv");
+  ASSERT_EQ(rows.size(), plain.size());
+  // AND a row's lift is "extrapolated" exactly where it lies below the envelope, its transfer "ok"
+  uint64_t extrapolated = 0;
+  for (size_t i = 0; i < rows.size(); ++i) {
+    ASSERT_EQ(rows[i].size(), 5u);
+    EXPECT_EQ((std::vector<std::string>(rows[i].begin(), rows[i].begin() + 3)), plain[i]);
+    const double q2 = std::stod(rows[i][1]);
+    extrapolated += rows[i][3] == "extrapolated" ? 1u : 0u;
+    if (std::abs(q2 - q2_edge) > 1e-3) {
+      EXPECT_EQ(rows[i][3], q2 < q2_edge ? "extrapolated" : "ok") << i;
+    }
+    EXPECT_EQ(rows[i][4], "ok") << i;
+  }
+  EXPECT_EQ(extrapolated, r.q2_extrapolated);
+  EXPECT_GT(extrapolated, rows.size() / 4);
+  EXPECT_LT(extrapolated, rows.size() * 3 / 4);
   fs::remove_all(dir);
 }
 

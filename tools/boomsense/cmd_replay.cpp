@@ -19,6 +19,7 @@ namespace bo = boomsense::offline;
 
 struct ReplayArgs {
   bool no_slew_compensation = false;
+  bool angle_quality = false;
   std::string attitude = "improved", pipeline = "ours";
   std::string config, calib, angles, impacts, can, recording;
 };
@@ -33,6 +34,7 @@ void run_replay(const ReplayArgs& a) {
   bo::ReplayJob job;
   job.recording = a.recording;
   job.angles_csv = a.angles;
+  job.angle_quality = a.angle_quality;
   job.impacts_csv = a.impacts;
   job.reference = ref ? &ref->series : nullptr;
   // Every input, calibration files included: an output naming one is
@@ -82,7 +84,11 @@ void add_replay_command(CLI::App& app) {
   auto* cmd = app.add_subcommand("replay", "Run a recording through the estimator: joint angles and impacts");
   cmd->add_option("--config", args->config, "Crane TOML ([units], geometry)")->required()->check(CLI::ExistingFile);
   cmd->add_option("--calib", args->calib, "Calibration directory")->required();
-  cmd->add_option("--angles", args->angles, "Write joint angles to A.csv (time_s,q2_deg,q3_deg)");
+  auto* angles = cmd->add_option("--angles", args->angles, "Write joint angles to A.csv (time_s,q2_deg,q3_deg)");
+  cmd->add_flag("--angle-quality", args->angle_quality,
+                "A.csv gains q2_quality,q3_quality after the angles: ok, or extrapolated outside the calibrated "
+                "envelope (calib pose's; docs/pose.md); needs --angles")
+      ->needs(angles);
   cmd->add_option("--impacts", args->impacts,
                   "Write impacts to E.csv (time_s,primary_unit,span,position,magnitude_ms2)");
   cmd->add_option("--can", args->can, "ECU reference (candump -l): extension for impact location, error statistics")

@@ -97,6 +97,7 @@ void require_angle_units(const pipeline::Pipeline& pipeline, const crane::CraneC
 struct ReplayJob {
   std::filesystem::path recording;
   std::filesystem::path angles_csv;   // empty: not written
+  bool angle_quality = false;         // A.csv with the quality columns (kAnglesQualityCsvHeader)
   std::filesystem::path impacts_csv;  // empty: not written
   const crane::JointReferenceSeries* reference = nullptr;
   std::vector<std::filesystem::path> inputs;  // never written to (config, recording, CAN log)

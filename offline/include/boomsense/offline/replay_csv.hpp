@@ -1,5 +1,6 @@
 // The time-stamped CSV outputs of `boomsense replay` (INTERFACES section 5):
 //   A.csv  time_s,q2_deg,q3_deg
+//          (with `replay --angle-quality`: ...,q2_quality,q3_quality)
 //   E.csv  time_s,primary_unit,span,position,magnitude_ms2
 // Times are UTC epoch seconds on the receiving client's clock, written exactly
 // from integer microseconds (no floating-point rounding of the epoch).
@@ -17,6 +18,10 @@
 namespace boomsense::offline {
 
 inline constexpr std::string_view kAnglesCsvHeader = "time_s,q2_deg,q3_deg";
+// A.csv with each joint's quality word after the angles: "ok", or
+// "extrapolated" outside the calibrated envelope (pose::check_envelope), the
+// words MQTT's quality flags use. The first three columns are the contract's.
+inline constexpr std::string_view kAnglesQualityCsvHeader = "time_s,q2_deg,q3_deg,q2_quality,q3_quality";
 inline constexpr std::string_view kImpactsCsvHeader = "time_s,primary_unit,span,position,magnitude_ms2";
 
 // "1700000000.123456"; negative times as "-0.000001".
@@ -29,6 +34,9 @@ int64_t nearest_us(double t_s);
 
 // One A.csv row without line end; angles in degrees with 4 decimals, "nan" if not finite.
 std::string format_angles_row(int64_t t_us, double q2_rad, double q3_rad);
+// The same with the quality words of kAnglesQualityCsvHeader.
+std::string format_angles_quality_row(int64_t t_us, double q2_rad, double q3_rad, bool q2_extrapolated,
+                                      bool q3_extrapolated);
 
 // One E.csv row without line end; position 0..1 with 4 decimals, magnitude with 3.
 std::string format_impact_row(int64_t t_us, int primary_unit, int span, double position, double magnitude_ms2);
