@@ -160,10 +160,10 @@ int run(const Options& o) {
         const auto endpoint = live::parse_mqtt_url(o.mqtt_url, &why);
         if (!endpoint) throw std::runtime_error(fmt::format("--mqtt '{}' {}", o.mqtt_url, why));
         lo.mqtt.endpoint = *endpoint;
-        lo.mqtt.crane_id = crane_id_for(o, crane::load_crane_config(o.config));
+        const crane::CraneConfig crane_cfg = crane::load_crane_config(o.config);
+        lo.mqtt.crane_id = crane_id_for(o, crane_cfg);
         lo.mqtt.impact_capacity = static_cast<size_t>(o.mqtt_impact_capacity);
         // Sparkplug B: the command line wins over [telemetry].
-        const crane::CraneConfig crane_cfg = crane::load_crane_config(o.config);
         lo.sparkplug.group = !o.sparkplug_group.empty() ? o.sparkplug_group : crane_cfg.sparkplug_group;
         lo.sparkplug.primary_host = !o.sparkplug_host.empty() ? o.sparkplug_host : crane_cfg.sparkplug_host;
         if (lo.sparkplug.group.empty() && !lo.sparkplug.primary_host.empty())

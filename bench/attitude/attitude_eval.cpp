@@ -24,6 +24,7 @@
 #include <utility>
 #include <vector>
 
+#include "boomsense/cli/parse_error.hpp"
 #include "boomsense/offline/attitude_csv.hpp"
 #include "boomsense/attitude/dcm_ekf.hpp"
 
@@ -127,7 +128,11 @@ int main(int argc, char** argv) {
       ->required()
       ->check(CLI::ExistingDirectory);
   app.add_option("SPEC", specs, "parameter sets key=value,... (none: the defaults)");
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return boomsense::cli::exit_for(app, e, "attitude_eval");  // one line, exit 2, as before CLI11
+  }
   const double clip_accel_mps2 = clip_accel_g * 9.81;
   const double clip_gyro_radps = clip_gyro_dps * 0.017453292519943295;
   try {

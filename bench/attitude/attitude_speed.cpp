@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "boomsense/cli/parse_error.hpp"
 #include "boomsense/offline/attitude_csv.hpp"
 #include "boomsense/attitude/dcm_ekf.hpp"
 
@@ -40,7 +41,11 @@ int main(int argc, char** argv) {
   app.add_option("FILE", files, "attitude CSV files (boomsense attitude's input)")
       ->required()
       ->check(CLI::ExistingFile);
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return boomsense::cli::exit_for(app, e, "attitude_speed");  // one line, exit 2, as before CLI11
+  }
   att::Params params = variant == att::Variant::kPaper ? att::paper_params() : att::improved_params();
   params.gyro_saturation_radps = 0.98 * gyro_range_dps * 0.017453292519943295;
   params.accel_saturation_mps2 = 0.98 * accel_range_g * params.gravity_mps2;

@@ -113,7 +113,7 @@ void on_publish(mosquitto*, void* obj, int mid) {
 
 // A QoS 0 queue keeps the newest `capacity` messages: a broker that is away
 // or slow costs the oldest ones (counted), never the caller's time.
-void push_newest(std::deque<std::string>& queue, size_t capacity, uint64_t& dropped, std::string payload) {
+void push_newest(std::deque<std::string>& queue, std::string payload, size_t capacity, uint64_t& dropped) {
   if (queue.size() >= capacity) {
     queue.pop_front();
     ++dropped;
@@ -157,13 +157,13 @@ std::string MqttPublisher::topic(std::string_view leaf) const {
 
 void MqttPublisher::publish_pose(std::string payload) {
   std::lock_guard lock(shared_->mutex);
-  push_newest(shared_->poses, settings_.queue_capacity, shared_->stats.pose_dropped, std::move(payload));
+  push_newest(shared_->poses, std::move(payload), settings_.queue_capacity, shared_->stats.pose_dropped);
   shared_->wake();
 }
 
 void MqttPublisher::publish_units(std::string payload) {
   std::lock_guard lock(shared_->mutex);
-  push_newest(shared_->units, settings_.queue_capacity, shared_->stats.units_dropped, std::move(payload));
+  push_newest(shared_->units, std::move(payload), settings_.queue_capacity, shared_->stats.units_dropped);
   shared_->wake();
 }
 
