@@ -6,6 +6,8 @@ function(boomsense_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE ${ARG_LIBS} GTest::gtest GTest::gtest_main boomsense_warnings)
+  # test/support: what tests of several modules share (synthetic crane, error_message, slurp).
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/test/support)
   # gtest_discover_tests (CMake 3.25) keeps only the first entry of a list
   # given as ENVIRONMENT: unit tests get the time scale alone (they call no tool).
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit

@@ -1,6 +1,7 @@
 // The CSV side of `boomsense attitude`: parsing errors name file and line; the
 // golden output for the committed input.
 #include "boomsense/offline/attitude_csv.hpp"
+#include "error_message.hpp"
 
 #include <gtest/gtest.h>
 
@@ -25,12 +26,7 @@ const std::string kData = BOOMSENSE_ATTITUDE_TEST_DATA;
 
 std::string parse_error(const std::string& text) {
   std::istringstream in(text);
-  try {
-    read_imu_csv(in, "in.csv");
-  } catch (const std::runtime_error& e) {
-    return e.what();
-  }
-  return "";
+  return boomsense::testing::error_message([&] { read_imu_csv(in, "in.csv"); });
 }
 
 TEST(AttitudeCsv, ReadsColumnsByNameInAnyOrderWithSpacesAndCrlf) {

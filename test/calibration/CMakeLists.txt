@@ -6,7 +6,6 @@ target_link_libraries(boomsense_calibration_synth PUBLIC boomsense::calibration 
 boomsense_add_test(test_calibration
   SOURCES preprocess_test.cpp imu_calibration_test.cpp fit_test.cpp
   LIBS boomsense_calibration_synth boomsense::calibration boomsense::calibration_files)
-target_include_directories(test_calibration PRIVATE ${PROJECT_SOURCE_DIR}/test/support)
 
 # Process level: the real `boomsense calib imu` on real files.
 add_executable(test_calib_imu_cli calib_imu_cli_test.cpp)

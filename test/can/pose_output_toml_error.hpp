@@ -7,12 +7,9 @@
 
 #include "boomsense/can/pose_output.hpp"
 #include "boomsense/can/reference.hpp"
+#include "error_message.hpp"
 
 inline std::string pose_output_toml_error(const std::string& toml) {
-  try {
-    boomsense::can::parse_pose_output_toml(toml, "crane.toml", boomsense::can::ReferenceLayout{});
-  } catch (const std::runtime_error& e) {
-    return e.what();
-  }
-  return {};
+  return boomsense::testing::error_message(
+      [&] { boomsense::can::parse_pose_output_toml(toml, "crane.toml", boomsense::can::ReferenceLayout{}); });
 }

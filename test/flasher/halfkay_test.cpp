@@ -2,6 +2,7 @@
 #include <gtest/gtest.h>
 
 #include "boomsense/flasher/flash_session.hpp"
+#include "error_message.hpp"
 #include "fake_halfkay.hpp"
 #include "hex_writer.hpp"
 
@@ -19,12 +20,7 @@ FlashImage program_image(size_t size) {
 
 // The one-line error write_image throws, or "no error".
 std::string write_error(FakeHalfKay& device, const FlashImage& image, FakeClock& clock) {
-  try {
-    write_image(device, image, kMk20dx256, clock, nullptr);
-  } catch (const FlashError& e) {
-    return e.what();
-  }
-  return "no error";
+  return boomsense::testing::error_message<FlashError>([&] { write_image(device, image, kMk20dx256, clock, nullptr); }, "no error");
 }
 
 TEST(HalfKay, GivenImageThenFlashHoldsItExactlyAndDeviceIsBooted) {

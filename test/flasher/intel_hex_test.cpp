@@ -2,6 +2,7 @@
 
 #include "boomsense/flasher/halfkay.hpp"
 #include "boomsense/flasher/intel_hex.hpp"
+#include "error_message.hpp"
 #include "hex_writer.hpp"
 
 namespace boomsense::flasher {
@@ -12,12 +13,7 @@ using testing::teensy_program;
 using testing::to_intel_hex;
 
 std::string error_of(const std::string& text) {
-  try {
-    parse_intel_hex(text, "fw.hex");
-  } catch (const HexError& e) {
-    return e.what();
-  }
-  return "no error";
+  return boomsense::testing::error_message<HexError>([&] { parse_intel_hex(text, "fw.hex"); }, "no error");
 }
 
 TEST(IntelHex, GivenDataAcrossA64KiBBoundaryThenExtendedLinearAddressesApply) {
@@ -106,12 +102,7 @@ FlashImage image_of(const std::vector<Chunk>& chunks) {
 }
 
 std::string image_error(const std::vector<Chunk>& chunks) {
-  try {
-    image_of(chunks);
-  } catch (const FlashError& e) {
-    return e.what();
-  }
-  return "no error";
+  return boomsense::testing::error_message<FlashError>([&] { image_of(chunks); }, "no error");
 }
 
 TEST(FlashImage, GivenImageLargerThanFlashThenOversizeError) {

@@ -1,5 +1,4 @@
 boomsense_add_test(test_live SOURCES live_test.cpp LIBS boomsense::live boomsense::can nlohmann_json::nlohmann_json)
-target_include_directories(test_live PRIVATE ${PROJECT_SOURCE_DIR}/test/support)
 target_compile_definitions(test_live PRIVATE BOOMSENSE_CRANE_TOML="${PROJECT_SOURCE_DIR}/config/crane.toml"
                                              BOOMSENSE_LIVE_CALIB_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data/calib")
 

@@ -1,4 +1,3 @@
 boomsense_add_test(test_offline
   SOURCES csv_table_test.cpp replay_test.cpp replay_csv_test.cpp pose_calibration_test.cpp
   LIBS boomsense::offline)
-target_include_directories(test_offline PRIVATE ${PROJECT_SOURCE_DIR}/test/support)

@@ -1,4 +1,5 @@
 #include "boomsense/offline/csv_table.hpp"
+#include "error_message.hpp"
 
 #include <gtest/gtest.h>
 
@@ -10,13 +11,10 @@ using boomsense::offline::CsvTable;
 namespace {
 
 std::string error_of(const std::string& text, const std::vector<std::string>& required, int row_check = -1) {
-  try {
+  return boomsense::testing::error_message([&] {
     const auto t = CsvTable::parse(text, "E.csv", required);
     if (row_check >= 0) (void)t.number(static_cast<size_t>(row_check), 0);
-  } catch (const std::runtime_error& e) {
-    return e.what();
-  }
-  return "";
+  });
 }
 
 }  // namespace

@@ -2,7 +2,6 @@
 boomsense_add_test(test_pipeline
   SOURCES parts_test.cpp pipeline_test.cpp
   LIBS boomsense::pipeline)
-target_include_directories(test_pipeline PRIVATE ${PROJECT_SOURCE_DIR}/test/support)
 # Eigen at -O0 is slow; -O1 keeps the sanitizer run short.
 if(CMAKE_BUILD_TYPE STREQUAL "Debug")
   target_compile_options(test_pipeline PRIVATE -O1)

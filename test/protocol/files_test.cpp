@@ -9,6 +9,7 @@
 #include <string>
 
 #include "boomsense/protocol/files.hpp"
+#include "error_message.hpp"
 #include "slurp.hpp"
 
 namespace bp = boomsense::protocol;
@@ -26,12 +27,7 @@ fs::path temp_dir(const std::string& name) {
 using boomsense::testing::slurp;
 
 std::string error_of(const std::vector<std::pair<std::string, fs::path>>& outputs) {
-  try {
-    bp::refuse_shared_outputs(outputs);
-  } catch (const std::runtime_error& e) {
-    return e.what();
-  }
-  return {};
+  return boomsense::testing::error_message([&] { bp::refuse_shared_outputs(outputs); });
 }
 
 bool any_temporary(const fs::path& dir) {

@@ -9,17 +9,13 @@
 
 #include "boomsense/protocol/files.hpp"
 #include "boomsense/server/config.hpp"
+#include "error_message.hpp"
 
 namespace bs = boomsense::server;
 
 namespace {
 std::string error_of(const std::string& toml) {
-  try {
-    bs::parse_server_config(toml, "server.toml");
-  } catch (const boomsense::protocol::ParseError& e) {
-    return e.what();
-  }
-  return {};
+  return boomsense::testing::error_message<boomsense::protocol::ParseError>([&] { bs::parse_server_config(toml, "server.toml"); });
 }
 }  // namespace
 

@@ -1,7 +1,6 @@
 boomsense_add_test(test_sim
   SOURCES physics_test.cpp imu_timing_test.cpp session_test.cpp realism_test.cpp
   LIBS boomsense::sim boomsense::crane boomsense::recording)
-target_include_directories(test_sim PRIVATE ${PROJECT_SOURCE_DIR}/test/support)
 target_compile_definitions(test_sim PRIVATE BOOMSENSE_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
 # Process level: the real `boomsense sim` binary on real files.
