@@ -16,6 +16,7 @@
 
 #include "boomsense/calibration/fit.hpp"
 #include "boomsense/calibration_files/imu_calibration_file.hpp"
+#include "boomsense/cli/parse_error.hpp"
 #include "synthetic_session.hpp"
 
 namespace cal = boomsense::calibration;
@@ -48,7 +49,11 @@ int main(int argc, char** argv) {
   app.add_flag("--bad-pose", bad_pose, "unit 1 is pressed on (0.3 m/s^2 along gravity) in pose 5");
   app.add_flag("--no-cross", no_cross, "truth without cross-axis terms");
   app.add_option("--write", write_dir, "also write the recordings (pose<k>.tsv) and truth.txt into DIR");
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return boomsense::cli::exit_for(app, e, "bench_calibration");  // one line, exit 2
+  }
 
   std::vector<synth::UnitTruth> truth;
   for (size_t u = 0; u < units; ++u)

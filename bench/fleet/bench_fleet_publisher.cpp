@@ -16,6 +16,7 @@
 #include <thread>
 #include <vector>
 
+#include "boomsense/cli/parse_error.hpp"
 #include "boomsense/live/mqtt_publisher.hpp"
 #include "boomsense/live/sparkplug_publisher.hpp"
 #include "boomsense/live/telemetry.hpp"
@@ -86,7 +87,11 @@ int main(int argc, char** argv) {
   app.add_option("--seconds", seconds)->check(CLI::Range(1.0, 3600.0));
   app.add_option("--angles", angles, "A.csv of boomsense replay")->required();
   app.add_option("--sparkplug", sparkplug, "Sparkplug B in this group instead of the JSON topics");
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return boomsense::cli::exit_for(app, e, "bench_fleet_publisher");  // one line, exit 2
+  }
   try {
     const std::vector<Estimate> est = read_angles(angles);
     std::vector<std::unique_ptr<bl::MqttPublisher>> json;

@@ -15,6 +15,7 @@
 
 #include "boomsense/calibration_files/calibration_files.hpp"
 #include "boomsense/can/reference.hpp"
+#include "boomsense/cli/parse_error.hpp"
 #include "boomsense/offline/replay.hpp"
 
 namespace bp = boomsense::pipeline;
@@ -30,7 +31,11 @@ int main(int argc, char** argv) {
   app.add_flag("--calibrating", calibrating, "pose.json's gyro corrections only, the reference drives the compensation");
   app.add_option("recording", recording)->required();
   app.add_option("out", out)->required();
-  CLI11_PARSE(app, argc, argv);
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return boomsense::cli::exit_for(app, e, "bench_pose_dump");  // one line, exit 2
+  }
   try {
     auto in = cf::load_pipeline_inputs(config, calib, {true, false});
     std::optional<boomsense::can::ReferenceLog> ref;

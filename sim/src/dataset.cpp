@@ -243,7 +243,7 @@ SessionSummary run_dataset(const SimParams& base, const crane::CraneConfig& cran
   };
   // The hardware's truth, for diagnosis only (no tool reads it: as for a
   // real crane, the estimator never sees it): each unit's clamp and
-  // accelerometer, the ECU's delay.
+  // accelerometer and gyro gains, the ECU's delay.
   {
     const Session s = session("hardware", 1, t_motion);
     const CraneInstance inst = draw_crane_instance(s.params, hardware_seed);
@@ -255,12 +255,17 @@ SessionSummary run_dataset(const SimParams& base, const crane::CraneConfig& cran
                              inst.ecu.processing_delay_s, inst.ecu.filter_time_constant_s));
     for (int u = 1; u <= 6; ++u) {
       const auto& m = inst.mounting[static_cast<size_t>(u - 1)];
-      const auto& g = hw.units[static_cast<size_t>(u - 1)].errors.accel_gain;
-      put(f.get(), fmt::format("    \"{}\": {{\"offset_m\": [{:.4f}, {:.4f}, {:.4f}], \"angles_deg\": [{:.3f}, {:.3f}, {:.3f}], "
-                               "\"accel_gain\": [[{:.5f}, {:.5f}, {:.5f}], [{:.5f}, {:.5f}, {:.5f}], [{:.5f}, {:.5f}, {:.5f}]]}}{}\n",
-                               u, m.offset_m.x(), m.offset_m.y(), m.offset_m.z(), m.angles_rad[0] * 180 / kPi,
-                               m.angles_rad[1] * 180 / kPi, m.angles_rad[2] * 180 / kPi, g(0, 0), g(0, 1), g(0, 2),
-                               g(1, 0), g(1, 1), g(1, 2), g(2, 0), g(2, 1), g(2, 2), u < 6 ? "," : ""));
+      const auto& e = hw.units[static_cast<size_t>(u - 1)].errors;
+      const auto matrix = [](const Eigen::Matrix3d& g) {
+        return fmt::format("[[{:.5f}, {:.5f}, {:.5f}], [{:.5f}, {:.5f}, {:.5f}], [{:.5f}, {:.5f}, {:.5f}]]", g(0, 0),
+                           g(0, 1), g(0, 2), g(1, 0), g(1, 1), g(1, 2), g(2, 0), g(2, 1), g(2, 2));
+      };
+      put(f.get(),
+          fmt::format("    \"{}\": {{\"offset_m\": [{:.4f}, {:.4f}, {:.4f}], \"angles_deg\": [{:.3f}, {:.3f}, {:.3f}], "
+                      "\"accel_gain\": {}, \"gyro_gain\": {}}}{}\n",
+                      u, m.offset_m.x(), m.offset_m.y(), m.offset_m.z(), m.angles_rad[0] * 180 / kPi,
+                      m.angles_rad[1] * 180 / kPi, m.angles_rad[2] * 180 / kPi, matrix(e.accel_gain),
+                      matrix(e.gyro_gain), u < 6 ? "," : ""));
     }
     put(f.get(), "  }\n}\n");
     finish(f, path);

@@ -106,6 +106,14 @@ awk -F, 'NR == FNR { if (FNR > 1) { t[FNR] = $1; q2[FNR] = $3 * 57.29578; q3[FNR
          END { r2 = sqrt(e2 / m); r3 = sqrt(e3 / m); printf "levels: lift %.3f transfer %.3f deg RMS (%d)\n", r2, r3, m;
                exit !(m > 2000 && r2 < 1.0 && r3 < 1.0) }' "$ds/motion/eval_truth.csv" "$work/la.csv" ||
   fail "the angles after calib pose --levels are more than a degree off"
+# --no-gyro-fit with a level: the gyros stay as calibrated (their one fit
+# here is the refinement by gravity, which it leaves out too).
+grep -q 'gyro: gravity between rests' "$work/levels.txt" || fail "calib pose --levels did not refine the gyros by gravity"
+mkdir "$work/lc_plain" && cp "$work"/lc/imu-*.json "$work/lc_plain/" || fail "copy the IMU calibrations"
+$B calib pose --config "$ds/crane.toml" --calib "$work/lc_plain" --levels "$ds/motion/cal_levels.csv" --no-gyro-fit \
+  "$ds/motion/cal.tsv" >"$work/levels_plain.txt" 2>&1 || { cat "$work/levels_plain.txt" >&2; fail "calib pose --levels --no-gyro-fit"; }
+! grep -q 'gravity between rests' "$work/levels_plain.txt" || fail "--levels --no-gyro-fit still refined the gyros"
+grep -q '"beta2_deg"' "$work/lc_plain/pose.json" || fail "--levels --no-gyro-fit wrote no pose.json"
 # Readings too thin for a calibration are refused with the reason.
 head -2 "$ds/motion/cal_levels.csv" >"$work/one.csv"
 expect_error "too thin" $B calib pose --config "$ds/crane.toml" --calib "$work/lc" --levels "$work/one.csv" "$ds/motion/cal.tsv"

@@ -92,7 +92,9 @@ void run_calib_pose(const CalibPoseArgs& a) {
   params.settle_s = a.settle_s;
   params.fit_gyros = !a.no_gyro_fit && choice == bo::PipelineChoice::kOurs;
   params.heldout = !a.all_terms;
-  params.gyro_by_gravity = !a.no_gravity_gyro;
+  // With a level the gyros' only fit is the refinement by gravity, so
+  // --no-gyro-fit leaves that out too (the gyros as calibrated, Table 2's axes).
+  params.gyro_by_gravity = !a.no_gravity_gyro && !(a.no_gyro_fit && !a.levels.empty());
   if (a.terms != "auto") {
     pose::PoseModelTerms t;
     std::string rest = a.terms;
@@ -189,7 +191,9 @@ void add_calib_pose_command(CLI::App& app) {
       ->check(boomsense::cli::in_range(0.001, 5.0));
   cmd->add_option("--settle", args->settle_s, "Still this long (s) before a sample counts (the ringing settles)")
       ->check(boomsense::cli::in_range(0.0, 10.0));
-  cmd->add_flag("--no-gyro-fit", args->no_gyro_fit, "Keep the gyros as calibrated and the joint axes as Table 2 says");
+  cmd->add_flag("--no-gyro-fit", args->no_gyro_fit,
+                "Keep the gyros as calibrated and the joint axes as Table 2 says (with --levels: no refinement by "
+                "gravity either)");
   cmd->add_option("--terms", args->terms,
                   "auto (default: chosen held out) or the model's terms as a comma list: offsets, lever_arms, bend_inner, "
                   "bend_outer, unit2")
