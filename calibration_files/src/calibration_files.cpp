@@ -94,8 +94,13 @@ void write_pose_calibration(const pose::PoseCalibration& cal, const std::filesys
     if (const auto& a = cal.accel[static_cast<size_t>(k)])
       u["accel_correction"] = {{"K", mat(a->K)}, {"d_mps2", {a->d_mps2.x(), a->d_mps2.y(), a->d_mps2.z()}}};
     if (cal.model) {
-      const Eigen::Vector2d& p = cal.model->offset_m[static_cast<size_t>(k)];
-      if (!p.isZero()) u["position_offset_m"] = {p.x(), p.y()};
+      // In the joint plane (e1, e2), then along the joint's axis; files of
+      // an offset in the plane alone keep their two numbers.
+      const Eigen::Vector3d& p = cal.model->offset_m[static_cast<size_t>(k)];
+      if (p.z() != 0.0)
+        u["position_offset_m"] = {p.x(), p.y(), p.z()};
+      else if (!p.isZero())
+        u["position_offset_m"] = {p.x(), p.y()};
     }
     if (!u.empty()) units[std::to_string(k)] = u;
   }
@@ -157,7 +162,7 @@ pose::PoseCalibration parse_pose_calibration(const nlohmann::json& j, const std:
     if (j.contains("beta3_unit2_deg")) cal.beta3_unit2_rad = j.at("beta3_unit2_deg").get<double>() * kDeg;
     cal.samples_used = j.value("samples_used", size_t{0});
     cal.fit_spread_deg = j.value("fit_spread_deg", 0.0);
-    std::array<Eigen::Vector2d, 7> offsets = pose::zero_offsets();
+    std::array<Eigen::Vector3d, 7> offsets = pose::zero_offsets();
     if (j.contains("units")) {
       const auto vec3 = [](const nlohmann::json& v, const char* what) {
         if (!v.is_array() || v.size() != 3) throw std::runtime_error(std::string(what) + " must hold 3 numbers");
@@ -186,9 +191,9 @@ pose::PoseCalibration parse_pose_calibration(const nlohmann::json& j, const std:
         }
         if (u.contains("position_offset_m")) {
           const auto& p = u.at("position_offset_m");
-          if (!p.is_array() || p.size() != 2)
-            throw std::runtime_error("units." + key + ".position_offset_m must hold 2 numbers");
-          const Eigen::Vector2d v(p[0].get<double>(), p[1].get<double>());
+          if (!p.is_array() || (p.size() != 2 && p.size() != 3))
+            throw std::runtime_error("units." + key + ".position_offset_m must hold 2 or 3 numbers");
+          const Eigen::Vector3d v(p[0].get<double>(), p[1].get<double>(), p.size() == 3 ? p[2].get<double>() : 0.0);
           if (!v.allFinite() || v.norm() > 2.0)
             throw std::runtime_error("units." + key + ".position_offset_m out of range");
           offsets[static_cast<size_t>(k)] = v;

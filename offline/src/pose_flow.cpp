@@ -106,7 +106,7 @@ std::vector<GridPoint> run_pass2(const calibration_files::PipelineInputs& in, co
 Runs run_passes(const calibration_files::PipelineInputs& in, const std::filesystem::path& recording,
                 const crane::JointReferenceSeries* reference, const pose::PoseCalibration& base,
                 const pipeline::PipelineParams& pp, const PoseDriveParams& params, const ReplayProgress& progress) {
-  const auto with_offsets = [&](const Eigen::Vector2d& dir) {
+  const auto with_offsets = [&](const Eigen::Vector3d& dir) {
     pose::PoseCalibration out = base;
     pose::PoseModel m;  // the offsets alone, where the angles drive the compensation (no ECU)
     m.beta2_rad = base.beta2_rad;
@@ -117,8 +117,9 @@ Runs run_passes(const calibration_files::PipelineInputs& in, const std::filesyst
   };
   Runs r;
   r.nominal = run_pass2(in, recording, reference, base, pp, progress, &r.stats);
-  r.probe1 = run_pass2(in, recording, reference, with_offsets({1.0, 0.0}), pp, progress, nullptr);
-  r.probe2 = run_pass2(in, recording, reference, with_offsets({0.0, 1.0}), pp, progress, nullptr);
+  r.probe1 = run_pass2(in, recording, reference, with_offsets({1.0, 0.0, 0.0}), pp, progress, nullptr);
+  r.probe2 = run_pass2(in, recording, reference, with_offsets({0.0, 1.0, 0.0}), pp, progress, nullptr);
+  r.probe3 = run_pass2(in, recording, reference, with_offsets({0.0, 0.0, 1.0}), pp, progress, nullptr);
   pose::PoseCalibration plain = base;
   for (auto& g : plain.gyro) g.reset();
   r.plain = run_pass2(in, recording, reference, plain, pp, progress, nullptr);
@@ -126,14 +127,18 @@ Runs run_passes(const calibration_files::PipelineInputs& in, const std::filesyst
 }
 
 void set_levers(const Runs& runs, size_t i, double probe_m, pose::ModelSample& s) {
-  if (i >= runs.nominal.size() || i >= runs.probe1.size() || i >= runs.probe2.size()) return;
-  const GridPoint &n = runs.nominal[i], &p1 = runs.probe1[i], &p2 = runs.probe2[i];
-  if (p1.t_s != n.t_s || p2.t_s != n.t_s) return;
+  const std::array<const std::vector<GridPoint>*, 3> probes{&runs.probe1, &runs.probe2, &runs.probe3};
+  if (i >= runs.nominal.size()) return;
+  const GridPoint& n = runs.nominal[i];
+  for (const auto* p : probes)
+    if (i >= p->size() || (*p)[i].t_s != n.t_s) return;
   for (int k = 2; k <= 5; ++k) {
     const auto ku = static_cast<size_t>(k);
-    if (!(p1.valid[ku] && p2.valid[ku] && n.valid[ku])) continue;
-    s.lever_rad_per_m[ku] = {pose::wrap_angle(p1.gamma_rad[ku] - n.gamma_rad[ku]) / probe_m,
-                             pose::wrap_angle(p2.gamma_rad[ku] - n.gamma_rad[ku]) / probe_m};
+    bool valid = n.valid[ku];
+    for (const auto* p : probes) valid = valid && (*p)[i].valid[ku];
+    if (!valid) continue;
+    for (size_t c = 0; c < 3; ++c)
+      s.lever_rad_per_m[ku][c] = pose::wrap_angle((*probes[c])[i].gamma_rad[ku] - n.gamma_rad[ku]) / probe_m;
   }
 }
 

@@ -58,10 +58,12 @@ struct GridPoint {
 };
 
 struct Runs {
-  std::vector<GridPoint> nominal, probe1, probe2, plain;  // plain: the gyros as calibrated
-  pipeline::PipelineStats stats;                         // of the nominal run
+  // The probes shift every clamp along e1, e2 and the joint's axis; plain:
+  // the gyros as calibrated.
+  std::vector<GridPoint> nominal, probe1, probe2, probe3, plain;
+  pipeline::PipelineStats stats;  // of the nominal run
 };
-// The four pass-2 runs of `base` (angles not fitted; with a reference, it
+// The five pass-2 runs of `base` (angles not fitted; with a reference, it
 // drives the motion compensation).
 Runs run_passes(const calibration_files::PipelineInputs& in, const std::filesystem::path& recording,
                 const crane::JointReferenceSeries* reference, const pose::PoseCalibration& base,

@@ -114,8 +114,8 @@ TEST(PoseJson, GivenAVersion3CalibrationThenItReadsBackWithItsModelAccelerometer
   m.terms.lever_arms = m.terms.bend_inner = true;
   m.beta2_rad = cal.beta2_rad;
   m.beta3_rad = cal.beta3_rad;
-  m.offset_m[3] = {0.05, -0.02};
-  m.offset_m[5] = {0.0, 0.12};
+  m.offset_m[3] = {0.05, -0.02, 0.0};
+  m.offset_m[5] = {0.0, 0.12, -0.07};
   m.bend_q2_rad = Eigen::Vector2d(0.1, 0.0) * kDeg;
   m.bend_f_min = {0.81, 0.375};
   m.bend_f_max = {0.99, 0.625};
@@ -138,6 +138,8 @@ TEST(PoseJson, GivenAVersion3CalibrationThenItReadsBackWithItsModelAccelerometer
   EXPECT_TRUE(back.model->terms.lever_arms && back.model->terms.bend_inner && !back.model->terms.unit2);
   EXPECT_NEAR(back.model->offset_m[3].x(), 0.05, 1e-12);
   EXPECT_NEAR(back.model->offset_m[5].y(), 0.12, 1e-12);
+  EXPECT_NEAR(back.model->offset_m[5].z(), -0.07, 1e-12);  // across the boom
+  EXPECT_EQ(back.model->offset_m[3].z(), 0.0);
   EXPECT_TRUE(back.model->offset_m[4].isZero());
   EXPECT_NEAR(back.model->bend_q2_rad.x() / kDeg, 0.1, 1e-9);
   EXPECT_EQ(back.model->bend_f_min[1], 0.375);
@@ -166,6 +168,10 @@ TEST(PoseJson, GivenAVersion3CalibrationThenItReadsBackWithItsModelAccelerometer
   EXPECT_NE(with("\"bend_inner\"", "\"bend_columns\"").find("unknown term"), std::string::npos);
   EXPECT_NE(with("0.004", "0.4").find("implausibly large"), std::string::npos);
   EXPECT_NE(with("0.375", "0.7").find("model.bend_f_range[1] must be a range within -1..1"), std::string::npos);
+  // Unit 3's offset lies in its joint plane and is written as the two numbers
+  // files have always held (read back above, 0 across the boom); unit 5's
+  // has three. Four are refused.
+  EXPECT_NE(with("-0.07", "-0.07, 0.5").find("units.5.position_offset_m must hold 2 or 3 numbers"), std::string::npos);
   // The writer refuses what the reader would: a gyro correction 25 % from a
   // rotation is not written, and the pose.json in place stays as it was.
   bp::PoseCalibration wrong = cal;

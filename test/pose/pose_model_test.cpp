@@ -22,12 +22,13 @@ constexpr double kDeg = 3.14159265358979323846 / 180.0;
 struct Truth {
   double beta2 = -87.6 * kDeg, beta3 = -177.2 * kDeg;
   Eigen::Vector2d bend_q2 = Eigen::Vector2d::Zero(), bend_q3 = Eigen::Vector2d::Zero();
-  std::array<Eigen::Vector2d, 7> offset_m = bp::zero_offsets();  // what the gammas carry uncorrected
+  std::array<Eigen::Vector3d, 7> offset_m = bp::zero_offsets();  // what the gammas carry uncorrected
   double noise_deg = 0.02;
 };
 
 // A drive of `parts` parts: a rest at a drawn pose, then a slew with the boom
-// still (lever gradients from the slew rate), then motion. The gammas are
+// still (lever gradients from the slew rate; odd parts slew the other way),
+// then motion. The gammas are
 // what eqs. 8 and 9 with the truth's terms imply. `per_phase` samples 0.01 s
 // apart per phase (the selection's tests: fewer, its folds refit the model
 // many times and under ASan each sample costs).
@@ -48,14 +49,19 @@ std::vector<bp::ModelSample> drive(const Truth& t, int parts, uint32_t seed, int
         s.q3_ref_rad = q3;
         s.bend = bp::bend_regressors(q2, q3);
         const double w2 = phase == 1 ? w * w : 0.0;
+        const double w_signed = phase == 1 ? (p % 2 == 0 ? w : -w) : 0.0;
         for (int k = 2; k <= 5; ++k) {
           s.valid[static_cast<size_t>(k)] = true;
-          // A metre of clamp offset along e1 moves the angle by w^2 / g (rad).
-          s.lever_rad_per_m[static_cast<size_t>(k)] = {w2 / 9.81 * (k == 5 ? 0.5 : 1.0), 0.3 * w2 / 9.81};
+          // A metre of clamp offset along e1 moves the angle by w^2 / g (rad);
+          // across the boom, by one sign per slew direction (the low-pass
+          // turning the sideways acceleration into the plane).
+          s.lever_rad_per_m[static_cast<size_t>(k)] = {w2 / 9.81 * (k == 5 ? 0.5 : 1.0), 0.3 * w2 / 9.81,
+                                                       0.5 * w_signed / 9.81};
         }
         const auto lev = [&](int k) {
           const auto& g = s.lever_rad_per_m[static_cast<size_t>(k)];
-          return g[0] * t.offset_m[static_cast<size_t>(k)].x() + g[1] * t.offset_m[static_cast<size_t>(k)].y();
+          const Eigen::Vector3d& o = t.offset_m[static_cast<size_t>(k)];
+          return g[0] * o.x() + g[1] * o.y() + g[2] * o.z();
         };
         const double b2 = t.bend_q2.dot(Eigen::Vector2d(s.bend[0], s.bend[1]));
         const double b3 = t.bend_q3.dot(Eigen::Vector2d(s.bend[0], s.bend[1]));
@@ -119,8 +125,8 @@ TEST(PoseModel, GivenPosesBeyondTheDrivesThenTheBendingIsHeldAtTheEndOfTheFitted
 
 TEST(PoseModel, GivenClampOffsetsThenTheLeverArmsAreFittedFromTheSlews) {
   Truth t;
-  t.offset_m[3] = {0.12, 0.0};
-  t.offset_m[4] = {-0.08, 0.0};
+  t.offset_m[3] = {0.12, 0.0, 0.0};
+  t.offset_m[4] = {-0.08, 0.0, 0.0};
   const auto samples = drive(t, 10, 2);
   bp::PoseModelTerms terms;
   terms.lever_arms = true;
@@ -141,6 +147,27 @@ TEST(PoseModel, GivenClampOffsetsThenTheLeverArmsAreFittedFromTheSlews) {
     worst = std::max({worst, std::abs(bp::wrap_angle(q.q2_rad - s.q2_ref_rad)), std::abs(bp::wrap_angle(q.q3_rad - s.q3_ref_rad))});
   }
   EXPECT_LT(worst / kDeg, 0.12);
+}
+
+TEST(PoseModel, GivenAClampOffsetAcrossTheBoomThenItIsFittedFromSlewsBothWays) {
+  Truth t;
+  t.offset_m[4] = {0.0, 0.0, 0.09};
+  const auto samples = drive(t, 10, 5);
+  bp::PoseModelTerms terms;
+  terms.lever_arms = true;
+  const bp::PoseModel m = bp::fit_pose_model(samples, terms, bp::PoseModelParams{});
+  // Unit 4's offset across the boom less unit 5's (the lift sees the two).
+  EXPECT_NEAR(m.offset_m[4].z() - m.offset_m[5].z(), 0.09, 0.015);
+  double worst = 0, worst_without = 0;
+  bp::PoseModel without = m;
+  without.offset_m = bp::zero_offsets();
+  for (const auto& s : samples) {
+    if (s.kind != bp::ModelSample::Kind::kSlew) continue;
+    worst = std::max(worst, std::abs(bp::evaluate(m, s, s.bend).q2_rad - s.q2_ref_rad));
+    worst_without = std::max(worst_without, std::abs(bp::evaluate(without, s, s.bend).q2_rad - s.q2_ref_rad));
+  }
+  EXPECT_LT(worst / kDeg, 0.1);
+  EXPECT_GT(worst_without / kDeg, 0.2);  // the offset matters in these slews
 }
 
 TEST(PoseModel, GivenBendingThenTheHeldOutSelectionKeepsItAndGivenNoneItKeepsTheOffsetsAlone) {

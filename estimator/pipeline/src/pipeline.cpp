@@ -89,10 +89,11 @@ Pipeline::Pipeline(crane::CraneConfig crane, calibration::CalibrationSet imu_cal
     for (int k = 2; k <= 5; ++k) {
       Unit& u = unit(k);
       front[static_cast<size_t>(k - 1)].accel_correction = pose_cal_->accel[static_cast<size_t>(k)];
-      // The clamp's offset in the unit's joint plane (calib pose), in its frame.
+      // The clamp's offset (calib pose): in the unit's joint plane and along
+      // the joint's axis, in its frame.
       if (pose_cal_->model) {
-        const Eigen::Vector2d& p = pose_cal_->model->offset_m[static_cast<size_t>(k)];
-        u.position_offset_m = p.x() * u.axes.e1 + p.y() * u.axes.e2;
+        const Eigen::Vector3d& p = pose_cal_->model->offset_m[static_cast<size_t>(k)];
+        u.position_offset_m = p.x() * u.axes.e1 + p.y() * u.axes.e2 + p.z() * u.axes.axis;
       }
     }
   }

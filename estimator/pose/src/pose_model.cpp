@@ -18,9 +18,9 @@ namespace {
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kDeg = kPi / 180.0;
 
-// Unknowns: beta2 beta3 beta3u2 | p3 p4 p5 p2 (2 each) | b2 b3 b3u2 (2 each).
-enum Index : int { kBeta2 = 0, kBeta3 = 1, kBeta3u2 = 2, kP3 = 3, kP4 = 5, kP5 = 7, kP2 = 9, kB2 = 11, kB3 = 13,
-                   kB3u2 = 15, kN = 17 };
+// Unknowns: beta2 beta3 beta3u2 | p3 p4 p5 p2 (3 each) | b2 b3 b3u2 (2 each).
+enum Index : int { kBeta2 = 0, kBeta3 = 1, kBeta3u2 = 2, kP3 = 3, kP4 = 6, kP5 = 9, kP2 = 12, kB2 = 15, kB3 = 17,
+                   kB3u2 = 19, kN = 21 };
 using Vec = Eigen::Matrix<double, kN, 1>;
 using Mat = Eigen::Matrix<double, kN, kN>;
 
@@ -28,9 +28,9 @@ double circular_mean(double a, double b) { return wrap_angle(a + 0.5 * wrap_angl
 
 bool complete(const ModelSample& s) { return s.valid[3] && s.valid[4] && s.valid[5]; }
 
-double lever(const ModelSample& s, int unit, const Eigen::Vector2d& p) {
+double lever(const ModelSample& s, int unit, const Eigen::Vector3d& p) {
   const auto& g = s.lever_rad_per_m[static_cast<size_t>(unit)];
-  return g[0] * p.x() + g[1] * p.y();
+  return g[0] * p.x() + g[1] * p.y() + g[2] * p.z();
 }
 
 // The three equations' rows at a sample: coefficients and right-hand side,
@@ -43,11 +43,11 @@ struct Equation {
 Equation eq_lift(const ModelSample& s) {
   Equation e;
   e.row(kBeta2) = 1.0;
-  for (int k = 0; k < 2; ++k) {
+  for (int k = 0; k < 3; ++k) {
     e.row(kP4 + k) = -s.lever_rad_per_m[4][static_cast<size_t>(k)];
     e.row(kP5 + k) = s.lever_rad_per_m[5][static_cast<size_t>(k)];
-    e.row(kB2 + k) = s.bend[static_cast<size_t>(k)];
   }
+  for (int k = 0; k < 2; ++k) e.row(kB2 + k) = s.bend[static_cast<size_t>(k)];
   e.rhs = s.q2_ref_rad + s.gamma_rad[4] - s.gamma_rad[5];
   return e;
 }
@@ -56,11 +56,11 @@ Equation eq_outer(const ModelSample& s, int unit) {
   Equation e;
   const bool u2 = unit == 2;
   e.row(u2 ? kBeta3u2 : kBeta3) = 1.0;
-  for (int k = 0; k < 2; ++k) {
+  for (int k = 0; k < 3; ++k) {
     e.row((u2 ? kP2 : kP3) + k) = -s.lever_rad_per_m[static_cast<size_t>(unit)][static_cast<size_t>(k)];
     e.row(kP5 + k) = s.lever_rad_per_m[5][static_cast<size_t>(k)];
-    e.row((u2 ? kB3u2 : kB3) + k) = s.bend[static_cast<size_t>(k)];
   }
+  for (int k = 0; k < 2; ++k) e.row((u2 ? kB3u2 : kB3) + k) = s.bend[static_cast<size_t>(k)];
   e.rhs = s.q2_ref_rad + s.q3_ref_rad + s.gamma_rad[static_cast<size_t>(unit)] - s.gamma_rad[5];
   return e;
 }
@@ -71,10 +71,10 @@ PoseModel unpack(const Vec& x, const PoseModelTerms& terms) {
   m.beta2_rad = wrap_angle(x(kBeta2));
   m.beta3_rad = wrap_angle(x(kBeta3));
   m.beta3_unit2_rad = wrap_angle(x(kBeta3u2));
-  m.offset_m[3] = x.segment<2>(kP3);
-  m.offset_m[4] = x.segment<2>(kP4);
-  m.offset_m[5] = x.segment<2>(kP5);
-  m.offset_m[2] = x.segment<2>(kP2);
+  m.offset_m[3] = x.segment<3>(kP3);
+  m.offset_m[4] = x.segment<3>(kP4);
+  m.offset_m[5] = x.segment<3>(kP5);
+  m.offset_m[2] = x.segment<3>(kP2);
   m.bend_q2_rad = x.segment<2>(kB2);
   m.bend_q3_rad = x.segment<2>(kB3);
   m.bend_q3_unit2_rad = x.segment<2>(kB3u2);
@@ -193,12 +193,9 @@ PoseModel fit_pose_model(const std::vector<ModelSample>& samples, const PoseMode
     constexpr double kFixed = 1e12;
     const double p_off = 1.0 / std::pow(params.prior_offset_m / (0.02 * kDeg), 2);  // 0.02 deg per vote
     const double p_bend = 1.0 / std::pow(params.prior_bend_deg / 0.02, 2);
-    for (int k : {kP3, kP4, kP5}) {
-      ata(k, k) += terms.lever_arms ? p_off : kFixed;
-      ata(k + 1, k + 1) += terms.lever_arms ? p_off : kFixed;
-    }
-    ata(kP2, kP2) += terms.lever_arms && use_u2 ? p_off : kFixed;
-    ata(kP2 + 1, kP2 + 1) += terms.lever_arms && use_u2 ? p_off : kFixed;
+    for (int k : {kP3, kP4, kP5})
+      for (int c = 0; c < 3; ++c) ata(k + c, k + c) += terms.lever_arms ? p_off : kFixed;
+    for (int c = 0; c < 3; ++c) ata(kP2 + c, kP2 + c) += terms.lever_arms && use_u2 ? p_off : kFixed;
     for (int base : {kB2, kB3, kB3u2}) {
       const bool u2_block = base == kB3u2;
       ata(base, base) += terms.bend_inner && (!u2_block || use_u2) ? p_bend : kFixed;

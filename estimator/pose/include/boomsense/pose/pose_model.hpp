@@ -9,12 +9,17 @@
 //   q2 + q3 = beta3 - gamma3' + gamma5' + b3 . f(q)     (unit 2 may join unit 3)
 //
 // - gamma_k' = gamma_k + G_k p_k: unit k's in-plane angle with its clamp's
-//   position offset p_k (2 components in its joint plane, metres) from
-//   Table 2's. The slew's centripetal and tangential acceleration at the
-//   unit goes with where the unit really is; a decimetre at 30 deg/s is
-//   0.03 m/s^2, 0.16 deg of false tilt. G_k (rad/m) is measured: the same
-//   drive replayed with the compensation at a shifted position, so the
-//   attitude filter's own response is in it (offline/pose_drive.cpp).
+//   position offset p_k from Table 2's (metres: 2 components in its joint
+//   plane, e1 and e2, and one along the joint's axis, across the boom). The
+//   slew's centripetal and tangential acceleration at the unit goes with
+//   where the unit really is; a decimetre at 30 deg/s is 0.03 m/s^2, 0.16
+//   deg of false tilt. Across the boom it is a sideways acceleration, which
+//   the accelerometer's low-pass (in a frame that follows the gyro) turns
+//   into the boom's plane as the boom slews: an error of one sign per slew
+//   direction, and an overshoot when the slew stops (docs/pose.md). G_k
+//   (rad/m) is measured: the same drive replayed with the compensation at a
+//   shifted position, so the attitude filter's own response is in it
+//   (offline/pose_flow.cpp, run_passes).
 // - f(q) = (cos iota_inner, cos iota_outer): the cosines of the inner and
 //   outer booms' inclinations (q2, and q2 + q3 + 90 deg). A cantilever's
 //   slope under its own weight and a tip load is proportional to the load
@@ -54,8 +59,9 @@ struct ModelSample {
   double t_s = 0;
   std::array<double, kModelUnits> gamma_rad{};
   std::array<bool, kModelUnits> valid{};
-  // d gamma_k / d p_k along the unit's in-plane axes e1, e2 [rad/m].
-  std::array<std::array<double, 2>, kModelUnits> lever_rad_per_m{};
+  // d gamma_k / d p_k along the unit's in-plane axes e1, e2 and its joint's
+  // axis [rad/m].
+  std::array<std::array<double, 3>, kModelUnits> lever_rad_per_m{};
   double q2_ref_rad = 0, q3_ref_rad = 0;  // the reference (latency-corrected)
   std::array<double, 2> bend{};           // f(q_ref)
   int part = -1;                          // held-out part (-1: in none)
@@ -75,9 +81,9 @@ struct PoseModelTerms {
   std::string describe() const;
 };
 
-// Per-unit 2-vectors, all zero (Eigen's own default leaves them unset).
-inline std::array<Eigen::Vector2d, kModelUnits> zero_offsets() {
-  std::array<Eigen::Vector2d, kModelUnits> a;
+// Per-unit 3-vectors, all zero (Eigen's own default leaves them unset).
+inline std::array<Eigen::Vector3d, kModelUnits> zero_offsets() {
+  std::array<Eigen::Vector3d, kModelUnits> a;
   for (auto& v : a) v.setZero();
   return a;
 }
@@ -85,7 +91,7 @@ inline std::array<Eigen::Vector2d, kModelUnits> zero_offsets() {
 struct PoseModel {
   PoseModelTerms terms;
   double beta2_rad = 0, beta3_rad = 0, beta3_unit2_rad = 0;
-  std::array<Eigen::Vector2d, kModelUnits> offset_m = zero_offsets();  // p_k in unit k's (e1, e2) [m]
+  std::array<Eigen::Vector3d, kModelUnits> offset_m = zero_offsets();  // p_k in unit k's (e1, e2, axis) [m]
   Eigen::Vector2d bend_q2_rad = Eigen::Vector2d::Zero(), bend_q3_rad = Eigen::Vector2d::Zero();
   Eigen::Vector2d bend_q3_unit2_rad = Eigen::Vector2d::Zero();
   // Each regressor f_j's range over the votes the fit had (rests and slews).
