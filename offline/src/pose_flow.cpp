@@ -94,7 +94,7 @@ std::vector<GridPoint> run_pass2(const calibration_files::PipelineInputs& in, co
   pipeline::Pipeline pipe(in.crane, in.imu, cal, std::nullopt, pp);
   std::vector<GridPoint> out;
   pipe.on_angles = [&](const pipeline::AngleOutput& o) {
-    out.push_back({o.t_s, o.gamma_rad, o.gamma_valid, o.q1_rate_radps});
+    out.push_back({o.t_s, o.gamma_rad, o.gamma_valid, o.q1_rate_radps, o.q2_rate_radps, o.q3_rate_radps});
   };
   replay_recording(pipe, recording, reference, progress);
   if (stats) *stats = pipe.stats();

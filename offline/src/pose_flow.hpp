@@ -55,6 +55,7 @@ struct GridPoint {
   std::array<double, 7> gamma_rad{};
   std::array<bool, 7> valid{};
   double slew_rate_radps = 0;  // the slew unit's gyro
+  double lift_rate_radps = 0, transfer_rate_radps = 0;  // units 4 and 3's gyros about their joints
 };
 
 struct Runs {

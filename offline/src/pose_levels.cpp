@@ -17,12 +17,15 @@
 //  5. Provisional offsets from the readings (robust; a reading that
 //     disagrees with the others is named and dropped), then pass 2 with
 //     them, the estimate driving the motion compensation as at run time.
-//  6. The samples: the level rests, and slews between two rests that did not
-//     move lift or transfer (the rests' estimate is their reference); the
+//  6. The samples: the level rests, and slews that did not move lift or
+//     transfer: between two rests (the rests' estimate is their reference)
+//     or from the quiet just before a steady slew while the joints' gyros
+//     stay still; the
 //     held-out choice and the final fit as with the ECU (pose_flow.hpp).
 #include <algorithm>
 #include <cmath>
 #include <map>
+#include <optional>
 #include <set>
 #include <stdexcept>
 
@@ -35,6 +38,16 @@ namespace {
 
 using flow::kDeg;
 using flow::kPi;
+
+// A steady slew's pseudo reference (samples_of): the second before it with
+// the slew unit below 1 deg/s and the estimate steady within 0.1 deg; lift
+// and transfer below 0.3 deg/s on their units' gyros from then on (an
+// operator's hydraulics move a joint by degrees a second or not at all;
+// the slew leaks into a joint's axis by its few mrad of misalignment, 0.2
+// deg/s at 40 deg/s).
+constexpr double kQuietSlew_radps = 1.0 * kDeg;
+constexpr double kSteadySpread_rad = 0.1 * kDeg;
+constexpr double kStillJoint_radps = 0.3 * kDeg;
 
 double median(std::vector<double> v) {
   std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
@@ -387,6 +400,74 @@ PoseDriveReport fit_pose_levels(const calibration_files::PipelineInputs& in, con
         }
       if (!a.empty()) at_rest[r] = std::pair{median(a), median(b)};
     }
+    // A steady slew's pseudo reference from the quiet just before it: lift
+    // and transfer where they were then, as long as their gyros say they
+    // have not moved since. The rests on either side may be farther off,
+    // with other motion between them and the slew.
+    const auto joints_still = [&](const flow::GridPoint& g) {
+      return std::abs(g.lift_rate_radps) < kStillJoint_radps && std::abs(g.transfer_rate_radps) < kStillJoint_radps;
+    };
+    const auto window = [&](double from_s, double to_s) -> std::optional<std::pair<double, double>> {
+      std::vector<double> a, b;
+      for (const auto& g : run) {
+        if (g.t_s < from_s || g.t_s > to_s) continue;
+        if (!(g.valid[3] && g.valid[4] && g.valid[5]) || std::abs(g.slew_rate_radps) > kQuietSlew_radps ||
+            !joints_still(g))
+          return std::nullopt;
+        a.push_back(estimate(g).first);
+        b.push_back(estimate(g).second);
+      }
+      if (a.size() < 50) return std::nullopt;
+      const auto [a_lo, a_hi] = std::minmax_element(a.begin(), a.end());
+      const auto [b_lo, b_hi] = std::minmax_element(b.begin(), b.end());
+      if (*a_hi - *a_lo > kSteadySpread_rad || *b_hi - *b_lo > kSteadySpread_rad) return std::nullopt;
+      return std::pair{median(a), median(b)};
+    };
+    // Per phase: the quiet's estimate, and until when the joints stayed still.
+    std::vector<std::optional<std::pair<double, double>>> at_phase(slews.size());
+    std::vector<double> still_until(slews.size(), -1e300);
+    for (size_t p = 0; p < slews.size(); ++p) {
+      double quiet_before = -1e300;
+      for (const auto& g : run) {
+        if (g.t_s >= slews[p].t0_s) break;
+        if (std::abs(g.slew_rate_radps) <= kQuietSlew_radps) quiet_before = g.t_s;
+      }
+      at_phase[p] = window(quiet_before - 1.0, quiet_before);
+      if (!at_phase[p]) continue;
+      for (const auto& g : run) {
+        if (g.t_s < quiet_before) continue;
+        if (g.t_s > slews[p].t1_s || !joints_still(g)) break;
+        still_until[p] = g.t_s;
+      }
+    }
+    struct SlewReference {
+      std::pair<double, double> q;  // q2, q2 + q3
+      int group = 0;
+    };
+    const auto slew_reference = [&](const flow::GridPoint& g) -> std::optional<SlewReference> {
+      if (!(std::abs(g.slew_rate_radps) > 0.1)) return std::nullopt;
+      const auto e = estimate(g);
+      const auto near = [&](const std::pair<double, double>& q) {  // lift or transfer did not move (and come back)
+        return std::abs(pose::wrap_angle(e.first - q.first)) <= 2.0 * kDeg &&
+               std::abs(pose::wrap_angle(e.second - q.second)) <= 2.0 * kDeg;
+      };
+      // Between rests r and r + 1: a slew that left lift and transfer where they were.
+      size_t r = 0;
+      while (r + 1 < rests.size() && rests[r + 1].t0_s < g.t_s) ++r;
+      if (r + 1 < rests.size() && g.t_s >= rests[r].t1_s && at_rest[r] && at_rest[r + 1]) {
+        const auto& a = *at_rest[r];
+        const auto& b = *at_rest[r + 1];
+        // The pseudo reference: the rests' values with the offsets the level
+        // rests give (the betas cancel in what the lever arms see).
+        if (std::abs(pose::wrap_angle(a.first - b.first)) <= 0.15 * kDeg &&
+            std::abs(pose::wrap_angle(a.second - b.second)) <= 0.15 * kDeg && near(a))
+          return SlewReference{{0.5 * (a.first + b.first), 0.5 * (a.second + b.second)}, 100000 + static_cast<int>(r)};
+      }
+      for (size_t p = 0; p < slews.size(); ++p)
+        if (at_phase[p] && g.t_s >= slews[p].t0_s && g.t_s <= still_until[p] && near(*at_phase[p]))
+          return SlewReference{*at_phase[p], 200000 + static_cast<int>(p)};
+      return std::nullopt;
+    };
     for (size_t i = 0; i < run.size(); ++i) {
       const flow::GridPoint& g = run[i];
       if (!(g.valid[3] && g.valid[4] && g.valid[5])) continue;
@@ -413,26 +494,12 @@ PoseDriveReport fit_pose_levels(const calibration_files::PipelineInputs& in, con
         s.kind = pose::ModelSample::Kind::kRest;
         s.group = rest;
       } else {
-        // Between rests r and r + 1: a slew that left lift and transfer where they were.
-        size_t r = 0;
-        while (r + 1 < rests.size() && rests[r + 1].t0_s < g.t_s) ++r;
-        if (r + 1 >= rests.size() || g.t_s < rests[r].t1_s || !at_rest[r] || !at_rest[r + 1]) continue;
-        const auto& a = *at_rest[r];
-        const auto& b = *at_rest[r + 1];
-        if (std::abs(pose::wrap_angle(a.first - b.first)) > 0.15 * kDeg ||
-            std::abs(pose::wrap_angle(a.second - b.second)) > 0.15 * kDeg)
-          continue;
-        const auto e = estimate(g);
-        if (std::abs(pose::wrap_angle(e.first - a.first)) > 2.0 * kDeg ||
-            std::abs(pose::wrap_angle(e.second - a.second)) > 2.0 * kDeg)
-          continue;  // lift or transfer moved and came back
-        if (!(std::abs(g.slew_rate_radps) > 0.1)) continue;
-        // The pseudo reference: the rests' values with the offsets the level
-        // rests give (the betas cancel in what the lever arms see).
-        s.q2_ref_rad = 0.5 * (a.first + b.first);
-        s.q3_ref_rad = pose::wrap_angle(0.5 * (a.second + b.second) - s.q2_ref_rad);
+        const auto ref = slew_reference(g);
+        if (!ref) continue;
+        s.q2_ref_rad = ref->q.first;
+        s.q3_ref_rad = pose::wrap_angle(ref->q.second - s.q2_ref_rad);
         s.kind = pose::ModelSample::Kind::kSlew;
-        s.group = 100000 + static_cast<int>(r);
+        s.group = ref->group;
       }
       s.bend = pose::bend_regressors(s.q2_ref_rad, s.q3_ref_rad);
       for (const auto& ph : slews) s.in_slew = s.in_slew || (g.t_s >= ph.t0_s && g.t_s <= ph.t1_s);

@@ -9,7 +9,10 @@ slew, one sign per direction. Refined again against the refined
 accelerometer, the error's odd part in the slew rate shrinks. On this
 fixture (fleet simulator, hardware seed 24): without that second refinement
 the odd part was 0.111 deg (lift) and 0.064 (transfer) per 10 deg/s, with
-it 0.066 and 0.021; the test holds their root sum square under 0.10.
+it 0.066 and 0.021 (root sum square 0.070). The clamps' offsets across the
+boom did the rest (docs/pose.md, "What limited the fast slews"): with the
+lever arms' third component 0.014 and -0.001 (0.014). The test holds the
+root sum square under 0.035, which neither older build met.
 
     levels_slew_test.py BOOMSENSE CONFIG_DIR
 """
@@ -116,10 +119,11 @@ baits_per_series = 1
         odd = float(np.hypot(odd2, odd3))
         print(f"levels_slew_test: accelerometers refined: units {', '.join(refined)}; slews at "
               f"{', '.join(f'{x:.0f}' for x in rates)} deg/s; odd part of the error: lift {odd2:+.3f}, transfer "
-              f"{odd3:+.3f} deg per 10 deg/s (root sum square {odd:.3f}, limit 0.10)")
-        if odd >= 0.10:
-            fail(f"the slews' error changes with the slew's direction by {odd:.3f} deg per 10 deg/s (>= 0.10; "
-                 f"lift {odd2:+.3f}, transfer {odd3:+.3f}): the gyros disagree with the refined accelerometers")
+              f"{odd3:+.3f} deg per 10 deg/s (root sum square {odd:.3f}, limit 0.035)")
+        if odd >= 0.035:
+            fail(f"the slews' error changes with the slew's direction by {odd:.3f} deg per 10 deg/s (>= 0.035; "
+                 f"lift {odd2:+.3f}, transfer {odd3:+.3f}): the gyros disagree with the refined accelerometers, "
+                 f"or a clamp's offset across the boom is not fitted")
     print("levels_slew_test: PASS")
 
 

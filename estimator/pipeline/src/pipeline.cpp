@@ -261,6 +261,8 @@ void Pipeline::emit_angles(double t_s) {
   out.still = still;
   out.q1_rate_radps = slew_.rate_lp_radps();
   out.q1_rad = slew_.angle_rad();
+  out.q2_rate_radps = lift_.rate_lp_radps();
+  out.q3_rate_radps = transfer_.rate_lp_radps();
   if (angles_calibrated_ && complete) {
     if (pose_cal_->model) {
       // The fitted model (pose_model.hpp): the clamp offsets are in the

@@ -143,6 +143,8 @@ struct AngleOutput {
   double q2_rad = 0, q3_rad = 0;
   double q1_rate_radps = 0;           // slew rate from the slew unit's gyro
   double q1_rad = 0;                  // integrated slew (relative to the start; drifts slowly)
+  // Lift and transfer rates from units 4 and 3's gyros (the compensation's).
+  double q2_rate_radps = 0, q3_rate_radps = 0;
   std::array<double, 7> gamma_rad{};  // by unit number, the angle units' (pose::PoseSample's layout)
   std::array<bool, 7> gamma_valid{};  // the unit's filter had an estimate at t_s (not before its start)
   bool still = false;                 // the topology's still units at rest
