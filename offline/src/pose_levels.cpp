@@ -18,10 +18,10 @@
 //     disagrees with the others is named and dropped), then pass 2 with
 //     them, the estimate driving the motion compensation as at run time.
 //  6. The samples: the level rests, and slews that did not move lift or
-//     transfer: between two rests (the rests' estimate is their reference)
-//     or from the quiet just before a steady slew while the joints' gyros
-//     stay still; the
-//     held-out choice and the final fit as with the ECU (pose_flow.hpp).
+//     transfer, their reference the estimate of the two rests around them
+//     or of the quiet just before a steady slew while the joints' gyros
+//     stay still; the held-out choice and the final fit as with the ECU
+//     (pose_flow.hpp).
 #include <algorithm>
 #include <cmath>
 #include <map>
