@@ -38,9 +38,9 @@ def accel_map(imu, pose_unit, true_gain):
     cross = np.array([[1, cx[0], cx[1]], [0, 1, cx[2]], [0, 0, 1]])
     knot = imu["knots"][len(imu["knots"]) // 2]
     m = cross @ np.diag(1 / np.array(knot["accel_gain"])) @ true_gain
-    refined = pose_unit.get("accel_correction")
-    if isinstance(refined, list):
-        m = np.array(refined) @ m
+    refined = pose_unit.get("accel_correction")  # calib pose's a' = K a - d: K turns the frame
+    if refined is not None:
+        m = np.array(refined["K"]) @ m
     return m
 
 

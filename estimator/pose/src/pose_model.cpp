@@ -71,13 +71,20 @@ PoseModel unpack(const Vec& x, const PoseModelTerms& terms) {
   m.beta2_rad = wrap_angle(x(kBeta2));
   m.beta3_rad = wrap_angle(x(kBeta3));
   m.beta3_unit2_rad = wrap_angle(x(kBeta3u2));
-  m.offset_m[3] = x.segment<3>(kP3);
-  m.offset_m[4] = x.segment<3>(kP4);
-  m.offset_m[5] = x.segment<3>(kP5);
-  m.offset_m[2] = x.segment<3>(kP2);
-  m.bend_q2_rad = x.segment<2>(kB2);
-  m.bend_q3_rad = x.segment<2>(kB3);
-  m.bend_q3_unit2_rad = x.segment<2>(kB3u2);
+  // A term left out is held at 0 by a stiff prior, which leaves ~1e-20 in
+  // the solution: exact zeros instead, so pose.json carries only what was fitted.
+  if (terms.lever_arms) {
+    m.offset_m[3] = x.segment<3>(kP3);
+    m.offset_m[4] = x.segment<3>(kP4);
+    m.offset_m[5] = x.segment<3>(kP5);
+    if (terms.unit2) m.offset_m[2] = x.segment<3>(kP2);
+  }
+  const auto bend = [&](int base) {
+    return Eigen::Vector2d(terms.bend_inner ? x(base) : 0.0, terms.bend_outer ? x(base + 1) : 0.0);
+  };
+  m.bend_q2_rad = bend(kB2);
+  m.bend_q3_rad = bend(kB3);
+  if (terms.unit2) m.bend_q3_unit2_rad = bend(kB3u2);
   return m;
 }
 
