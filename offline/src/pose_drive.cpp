@@ -111,8 +111,10 @@ void GyroAxisCollector::close(int unit, const Window& w) {
     const auto q1 = reference_.at(w.last_s - params_.ecu_latencies_s[l]);
     if (!q0 || !q1) continue;
     // Unit 4 rides the lift; units 2 and 3 the lift and the transfer (parallel axes).
-    const double joint = unit == 4 ? q1->q2_rad - q0->q2_rad : (q1->q2_rad + q1->q3_rad) - (q0->q2_rad + q0->q3_rad);
-    fits_[l][static_cast<size_t>(unit)]->add(w.integral, joint, pose::wrap_angle(q1->q1_rad - q0->q1_rad), length);
+    const auto angle = [unit](const crane::JointState& q) { return unit == 4 ? q.q2_rad : q.q2_rad + q.q3_rad; };
+    fits_[l][static_cast<size_t>(unit)]->add(w.integral, angle(*q1) - angle(*q0),
+                                             pose::wrap_angle(q1->q1_rad - q0->q1_rad), 0.5 * (angle(*q0) + angle(*q1)),
+                                             length);
   }
 }
 

@@ -139,6 +139,9 @@ void run_calib_pose(const CalibPoseArgs& a) {
         std::printf(
             "; joint axis %.2f deg from Table 2's",
             std::acos(std::min(1.0, std::abs(g->joint_axis->dot(pose::plane_axes(kinematics, k).axis)))) / kDeg);
+      if (g->slew_free_axis_deg)
+        std::printf(" (%.2f deg from the axis of the %zu windows without slew)", *g->slew_free_axis_deg,
+                    g->slew_free_windows);
       std::printf("; %.3f deg/s rms left\n", g->residual_radps / kDeg);
     }
   }
