@@ -107,8 +107,8 @@ void GyroAxisCollector::close(int unit, const Window& w) {
   const double length = w.last_s - w.start_s;
   if (length < 0.5 * params_.gyro_window_s) return;
   for (size_t l = 0; l < params_.ecu_latencies_s.size(); ++l) {
-    const auto q0 = reference_.at(w.start_s - params_.ecu_latencies_s[l]);
-    const auto q1 = reference_.at(w.last_s - params_.ecu_latencies_s[l]);
+    const auto q0 = reference_.at(w.start_s + params_.ecu_latencies_s[l]);
+    const auto q1 = reference_.at(w.last_s + params_.ecu_latencies_s[l]);
     if (!q0 || !q1) continue;
     // Unit 4 rides the lift; units 2 and 3 the lift and the transfer (parallel axes).
     const auto angle = [unit](const crane::JointState& q) { return unit == 4 ? q.q2_rad : q.q2_rad + q.q3_rad; };

@@ -64,7 +64,12 @@ PoseDriveReport fit_pose_drive_heldout(const calibration_files::PipelineInputs& 
   pose::PoseCalibration base;
   base.angles_fitted = false;
   take_fitted_gyros(rep.gyros, base, warn, " against the ECU", "");
+  // From here on the ECU's readings at the times they describe: the rests,
+  // the slews, the compensation and the samples.
   const double latency = rep.gyros.latency_s;
+  std::vector<crane::JointReference> retimed = reference.samples();
+  for (auto& r : retimed) r.t_s -= latency;
+  const crane::JointReferenceSeries timed(std::move(retimed), reference.max_gap_s());
 
   // 2. Rests, steady slews, parts.
   const double t0 = log.first_s(), t1 = log.last_s();
@@ -73,9 +78,9 @@ PoseDriveReport fit_pose_drive_heldout(const calibration_files::PipelineInputs& 
   rp.still_travel_rad = params.still_travel_deg * kDeg;
   rp.settle_s = params.settle_s;
   rp.after_s = params.still_after_s;
-  const std::vector<DriveRest> rests = reference_rests(reference, t0, t1, rp);
+  const std::vector<DriveRest> rests = reference_rests(timed, t0, t1, rp);
   std::vector<double> rate_t, rate;
-  reference_slew_rate(reference, t0, t1, rate_t, rate);
+  reference_slew_rate(timed, t0, t1, rate_t, rate);
   const std::vector<SlewPhase> slews = steady_slews(rate_t, rate);
   const DriveParts parts(rests, t0, t1);
   ho.rests = rests.size();
@@ -102,21 +107,21 @@ PoseDriveReport fit_pose_drive_heldout(const calibration_files::PipelineInputs& 
   // extension: replay and the live client run without the ECU, where the
   // extension is the assumed one, and unit 2 on the telescope must be judged
   // as it will be used.
-  std::vector<crane::JointReference> assumed = reference.samples();
+  std::vector<crane::JointReference> assumed = timed.samples();
   for (auto& r : assumed) r.q.q4_m = pp.default_extension_m;
-  const crane::JointReferenceSeries compensation(std::move(assumed), reference.max_gap_s());
+  const crane::JointReferenceSeries compensation(std::move(assumed), timed.max_gap_s());
   const flow::Runs runs = flow::run_passes(in, recording, &compensation, base, pp, params, progress);
   rep.stats = runs.stats;
   if (const auto what = describe_dropped(rep.stats, recording); what && warn) warn(*what);
 
-  // The samples of one run, against the reference read `latency` earlier.
+  // The samples of one run, against the reference at their times.
   const auto samples_of = [&](const std::vector<flow::GridPoint>& run) {
     std::vector<pose::ModelSample> out;
     int slew_group = 0;
     bool slewing = false;
     for (size_t i = 0; i < run.size(); ++i) {
       const flow::GridPoint& g = run[i];
-      const auto q = reference.at(g.t_s - latency);
+      const auto q = timed.at(g.t_s);
       if (!q) continue;
       pose::ModelSample s;
       s.t_s = g.t_s;
@@ -133,7 +138,7 @@ PoseDriveReport fit_pose_drive_heldout(const calibration_files::PipelineInputs& 
         s.group = which;
       } else {
         // Slewing with the boom still: every stretch one vote.
-        const auto a = reference.at(g.t_s - latency - 0.025), b = reference.at(g.t_s - latency + 0.025);
+        const auto a = timed.at(g.t_s - 0.025), b = timed.at(g.t_s + 0.025);
         if (a && b) {
           const double w1 = pose::wrap_angle(b->q1_rad - a->q1_rad) / 0.05;
           const double w2 = (b->q2_rad - a->q2_rad) / 0.05, w3 = (b->q3_rad - a->q3_rad) / 0.05;

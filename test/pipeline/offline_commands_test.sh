@@ -84,11 +84,23 @@ level_rests = [5, 5]
 series = 1
 strikes_per_span = 1
 baits_per_series = 1
+[can]
+# An ECU that stamps each reading 30 ms (+ 10 ms of filter) after the
+# joints were there (for the latency check below).
+processing_delay_s = [0.03, 0.03]
+filter_time_constant_s = [0.01, 0.01]
 EOF
 $B sim --config "$work/small.toml" --programme dataset --seed 11 --hardware-seed 12 --out "$work/ds" >/dev/null 2>&1 ||
   fail "sim dataset"
 ds=$work/ds
 $B calib imu --calib "$work/lc" "$ds"/calib/pose_*.tsv >/dev/null 2>&1 || fail "calib imu on the data set"
+# With the ECU: its lag is found on the right side (its reading stamped
+# t + L describes t; before the tenth stop calib pose tried 0..20 ms of the
+# wrong sign and chose 0).
+mkdir "$work/lc_ecu" && cp "$work"/lc/imu-*.json "$work/lc_ecu/" || fail "copy the IMU calibrations"
+$B calib pose --config "$ds/crane.toml" --calib "$work/lc_ecu" --can "$ds/motion/cal_can.log" "$ds/motion/cal.tsv" \
+  >"$work/ecu.txt" 2>&1 || { cat "$work/ecu.txt" >&2; fail "calib pose --can on the data set"; }
+grep -Eq 'ECU latency (30|40) ms' "$work/ecu.txt" || { grep latency "$work/ecu.txt" >&2; fail "the ECU's 40 ms lag not found"; }
 $B calib pose --config "$ds/crane.toml" --calib "$work/lc" --levels "$ds/motion/cal_levels.csv" "$ds/motion/cal.tsv" \
   >"$work/levels.txt" 2>"$work/levels.err" || { cat "$work/levels.err" >&2; fail "calib pose --levels"; }
 grep -q 'no ECU: [0-9]* level readings used' "$work/levels.txt" || { cat "$work/levels.txt" >&2; fail "levels report"; }

@@ -56,7 +56,10 @@ struct PoseDriveParams {
   size_t min_still_samples = 50;
   bool fit_gyros = true;                                        // pass 1 (false: the design document's pipeline)
   double gyro_window_s = 0.25;                                  // pass 1's integration windows [s]
-  std::vector<double> ecu_latencies_s{0.0, 0.005, 0.01, 0.02};  // candidates [s]
+  // How much later the ECU stamps a joint state than it happened (its
+  // processing and its filter; the IMU samples' own DLPF delay taken off):
+  // its reading stamped t + L describes time t. Candidates [s].
+  std::vector<double> ecu_latencies_s{0.0, 0.005, 0.01, 0.02, 0.03, 0.04, 0.06};
   pose::GyroAxisFit::Params gyro_fit;
   double unit2_gain = 0.95;  // unit 2 joins q3 if the drive's q3 RMSE falls below this share
   // A fit whose own drive it misses by more than this (q2 or q3 RMSE) is
