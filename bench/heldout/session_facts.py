@@ -63,7 +63,7 @@ def read_truth(path):
 
 
 def read_ecu(path):
-    """(time_s, q2, q3) of each reference frame of a candump -l log."""
+    """(time_s, q1, q2, q3) of each reference frame of a candump -l log."""
     out = []
     with open(path) as f:
         for n, line in enumerate(f, 1):
@@ -80,8 +80,8 @@ def read_ecu(path):
                 stamp = float(p[0].strip('()'))
             except ValueError:
                 raise Bad('%s:%d: a reference frame that does not decode: %s' % (path, n, p[2])) from None
-            q = [int.from_bytes(b[i:i + 2], 'little', signed=True) * 1e-4 for i in (2, 4)]
-            out.append((stamp, q[0], q[1]))
+            q = [int.from_bytes(b[i:i + 2], 'little', signed=True) * 1e-4 for i in (0, 2, 4)]
+            out.append((stamp, q[0], q[1], q[2]))
     if not out:
         raise Bad('%s: no frame with id %s' % (path, REFERENCE_ID))
     return out
@@ -105,7 +105,7 @@ def ecu_error_at_rests(ecu, truth, where):
         next_move[i] = t[i] if moving[i] else (next_move[i + 1] if i + 1 < len(t) else t[-1])
     e2, e3 = [], []
     j = 0
-    for ts, q2, q3 in ecu:
+    for ts, _, q2, q3 in ecu:
         while j + 1 < len(t) and t[j + 1] <= ts:
             j += 1
         if j + 1 >= len(t) or ts < t[0]:

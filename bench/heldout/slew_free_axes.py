@@ -26,7 +26,7 @@ import tomllib
 
 import numpy as np
 
-REFERENCE_ID = '0CFF1080'
+from session_facts import Bad, read_ecu
 
 
 def fail(msg):
@@ -40,19 +40,10 @@ def read_reference(d, truth):
         t = np.genfromtxt(os.path.join(d, 'motion/cal_truth.csv'), delimiter=',', names=True)
         rows = np.column_stack([t['time_s'], t['q1'], t['q2'], t['q3']])
     else:
-        out = []
-        with open(os.path.join(d, 'motion/cal_can.log')) as f:
-            for line in f:
-                p = line.split()
-                if len(p) < 3 or '#' not in p[2]:
-                    continue
-                ident, data = p[2].split('#', 1)
-                if ident.upper() != REFERENCE_ID or len(data) < 12:
-                    continue
-                b = bytes.fromhex(data[:12])
-                out.append([float(p[0].strip('()'))] +
-                           [int.from_bytes(b[k:k + 2], 'little', signed=True) * 1e-4 for k in (0, 2, 4)])
-        rows = np.array(out)
+        try:
+            rows = np.array(read_ecu(os.path.join(d, 'motion/cal_can.log')))
+        except Bad as e:
+            fail(str(e))
     if len(rows) < 10:
         fail('%s: fewer than 10 reference rows' % d)
     rows[:, 1] = np.unwrap(rows[:, 1])

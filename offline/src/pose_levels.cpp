@@ -395,8 +395,9 @@ PoseDriveReport fit_pose_levels(const calibration_files::PipelineInputs& in, con
       std::vector<double> a, b;
       for (const auto& g : run)
         if (g.t_s >= rests[r].t0_s && g.t_s <= rests[r].t1_s && g.valid[3] && g.valid[4] && g.valid[5]) {
-          a.push_back(estimate(g).first);
-          b.push_back(estimate(g).second);
+          const auto e = estimate(g);
+          a.push_back(e.first);
+          b.push_back(e.second);
         }
       if (!a.empty()) at_rest[r] = std::pair{median(a), median(b)};
     }
@@ -414,8 +415,9 @@ PoseDriveReport fit_pose_levels(const calibration_files::PipelineInputs& in, con
         if (!(g.valid[3] && g.valid[4] && g.valid[5]) || std::abs(g.slew_rate_radps) > kQuietSlew_radps ||
             !joints_still(g))
           return std::nullopt;
-        a.push_back(estimate(g).first);
-        b.push_back(estimate(g).second);
+        const auto e = estimate(g);
+        a.push_back(e.first);
+        b.push_back(e.second);
       }
       if (a.size() < 50) return std::nullopt;
       const auto [a_lo, a_hi] = std::minmax_element(a.begin(), a.end());

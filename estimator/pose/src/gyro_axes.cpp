@@ -63,7 +63,8 @@ std::optional<UnitGyroCalibration> GyroAxisFit::fit(const Params& params, std::s
   if (!joint_ok) drop(0);
   if (!slew_ok) drop(1);
   if (!side_ok) drop(2);
-  const Matrix43d u = a.ldlt().solve(b);  // rows: u_joint, u_slew, u_side, bias
+  const Eigen::LDLT<Matrix4d> normal(a);
+  const Matrix43d u = normal.solve(b);  // rows: u_joint, u_slew, u_side, bias
   UnitGyroCalibration cal;
   cal.samples = n_;
   cal.joint_travel_rad = joint_travel_;
@@ -111,7 +112,7 @@ std::optional<UnitGyroCalibration> GyroAxisFit::fit(const Params& params, std::s
     Eigen::Vector3d third = n;
     if (side_ok && n_ > 4) {
       const double var = std::max(0.0, sse) / (3.0 * static_cast<double>(n_ - 4));
-      const double sigma = std::sqrt(var * a.ldlt().solve(Matrix4d::Identity())(2, 2));
+      const double sigma = std::sqrt(var * normal.solve(Matrix4d::Identity())(2, 2));
       const Eigen::Vector3d side = -u.row(2).transpose();
       if (sigma <= params.max_side_sigma && gain_ok(side.norm()) &&
           std::acos(std::clamp(side.normalized().dot(n), -1.0, 1.0)) * 57.29577951308232 <= params.max_axis_skew_deg)
