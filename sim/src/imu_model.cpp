@@ -104,6 +104,7 @@ ImuErrors draw_imu_errors(const ImuParams& p, Rng& rng) {
   e.accel_noise_mps2 = p.accel_noise_mps2;
   e.gyro_noise_radps = p.gyro_noise_degps * kDeg;
   e.temp_noise_degC = p.temp_noise_degC;
+  e.accel_turn_on_sigma_mps2 = p.accel_turn_on_sigma_mps2;
   return e;
 }
 
@@ -116,6 +117,11 @@ int16_t quantise_temp(double temp_degC) {
 }
 
 Mpu6050Model::Mpu6050Model(const ImuErrors& errors, uint64_t noise_seed) : errors_(errors), rng_(noise_seed) {
+  if (errors_.accel_turn_on_sigma_mps2 > 0.0) {
+    // A stream of its own: the noise stays what it was without the shift.
+    Rng turn_on(noise_seed ^ 0x7a4e5f1c9b3d2e81ULL);
+    for (int i = 0; i < 3; ++i) turn_on_bias_[i] = turn_on.normal(0.0, errors_.accel_turn_on_sigma_mps2);
+  }
   for (size_t i = 0; i < 3; ++i) {
     dlpf_[i] = Butterworth2(errors_.dlpf_accel_hz, errors_.sample_rate_hz);
     dlpf_[i + 3] = Butterworth2(errors_.dlpf_gyro_hz, errors_.sample_rate_hz);
@@ -140,7 +146,7 @@ RawImuSample Mpu6050Model::measure(const SensorTruth& truth) {
     fm[i] += errors_.accel_nonlinearity[a] * kAccelFs * xf * xf * xf;
     wm[i] += errors_.gyro_nonlinearity[a] * kGyroFs * xw * xw * xw;
   }
-  fm += errors_.accel_bias_mps2(temp);
+  fm += errors_.accel_bias_mps2(temp) + turn_on_bias_;
   wm += errors_.gyro_bias_radps(temp);
   RawImuSample s;
   for (int i = 0; i < 3; ++i) {

@@ -147,6 +147,12 @@ std::vector<Binding> bindings(SimParams& p) {
        &i.reference_temp_degC},
       {"imu", "accel_bias_sigma_mps2", "m/s^2", "zero-g offset at 25 degC; datasheet +-50 mg (x, y), +-80 mg (z)",
        &i.accel_bias_sigma_mps2},
+      {"imu", "accel_turn_on_sigma_mps2", "m/s^2",
+       "each power-on's own zero-g shift per axis, drawn per session and unit on top of the unit's bias (its "
+       "repeatability: the MPU-6050 datasheet gives none; crane-dev's units at one attitude and temperature read "
+       "gravity's magnitude 10-30 mm/s^2 apart between sessions, bench/crane_dev/session_bias.py); 0: the same bias at "
+       "every power-on",
+       &i.accel_turn_on_sigma_mps2, kNonNegative},
       {"imu", "accel_bias_slope_max_mps2_per_degC", "m/s^2/degC",
        "zero-g change with temperature (datasheet +-35 mg over -40..85 degC is typical; issue 3 and thesis Fig. 7 show "
        "up to ~2 m/s^2 over -25..+50)",

@@ -55,6 +55,42 @@ TEST(Mpu6050Model, GivenPerfectErrorsWhenMeasuringThenOnlyQuantisationRemains) {
   EXPECT_EQ(sat.accel_raw[1], -32768);
 }
 
+TEST(Mpu6050Model, GivenATurnOnSigmaThenEachPowerOnHasItsOwnBiasAndTheNoiseIsUnchanged) {
+  bs::ImuErrors e;
+  e.accel_noise_mps2 = 0.05;
+  bs::SensorTruth t;
+  t.specific_force_mps2 = {0, 0, 9.81};
+  t.die_temp_degC = 25.0;
+  // Without it every power-on reads the same bias (the model before it).
+  bs::Mpu6050Model plain(e, 11);
+  EXPECT_EQ(plain.turn_on_bias_mps2(), Eigen::Vector3d::Zero());
+  e.accel_turn_on_sigma_mps2 = 0.01;
+  // Power-ons (sessions) differ by about the sigma per axis.
+  double sum_sq = 0;
+  const int n = 400;
+  for (int k = 0; k < n; ++k) {
+    const bs::Mpu6050Model m(e, 1000 + static_cast<uint64_t>(k));
+    sum_sq += m.turn_on_bias_mps2().squaredNorm();
+  }
+  EXPECT_NEAR(std::sqrt(sum_sq / (3.0 * n)), 0.01, 0.001);
+  // A shift is what the readings carry; the noise stream is the one
+  // without it (the earlier held-out sets stay what they were at sigma 0).
+  bs::Mpu6050Model shifted(e, 11);
+  const Eigen::Vector3d b = shifted.turn_on_bias_mps2();
+  ASSERT_GT(b.norm(), 0.0);
+  double mean_z_plain = 0, mean_z_shifted = 0;
+  int same_noise = 0;
+  for (int k = 0; k < 2000; ++k) {
+    const auto rp = plain.measure(t);
+    const auto rs = shifted.measure(t);
+    mean_z_plain += bp::accel_raw_to_mps2(rp.accel_raw[2]) / 2000.0;
+    mean_z_shifted += bp::accel_raw_to_mps2(rs.accel_raw[2]) / 2000.0;
+    same_noise += rp.gyro_raw[0] == rs.gyro_raw[0] ? 1 : 0;
+  }
+  EXPECT_NEAR(mean_z_shifted - mean_z_plain, b.z(), 0.0015);
+  EXPECT_EQ(same_noise, 2000);
+}
+
 TEST(Mpu6050Model, GivenDrawnErrorsWhenTemperatureSweptThenBiasesStayWithinIssueBounds) {
   const bs::ImuParams p;
   for (uint64_t seed = 1; seed <= 50; ++seed) {

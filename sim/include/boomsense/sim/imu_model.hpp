@@ -46,6 +46,7 @@ struct ImuErrors {
   double accel_noise_mps2 = 0.0;
   double gyro_noise_radps = 0.0;
   double temp_noise_degC = 0.0;
+  double accel_turn_on_sigma_mps2 = 0.0;  // each Mpu6050Model (a session's power-on) draws its own shift
   double dlpf_accel_hz = 0.0;  // 0: no digital low-pass
   double dlpf_gyro_hz = 0.0;
   double sample_rate_hz = 1000.0;
@@ -89,10 +90,13 @@ class Mpu6050Model {
   Mpu6050Model(const ImuErrors& errors, uint64_t noise_seed);
   RawImuSample measure(const SensorTruth& truth);
   const ImuErrors& errors() const { return errors_; }
+  // This power-on's zero-g shift (accel_turn_on_sigma_mps2; zero when 0).
+  const Eigen::Vector3d& turn_on_bias_mps2() const { return turn_on_bias_; }
 
  private:
   ImuErrors errors_;
   Rng rng_;
+  Eigen::Vector3d turn_on_bias_ = Eigen::Vector3d::Zero();
   std::array<Butterworth2, 6> dlpf_;  // ax ay az gx gy gz
 };
 

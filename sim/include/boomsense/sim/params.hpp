@@ -73,6 +73,7 @@ struct ImuParams {
   double cross_axis_sigma = 0.005;
   double reference_temp_degC = 25.0;
   double accel_bias_sigma_mps2 = 0.3;
+  double accel_turn_on_sigma_mps2 = 0.0;  // per session (power-on), on top of the unit's bias
   double accel_bias_slope_max_mps2_per_degC = 0.012;
   double accel_bias_curvature_max_mps2_per_degC2 = 1.5e-4;
   double accel_bias_cubic_max_mps2_per_degC3 = 2e-6;
