@@ -93,17 +93,22 @@ def unit1(st):
     return next(u for u in st.get("units", []) if u["unit"] == 1)
 
 
-def settled_unit1(page):
+def settled_unit1(page, expect=None):
     """Unit 1's state once the estimator has taken what was in flight: its
     frame count unchanged over 1 s (the page's state is a snapshot; frames
     still in the server, the socket or the estimator's queue arrive after the
-    replayer has ended, later on a slower build)."""
+    replayer has ended, later on a slower build). With `expect` (the frames
+    the replayer wrote) it waits for that count until the deadline: on a
+    loaded machine the snapshot can stand still for a second with frames
+    still queued (3996 of 4000 once, with two benchmarks beside the suite)."""
     end = time.monotonic() + (60 if SANITIZED else 15)
     last = unit1(state(page))
     while time.monotonic() < end:
+        if expect is not None and last["frames"] >= expect:
+            return last
         time.sleep(1.0)
         now = unit1(state(page))
-        if now["frames"] == last["frames"]:
+        if expect is None and now["frames"] == last["frames"]:
             return now
         last = now
     return last
@@ -205,7 +210,7 @@ def case_disk_full(rig):
     st = state(page)
     check(st["rows"] > rows_before, f"the estimator stopped after the write error ({rows_before} -> {st['rows']})")
     wait_replayer(rep)
-    frames_to_estimator = settled_unit1(page)["frames"]
+    frames_to_estimator = settled_unit1(page, len(read_log(rig.path("log"))[0]))["frames"]
     rc = quit_client(client)
     check(rc not in (0, -signal.SIGXFSZ), f"client exit {rc} (0: error ignored; -25: killed by SIGXFSZ)")
     check(os.path.getsize(path) == size_at_error, "the file grew after the write error")
@@ -348,7 +353,7 @@ def case_power_cycle(rig):
         time.sleep(0.1)
     check(before and before["frames"] < 2000, f"unit 1 state before the power cycle: {before}")
     wait_replayer(rep)
-    after = settled_unit1(page)
+    after = settled_unit1(page, 4000)
     rc = quit_client(client)
     check(rc == 0, f"client exit {rc}")
     frames, _ = read_log(rig.path("log"))
@@ -388,7 +393,7 @@ def case_garbage(rig):
     check(reply.startswith("status "), f"status reply under the garbage: {reply}")
     wait_replayer(rep)
     status = command(port + 1, "status")
-    est = settled_unit1(page)["frames"]
+    est = settled_unit1(page, len(read_log(rig.path("log"))[0]))["frames"]
     check(quit_client(client) == 0, "client exit")
     frames, corrupt = read_log(rig.path("log"))
     rows = read_recording(only_file(rig.dir, "rec_"))
