@@ -10,10 +10,11 @@ calibration file is refused with one line naming it.
 
 import json
 import os
-import shutil
 import subprocess
 import sys
-import tempfile
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from bench_test_support import check, temporary_root  # noqa: E402
 
 SCRIPT = sys.argv[1]
 SERIALS = {3: 1003, 4: 1004, 5: 1005}
@@ -40,15 +41,8 @@ def write_folder(d):
                             % (az, s, t_us // 10**6, t_us % 10**6, t_us // 10**6, t_us % 10**6, i))
 
 
-def check(cond, what):
-    if not cond:
-        print('FAIL: ' + what)
-        sys.exit(1)
-
-
 def main():
-    root = tempfile.mkdtemp(prefix='session_bias_test.')
-    try:
+    with temporary_root('session_bias_test.') as root:
         d = os.path.join(root, 'crane')
         write_folder(d)
         p = subprocess.run([sys.executable, SCRIPT, '--data', d, '--calib', os.path.join(d, 'calib')],
@@ -71,8 +65,6 @@ def main():
                            capture_output=True, text=True, timeout=60)
         check(p.returncode == 1 and 'imu-1004.json' in p.stderr and p.stderr.count('\n') == 1,
               'a missing calibration file: exit %d, %r' % (p.returncode, p.stderr))
-    finally:
-        shutil.rmtree(root, ignore_errors=True)
     print('session_bias.py: the table and the refusal as expected')
 
 

@@ -11,10 +11,11 @@ without the reference frame, a crane with its own [can.reference] layout
 
 import math
 import os
-import shutil
 import subprocess
 import sys
-import tempfile
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from bench_test_support import check, temporary_root  # noqa: E402
 
 SCRIPT = sys.argv[1]
 SERIALS = {3: 1003, 4: 1004, 5: 1005}
@@ -61,15 +62,8 @@ def run(d):
     return p.returncode, p.stdout, p.stderr
 
 
-def check(cond, what):
-    if not cond:
-        print('FAIL: ' + what)
-        sys.exit(1)
-
-
 def main():
-    root = tempfile.mkdtemp(prefix='session_facts_test.')
-    try:
+    with temporary_root('session_facts_test.') as root:
         good = os.path.join(root, 'good')
         write_folder(good)
         rc, out, err = run(good)
@@ -127,8 +121,6 @@ def main():
         rc, out, err = run(bad)
         check(rc == 1 and 'eval_truth.csv:1003: a field that is not a number' in err,
               'a malformed truth row: exit %d, %r' % (rc, err))
-    finally:
-        shutil.rmtree(root, ignore_errors=True)
     print('bench_session_facts: PASS')
 
 
