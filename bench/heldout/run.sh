@@ -66,6 +66,11 @@ B=$bin/boomsense
 [[ -x $B ]] || { echo "run.sh: error: $B is not built (cmake --build --preset release --target boomsense)" >&2; exit 2; }
 [[ -f $eval_py ]] || { echo "run.sh: error: no crane_eval.py at $eval_py (--eval)" >&2; exit 2; }
 mkdir -p "$work"
+# A copy of the binary for the whole run: a rebuild meanwhile would swap it
+# under a running bench (a crane's commands then fail with "Permission
+# denied" while the linker writes it, or mix two builds in one table).
+cp "$B" "$work/boomsense.run" || { echo "run.sh: error: cannot copy $B into $work" >&2; exit 2; }
+B=$work/boomsense.run
 here=bench/heldout
 status=0
 declare -a names results
