@@ -210,14 +210,14 @@ def case_disk_full(rig):
     st = state(page)
     check(st["rows"] > rows_before, f"the estimator stopped after the write error ({rows_before} -> {st['rows']})")
     wait_replayer(rep)
-    frames_to_estimator = settled_unit1(page, len(read_log(rig.path("log"))[0]))["frames"]
+    frames, _ = read_log(rig.path("log"))
+    frames_to_estimator = settled_unit1(page, len(frames))["frames"]
     rc = quit_client(client)
     check(rc not in (0, -signal.SIGXFSZ), f"client exit {rc} (0: error ignored; -25: killed by SIGXFSZ)")
     check(os.path.getsize(path) == size_at_error, "the file grew after the write error")
     data = open(path, "rb").read()
     check(data.endswith(b"\n") and len(data) <= limit, f"{len(data)} bytes, last {data[-30:]!r}")
     rows = read_recording(path)
-    frames, _ = read_log(rig.path("log"))
     sent = [frame_fields(f) for _i, f, _t in frames]
     check([f for f, _s, _r in rows] == sent[:len(rows)], "the file is not the first frames sent, in order")
     err = rig.stderr_of("client")
@@ -393,9 +393,9 @@ def case_garbage(rig):
     check(reply.startswith("status "), f"status reply under the garbage: {reply}")
     wait_replayer(rep)
     status = command(port + 1, "status")
-    est = settled_unit1(page, len(read_log(rig.path("log"))[0]))["frames"]
-    check(quit_client(client) == 0, "client exit")
     frames, corrupt = read_log(rig.path("log"))
+    est = settled_unit1(page, len(frames))["frames"]
+    check(quit_client(client) == 0, "client exit")
     rows = read_recording(only_file(rig.dir, "rec_"))
     expect_exactly_once(rows, [frames], corrupt)
     check(est == len(frames), f"the estimator took {est} of {len(frames)} frames")
