@@ -12,6 +12,7 @@ add_library(boomsense_offline STATIC
   src/pose_heldout.cpp
   src/pose_flow.cpp
   src/pose_levels.cpp
+  src/session_rezero.cpp
   src/drive_parts.cpp
   src/impact_session.cpp
   src/report_files.cpp)

@@ -136,6 +136,9 @@ void write_pose_calibration(const pose::PoseCalibration& cal, const std::filesys
                      {"slew_rate_max_dps", e.slew_rate_max_radps / kDeg},
                      {"margin_deg", e.margin_rad / kDeg}};
   }
+  if (cal.level)
+    j["level"] = {{"against", cal.level->against_gravity ? "gravity" : "column"},
+                  {"column_gamma_deg", cal.level->column_gamma_rad / kDeg}};
   if (!cal.notes.empty()) j["notes"] = cal.notes;
   // Never write what the reader refuses: a fit that produced it would stop
   // the next command (calib impacts, replay, the client) instead of this one.
@@ -291,6 +294,15 @@ pose::PoseCalibration parse_pose_calibration(const nlohmann::json& j, const std:
       if (!(cal.envelope.slew_rate_max_radps >= 0 && cal.envelope.margin_rad >= 0 &&
             std::isfinite(cal.envelope.slew_rate_max_radps + cal.envelope.margin_rad)))
         throw std::runtime_error("envelope: slew_rate_max_dps and margin_deg must be finite and >= 0");
+    }
+    if (j.contains("level")) {
+      const auto& l = j.at("level");
+      const std::string against = l.at("against").get<std::string>();
+      if (against != "gravity" && against != "column")
+        throw std::runtime_error("level.against must be gravity or column");
+      const double c = l.at("column_gamma_deg").get<double>() * kDeg;
+      if (!std::isfinite(c)) throw std::runtime_error("level.column_gamma_deg must be finite");
+      cal.level = pose::PoseCalibration::LevelReference{against == "gravity", c};
     }
     if (j.contains("notes"))
       for (const auto& n : j.at("notes")) cal.notes.push_back(n.get<std::string>());

@@ -525,6 +525,8 @@ PoseDriveReport fit_pose_levels(const calibration_files::PipelineInputs& in, con
   allowed.unit2 = with_u2 * 2 >= samples.size();
   pose::PoseCalibration cal = flow::choose_and_fit(samples, samples_plain, allowed, params, base, rests.size(),
                                                    slews.size(), what, ho, pose::GyroDecision::kVetoOnly);
+  // How a later session's readings compare with the estimate (replay --levels).
+  cal.level = pose::PoseCalibration::LevelReference{against_gravity, c5};
   // The envelope: the whole drive, as the estimate saw it.
   cal.envelope.q2_min_rad = cal.envelope.q3_min_rad = 1e9;
   cal.envelope.q2_max_rad = cal.envelope.q3_max_rad = -1e9;

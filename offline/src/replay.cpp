@@ -102,6 +102,32 @@ ReplayResult run_replay(const calibration_files::PipelineInputs& in, const std::
     throw std::runtime_error(calibration_files::impact_calibration_path(calib_dir).string() +
                              ": missing (run `boomsense calib impacts` first); --impacts needs it");
   protocol::refuse_shared_outputs({{"the angles output", job.angles_csv}, {"the impacts output", job.impacts_csv}});
+  ReplayResult result;
+  std::optional<pose::PoseCalibration> pose_cal = in.pose;
+  if (job.levels != nullptr) {
+    const std::string pose_path = calibration_files::pose_calibration_path(calib_dir).string();
+    if (!in.pose)
+      throw std::runtime_error(pose_path + ": missing (run `boomsense calib pose --levels` first); --levels needs it");
+    if (!in.pose->level)
+      throw std::runtime_error(pose_path +
+                               ": not a level calibration (calib pose --can): --levels re-zeroes the angles of one "
+                               "made with `calib pose --levels`, whose readings it compares with");
+    // Pass 1: the estimate at each reading; nothing is written.
+    pipeline::PipelineParams first = job.params;
+    first.detect_impacts = false;
+    pipeline::Pipeline pipe(in.crane, in.imu, in.pose, std::nullopt, first);
+    std::vector<RezeroSample> run;
+    pipe.on_angles = [&](const pipeline::AngleOutput& o) {
+      if (std::isnan(o.q2_rad)) return;
+      run.push_back({o.t_s, o.q2_rad, o.q3_rad, o.q1_rate_radps, o.q2_rate_radps, o.q3_rate_radps, o.gamma_rad[5],
+                     o.gamma_valid[5]});
+    };
+    replay_recording(pipe, job.recording, job.reference);
+    require_angle_units(pipe, in.crane, job.recording);
+    std::sort(run.begin(), run.end(), [](const RezeroSample& a, const RezeroSample& b) { return a.t_s < b.t_s; });
+    result.rezero = rezero_from_levels(run, *job.levels, *in.pose->level, job.levels_name);
+    pose_cal = rezeroed(*in.pose, *result.rezero);
+  }
   std::optional<CsvOutputFile> angles, impacts;
   if (!job.angles_csv.empty())
     angles.emplace(job.angles_csv, job.angle_quality ? kAnglesQualityCsvHeader : kAnglesCsvHeader, job.inputs);
@@ -109,8 +135,7 @@ ReplayResult run_replay(const calibration_files::PipelineInputs& in, const std::
 
   pipeline::PipelineParams params = job.params;
   params.detect_impacts = in.impacts.has_value();
-  pipeline::Pipeline pipe(in.crane, in.imu, in.pose, in.impacts, params);
-  ReplayResult result;
+  pipeline::Pipeline pipe(in.crane, in.imu, pose_cal, in.impacts, params);
   pipe.on_angles = [&](const pipeline::AngleOutput& o) {
     if (std::isnan(o.q2_rad)) return;
     ++result.angle_rows;

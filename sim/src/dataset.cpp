@@ -236,9 +236,10 @@ SessionSummary run_dataset(const SimParams& base, const crane::CraneConfig& cran
     write_can_log(root / "motion" / (name + "_can.log"), scene, s.params, stream_seed(s.seed, 2), prog.duration_s,
                   s.epoch_us, sum.files);
     write_truth_joints(root / "motion" / (name + "_truth.csv"), scene, prog.duration_s, s.epoch_us, sum.files);
-    if (calibration)
-      write_level_readings(root / "motion" / (name + "_levels.csv"), scene, kin, ds, stream_seed(s.seed, kStreamLevels),
-                           prog.duration_s, s.epoch_us, sum.files);
+    const Range& level_count = calibration ? ds.level_rests : ds.work_level_rests;
+    if (calibration || level_count[1] > 0.0)
+      write_level_readings(root / "motion" / (name + "_levels.csv"), scene, kin, ds, level_count,
+                           stream_seed(s.seed, kStreamLevels), prog.duration_s, s.epoch_us, sum.files);
     sum.duration_s += prog.duration_s;
   };
   // The hardware's truth, for diagnosis only (no tool reads it: as for a

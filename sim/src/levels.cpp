@@ -69,13 +69,12 @@ double level_reading_deg(const Scene& scene, const crane::Kinematics& kin, int s
   return std::atan2(d.dot(z), d.dot(h)) * 180.0 / kPi;
 }
 
-
 void write_level_readings(const std::filesystem::path& path, const Scene& scene, const crane::Kinematics& kin,
-                          const DatasetParams& ds, uint64_t seed, double duration_s, int64_t epoch_us,
-                          std::vector<std::filesystem::path>& files) {
+                          const DatasetParams& ds, const Range& count, uint64_t seed, double duration_s,
+                          int64_t epoch_us, std::vector<std::filesystem::path>& files) {
   Rng rng(seed);
   const auto rests = programme_rests(scene, duration_s, 2.0);
-  const auto wanted = static_cast<size_t>(std::lround(rng.uniform(ds.level_rests)));
+  const auto wanted = static_cast<size_t>(std::lround(rng.uniform(count)));
   std::vector<size_t> chosen;
   for (size_t k = 0; k < std::min(wanted, rests.size()); ++k)
     chosen.push_back(wanted >= rests.size() ? k : (k * rests.size() + rests.size() / 2) / wanted);

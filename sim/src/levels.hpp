@@ -26,11 +26,11 @@ std::vector<std::pair<double, double>> programme_rests(const Scene& scene, doubl
 double level_reading_deg(const Scene& scene, const crane::Kinematics& kin, int segment, double t_s,
                          bool against_gravity);
 
-// `time_s,segment,inclination_deg` at dataset.level_rests of the rests of
-// 2 s or more, both segments at each, read well inside the rest, with the
-// level's error.
+// `time_s,segment,inclination_deg` at `count` (a number drawn from it) of
+// the rests of 2 s or more, spread over the drive, both segments at each,
+// read well inside the rest, with dataset.level_sigma_deg of error.
 void write_level_readings(const std::filesystem::path& path, const Scene& scene, const crane::Kinematics& kin,
-                          const DatasetParams& ds, uint64_t seed, double duration_s, int64_t epoch_us,
-                          std::vector<std::filesystem::path>& files);
+                          const DatasetParams& ds, const Range& count, uint64_t seed, double duration_s,
+                          int64_t epoch_us, std::vector<std::filesystem::path>& files);
 
 }  // namespace boomsense::sim

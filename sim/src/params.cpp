@@ -495,6 +495,10 @@ std::vector<Binding> bindings(SimParams& p) {
       {"dataset", "level_rests", "count",
        "rests of the calibration drive at which a digital level is read on segments 2 and 3 (cal_levels.csv)",
        &ds.level_rests, within(0.0, 50.0)},
+      {"dataset", "work_level_rests", "count",
+       "rests of the evaluation drive at which the level is read again (eval_levels.csv; 0: none): the check at the "
+       "start of a shift that replay --levels re-zeroes the session from",
+       &ds.work_level_rests, within(0.0, 50.0)},
       {"dataset", "level_sigma_deg", "deg", "the digital level's error (a 360-degree level: about 0.05 deg)",
        &ds.level_sigma_deg},
       {"dataset", "level_against_gravity", "flag",

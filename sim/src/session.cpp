@@ -424,8 +424,8 @@ SessionSummary run_session(const SimParams& params, const crane::CraneConfig& cr
   // CAN: the ECU's measurement at ~100 Hz and the other devices' traffic.
   write_can_log(o.out_dir / "can.log", scene, params, stream_seed(o.seed, kStreamCan), duration, epoch_us, sum.files);
   // What an installer without an ECU measures: a level at some rests.
-  write_level_readings(o.out_dir / "levels.csv", scene, kin, params.dataset, stream_seed(o.seed, kStreamLevels),
-                       duration, epoch_us, sum.files);
+  write_level_readings(o.out_dir / "levels.csv", scene, kin, params.dataset, params.dataset.level_rests,
+                       stream_seed(o.seed, kStreamLevels), duration, epoch_us, sum.files);
   // Impacts: truth, and the laser-scanner-like reference.
   {
     const auto path = o.out_dir / "impacts_truth.csv";

@@ -20,6 +20,7 @@
 #include "error_message.hpp"
 #include "slurp.hpp"
 #include "synthetic_crane.hpp"
+#include "test_dir.hpp"
 
 namespace bo = boomsense::offline;
 namespace bp = boomsense::pipeline;
@@ -33,13 +34,7 @@ namespace {
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
-fs::path temp_dir() {
-  const fs::path d = fs::temp_directory_path() / ("boomsense-offline-test-" + std::to_string(::getpid()) + "-" +
-                                                  ::testing::UnitTest::GetInstance()->current_test_info()->name());
-  fs::remove_all(d);
-  fs::create_directories(d);
-  return d;
-}
+fs::path temp_dir() { return boomsense::testing::fresh_test_dir("boomsense-offline-test-"); }
 
 using boomsense::testing::error_message;
 using boomsense::testing::slurp;
@@ -131,6 +126,31 @@ std::vector<std::vector<std::string>> csv_rows(const fs::path& path) {
 }
 }  // namespace
 
+namespace {
+// A job that replays DIR/rec.tsv into DIR/ANGLES.
+bo::ReplayJob angles_job(const fs::path& dir, const std::string& angles) {
+  bo::ReplayJob job;
+  job.recording = dir / "rec.tsv";
+  job.angles_csv = dir / angles;
+  job.inputs = {job.recording};
+  return job;
+}
+
+// A.csv's mean q2 and q3 over its rows.
+std::pair<double, double> mean_angles(const fs::path& path) {
+  double q2 = 0, q3 = 0;
+  const auto rows = csv_rows(path);
+  for (const auto& f : rows) q2 += std::stod(f[1]), q3 += std::stod(f[2]);
+  return {q2 / static_cast<double>(rows.size()), q3 / static_cast<double>(rows.size())};
+}
+
+bo::LevelReading level_reading(double t_s, int segment, double deg) {
+  bo::LevelReading r;
+  r.t_s = t_s, r.segment = segment, r.inclination_deg = deg, r.line = segment;
+  return r;
+}
+}  // namespace
+
 TEST(RunReplay, GivenAngleQualityThenEachRowSaysWhetherItsJointLiesOutsideTheCalibratedEnvelope) {
   const fs::path dir = temp_dir();
   const boomsense::testing::SyntheticCrane crane;
@@ -138,10 +158,7 @@ TEST(RunReplay, GivenAngleQualityThenEachRowSaysWhetherItsJointLiesOutsideTheCal
   boomsense::testing::write_recording(dir / "rec.tsv",
                                       crane.rows(3.0, [](double t) { return pose_at(15 + 20 * t / 3, -40); }));
   cf::PipelineInputs in = synthetic_inputs(true);
-  bo::ReplayJob job;
-  job.recording = dir / "rec.tsv";
-  job.angles_csv = dir / "plain.csv";
-  job.inputs = {job.recording};
+  bo::ReplayJob job = angles_job(dir, "plain.csv");
   bo::run_replay(in, dir, job);
   const auto plain = csv_rows(dir / "plain.csv");
   ASSERT_GT(plain.size(), 250u);
@@ -183,6 +200,36 @@ TEST(RunReplay, GivenAngleQualityThenEachRowSaysWhetherItsJointLiesOutsideTheCal
   EXPECT_EQ(extrapolated, r.q2_extrapolated);
   EXPECT_GT(extrapolated, rows.size() / 4);
   EXPECT_LT(extrapolated, rows.size() * 3 / 4);
+  fs::remove_all(dir);
+}
+
+TEST(RunReplay, GivenThisSessionsLevelReadingsThenTheAnglesAgreeWithThemAndAnEcuCalibrationIsRefused) {
+  const fs::path dir = temp_dir();
+  const boomsense::testing::SyntheticCrane crane;
+  boomsense::testing::write_recording(dir / "rec.tsv", crane.rows(3.0, [](double) { return pose_at(15, -40); }));
+  cf::PipelineInputs in = synthetic_inputs(true);  // betas 0: the estimate is off by the clamps' angles
+  bo::ReplayJob job = angles_job(dir, "plain.csv");
+  bo::run_replay(in, dir, job);
+  const auto plain = mean_angles(dir / "plain.csv");
+  // GIVEN a level read at 1.5 s on both segments (a level zeroed on the column)
+  const double t = static_cast<double>(crane.epoch_us) * 1e-6 + 1.5;
+  const std::vector<bo::LevelReading> levels = {level_reading(t, 2, 15.0), level_reading(t, 3, 15.0 - 40.0 + 90.0)};
+  job.levels = &levels;
+  job.levels_name = "levels.csv";
+  job.angles_csv = dir / "a.csv";
+  // WHEN the calibration is an ECU's (no level reference) THEN refused before anything is written
+  const std::string e = boomsense::testing::error_message([&] { bo::run_replay(in, dir, job); });
+  EXPECT_NE(e.find("pose.json: not a level calibration (calib pose --can)"), std::string::npos) << e;
+  EXPECT_FALSE(fs::exists(dir / "a.csv"));
+  // WHEN it is a level calibration THEN the angles agree with the readings
+  in.pose->level = boomsense::pose::PoseCalibration::LevelReference{false, 0.0};
+  const bo::ReplayResult r = bo::run_replay(in, dir, job);
+  ASSERT_TRUE(r.rezero.has_value());
+  const auto fixed = mean_angles(dir / "a.csv");
+  EXPECT_NEAR(fixed.first, 15.0, 0.02) << "before: " << plain.first;
+  EXPECT_NEAR(fixed.second, -40.0, 0.02) << "before: " << plain.second;
+  EXPECT_GT(std::abs(plain.first - 15.0) + std::abs(plain.second + 40.0), 0.5) << "the test needs an offset to remove";
+  EXPECT_NEAR(r.rezero->beta2_change_rad / kDeg, 15.0 - plain.first, 0.02);
   fs::remove_all(dir);
 }
 

@@ -118,6 +118,21 @@ awk -F, 'NR == FNR { if (FNR > 1) { t[FNR] = $1; q2[FNR] = $3 * 57.29578; q3[FNR
          END { r2 = sqrt(e2 / m); r3 = sqrt(e3 / m); printf "levels: lift %.3f transfer %.3f deg RMS (%d)\n", r2, r3, m;
                exit !(m > 2000 && r2 < 1.0 && r3 < 1.0) }' "$ds/motion/eval_truth.csv" "$work/la.csv" ||
   fail "the angles after calib pose --levels are more than a degree off"
+# replay --levels (a level check per session) on the calibration drive with
+# its own readings: the session the offsets came from, so the re-zero is
+# small; a calibration against the ECU is refused, and nothing is written.
+$B replay --config "$ds/crane.toml" --calib "$work/lc" --angles "$work/lz.csv" --levels "$ds/motion/cal_levels.csv" \
+  "$ds/motion/cal.tsv" >"$work/rezero.txt" 2>&1 || { cat "$work/rezero.txt" >&2; fail "replay --levels"; }
+sed -n 's/.*re-zeroed from .*: lift \([-+0-9.]*\) deg, lift + transfer \([-+0-9.]*\) deg.*/\1 \2/p' "$work/rezero.txt" |
+  awk '{ exit !(NF == 2 && $1 * $1 < 0.01 && $2 * $2 < 0.01) }' ||
+  { cat "$work/rezero.txt" >&2; fail "replay --levels on the calibration's own session re-zeroed by 0.1 deg or more"; }
+[[ -s $work/lz.csv ]] || fail "replay --levels wrote no A.csv"
+if $B replay --config "$ds/crane.toml" --calib "$work/lc_ecu" --angles "$work/le.csv" \
+  --levels "$ds/motion/cal_levels.csv" "$ds/motion/cal.tsv" >"$work/rezero_ecu.txt" 2>&1; then
+  fail "replay --levels accepted a calibration against the ECU"
+fi
+grep -q 'pose.json: not a level calibration' "$work/rezero_ecu.txt" || { cat "$work/rezero_ecu.txt" >&2; fail "the refusal's reason"; }
+[[ ! -e $work/le.csv ]] || fail "a refused replay --levels left an A.csv"
 # --no-gyro-fit with a level: the gyros stay as calibrated (their one fit
 # here is the refinement by gravity, which it leaves out too).
 grep -q 'gyro: gravity between rests' "$work/levels.txt" || fail "calib pose --levels did not refine the gyros by gravity"

@@ -1,7 +1,9 @@
 // `boomsense replay --config CRANE.toml --calib DIR [--angles A.csv]
-//  [--impacts E.csv] [--can CAN.log] REC.tsv` (INTERFACES section 5): the
+//  [--impacts E.csv] [--can CAN.log] [--levels LEVELS.csv] REC.tsv` (INTERFACES
+// section 5; --levels is ours, docs/pose.md): the
 // recording through the same pipeline the live client runs
 // (offline::run_replay); this file parses the arguments and prints.
+#include <cmath>
 #include <cstdio>
 #include <memory>
 #include <optional>
@@ -21,7 +23,7 @@ struct ReplayArgs {
   bool no_slew_compensation = false;
   bool angle_quality = false;
   std::string attitude = "improved", pipeline = "ours";
-  std::string config, calib, angles, impacts, can, recording;
+  std::string config, calib, angles, impacts, can, levels, recording;
 };
 
 void run_replay(const ReplayArgs& a) {
@@ -37,15 +39,38 @@ void run_replay(const ReplayArgs& a) {
   job.angle_quality = a.angle_quality;
   job.impacts_csv = a.impacts;
   job.reference = ref ? &ref->series : nullptr;
+  std::vector<bo::LevelReading> levels;
+  if (!a.levels.empty()) {
+    levels = bo::read_levels_csv(a.levels);
+    job.levels = &levels;
+    job.levels_name = a.levels;
+  }
   // Every input, calibration files included: an output naming one is
   // refused before anything is written.
   job.inputs = in.files;
   job.inputs.emplace_back(a.recording);
   if (!a.can.empty()) job.inputs.emplace_back(a.can);
+  if (!a.levels.empty()) job.inputs.emplace_back(a.levels);
   job.params = bo::offline_pipeline_params(boomsense::tool::attitude_variant(a.attitude), !a.no_slew_compensation,
                                            boomsense::tool::pipeline_choice(a.pipeline));
   const bo::ReplayResult r = bo::run_replay(in, a.calib, job, boomsense::tool::progress_line(a.recording));
 
+  if (r.rezero) {
+    for (const auto& why : r.rezero->dropped) std::fprintf(stderr, "replay: warning: %s\n", why.c_str());
+    constexpr double kDegPerRad = 57.29577951308232;
+    const double d2 = r.rezero->beta2_change_rad * kDegPerRad, d3 = r.rezero->beta3_change_rad * kDegPerRad;
+    std::printf(
+        "replay: re-zeroed from %s (%zu segment-2 and %zu segment-3 readings): lift %+.3f deg, lift + transfer "
+        "%+.3f deg against the calibration\n",
+        a.levels.c_str(), r.rezero->used[0], r.rezero->used[1], d2, d3);
+    // A session's bias moves the angles by about 0.1 deg (docs/pose.md);
+    // much more is a misread level or a level on the wrong segment.
+    if (std::abs(d2) > 0.5 || std::abs(d3) > 0.5)
+      std::fprintf(stderr,
+                   "replay: warning: %s: a re-zero of more than 0.5 deg (lift %+.3f, lift + transfer %+.3f): check the "
+                   "readings (segment, sign, the level's zero) or recalibrate (docs/pose.md)\n",
+                   a.levels.c_str(), d2, d3);
+  }
   const auto& st = r.stats;
   boomsense::tool::warn_dropped(st, a.recording, "replay");
   std::printf("replay: %llu frames, %llu unknown serial, %llu duplicates, %llu out of order\n",
@@ -92,6 +117,11 @@ void add_replay_command(CLI::App& app) {
   cmd->add_option("--impacts", args->impacts,
                   "Write impacts to E.csv (time_s,primary_unit,span,position,magnitude_ms2)");
   cmd->add_option("--can", args->can, "ECU reference (candump -l): extension for impact location, error statistics")
+      ->check(CLI::ExistingFile);
+  cmd->add_option("--levels", args->levels,
+                  "This session's digital-level readings (time_s,segment,inclination_deg at its rests, as calib pose "
+                  "--levels reads them): re-zero the joint angles from them; needs a calibration of calib pose "
+                  "--levels (docs/pose.md)")
       ->check(CLI::ExistingFile);
   cmd->add_flag(
       "--no-slew-compensation", args->no_slew_compensation,

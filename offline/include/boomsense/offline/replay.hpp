@@ -20,6 +20,8 @@
 
 #include "boomsense/calibration_files/calibration_files.hpp"
 #include "boomsense/crane/joint_reference.hpp"
+#include "boomsense/offline/csv_files.hpp"
+#include "boomsense/offline/session_rezero.hpp"
 #include "boomsense/pipeline/pipeline.hpp"
 #include "boomsense/protocol/recording.hpp"
 #include "boomsense/timing/error_stats.hpp"
@@ -100,6 +102,11 @@ struct ReplayJob {
   bool angle_quality = false;         // A.csv with the quality columns (kAnglesQualityCsvHeader)
   std::filesystem::path impacts_csv;  // empty: not written
   const crane::JointReferenceSeries* reference = nullptr;
+  // This session's level readings (`--levels`): a first pass finds the
+  // estimate at each, and the outputs come from a second with the betas
+  // re-zeroed (session_rezero.hpp). Needs a pose.json of calib pose --levels.
+  const std::vector<LevelReading>* levels = nullptr;
+  std::string levels_name;                    // for messages
   std::vector<std::filesystem::path> inputs;  // never written to (config, recording, CAN log)
   pipeline::PipelineParams params;
 };
@@ -113,6 +120,7 @@ struct ReplayResult {
   uint64_t q2_extrapolated = 0, q3_extrapolated = 0;
   double q2_min_deg = 1e9, q2_max_deg = -1e9, q3_min_deg = 1e9, q3_max_deg = -1e9;
   uint64_t impact_rows = 0;  // located impacts
+  std::optional<SessionRezero> rezero;  // with job.levels: what the readings changed
   // Estimate - reference in degrees (eq. 7) at every angle output the
   // reference covers; empty without a reference.
   std::vector<double> q2_error_deg, q3_error_deg;
@@ -120,7 +128,9 @@ struct ReplayResult {
 
 // Throws std::runtime_error naming the file: a missing pose.json when A.csv
 // is asked for, a missing impacts.json when E.csv is, an output that is an
-// input or cannot be created, a bad recording, a missing angle unit.
+// input or cannot be created, a bad recording, a missing angle unit, and
+// with job.levels a pose.json that is not a level calibration or readings
+// that leave a segment without a reading at a rest.
 ReplayResult run_replay(const calibration_files::PipelineInputs& inputs, const std::filesystem::path& calib_dir,
                         const ReplayJob& job, const ReplayProgress& progress = {});
 

@@ -261,6 +261,10 @@ struct DatasetParams {
   // What an installer without an ECU measures: a digital level on segments
   // 2 and 3 at this many of the calibration drive's rests (motion/cal_levels.csv).
   Range level_rests{4.0, 6.0};
+  // The same level read at this many of the evaluation drive's rests
+  // (motion/eval_levels.csv; 0: no file): the check at the start of a
+  // shift that `replay --levels` re-zeroes a session from (docs/pose.md).
+  Range work_level_rests{0.0, 0.0};
   double level_sigma_deg = 0.05;  // a 360-degree digital level's error
   // true: the level reads against gravity (INTERFACES section 5: from the
   // horizontal), the chassis' tilt in it; false: against the crane's column

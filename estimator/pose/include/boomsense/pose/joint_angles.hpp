@@ -100,6 +100,13 @@ struct PoseCalibration {
   // Each unit's accelerometer refinement from the drive's rests (index = unit).
   std::array<std::optional<AccelCorrection>, 7> accel{};
   CalibratedEnvelope envelope;
+  // calib pose --levels only: what its readings held to, so that a later
+  // session's readings (`replay --levels`) are taken the same way.
+  struct LevelReference {
+    bool against_gravity = false;  // false: against the crane's column (a level zeroed on it)
+    double column_gamma_rad = 0;   // the column's axis as unit 5's gravity angle (the tilt is this - gamma5)
+  };
+  std::optional<LevelReference> level;
   // What calib pose measured and decided, one line each (kept in the file
   // for the user; not used to estimate).
   std::vector<std::string> notes;

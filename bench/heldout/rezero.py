@@ -1,0 +1,80 @@
+#!/usr/bin/env python3
+"""A level check per session (`replay --levels`), scored as crane_eval.py scores.
+
+    /usr/bin/python3 bench/heldout/rezero.py --data CRANE_DIR --cmd build/release/bin/boomsense
+                                             --work W [--eval PATH/crane_eval.py]
+
+Runs crane_eval.py --levels (the contract's commands, no ECU anywhere) with
+--work W, then replays the evaluation drive once more with
+`--levels CRANE_DIR/motion/eval_levels.csv` (the same level read at a rest
+of that session: `boomsense sim`'s dataset.work_level_rests) into
+W/angles_rezero.csv, and scores both A.csv files with crane_eval.py's own
+score_angles. Prints one line:
+
+    REZERO base_lift=.. base_transfer=.. base_slew=.. lift=.. transfer=.. slew=.. beta2_change=.. beta3_change=..
+
+Refuses (exit 1) when the crane has no eval_levels.csv with both segments, or
+when crane_eval.py did not print its RESULT (an incomplete input is not scored).
+"""
+import argparse
+import csv
+import importlib.util
+import os
+import re
+import subprocess
+import sys
+
+
+def main():
+    ap = argparse.ArgumentParser()
+    ap.add_argument('--data', required=True)
+    ap.add_argument('--cmd', required=True)
+    ap.add_argument('--work', required=True)
+    ap.add_argument('--eval', default=None)
+    a = ap.parse_args()
+    eval_py = a.eval or next((p for p in ('../shared/crane-dev/crane_eval.py', '/work/shared/crane-dev/crane_eval.py')
+                              if os.path.exists(p)), None)
+    if not eval_py or not os.path.exists(eval_py):
+        sys.exit('rezero.py: error: no crane_eval.py (--eval)')
+    levels = os.path.join(a.data, 'motion', 'eval_levels.csv')
+    if not os.path.exists(levels):
+        sys.exit('rezero.py: error: %s: missing (a dataset of dataset.work_level_rests >= 1)' % levels)
+    with open(levels) as f:
+        segments = {int(r['segment']) for r in csv.DictReader(f)}
+    if segments != {2, 3}:
+        sys.exit('rezero.py: error: %s: segments %s, both 2 and 3 needed' % (levels, sorted(segments)))
+    os.makedirs(a.work, exist_ok=True)
+    out = subprocess.run([sys.executable, eval_py, '--data', a.data, '--cmd', a.cmd, '--levels', '--work', a.work],
+                         capture_output=True, text=True)
+    result = [l for l in out.stdout.splitlines() if l.startswith('RESULT ')]
+    if out.returncode != 0 or not result:
+        sys.exit('rezero.py: error: crane_eval.py --levels failed: %s' % (out.stdout + out.stderr).strip()[-300:])
+    spec = importlib.util.spec_from_file_location('crane_eval', eval_py)
+    ce = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(ce)
+    angles = os.path.join(a.work, 'angles_rezero.csv')
+    if os.path.exists(angles):
+        os.remove(angles)
+    rp = subprocess.run([a.cmd, 'replay', '--config', os.path.join(a.data, 'crane.toml'), '--calib',
+                         os.path.join(a.work, 'calib'), '--angles', angles, '--levels', levels,
+                         os.path.join(a.data, 'motion', 'eval.tsv')], capture_output=True, text=True)
+    if rp.returncode != 0:
+        sys.exit('rezero.py: error: replay --levels failed: %s' % rp.stderr.strip()[-300:])
+    m = re.search(r'lift ([-+0-9.]+) deg, lift \+ transfer ([-+0-9.]+) deg', rp.stdout)
+    if not m:
+        sys.exit('rezero.py: error: replay --levels did not say what it re-zeroed: %s' % rp.stdout.strip()[-300:])
+
+    def figures(path):
+        A = ce.read_csv(path, ['time_s', 'q2_deg', 'q3_deg'], 'replay --angles')
+        import numpy as np
+        s = ce.score_angles(np.array(A), os.path.join(a.data, 'motion', 'eval_truth.csv'))
+        return s['lift']['rmse'], s['transfer']['rmse'], max(s['slew_lift']['max'], s['slew_transfer']['max'])
+
+    b = figures(os.path.join(a.work, 'angles.csv'))
+    r = figures(angles)
+    print('REZERO base_lift=%.3f base_transfer=%.3f base_slew=%.3f lift=%.3f transfer=%.3f slew=%.3f '
+          'beta2_change=%s beta3_change=%s' % (b + r + (m.group(1), m.group(2))))
+
+
+if __name__ == '__main__':
+    main()

@@ -1,0 +1,103 @@
+#include "boomsense/offline/session_rezero.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <stdexcept>
+
+namespace boomsense::offline {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kDeg = kPi / 180.0;
+
+double median(std::vector<double> v) {
+  std::nth_element(v.begin(), v.begin() + static_cast<long>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+std::string deg_text(double rad) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3f", rad / kDeg);
+  return b;
+}
+
+}  // namespace
+
+SessionRezero rezero_from_levels(const std::vector<RezeroSample>& run, const std::vector<LevelReading>& readings,
+                                 const pose::PoseCalibration::LevelReference& reference, const std::string& levels_name,
+                                 const RezeroParams& params) {
+  SessionRezero out;
+  // Per segment: (reading less the estimate, the reading) of the readings at a rest.
+  std::vector<std::pair<double, const LevelReading*>> residuals[2];
+  for (const auto& r : readings) {
+    const std::string where = levels_name + ":" + std::to_string(r.line) + ": segment " + std::to_string(r.segment) +
+                              " at " + std::to_string(r.t_s) + " s";
+    const auto lo = std::lower_bound(run.begin(), run.end(), r.t_s - params.window_s,
+                                     [](const RezeroSample& s, double t) { return s.t_s < t; });
+    std::vector<double> est, gamma5;
+    double fastest_joint = 0, fastest_slew = 0;
+    for (auto it = lo; it != run.end() && it->t_s <= r.t_s + params.window_s; ++it) {
+      fastest_joint = std::max({fastest_joint, std::abs(it->q2_rate_radps), std::abs(it->q3_rate_radps)});
+      fastest_slew = std::max(fastest_slew, std::abs(it->q1_rate_radps));
+      est.push_back(r.segment == 2 ? it->q2_rad : it->q2_rad + it->q3_rad);
+      if (it->gamma5_valid) gamma5.push_back(it->gamma5_rad);
+    }
+    if (est.size() < params.min_outputs) {
+      out.dropped.push_back(where + ": no estimate there (outside the recording, or a gap): dropped");
+      continue;
+    }
+    if (fastest_joint > params.still_joint_radps || fastest_slew > params.still_slew_radps) {
+      out.dropped.push_back(where + ": the boom was moving (lift/transfer " + deg_text(fastest_joint) +
+                            " deg/s, slew " + deg_text(fastest_slew) + " deg/s): dropped; read at a rest");
+      continue;
+    }
+    if (reference.against_gravity && gamma5.empty()) {
+      out.dropped.push_back(where + ": no column attitude there (unit 5) to take the tilt off: dropped");
+      continue;
+    }
+    // As calib pose --levels: the angle is the reading (segment 3 less 90
+    // deg) less the column's tilt when the level holds to gravity.
+    const double tilt = reference.against_gravity ? reference.column_gamma_rad - median(gamma5) : 0.0;
+    const double angle = r.inclination_deg * kDeg - (r.segment == 3 ? 0.5 * kPi : 0.0) - tilt;
+    residuals[r.segment == 2 ? 0 : 1].push_back({std::remainder(angle - median(est), 2.0 * kPi), &r});
+  }
+  for (int k = 0; k < 2; ++k) {
+    auto& res = residuals[k];
+    if (res.empty())
+      throw std::runtime_error(levels_name + ": no reading of segment " + std::to_string(k + 2) +
+                               " at a rest of this recording: cannot re-zero (read segments 2 and 3 at a rest)");
+    std::vector<double> v;
+    for (const auto& x : res) v.push_back(x.first);
+    const double med = median(v);
+    std::vector<double> dev;
+    for (double x : v) dev.push_back(std::abs(x - med));
+    const double limit = std::max(params.outlier_rad, 4.0 * 1.4826 * median(dev));
+    std::vector<double> good;
+    for (const auto& [x, r] : res) {
+      if (res.size() >= 3 && std::abs(x - med) > limit) {
+        out.dropped.push_back(levels_name + ":" + std::to_string(r->line) + ": segment " + std::to_string(r->segment) +
+                              " disagrees with the others by " + deg_text(x - med) + " deg: dropped");
+        continue;
+      }
+      good.push_back(x);
+    }
+    out.used[k] = good.size();
+    (k == 0 ? out.beta2_change_rad : out.beta3_change_rad) = median(good);
+  }
+  return out;
+}
+
+pose::PoseCalibration rezeroed(pose::PoseCalibration cal, const SessionRezero& change) {
+  cal.beta2_rad += change.beta2_change_rad;
+  cal.beta3_rad += change.beta3_change_rad;
+  if (cal.beta3_unit2_rad) *cal.beta3_unit2_rad += change.beta3_change_rad;
+  if (cal.model) {
+    cal.model->beta2_rad += change.beta2_change_rad;
+    cal.model->beta3_rad += change.beta3_change_rad;
+    cal.model->beta3_unit2_rad += change.beta3_change_rad;
+  }
+  return cal;
+}
+
+}  // namespace boomsense::offline
