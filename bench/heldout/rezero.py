@@ -12,6 +12,7 @@ W/angles_rezero.csv, and scores both A.csv files with crane_eval.py's own
 score_angles. Prints one line:
 
     REZERO base_lift=.. base_transfer=.. base_slew=.. lift=.. transfer=.. slew=.. beta2_change=.. beta3_change=..
+    RESULT ... (crane_eval.py's; lift_rmse, transfer_rmse, slew_max and the means the re-zeroed ones)
 
 Refuses (exit 1) when the crane has no eval_levels.csv with both segments, or
 when crane_eval.py did not print its RESULT (an incomplete input is not scored).
@@ -68,12 +69,19 @@ def main():
         A = ce.read_csv(path, ['time_s', 'q2_deg', 'q3_deg'], 'replay --angles')
         import numpy as np
         s = ce.score_angles(np.array(A), os.path.join(a.data, 'motion', 'eval_truth.csv'))
-        return s['lift']['rmse'], s['transfer']['rmse'], max(s['slew_lift']['max'], s['slew_transfer']['max'])
+        return (s['lift']['rmse'], s['transfer']['rmse'], max(s['slew_lift']['max'], s['slew_transfer']['max']),
+                s['lift']['mean'], s['transfer']['mean'])
 
     b = figures(os.path.join(a.work, 'angles.csv'))
     r = figures(angles)
     print('REZERO base_lift=%.3f base_transfer=%.3f base_slew=%.3f lift=%.3f transfer=%.3f slew=%.3f '
-          'beta2_change=%s beta3_change=%s' % (b + r + (m.group(1), m.group(2))))
+          'beta2_change=%s beta3_change=%s' % (b[:3] + r[:3] + (m.group(1), m.group(2))))
+    # crane_eval.py's RESULT with the re-zeroed angles' figures in place of
+    # its own (the impacts' are unchanged: replay --levels moves no impact),
+    # for bench/heldout/run.sh's table (--modes levels-rezero).
+    kv = [x.split('=', 1) for x in result[-1].split()[1:]]
+    mine = {'lift_rmse': r[0], 'transfer_rmse': r[1], 'slew_max': r[2], 'lift_mean': r[3], 'transfer_mean': r[4]}
+    print('RESULT ' + ' '.join('%s=%s' % (k, ('%.3f' % mine[k]) if k in mine else v) for k, v in kv))
 
 
 if __name__ == '__main__':

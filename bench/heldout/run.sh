@@ -6,7 +6,7 @@
 #
 #   bench/heldout/run.sh [--cranes K] [--first N] [--bindir build/release/bin] [--work DIR]
 #                        [--crane-dev DIR] [--eval PATH/crane_eval.py] [--dev] [--classic]
-#                        [--modes ecu,levels]
+#                        [--modes ecu,levels[,levels-rezero]]
 #
 # Cranes (docs/performance.md, "held-out"): `boomsense sim --programme
 # dataset --config config/sim-fleet.toml` (the fleet: MPU-6050s with the
@@ -32,7 +32,11 @@
 # them: the ECU's own transfer error at the evaluation drive's rests (what
 # the ECU flow inherits from its reference) and the largest change of a
 # joint unit's temperature between the two drives (the mean row: of its
-# size). Exit 1 if a crane is incomplete or an evaluation fails.
+# size). Modes: ecu (crane_eval.py), levels (crane_eval.py --levels),
+# levels-rezero (rezero.py: the levels flow, then the evaluation drive
+# replayed with `--levels motion/eval_levels.csv`, which config/sim-fleet.toml's
+# cranes have; its RESULT carries the re-zeroed angles' figures). Exit 1 if a
+# crane is incomplete or an evaluation fails.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 cranes=3
@@ -87,10 +91,17 @@ evaluate() {  # evaluate NAME DIR: crane_eval.py's RESULT line per mode into res
     facts+=" temp_change_u3=nan temp_change_u4=nan temp_change_u5=nan"
   fi
   for mode in ${modes//,/ }; do
-    flag=
-    [[ $mode == levels ]] && flag=--levels
     out=$work/$(basename "$2").$mode.eval.txt
-    if /usr/bin/python3 "$eval_py" --data "$dir" --cmd "$B" $flag >"$out" 2>&1 && grep -q '^RESULT ' "$out"; then
+    case $mode in
+      ecu) cmd=(/usr/bin/python3 "$eval_py" --data "$dir" --cmd "$B") ;;
+      levels) cmd=(/usr/bin/python3 "$eval_py" --data "$dir" --cmd "$B" --levels) ;;
+      # The levels flow, then `replay --levels motion/eval_levels.csv` (a
+      # level check per session; docs/pose.md): rezero.py.
+      levels-rezero) cmd=(/usr/bin/python3 $here/rezero.py --data "$dir" --cmd "$B" --eval "$eval_py"
+                          --work "$work/$(basename "$2").rezero") ;;
+      *) echo "run.sh: error: unknown mode '$mode' (ecu, levels, levels-rezero)" >&2; exit 2 ;;
+    esac
+    if "${cmd[@]}" >"$out" 2>&1 && grep -q '^RESULT ' "$out"; then
       names+=("$name, $mode")
       results+=("$(grep '^RESULT ' "$out" | tail -1) ${facts#FACTS }")
     else

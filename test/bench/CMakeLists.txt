@@ -6,3 +6,6 @@ boomsense_add_script_test(NAME bench_session_facts TIMEOUT 60
 boomsense_add_script_test(NAME bench_session_bias TIMEOUT 60
   COMMAND ${BOOMSENSE_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/session_bias_test.py
           ${PROJECT_SOURCE_DIR}/bench/crane_dev/session_bias.py)
+boomsense_add_script_test(NAME bench_rezero TIMEOUT 60
+  COMMAND ${BOOMSENSE_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/rezero_test.py
+          ${PROJECT_SOURCE_DIR}/bench/heldout/rezero.py)
