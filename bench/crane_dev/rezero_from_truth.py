@@ -22,13 +22,15 @@ per N after `REZERO_TRUTH rests=0 ...` (crane_eval.py's own A.csv). Refuses
 a folder without cal_levels.csv, cal_truth.csv and eval_truth.csv.
 """
 import argparse
-import importlib.util
 import os
 import re
 import subprocess
 import sys
 
 import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), '..', 'heldout'))
+import rezero  # noqa: E402  (bench/heldout/rezero.py: the contract's commands and the ECU's calib pose --levels)
 
 
 def rests_of(truth, min_s=2.0, still_degps=0.02):
@@ -62,6 +64,9 @@ def main():
     ap.add_argument('--work', required=True)
     ap.add_argument('--rests', default='1,3')
     ap.add_argument('--eval', default=None)
+    ap.add_argument('--mode', choices=('levels', 'ecu'), default='levels',
+                    help='levels: crane_eval.py --levels; ecu: crane_eval.py with the ECU, then calib pose --can '
+                         'with --levels (the readings kept beside the ECU calibration) before replay --levels')
     a = ap.parse_args()
     eval_py = a.eval or next((p for p in ('../shared/crane-dev/crane_eval.py', '/work/shared/crane-dev/crane_eval.py')
                               if os.path.exists(p)), None)
@@ -89,14 +94,7 @@ def main():
     if len(rests) < max(counts):
         sys.exit('rezero_from_truth.py: error: %d rests in the evaluation drive, %d asked' % (len(rests), max(counts)))
 
-    os.makedirs(a.work, exist_ok=True)
-    out = subprocess.run([sys.executable, eval_py, '--data', a.data, '--cmd', a.cmd, '--levels', '--work', a.work],
-                         capture_output=True, text=True)
-    if out.returncode != 0 or '\nRESULT ' not in '\n' + out.stdout:
-        sys.exit('rezero_from_truth.py: error: crane_eval.py --levels failed: %s' % (out.stdout + out.stderr)[-300:])
-    spec = importlib.util.spec_from_file_location('crane_eval', eval_py)
-    ce = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(ce)
+    ce, _ = rezero.calibrate(eval_py, a.data, a.cmd, a.work, a.mode, 'rezero_from_truth.py')
 
     def report(n, path):
         A = np.array(ce.read_csv(path, ['time_s', 'q2_deg', 'q3_deg'], 'replay --angles'))

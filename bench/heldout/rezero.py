@@ -26,12 +26,41 @@ import subprocess
 import sys
 
 
+
+def calibrate(eval_py, data, cmd, work, mode, prog):
+    """crane_eval.py into WORK (with --levels in levels mode; in ecu mode then
+    calib pose --can --levels into WORK/calib, the level's readings kept beside
+    the ECU calibration). Returns crane_eval.py as a module and its RESULT line;
+    exits naming the step that failed."""
+    os.makedirs(work, exist_ok=True)
+    flag = ['--levels'] if mode == 'levels' else []
+    out = subprocess.run([sys.executable, eval_py, '--data', data, '--cmd', cmd] + flag + ['--work', work],
+                         capture_output=True, text=True)
+    result = [l for l in out.stdout.splitlines() if l.startswith('RESULT ')]
+    if out.returncode != 0 or not result:
+        sys.exit('%s: error: crane_eval.py %s failed: %s' % (prog, ' '.join(flag), (out.stdout + out.stderr).strip()[-300:]))
+    if mode == 'ecu':
+        mot = os.path.join(data, 'motion')
+        cp = subprocess.run([cmd, 'calib', 'pose', '--config', os.path.join(data, 'crane.toml'), '--calib',
+                             os.path.join(work, 'calib'), '--can', os.path.join(mot, 'cal_can.log'), '--levels',
+                             os.path.join(mot, 'cal_levels.csv'), os.path.join(mot, 'cal.tsv')],
+                            capture_output=True, text=True)
+        if cp.returncode != 0:
+            sys.exit('%s: error: calib pose --can --levels failed: %s' % (prog, cp.stderr.strip()[-300:]))
+    spec = importlib.util.spec_from_file_location('crane_eval', eval_py)
+    ce = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(ce)
+    return ce, result[-1]
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument('--data', required=True)
     ap.add_argument('--cmd', required=True)
     ap.add_argument('--work', required=True)
     ap.add_argument('--eval', default=None)
+    ap.add_argument('--mode', choices=('levels', 'ecu'), default='levels',
+                    help='levels: crane_eval.py --levels; ecu: crane_eval.py with the ECU, then calib pose --can '
+                         'with --levels (the readings kept beside the ECU calibration) before replay --levels')
     a = ap.parse_args()
     eval_py = a.eval or next((p for p in ('../shared/crane-dev/crane_eval.py', '/work/shared/crane-dev/crane_eval.py')
                               if os.path.exists(p)), None)
@@ -44,15 +73,7 @@ def main():
         segments = {int(r['segment']) for r in csv.DictReader(f)}
     if segments != {2, 3}:
         sys.exit('rezero.py: error: %s: segments %s, both 2 and 3 needed' % (levels, sorted(segments)))
-    os.makedirs(a.work, exist_ok=True)
-    out = subprocess.run([sys.executable, eval_py, '--data', a.data, '--cmd', a.cmd, '--levels', '--work', a.work],
-                         capture_output=True, text=True)
-    result = [l for l in out.stdout.splitlines() if l.startswith('RESULT ')]
-    if out.returncode != 0 or not result:
-        sys.exit('rezero.py: error: crane_eval.py --levels failed: %s' % (out.stdout + out.stderr).strip()[-300:])
-    spec = importlib.util.spec_from_file_location('crane_eval', eval_py)
-    ce = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(ce)
+    ce, result = calibrate(eval_py, a.data, a.cmd, a.work, a.mode, 'rezero.py')
     angles = os.path.join(a.work, 'angles_rezero.csv')
     if os.path.exists(angles):
         os.remove(angles)
@@ -79,7 +100,7 @@ def main():
     # crane_eval.py's RESULT with the re-zeroed angles' figures in place of
     # its own (the impacts' are unchanged: replay --levels moves no impact),
     # for bench/heldout/run.sh's table (--modes levels-rezero).
-    kv = [x.split('=', 1) for x in result[-1].split()[1:]]
+    kv = [x.split('=', 1) for x in result.split()[1:]]
     mine = {'lift_rmse': r[0], 'transfer_rmse': r[1], 'slew_max': r[2], 'lift_mean': r[3], 'transfer_mean': r[4]}
     print('RESULT ' + ' '.join('%s=%s' % (k, ('%.3f' % mine[k]) if k in mine else v) for k, v in kv))
 

@@ -6,7 +6,7 @@
 #
 #   bench/heldout/run.sh [--cranes K] [--first N] [--bindir build/release/bin] [--work DIR]
 #                        [--crane-dev DIR] [--eval PATH/crane_eval.py] [--dev] [--classic]
-#                        [--modes ecu,levels[,levels-rezero]]
+#                        [--modes ecu,levels[,levels-rezero,ecu-rezero]]
 #
 # Cranes (docs/performance.md, "held-out"): `boomsense sim --programme
 # dataset --config config/sim-fleet.toml` (the fleet: MPU-6050s with the
@@ -35,7 +35,8 @@
 # size). Modes: ecu (crane_eval.py), levels (crane_eval.py --levels),
 # levels-rezero (rezero.py: the levels flow, then the evaluation drive
 # replayed with `--levels motion/eval_levels.csv`, which config/sim-fleet.toml's
-# cranes have; its RESULT carries the re-zeroed angles' figures). Exit 1 if a
+# cranes have; its RESULT carries the re-zeroed angles' figures), ecu-rezero
+# (the same after the ECU flow, calib pose --can --levels). Exit 1 if a
 # crane is incomplete or an evaluation fails.
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -99,7 +100,11 @@ evaluate() {  # evaluate NAME DIR: crane_eval.py's RESULT line per mode into res
       # level check per session; docs/pose.md): rezero.py.
       levels-rezero) cmd=(/usr/bin/python3 $here/rezero.py --data "$dir" --cmd "$B" --eval "$eval_py"
                           --work "$work/$(basename "$2").rezero") ;;
-      *) echo "run.sh: error: unknown mode '$mode' (ecu, levels, levels-rezero)" >&2; exit 2 ;;
+      # The ECU flow with the level's calibration readings kept beside it
+      # (calib pose --can --levels), then the same replay --levels.
+      ecu-rezero) cmd=(/usr/bin/python3 $here/rezero.py --data "$dir" --cmd "$B" --eval "$eval_py" --mode ecu
+                       --work "$work/$(basename "$2").ecu-rezero") ;;
+      *) echo "run.sh: error: unknown mode '$mode' (ecu, levels, levels-rezero, ecu-rezero)" >&2; exit 2 ;;
     esac
     if "${cmd[@]}" >"$out" 2>&1 && grep -q '^RESULT ' "$out"; then
       names+=("$name, $mode")

@@ -138,7 +138,8 @@ void write_pose_calibration(const pose::PoseCalibration& cal, const std::filesys
   }
   if (cal.level)
     j["level"] = {{"against", cal.level->against_gravity ? "gravity" : "column"},
-                  {"column_gamma_deg", cal.level->column_gamma_rad / kDeg}};
+                  {"column_gamma_deg", cal.level->column_gamma_rad / kDeg},
+                  {"offset_deg", {cal.level->offset_rad[0] / kDeg, cal.level->offset_rad[1] / kDeg}}};
   if (!cal.notes.empty()) j["notes"] = cal.notes;
   // Never write what the reader refuses: a fit that produced it would stop
   // the next command (calib impacts, replay, the client) instead of this one.
@@ -302,7 +303,15 @@ pose::PoseCalibration parse_pose_calibration(const nlohmann::json& j, const std:
         throw std::runtime_error("level.against must be gravity or column");
       const double c = l.at("column_gamma_deg").get<double>() * kDeg;
       if (!std::isfinite(c)) throw std::runtime_error("level.column_gamma_deg must be finite");
-      cal.level = pose::PoseCalibration::LevelReference{against == "gravity", c};
+      pose::PoseCalibration::LevelReference ref{against == "gravity", c, {0.0, 0.0}};
+      if (l.contains("offset_deg")) {
+        const auto& o = l.at("offset_deg");
+        if (!o.is_array() || o.size() != 2) throw std::runtime_error("level.offset_deg must be [segment 2, segment 3]");
+        for (size_t k = 0; k < 2; ++k) ref.offset_rad[k] = o[k].get<double>() * kDeg;
+        if (!std::isfinite(ref.offset_rad[0] + ref.offset_rad[1]))
+          throw std::runtime_error("level.offset_deg must be finite");
+      }
+      cal.level = ref;
     }
     if (j.contains("notes"))
       for (const auto& n : j.at("notes")) cal.notes.push_back(n.get<std::string>());

@@ -93,6 +93,24 @@ namespace {
 constexpr double kDegPerRad = 180.0 / 3.14159265358979323846;
 }  // namespace
 
+std::vector<RezeroSample> estimate_pass(const calibration_files::PipelineInputs& in,
+                                        const std::optional<pose::PoseCalibration>& pose,
+                                        const std::filesystem::path& recording,
+                                        const crane::JointReferenceSeries* reference, pipeline::PipelineParams params) {
+  params.detect_impacts = false;
+  pipeline::Pipeline pipe(in.crane, in.imu, pose, std::nullopt, params);
+  std::vector<RezeroSample> run;
+  pipe.on_angles = [&](const pipeline::AngleOutput& o) {
+    if (std::isnan(o.q2_rad)) return;
+    run.push_back({o.t_s, o.q2_rad, o.q3_rad, o.q1_rate_radps, o.q2_rate_radps, o.q3_rate_radps, o.gamma_rad[5],
+                   o.gamma_valid[5]});
+  };
+  replay_recording(pipe, recording, reference);
+  require_angle_units(pipe, in.crane, recording);
+  std::sort(run.begin(), run.end(), [](const RezeroSample& a, const RezeroSample& b) { return a.t_s < b.t_s; });
+  return run;
+}
+
 ReplayResult run_replay(const calibration_files::PipelineInputs& in, const std::filesystem::path& calib_dir,
                         const ReplayJob& job, const ReplayProgress& progress) {
   if (!job.angles_csv.empty() && !in.pose)
@@ -110,21 +128,10 @@ ReplayResult run_replay(const calibration_files::PipelineInputs& in, const std::
       throw std::runtime_error(pose_path + ": missing (run `boomsense calib pose --levels` first); --levels needs it");
     if (!in.pose->level)
       throw std::runtime_error(pose_path +
-                               ": not a level calibration (calib pose --can): --levels re-zeroes the angles of one "
-                               "made with `calib pose --levels`, whose readings it compares with");
+                               ": holds no level reference: --levels re-zeroes the angles of a calibration made with "
+                               "`calib pose --levels`, or with `--can` and `--levels` together");
     // Pass 1: the estimate at each reading; nothing is written.
-    pipeline::PipelineParams first = job.params;
-    first.detect_impacts = false;
-    pipeline::Pipeline pipe(in.crane, in.imu, in.pose, std::nullopt, first);
-    std::vector<RezeroSample> run;
-    pipe.on_angles = [&](const pipeline::AngleOutput& o) {
-      if (std::isnan(o.q2_rad)) return;
-      run.push_back({o.t_s, o.q2_rad, o.q3_rad, o.q1_rate_radps, o.q2_rate_radps, o.q3_rate_radps, o.gamma_rad[5],
-                     o.gamma_valid[5]});
-    };
-    replay_recording(pipe, job.recording, job.reference);
-    require_angle_units(pipe, in.crane, job.recording);
-    std::sort(run.begin(), run.end(), [](const RezeroSample& a, const RezeroSample& b) { return a.t_s < b.t_s; });
+    const auto run = estimate_pass(in, in.pose, job.recording, job.reference, job.params);
     result.rezero = rezero_from_levels(run, *job.levels, *in.pose->level, job.levels_name);
     pose_cal = rezeroed(*in.pose, *result.rezero);
   }

@@ -219,7 +219,7 @@ TEST(RunReplay, GivenThisSessionsLevelReadingsThenTheAnglesAgreeWithThemAndAnEcu
   job.angles_csv = dir / "a.csv";
   // WHEN the calibration is an ECU's (no level reference) THEN refused before anything is written
   const std::string e = boomsense::testing::error_message([&] { bo::run_replay(in, dir, job); });
-  EXPECT_NE(e.find("pose.json: not a level calibration (calib pose --can)"), std::string::npos) << e;
+  EXPECT_NE(e.find("pose.json: holds no level reference"), std::string::npos) << e;
   EXPECT_FALSE(fs::exists(dir / "a.csv"));
   // WHEN it is a level calibration THEN the angles agree with the readings
   in.pose->level = boomsense::pose::PoseCalibration::LevelReference{false, 0.0};

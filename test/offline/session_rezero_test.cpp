@@ -6,6 +6,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <tuple>
 
 #include "boomsense/calibration_files/calibration_files.hpp"
 #include "error_message.hpp"
@@ -129,16 +130,64 @@ TEST(Rezeroed, GivenAChangeThenEveryBetaTheCalibrationHoldsMovesByIt) {
 TEST(PoseCalibrationFile, GivenALevelReferenceThenItIsWrittenAndReadBack) {
   const fs::path dir = boomsense::testing::fresh_test_dir("boomsense-rezero-test-");
   boomsense::pose::PoseCalibration cal;
-  cal.level = Reference{true, 0.0123};
+  cal.level = Reference{true, 0.0123, {0.001, -0.002}};
   cf::write_pose_calibration(cal, dir / "pose.json", {});
   const auto back = cf::read_pose_calibration(dir / "pose.json");
   ASSERT_TRUE(back.level.has_value());
   EXPECT_TRUE(back.level->against_gravity);
   EXPECT_NEAR(back.level->column_gamma_rad, 0.0123, 1e-12);
+  EXPECT_NEAR(back.level->offset_rad[0], 0.001, 1e-12);
+  EXPECT_NEAR(back.level->offset_rad[1], -0.002, 1e-12);
   EXPECT_FALSE(cf::read_pose_calibration([&] {
                  cf::write_pose_calibration(boomsense::pose::PoseCalibration{}, dir / "ecu.json", {});
                  return dir / "ecu.json";
                }())
                    .level.has_value());
   fs::remove_all(dir);
+}
+
+namespace {
+// Two rests on a chassis tilted so that unit 5's gravity angle in the boom's
+// plane reads 0 at the first (lift 10 deg) and 0.02 rad at the second (lift 14 deg).
+std::vector<bo::RezeroSample> tilted_session() {
+  auto run = session(10.0, -30.0, 0.0);
+  for (auto& s : run)
+    if (s.t_s > 105.0) s.gamma5_rad = 0.02;
+  return run;
+}
+// What a level reads on segment 2 and 3 at those rests: the estimate, the
+// bend under the level (+0.1 and -0.2 deg) and, against gravity, the tilt
+// 0.05 - gamma5 rad.
+std::vector<bo::LevelReading> tilted_readings(bool against_gravity, double shift_deg) {
+  std::vector<bo::LevelReading> r;
+  int line = 2;
+  for (const auto& [t, q2, gamma5] : {std::tuple{102.0, 10.0, 0.0}, std::tuple{108.0, 14.0, 0.02}}) {
+    const double tilt = against_gravity ? (0.05 - gamma5) / kDeg : 0.0;
+    r.push_back(reading(t, 2, q2 + 0.1 + tilt + shift_deg, line++));
+    r.push_back(reading(t, 3, q2 - 30.0 + 90.0 - 0.2 + tilt + shift_deg, line++));
+  }
+  return r;
+}
+}  // namespace
+
+TEST(LevelReferenceFromDrive, GivenReadingsBesideAnEcuCalibrationThenTheirHorizontalAndOffsetsAreKeptForLaterChecks) {
+  const auto run = tilted_session();
+  for (const bool gravity : {true, false}) {
+    // GIVEN a level read against gravity (or the column) at two rests of the ECU's drive
+    std::string why;
+    std::vector<std::string> dropped;
+    const Reference ref = bo::level_reference_from_drive(run, tilted_readings(gravity, 0.0), "cal.csv", why, dropped);
+    EXPECT_TRUE(dropped.empty()) << dropped.front();
+    // THEN the horizontal the readings spread least about is found, and said
+    EXPECT_EQ(ref.against_gravity, gravity) << why;
+    EXPECT_NE(why.find(gravity ? "against gravity (spread 0.000 deg" : "against the column"), std::string::npos) << why;
+    // AND the same readings re-zero that drive by nothing
+    const bo::SessionRezero same = bo::rezero_from_levels(run, tilted_readings(gravity, 0.0), ref, "cal.csv");
+    EXPECT_NEAR(same.beta2_change_rad, 0.0, 1e-9);
+    EXPECT_NEAR(same.beta3_change_rad, 0.0, 1e-9);
+    // AND a later session whose readings sit 0.3 deg higher is re-zeroed by 0.3 deg, the bend taken off
+    const bo::SessionRezero later = bo::rezero_from_levels(run, tilted_readings(gravity, 0.3), ref, "shift.csv");
+    EXPECT_NEAR(later.beta2_change_rad / kDeg, 0.3, 1e-9);
+    EXPECT_NEAR(later.beta3_change_rad / kDeg, 0.3, 1e-9);
+  }
 }

@@ -120,7 +120,7 @@ awk -F, 'NR == FNR { if (FNR > 1) { t[FNR] = $1; q2[FNR] = $3 * 57.29578; q3[FNR
   fail "the angles after calib pose --levels are more than a degree off"
 # replay --levels (a level check per session) on the calibration drive with
 # its own readings: the session the offsets came from, so the re-zero is
-# small; a calibration against the ECU is refused, and nothing is written.
+# small; a calibration against the ECU alone is refused, and nothing is written.
 $B replay --config "$ds/crane.toml" --calib "$work/lc" --angles "$work/lz.csv" --levels "$ds/motion/cal_levels.csv" \
   "$ds/motion/cal.tsv" >"$work/rezero.txt" 2>&1 || { cat "$work/rezero.txt" >&2; fail "replay --levels"; }
 sed -n 's/.*re-zeroed from .*: lift \([-+0-9.]*\) deg, lift + transfer \([-+0-9.]*\) deg.*/\1 \2/p' "$work/rezero.txt" |
@@ -129,9 +129,9 @@ sed -n 's/.*re-zeroed from .*: lift \([-+0-9.]*\) deg, lift + transfer \([-+0-9.
 [[ -s $work/lz.csv ]] || fail "replay --levels wrote no A.csv"
 if $B replay --config "$ds/crane.toml" --calib "$work/lc_ecu" --angles "$work/le.csv" \
   --levels "$ds/motion/cal_levels.csv" "$ds/motion/cal.tsv" >"$work/rezero_ecu.txt" 2>&1; then
-  fail "replay --levels accepted a calibration against the ECU"
+  fail "replay --levels accepted a calibration without a level reference"
 fi
-grep -q 'pose.json: not a level calibration' "$work/rezero_ecu.txt" || { cat "$work/rezero_ecu.txt" >&2; fail "the refusal's reason"; }
+grep -q 'pose.json: holds no level reference' "$work/rezero_ecu.txt" || { cat "$work/rezero_ecu.txt" >&2; fail "the refusal's reason"; }
 [[ ! -e $work/le.csv ]] || fail "a refused replay --levels left an A.csv"
 # --no-gyro-fit with a level: the gyros stay as calibrated (their one fit
 # here is the refinement by gravity, which it leaves out too).
@@ -148,6 +148,19 @@ awk -F, 'NR == 1 || $2 == 2' "$ds/motion/cal_levels.csv" >"$work/seg2.csv"
 expect_error "segment 3" $B calib pose --config "$ds/crane.toml" --calib "$work/lc" --levels "$work/seg2.csv" "$ds/motion/cal.tsv"
 awk -F, 'NR == 1 { print; next } { printf "%.3f,%s,%s\n", $1 + 300, $2, $3 }' "$ds/motion/cal_levels.csv" >"$work/late.csv"
 expect_error "not at a rest" $B calib pose --config "$ds/crane.toml" --calib "$work/lc" --levels "$work/late.csv" "$ds/motion/cal.tsv"
-expect_error "--can" $B calib pose --config "$ds/crane.toml" --calib "$work/lc" --levels "$ds/motion/cal_levels.csv" \
-  --can "$work/drive/can.log" "$ds/motion/cal.tsv"
+# --can with --levels: the ECU the reference, the readings kept for later
+# checks; replay --levels then re-zeroes an ECU calibration too, and on the
+# drive it came from by little.
+mkdir "$work/lc_both" && cp "$work"/lc/imu-*.json "$work/lc_both/" || fail "copy the IMU calibrations"
+$B calib pose --config "$ds/crane.toml" --calib "$work/lc_both" --can "$ds/motion/cal_can.log" \
+  --levels "$ds/motion/cal_levels.csv" "$ds/motion/cal.tsv" >"$work/both.txt" 2>&1 ||
+  { cat "$work/both.txt" >&2; fail "calib pose --can --levels"; }
+grep -q "calib pose: the level's readings kept for later checks (replay --levels): against" "$work/both.txt" ||
+  { cat "$work/both.txt" >&2; fail "calib pose --can --levels did not say how it keeps the readings"; }
+grep -q '"offset_deg"' "$work/lc_both/pose.json" || fail "pose.json of --can --levels without the level's offsets"
+$B replay --config "$ds/crane.toml" --calib "$work/lc_both" --angles "$work/lb.csv" --levels "$ds/motion/cal_levels.csv" \
+  "$ds/motion/cal.tsv" >"$work/rezero_both.txt" 2>&1 || { cat "$work/rezero_both.txt" >&2; fail "replay --levels (ECU)"; }
+sed -n 's/.*re-zeroed from .*: lift \([-+0-9.]*\) deg, lift + transfer \([-+0-9.]*\) deg.*/\1 \2/p' "$work/rezero_both.txt" |
+  awk '{ exit !(NF == 2 && $1 * $1 < 1e-4 && $2 * $2 < 1e-4) }' ||
+  { cat "$work/rezero_both.txt" >&2; fail "replay --levels of the ECU calibration's own drive did not re-zero by 0"; }
 echo "offline pipeline: all checks passed"

@@ -1,4 +1,5 @@
 // `boomsense calib pose --config CRANE.toml --calib DIR (--can CAN.log | --levels LEVELS.csv) REC.tsv`
+// (both: the ECU the reference, the level's readings kept for replay --levels)
 // (INTERFACES section 5): the joint-angle calibration (design document
 // section 4.3.2, eqs. 5 and 6, and ours: each unit's gyro against the ECU;
 // docs/pose.md) from a motion recording and the ECU reference
@@ -79,7 +80,9 @@ void run_calib_pose(const CalibPoseArgs& a) {
   // Every input, refused as the output before the fit runs (and again when written).
   const auto path = boomsense::calibration_files::pose_calibration_path(a.calib);
   std::vector<std::filesystem::path> inputs = in.files;
-  inputs.insert(inputs.end(), {a.recording, a.can.empty() ? a.levels : a.can});
+  inputs.push_back(a.recording);
+  if (!a.can.empty()) inputs.push_back(a.can);
+  if (!a.levels.empty()) inputs.push_back(a.levels);
   boomsense::protocol::refuse_input_as_output(path, inputs);
   const bo::PipelineChoice choice = boomsense::tool::pipeline_choice(a.pipeline);
   if (!a.levels.empty() && (choice == bo::PipelineChoice::kDesignDocument || a.method == "design-document" || a.all_terms))
@@ -114,7 +117,8 @@ void run_calib_pose(const CalibPoseArgs& a) {
   const auto pipeline_params =
       bo::offline_pipeline_params(boomsense::tool::attitude_variant(a.attitude), !a.no_slew_compensation, choice);
   bo::PoseDriveReport rep;
-  if (!a.levels.empty()) {
+  std::string level_note;
+  if (!a.levels.empty() && a.can.empty()) {
     rep = bo::fit_pose_levels(in, a.recording, bo::read_levels_csv(a.levels), a.levels, params, pipeline_params, warn,
                               boomsense::tool::progress_line(a.recording));
   } else {
@@ -122,6 +126,17 @@ void run_calib_pose(const CalibPoseArgs& a) {
         boomsense::tool::load_reference(a.can, boomsense::can::load_reference_layout(a.config), "calib pose");
     rep = bo::fit_pose_drive(in, a.recording, ref.series, a.can, params, pipeline_params, warn,
                              boomsense::tool::progress_line(a.recording));
+    if (!a.levels.empty()) {
+      // The level beside the ECU: how its readings relate to this
+      // calibration's estimate, for the checks of later sessions; without
+      // the ECU's extension, as those sessions replay.
+      const auto run = bo::estimate_pass(in, rep.fit.calibration, a.recording, nullptr, pipeline_params);
+      std::vector<std::string> dropped;
+      rep.fit.calibration.level =
+          bo::level_reference_from_drive(run, bo::read_levels_csv(a.levels), a.levels, level_note, dropped);
+      for (const auto& d : dropped) warn(d);
+      rep.fit.calibration.notes.push_back(level_note);
+    }
   }
   const pose::PoseCalibration& cal = rep.fit.calibration;
   std::filesystem::create_directories(a.calib);
@@ -166,6 +181,7 @@ void run_calib_pose(const CalibPoseArgs& a) {
     std::fprintf(stderr, "calib pose: warning: %llu output times outside the CAN reference were not used\n",
                  static_cast<unsigned long long>(rep.outside_reference));
   for (const auto& l : ho.lacks) std::fprintf(stderr, "calib pose: warning: the drive lacks: %s\n", l.c_str());
+  if (!level_note.empty()) std::printf("calib pose: %s\n", level_note.c_str());
   if (cal.envelope.known)
     std::printf("calib pose: calibrated envelope: lift %.1f..%.1f deg, transfer %.1f..%.1f deg, steady slews up to %.0f "
                 "deg/s (estimates beyond are flagged as extrapolated)\n",
@@ -179,13 +195,12 @@ void add_calib_pose_command(CLI::App& app) {
                   ->add_subcommand("pose", "Fit the joint-angle calibration from a motion drive and the ECU reference (--can) or a digital level's readings (--levels)");
   cmd->add_option("--config", args->config, "Crane TOML")->required()->check(CLI::ExistingFile);
   cmd->add_option("--calib", args->calib, "Calibration directory (IMU calibrations in, pose.json out)")->required();
-  auto* can = cmd->add_option("--can", args->can, "ECU reference, candump -l log")->check(CLI::ExistingFile);
-  auto* levels = cmd->add_option("--levels", args->levels,
-                                 "No ECU: a digital level's readings at the drive's rests, LEVELS.csv "
-                                 "(time_s,segment,inclination_deg; INTERFACES section 5, docs/pose.md)")
-                     ->check(CLI::ExistingFile);
-  can->excludes(levels);
-  levels->excludes(can);
+  cmd->add_option("--can", args->can, "ECU reference, candump -l log")->check(CLI::ExistingFile);
+  cmd->add_option("--levels", args->levels,
+                  "No ECU: a digital level's readings at the drive's rests, LEVELS.csv "
+                  "(time_s,segment,inclination_deg; INTERFACES section 5, docs/pose.md); with --can the ECU is the "
+                  "reference and the readings are kept for later sessions' checks (replay --levels)")
+      ->check(CLI::ExistingFile);
   cmd->add_option("--method", args->method,
                   "robust (per-rest medians over the ECU's rests; default) or design-document (eqs. 5-6 means)")
       ->check(CLI::IsMember({"robust", "design-document"}));

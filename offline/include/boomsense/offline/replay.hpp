@@ -126,6 +126,14 @@ struct ReplayResult {
   std::vector<double> q2_error_deg, q3_error_deg;
 };
 
+// One pass over a recording with the calibration `pose` (nothing written):
+// every joint-angle output, in time order, for the level checks
+// (session_rezero.hpp). Throws as replay_recording and require_angle_units.
+std::vector<RezeroSample> estimate_pass(const calibration_files::PipelineInputs& inputs,
+                                        const std::optional<pose::PoseCalibration>& pose,
+                                        const std::filesystem::path& recording,
+                                        const crane::JointReferenceSeries* reference, pipeline::PipelineParams params);
+
 // Throws std::runtime_error naming the file: a missing pose.json when A.csv
 // is asked for, a missing impacts.json when E.csv is, an output that is an
 // input or cannot be created, a bad recording, a missing angle unit, and

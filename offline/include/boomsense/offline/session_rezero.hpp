@@ -12,6 +12,7 @@
 // (segment 3: q2 + q3 + 90 deg) for the whole session.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <string>
 #include <vector>
@@ -42,6 +43,7 @@ struct SessionRezero {
   double beta2_change_rad = 0;  // added to beta2 (q2)
   double beta3_change_rad = 0;  // added to beta3 (q2 + q3)
   size_t used[2] = {0, 0};      // readings used of segments 2 and 3
+  std::vector<double> kept_rad[2];  // each used reading less the estimate (before the reference's offset)
   // "NAME:LINE: why: dropped", one per reading not used.
   std::vector<std::string> dropped;
 };
@@ -52,6 +54,19 @@ struct SessionRezero {
 SessionRezero rezero_from_levels(const std::vector<RezeroSample>& run, const std::vector<LevelReading>& readings,
                                  const pose::PoseCalibration::LevelReference& reference, const std::string& levels_name,
                                  const RezeroParams& params = {});
+
+// calib pose --can with --levels: how the drive's readings relate to the
+// ECU calibration's estimate `run` (a pass with it over the drive): against
+// gravity (unit 5's gravity angle in the boom's plane added, the column's
+// constant in the offsets) or against the column, whichever leaves the
+// readings less spread about their median, and each segment's offset.
+// `why` says which and by how much, `dropped` the readings not used (as
+// SessionRezero::dropped). Throws as rezero_from_levels does.
+pose::PoseCalibration::LevelReference level_reference_from_drive(const std::vector<RezeroSample>& run,
+                                                                 const std::vector<LevelReading>& readings,
+                                                                 const std::string& levels_name, std::string& why,
+                                                                 std::vector<std::string>& dropped,
+                                                                 const RezeroParams& params = {});
 
 // The calibration with the change applied to every beta it holds (the
 // model's too, and unit 2's beta3, which sees the same angle as unit 3).

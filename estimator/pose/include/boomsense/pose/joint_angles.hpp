@@ -100,11 +100,17 @@ struct PoseCalibration {
   // Each unit's accelerometer refinement from the drive's rests (index = unit).
   std::array<std::optional<AccelCorrection>, 7> accel{};
   CalibratedEnvelope envelope;
-  // calib pose --levels only: what its readings held to, so that a later
-  // session's readings (`replay --levels`) are taken the same way.
+  // What a level's readings held to, so that a later session's readings
+  // (`replay --levels`) are taken the same way: from calib pose --levels, or
+  // from --can with --levels (the ECU the reference, the readings compared
+  // with its estimate at the drive's rests).
   struct LevelReference {
     bool against_gravity = false;  // false: against the crane's column (a level zeroed on it)
     double column_gamma_rad = 0;   // the column's axis as unit 5's gravity angle (the tilt is this - gamma5)
+    // Segment 2's and 3's reading less the estimate at the calibration's
+    // rests (the boom's bend under the level against the ECU's joint; 0 when
+    // the level was the calibration's reference).
+    std::array<double, 2> offset_rad{0.0, 0.0};
   };
   std::optional<LevelReference> level;
   // What calib pose measured and decided, one line each (kept in the file
