@@ -98,7 +98,7 @@ TEST(RezeroFromLevels, GivenThreeReadingsOfASegmentOneFarOffThenItIsDroppedAndTh
   ASSERT_EQ(r.dropped.size(), 1u);
   EXPECT_EQ(r.dropped[0], "l.csv:4: segment 2 disagrees with the others by 1.960 deg: dropped");
   EXPECT_EQ(r.used[0], 2u);
-  EXPECT_NEAR(r.beta2_change_rad / kDeg, 0.14, 1e-9);  // the upper of the two (the median of an even count)
+  EXPECT_NEAR(r.beta2_change_rad / kDeg, 0.12, 1e-9);  // the mean of the two left
 }
 
 TEST(RezeroFromLevels, GivenAReadingOutsideTheRecordingThenItIsDroppedWithTheReason) {
