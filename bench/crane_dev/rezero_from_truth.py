@@ -23,8 +23,6 @@ a folder without cal_levels.csv, cal_truth.csv and eval_truth.csv.
 """
 import argparse
 import os
-import re
-import subprocess
 import sys
 
 import numpy as np
@@ -59,19 +57,10 @@ def segment_angle(truth, t, segment):
 
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument('--data', required=True)
-    ap.add_argument('--cmd', required=True)
-    ap.add_argument('--work', required=True)
+    rezero.add_common_arguments(ap)
     ap.add_argument('--rests', default='1,3')
-    ap.add_argument('--eval', default=None)
-    ap.add_argument('--mode', choices=('levels', 'ecu'), default='levels',
-                    help='levels: crane_eval.py --levels; ecu: crane_eval.py with the ECU, then calib pose --can '
-                         'with --levels (the readings kept beside the ECU calibration) before replay --levels')
     a = ap.parse_args()
-    eval_py = a.eval or next((p for p in ('../shared/crane-dev/crane_eval.py', '/work/shared/crane-dev/crane_eval.py')
-                              if os.path.exists(p)), None)
-    if not eval_py:
-        sys.exit('rezero_from_truth.py: error: no crane_eval.py (--eval)')
+    eval_py = rezero.find_eval(a.eval, 'rezero_from_truth.py')
     motion = os.path.join(a.data, 'motion')
     for f in ('cal_levels.csv', 'cal_truth.csv', 'eval_truth.csv', 'eval.tsv'):
         if not os.path.exists(os.path.join(motion, f)):
@@ -114,14 +103,7 @@ def main():
                 for seg in (2, 3):
                     f.write('%.3f,%d,%.3f\n' % (t, seg, segment_angle(eval_truth, t, seg) + offset[seg]))
         angles = os.path.join(a.work, 'angles_rezero_%d.csv' % n)
-        if os.path.exists(angles):
-            os.remove(angles)
-        rp = subprocess.run([a.cmd, 'replay', '--config', os.path.join(a.data, 'crane.toml'), '--calib',
-                             os.path.join(a.work, 'calib'), '--angles', angles, '--levels', levels,
-                             os.path.join(motion, 'eval.tsv')], capture_output=True, text=True)
-        if rp.returncode != 0 or not re.search(r're-zeroed from', rp.stdout):
-            sys.exit('rezero_from_truth.py: error: replay --levels failed: %s' % (rp.stdout + rp.stderr)[-300:])
-        print(re.search(r're-zeroed from .*', rp.stdout).group(0))
+        print(rezero.replay_levels(a.cmd, a.data, a.work, levels, angles, 'rezero_from_truth.py')[0])
         report(n, angles)
 
 

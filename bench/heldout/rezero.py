@@ -27,6 +27,44 @@ import sys
 
 
 
+def add_common_arguments(ap):
+    """--data, --cmd, --work, --eval, --mode: what rezero.py and
+    bench/crane_dev/rezero_from_truth.py both take."""
+    ap.add_argument('--data', required=True)
+    ap.add_argument('--cmd', required=True)
+    ap.add_argument('--work', required=True)
+    ap.add_argument('--eval', default=None)
+    ap.add_argument('--mode', choices=('levels', 'ecu'), default='levels',
+                    help='levels: crane_eval.py --levels; ecu: crane_eval.py with the ECU, then calib pose --can '
+                         'with --levels (the readings kept beside the ECU calibration) before replay --levels')
+
+
+def find_eval(given, prog):
+    """crane_eval.py: --eval, or ../shared's, or /work/shared's; exits when none is there."""
+    eval_py = given or next((p for p in ('../shared/crane-dev/crane_eval.py', '/work/shared/crane-dev/crane_eval.py')
+                             if os.path.exists(p)), None)
+    if not eval_py or not os.path.exists(eval_py):
+        sys.exit('%s: error: no crane_eval.py (--eval)' % prog)
+    return eval_py
+
+
+def replay_levels(cmd, data, work, levels, angles, prog):
+    """The evaluation drive replayed with --levels LEVELS into ANGLES, with
+    WORK/calib; returns replay's `re-zeroed from ...` line and the two changes
+    it printed (deg, as text). Exits naming what failed."""
+    if os.path.exists(angles):
+        os.remove(angles)
+    rp = subprocess.run([cmd, 'replay', '--config', os.path.join(data, 'crane.toml'), '--calib',
+                         os.path.join(work, 'calib'), '--angles', angles, '--levels', levels,
+                         os.path.join(data, 'motion', 'eval.tsv')], capture_output=True, text=True)
+    if rp.returncode != 0:
+        sys.exit('%s: error: replay --levels failed: %s' % (prog, rp.stderr.strip()[-300:]))
+    m = re.search(r're-zeroed from .*: lift ([-+0-9.]+) deg, lift \+ transfer ([-+0-9.]+) deg.*', rp.stdout)
+    if not m:
+        sys.exit('%s: error: replay --levels did not say what it re-zeroed: %s' % (prog, rp.stdout.strip()[-300:]))
+    return m.group(0), m.group(1), m.group(2)
+
+
 def calibrate(eval_py, data, cmd, work, mode, prog):
     """crane_eval.py into WORK (with --levels in levels mode; in ecu mode then
     calib pose --can --levels into WORK/calib, the level's readings kept beside
@@ -52,20 +90,12 @@ def calibrate(eval_py, data, cmd, work, mode, prog):
     spec.loader.exec_module(ce)
     return ce, result[-1]
 
+
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument('--data', required=True)
-    ap.add_argument('--cmd', required=True)
-    ap.add_argument('--work', required=True)
-    ap.add_argument('--eval', default=None)
-    ap.add_argument('--mode', choices=('levels', 'ecu'), default='levels',
-                    help='levels: crane_eval.py --levels; ecu: crane_eval.py with the ECU, then calib pose --can '
-                         'with --levels (the readings kept beside the ECU calibration) before replay --levels')
+    add_common_arguments(ap)
     a = ap.parse_args()
-    eval_py = a.eval or next((p for p in ('../shared/crane-dev/crane_eval.py', '/work/shared/crane-dev/crane_eval.py')
-                              if os.path.exists(p)), None)
-    if not eval_py or not os.path.exists(eval_py):
-        sys.exit('rezero.py: error: no crane_eval.py (--eval)')
+    eval_py = find_eval(a.eval, 'rezero.py')
     levels = os.path.join(a.data, 'motion', 'eval_levels.csv')
     if not os.path.exists(levels):
         sys.exit('rezero.py: error: %s: missing (a dataset of dataset.work_level_rests >= 1)' % levels)
@@ -75,16 +105,7 @@ def main():
         sys.exit('rezero.py: error: %s: segments %s, both 2 and 3 needed' % (levels, sorted(segments)))
     ce, result = calibrate(eval_py, a.data, a.cmd, a.work, a.mode, 'rezero.py')
     angles = os.path.join(a.work, 'angles_rezero.csv')
-    if os.path.exists(angles):
-        os.remove(angles)
-    rp = subprocess.run([a.cmd, 'replay', '--config', os.path.join(a.data, 'crane.toml'), '--calib',
-                         os.path.join(a.work, 'calib'), '--angles', angles, '--levels', levels,
-                         os.path.join(a.data, 'motion', 'eval.tsv')], capture_output=True, text=True)
-    if rp.returncode != 0:
-        sys.exit('rezero.py: error: replay --levels failed: %s' % rp.stderr.strip()[-300:])
-    m = re.search(r'lift ([-+0-9.]+) deg, lift \+ transfer ([-+0-9.]+) deg', rp.stdout)
-    if not m:
-        sys.exit('rezero.py: error: replay --levels did not say what it re-zeroed: %s' % rp.stdout.strip()[-300:])
+    _, beta2_change, beta3_change = replay_levels(a.cmd, a.data, a.work, levels, angles, 'rezero.py')
 
     def figures(path):
         A = ce.read_csv(path, ['time_s', 'q2_deg', 'q3_deg'], 'replay --angles')
@@ -96,7 +117,7 @@ def main():
     b = figures(os.path.join(a.work, 'angles.csv'))
     r = figures(angles)
     print('REZERO base_lift=%.3f base_transfer=%.3f base_slew=%.3f lift=%.3f transfer=%.3f slew=%.3f '
-          'beta2_change=%s beta3_change=%s' % (b[:3] + r[:3] + (m.group(1), m.group(2))))
+          'beta2_change=%s beta3_change=%s' % (b[:3] + r[:3] + (beta2_change, beta3_change)))
     # crane_eval.py's RESULT with the re-zeroed angles' figures in place of
     # its own (the impacts' are unchanged: replay --levels moves no impact),
     # for bench/heldout/run.sh's table (--modes levels-rezero).

@@ -203,4 +203,18 @@ PoseDriveReport fit_pose_drive_heldout(const calibration_files::PipelineInputs& 
   return rep;
 }
 
+std::string keep_level_reference(pose::PoseCalibration& cal, const calibration_files::PipelineInputs& in,
+                                 const std::filesystem::path& recording, const std::vector<LevelReading>& readings,
+                                 const std::string& levels_name, const pipeline::PipelineParams& pipeline_params,
+                                 const std::function<void(const std::string&)>& warn) {
+  const auto run = estimate_pass(in, cal, recording, nullptr, pipeline_params);
+  std::string note;
+  std::vector<std::string> dropped;
+  cal.level = level_reference_from_drive(run, readings, levels_name, note, dropped);
+  if (warn)
+    for (const auto& d : dropped) warn(d);
+  cal.notes.push_back(note);
+  return note;
+}
+
 }  // namespace boomsense::offline

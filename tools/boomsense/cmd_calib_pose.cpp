@@ -117,26 +117,22 @@ void run_calib_pose(const CalibPoseArgs& a) {
   const auto pipeline_params =
       bo::offline_pipeline_params(boomsense::tool::attitude_variant(a.attitude), !a.no_slew_compensation, choice);
   bo::PoseDriveReport rep;
+  // The readings are parsed before the fit, so a bad file stops it at once.
+  const std::vector<bo::LevelReading> readings =
+      a.levels.empty() ? std::vector<bo::LevelReading>{} : bo::read_levels_csv(a.levels);
   std::string level_note;
   if (!a.levels.empty() && a.can.empty()) {
-    rep = bo::fit_pose_levels(in, a.recording, bo::read_levels_csv(a.levels), a.levels, params, pipeline_params, warn,
+    rep = bo::fit_pose_levels(in, a.recording, readings, a.levels, params, pipeline_params, warn,
                               boomsense::tool::progress_line(a.recording));
   } else {
     const boomsense::can::ReferenceLog ref =
         boomsense::tool::load_reference(a.can, boomsense::can::load_reference_layout(a.config), "calib pose");
     rep = bo::fit_pose_drive(in, a.recording, ref.series, a.can, params, pipeline_params, warn,
                              boomsense::tool::progress_line(a.recording));
-    if (!a.levels.empty()) {
-      // The level beside the ECU: how its readings relate to this
-      // calibration's estimate, for the checks of later sessions; without
-      // the ECU's extension, as those sessions replay.
-      const auto run = bo::estimate_pass(in, rep.fit.calibration, a.recording, nullptr, pipeline_params);
-      std::vector<std::string> dropped;
-      rep.fit.calibration.level =
-          bo::level_reference_from_drive(run, bo::read_levels_csv(a.levels), a.levels, level_note, dropped);
-      for (const auto& d : dropped) warn(d);
-      rep.fit.calibration.notes.push_back(level_note);
-    }
+    // With --levels too: the level's readings kept beside the ECU calibration.
+    if (!a.levels.empty())
+      level_note =
+          bo::keep_level_reference(rep.fit.calibration, in, a.recording, readings, a.levels, pipeline_params, warn);
   }
   const pose::PoseCalibration& cal = rep.fit.calibration;
   std::filesystem::create_directories(a.calib);

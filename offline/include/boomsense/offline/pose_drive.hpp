@@ -219,4 +219,15 @@ PoseDriveReport fit_pose_levels(const calibration_files::PipelineInputs& inputs,
                                 const std::function<void(const std::string&)>& warn = {},
                                 const ReplayProgress& progress = {});
 
+// `calib pose --can --levels`: after the ECU's fit, the level's readings of
+// the same drive against the calibration's estimate (one more pass, without
+// the ECU's extension, as later sessions replay), kept in `cal.level` for
+// `replay --levels` (session_rezero.hpp). Readings not used are warned
+// about; returns the line it adds to the calibration's notes. Throws as
+// rezero_from_levels does.
+std::string keep_level_reference(pose::PoseCalibration& cal, const calibration_files::PipelineInputs& inputs,
+                                 const std::filesystem::path& recording, const std::vector<LevelReading>& readings,
+                                 const std::string& levels_name, const pipeline::PipelineParams& pipeline_params,
+                                 const std::function<void(const std::string&)>& warn = {});
+
 }  // namespace boomsense::offline

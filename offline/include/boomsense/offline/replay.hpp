@@ -104,7 +104,8 @@ struct ReplayJob {
   const crane::JointReferenceSeries* reference = nullptr;
   // This session's level readings (`--levels`): a first pass finds the
   // estimate at each, and the outputs come from a second with the betas
-  // re-zeroed (session_rezero.hpp). Needs a pose.json of calib pose --levels.
+  // re-zeroed (session_rezero.hpp). Needs a pose.json with a level reference
+  // (calib pose --levels, or --can with --levels).
   const std::vector<LevelReading>* levels = nullptr;
   std::string levels_name;                    // for messages
   std::vector<std::filesystem::path> inputs;  // never written to (config, recording, CAN log)
@@ -137,8 +138,8 @@ std::vector<RezeroSample> estimate_pass(const calibration_files::PipelineInputs&
 // Throws std::runtime_error naming the file: a missing pose.json when A.csv
 // is asked for, a missing impacts.json when E.csv is, an output that is an
 // input or cannot be created, a bad recording, a missing angle unit, and
-// with job.levels a pose.json that is not a level calibration or readings
-// that leave a segment without a reading at a rest.
+// with job.levels a pose.json without a level reference or readings that
+// leave a segment without a reading at a rest.
 ReplayResult run_replay(const calibration_files::PipelineInputs& inputs, const std::filesystem::path& calib_dir,
                         const ReplayJob& job, const ReplayProgress& progress = {});
 

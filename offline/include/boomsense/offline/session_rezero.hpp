@@ -6,10 +6,11 @@
 // that: across gravity it is a tilt of bias / g, up to 0.1 deg, and nothing
 // in a session without a reference shows it (docs/performance.md). A level
 // read on segments 2 and 3 at a rest of this session gives the reference:
-// each segment's reading, taken as calib pose --levels took its own
-// (pose.json "level": against gravity the column's tilt comes off), less the
-// estimate there, is the change of beta2 (segment 2: q2) and beta3
-// (segment 3: q2 + q3 + 90 deg) for the whole session.
+// each segment's reading, taken as the calibration's readings were
+// (pose.json "level", from calib pose --levels or --can with --levels:
+// against gravity the column's tilt comes off), less the estimate there and
+// the calibration's own offset, is the change of beta2 (segment 2: q2) and
+// beta3 (segment 3: q2 + q3 + 90 deg) for the whole session.
 #pragma once
 
 #include <array>
